@@ -1,0 +1,52 @@
+"""Find the data folders ``models/`` and ``synthesis/``.
+
+In a checkout (and an editable install) they sit at the top of the repository,
+next to the ``tsdesign`` package; the wheel carries them inside the package as
+``tsdesign/_data/models`` and ``tsdesign/_data/synthesis`` (see
+``pyproject.toml``).  This module is the one place that knows both layouts.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import ModelDefinitionError
+
+__all__ = ["data_dir", "resolve_data_file"]
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def data_dir(kind: str) -> Path:
+    """Return the folder of data files of ``kind`` ("models" or "synthesis")."""
+    if kind not in ("models", "synthesis"):
+        raise ValueError(f"kind must be 'models' or 'synthesis', got {kind!r}")
+    for candidate in (_PACKAGE / "_data" / kind, _PACKAGE.parent / kind):
+        if candidate.is_dir():
+            return candidate
+    raise ModelDefinitionError(
+        f"cannot find the {kind}/ data folder (looked in {_PACKAGE / '_data' / kind} "
+        f"and {_PACKAGE.parent / kind})"
+    )
+
+
+def resolve_data_file(name_or_path: str | Path, kind: str) -> Path:
+    """Resolve ``name_or_path`` to a TOML file.
+
+    A path to an existing file is used as is; a bare name ``"a310"`` resolves to
+    ``<data_dir(kind)>/a310.toml``.
+    """
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.parent != Path("."):
+        if not path.is_file():
+            raise ModelDefinitionError(f"{kind} file {str(path)!r} does not exist")
+        return path
+    folder = data_dir(kind)
+    candidate = folder / f"{path.name}.toml"
+    if not candidate.is_file():
+        known = sorted(p.stem for p in folder.glob("*.toml"))
+        raise ModelDefinitionError(
+            f"no {kind} entry named {str(name_or_path)!r}; known: {', '.join(known) or 'none'} "
+            f"(in {folder}); or pass a path to a .toml file"
+        )
+    return candidate

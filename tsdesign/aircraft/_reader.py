@@ -1,0 +1,171 @@
+"""Validated reading of TOML data (aircraft files and their overrides).
+
+A :class:`TableReader` walks a parsed TOML document, records every key it
+consumes, and turns each problem into a :class:`ModelDefinitionError` naming
+the dotted key, the expectation and the value.  After parsing,
+:meth:`TableReader.finish` rejects keys that no parser consumed (typos).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ..errors import ModelDefinitionError
+
+__all__ = ["TableReader", "load_toml", "apply_overrides"]
+
+
+def load_toml(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelDefinitionError(f"{path}: not valid TOML ({exc})") from None
+
+
+def apply_overrides(doc: dict[str, Any], overrides: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Return a copy of ``doc`` with dotted keys replaced (``"mass.mass_kg"``).
+
+    A new leaf may be created inside an existing table (optional fields such as
+    ``atmosphere.density_kg_m3``); whether it is allowed is decided by the
+    parser, which rejects unknown keys.
+    """
+    out = copy.deepcopy(doc)
+    for dotted, value in (overrides or {}).items():
+        if not isinstance(dotted, str) or not dotted:
+            raise ModelDefinitionError(f"override keys must be dotted strings, got {dotted!r}")
+        parts = dotted.split(".")
+        node: Any = out
+        for depth, part in enumerate(parts[:-1]):
+            if not isinstance(node, dict) or part not in node or not isinstance(node[part], dict):
+                where = ".".join(parts[: depth + 1])
+                raise ModelDefinitionError(
+                    f"override {dotted!r}: there is no table {where!r} in the aircraft file"
+                )
+            node = node[part]
+        node[parts[-1]] = value
+    return out
+
+
+class TableReader:
+    """Typed, range-checked access to a (nested) TOML table."""
+
+    def __init__(self, doc: Mapping[str, Any], source: str, prefix: str = ""):
+        self._doc = doc
+        self._source = source
+        self._prefix = prefix
+        self._used: set[str] = set()
+        self._children: dict[str, TableReader] = {}
+
+    # -- structure -------------------------------------------------------
+    @property
+    def source(self) -> str:
+        return self._source
+
+    def _key(self, key: str) -> str:
+        return f"{self._prefix}{key}"
+
+    def _fail(self, key: str, message: str) -> ModelDefinitionError:
+        return ModelDefinitionError(f"{self._source}: field {self._key(key)!r} {message}")
+
+    def table(self, key: str) -> TableReader:
+        if key not in self._doc:
+            raise self._fail(key, "is missing (expected a table)")
+        value = self._doc[key]
+        if not isinstance(value, Mapping):
+            raise self._fail(key, f"must be a table, got {type(value).__name__}")
+        self._used.add(key)
+        child = TableReader(value, self._source, self._key(key) + ".")
+        self._children[key] = child
+        return child
+
+    def has(self, key: str) -> bool:
+        return key in self._doc
+
+    def keys(self) -> list[str]:
+        return list(self._doc.keys())
+
+    def finish(self) -> None:
+        """Reject keys no parser consumed (recursively)."""
+        unknown = [k for k in self._doc if k not in self._used]
+        if unknown:
+            raise ModelDefinitionError(
+                f"{self._source}: unknown field(s) "
+                + ", ".join(repr(self._key(k)) for k in unknown)
+                + " (check the spelling and the unit suffix)"
+            )
+        for child in self._children.values():
+            child.finish()
+
+    # -- leaves ------------------------------------------------------------
+    def string(self, key: str) -> str:
+        if key not in self._doc:
+            raise self._fail(key, "is missing (expected a string)")
+        value = self._doc[key]
+        if not isinstance(value, str):
+            raise self._fail(key, f"must be a string, got {value!r}")
+        self._used.add(key)
+        return value
+
+    def boolean(self, key: str) -> bool:
+        if key not in self._doc:
+            raise self._fail(key, "is missing (expected true or false)")
+        value = self._doc[key]
+        if not isinstance(value, bool):
+            raise self._fail(key, f"must be true or false, got {value!r}")
+        self._used.add(key)
+        return value
+
+    def number(
+        self,
+        key: str,
+        *,
+        low: float = -math.inf,
+        high: float = math.inf,
+        low_open: bool = False,
+        default: float | None = None,
+    ) -> float:
+        """A finite real in [low, high] (or (low, high] with ``low_open``)."""
+        if key not in self._doc:
+            if default is not None:
+                return float(default)
+            raise self._fail(key, "is missing (expected a number)")
+        value = self._doc[key]
+        self._used.add(key)
+        return self._check_number(key, value, low, high, low_open)
+
+    def optional_number(self, key: str, **kw: Any) -> float | None:
+        if key not in self._doc:
+            return None
+        return self.number(key, **kw)
+
+    def interval(self, key: str, *, low: float = -math.inf, high: float = math.inf) -> tuple[float, float]:
+        """A pair [lower, upper] with lower < upper, both within [low, high]."""
+        if key not in self._doc:
+            raise self._fail(key, "is missing (expected [lower, upper])")
+        value = self._doc[key]
+        self._used.add(key)
+        if not isinstance(value, list) or len(value) != 2:
+            raise self._fail(key, f"must be a list [lower, upper], got {value!r}")
+        lo = self._check_number(key, value[0], low, high, False)
+        hi = self._check_number(key, value[1], low, high, False)
+        if not lo < hi:
+            raise self._fail(key, f"must have lower < upper, got [{lo}, {hi}]")
+        return lo, hi
+
+    def _check_number(self, key: str, value: Any, low: float, high: float, low_open: bool) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self._fail(key, f"must be a number, got {value!r} ({type(value).__name__})")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self._fail(key, f"must be finite, got {value}")
+        too_low = value <= low if low_open else value < low
+        if too_low or value > high:
+            lb = "(" if low_open else "["
+            raise self._fail(key, f"must be in {lb}{low:g}, {high:g}], got {value:g}")
+        return value

@@ -1,0 +1,56 @@
+"""First-order actuators with rate and position limits ([B24] Table 15, CALC).
+
+.. math::  \\dot\\delta = \\mathrm{sat}_{\\pm\\dot\\delta_{max}}
+           \\left(\\frac{\\mathrm{sat}_{[\\delta_{min}, \\delta_{max}]}(\\delta_c) - \\delta}{\\tau}\\right)
+
+The position limit clips the command, so an actuator that starts inside its
+limits stays inside them.  CALC applies the surface limits to the deviation
+from trim and the EPR limits to the absolute value (a310_calc.md); the trim
+reference is an argument of :meth:`ActuatorSet.limits`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ActuatorSpec", "ActuatorSet"]
+
+
+@dataclass(frozen=True)
+class ActuatorSpec:
+    """One actuator, SI units (rad, rad/s; EPR dimensionless)."""
+
+    name: str
+    time_constant_s: float
+    lower: float
+    upper: float
+    rate_limit: float
+    limits_relative_to_trim: bool
+
+
+@dataclass(frozen=True)
+class ActuatorSet:
+    """The actuators of a plant, one per input, in input order."""
+
+    specs: tuple[ActuatorSpec, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.specs)
+
+    def limits(self, trim_u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Absolute position limits given the trim inputs."""
+        trim_u = np.asarray(trim_u, dtype=float)
+        rel = np.array([s.limits_relative_to_trim for s in self.specs])
+        lo = np.array([s.lower for s in self.specs]) + np.where(rel, trim_u, 0.0)
+        hi = np.array([s.upper for s in self.specs]) + np.where(rel, trim_u, 0.0)
+        return lo, hi
+
+    def rates(self, delta: np.ndarray, command: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Actuator state derivative for surface positions ``delta``."""
+        tau = np.array([s.time_constant_s for s in self.specs])
+        rmax = np.array([s.rate_limit for s in self.specs])
+        target = np.clip(command, lo, hi)
+        return np.clip((target - delta) / tau, -rmax, rmax)
