@@ -1,0 +1,96 @@
+"""The ``tsdesign`` command.
+
+    tsdesign validate a310 [--out DIR] [--scenario paper|glide|all]
+    tsdesign trim AIRCRAFT [--airspeed M_S | --calibrated-airspeed M_S]
+                  [--altitude M | --gear-height M] [--gamma-deg DEG]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+
+from .errors import TsdesignError
+
+__all__ = ["main"]
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from .aircraft import load_aircraft
+    from .validation import GLIDE_SCENARIO, PAPER_SCENARIO, run_validation, write_validation_report
+
+    aircraft = load_aircraft(args.aircraft)
+    scenarios = {"paper": [PAPER_SCENARIO], "glide": [GLIDE_SCENARIO], "all": [PAPER_SCENARIO, GLIDE_SCENARIO]}
+    results = []
+    for sc in scenarios[args.scenario]:
+        res = run_validation(aircraft, sc)
+        print(res.vaf_table())
+        for key, run in res.runs.items():
+            for e in run.events:
+                print(f"  event ({key}): {e.message}")
+        print(f"  derivatives fuzzy vs nonlinear: max relative difference {res.derivative_max_rel_error:.3g}")
+        print("  wall time: " + ", ".join(f"{k} {v:.3f} s" for k, v in res.wall_times_s.items()))
+        print()
+        results.append(res)
+    path = write_validation_report(results, args.out, aircraft)
+    print(f"report: {path}")
+    return 0
+
+
+def _cmd_trim(args: argparse.Namespace) -> int:
+    from .aircraft import load_aircraft
+
+    model = load_aircraft(args.aircraft).model()
+    kw = {}
+    if args.airspeed is not None:
+        kw["airspeed_m_s"] = args.airspeed
+    if args.calibrated_airspeed is not None:
+        kw["calibrated_airspeed_m_s"] = args.calibrated_airspeed
+    if args.altitude is not None:
+        kw["altitude_m"] = args.altitude
+    if args.gear_height is not None:
+        kw["gear_height_m"] = args.gear_height
+    if args.gamma_deg:
+        kw["flight_path_angle_rad"] = math.radians(args.gamma_deg)
+    tr = model.trim(**kw)
+    width = max(len(k) for k in tr.as_dict())
+    for k, v in tr.as_dict().items():
+        extra = f"   ({math.degrees(v):.4f} deg)" if k.endswith("_rad") or k in ("alpha", "theta", "de", "elevator") else ""
+        print(f"{k:>{width}} = {v:.10g}{extra}")
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="tsdesign", description="TS fuzzy modelling and LMI flight-control design")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    v = sub.add_parser("validate", help="fuzzy vs nonlinear validation report ([B24] Section 5)")
+    v.add_argument("aircraft", help="aircraft name (models/<name>.toml) or path")
+    v.add_argument("--out", default="reports/validation", help="output folder (default: reports/validation)")
+    v.add_argument("--scenario", choices=("paper", "glide", "all"), default="all")
+    v.set_defaults(func=_cmd_validate)
+
+    t = sub.add_parser("trim", help="print a trim point")
+    t.add_argument("aircraft")
+    t.add_argument("--airspeed", type=float, help="true airspeed, m/s")
+    t.add_argument("--calibrated-airspeed", type=float, help="calibrated airspeed, m/s")
+    t.add_argument("--altitude", type=float, help="altitude, m")
+    t.add_argument("--gear-height", type=float, help="main-gear height above the runway, m (A310)")
+    t.add_argument("--gamma-deg", type=float, default=0.0, help="flight-path angle, deg")
+    t.set_defaults(func=_cmd_trim)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (TsdesignError, ValueError, TypeError) as exc:
+        print(f"tsdesign {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
