@@ -10,6 +10,8 @@ from .errors import (
     TrimError,
     TsdesignError,
 )
+from .fuzzy import FuzzyAircraftModel, fuzzy_model
+from .sim import SimResult, simulate
 
 __version__ = "0.1.0"
 
@@ -18,6 +20,10 @@ __all__ = [
     "NonlinearModel",
     "Trim",
     "load_aircraft",
+    "FuzzyAircraftModel",
+    "fuzzy_model",
+    "SimResult",
+    "simulate",
     "TsdesignError",
     "ModelDefinitionError",
     "OutOfValidityDomain",

@@ -150,8 +150,8 @@ def parse_a310(root: TableReader) -> A310Parameters:
     S = geo.number("wing_area_m2", low=0.0, high=1e4, low_open=True)
     cbar = geo.number("mean_chord_m", low=0.0, high=100.0, low_open=True)
     z_eng = geo.number("engine_offset_z_mac") * cbar
-    x_ac = (geo.number("aero_center_x_mac_at_zero") + geo.number("aero_center_x_mac_per_percent") * xcg) * cbar
-    gear_x = (geo.number("gear_x_mac_at_zero") + geo.number("gear_x_mac_per_percent") * xcg) * cbar
+    x_ac = (geo.number("aero_center_x_at_xcg0_mac") + geo.number("aero_center_x_mac_per_percent") * xcg) * cbar
+    gear_x = (geo.number("gear_x_at_xcg0_mac") + geo.number("gear_x_mac_per_percent") * xcg) * cbar
     gear_z = geo.number("gear_z_mac", low=0.0) * cbar
 
     eng = root.table("engine")

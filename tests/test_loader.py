@@ -1,0 +1,150 @@
+"""Aircraft files: resolution, SI conversion, overrides and malformed input."""
+
+import math
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tsdesign
+from tsdesign import ModelDefinitionError
+from tsdesign._paths import data_dir
+
+A310_TOML = data_dir("models") / "a310.toml"
+
+
+def _write_variant(tmp_path: Path, edit) -> Path:
+    text = A310_TOML.read_text()
+    new = edit(text)
+    assert new != text, "the edit did not change the file"
+    path = tmp_path / "variant.toml"
+    path.write_text(new)
+    return path
+
+
+def test_name_and_path_resolve_to_the_same_aircraft():
+    a = tsdesign.load_aircraft("a310")
+    b = tsdesign.load_aircraft(A310_TOML)
+    assert a.params == b.params
+    assert a.source.resolve() == A310_TOML.resolve()
+
+
+def test_unknown_name_lists_the_known_ones():
+    with pytest.raises(ModelDefinitionError, match=r"no models entry named 'b747'.*a310"):
+        tsdesign.load_aircraft("b747")
+
+
+def test_si_conversion_of_table_14_and_15(a310):
+    P = a310.params
+    assert P.mass_kg == 150000.0
+    assert (P.Ixx_kg_m2, P.Iyy_kg_m2, P.Izz_kg_m2, P.Ixz_kg_m2) == (1e7, 1.6e7, 2.4e7, -1e6)
+    assert P.engine_offset_z_m == pytest.approx(2.0, abs=1e-3)  # 0.2667 c-bar
+    assert P.aero_center_x_m == pytest.approx(0.0, abs=1e-12)  # XCG = 21 %
+    assert P.gear_x_m == pytest.approx(-3.45) and P.gear_z_m == pytest.approx(5.775)
+    specs = {s.name: s for s in P.actuators.specs}
+    assert specs["de"].rate_limit == pytest.approx(math.radians(20.0))
+    assert specs["da"].upper == pytest.approx(math.radians(55.0))
+    assert (specs["epr"].lower, specs["epr"].upper, specs["epr"].rate_limit) == (0.95, 1.6, 0.1)
+    assert P.fuzzy_bounds["alpha"] == pytest.approx((-math.pi / 2, math.pi / 2))
+    assert P.fuzzy_bounds["Va"] == (1.0, 500.0)
+
+
+def test_density_from_the_calc_formula_and_its_override():
+    # rho = 353 / T at sea level, T0 = 15 + 273 K: the toolbox's 1.2257 kg/m^3
+    a = tsdesign.load_aircraft("a310")
+    assert a.params.density_kg_m3 == pytest.approx(353.0 / 288.0, rel=1e-15)
+    assert round(a.params.density_kg_m3, 4) == 1.2257
+    hot = tsdesign.load_aircraft("a310", overrides={"atmosphere.runway_elevation_m": 1000.0})
+    t0, t = 288.0, 288.0 - 6.5
+    assert hot.params.density_kg_m3 == pytest.approx(353.0 / t * (t / t0) ** 5.25, rel=1e-14)
+    fixed = tsdesign.load_aircraft("a310", overrides={"atmosphere.density_kg_m3": 1.1})
+    assert fixed.params.density_kg_m3 == 1.1
+
+
+def test_mass_override_moves_the_inertia_and_the_approach_speed():
+    a = tsdesign.load_aircraft("a310", overrides={"mass.mass_kg": 120000.0})
+    dm = 120000.0 - 150000.0
+    assert a.params.Ixx_kg_m2 == pytest.approx(1e7 + 45 * dm)
+    assert a.params.Iyy_kg_m2 == pytest.approx(1.6e7 + 33 * dm)
+    assert a.params.Izz_kg_m2 == pytest.approx(2.4e7 + 100 * dm)
+    # Vc = 2.572 + 0.5144 max(119 sqrt(120/140), 118) = 2.572 + 0.5144 * 118
+    assert a.params.approach_calibrated_airspeed_m_s == pytest.approx(2.572 + 0.5144 * 118.0)
+    b = tsdesign.load_aircraft("a310")
+    assert b.params.approach_calibrated_airspeed_m_s == pytest.approx(65.934, abs=5e-4)  # a310_calc.md
+
+
+@pytest.mark.parametrize(
+    "overrides, pattern",
+    [
+        ({"mass.mass_kg": -1.0}, r"'mass\.mass_kg' must be in \(0, 1e\+07\], got -1"),
+        ({"mass.mass_kg": "heavy"}, r"'mass\.mass_kg' must be a number, got 'heavy'"),
+        ({"inertia.Ixz_ref_kg_m2": 3e7}, r"not positive definite"),
+        ({"inertia.Izz_ref_kg_m2": 4e7}, r"triangle inequality"),
+        ({"geometry.wing_area_m2": 0.0}, r"'geometry\.wing_area_m2' must be in \(0"),
+        ({"mass.mass_lb": 3.0}, r"unknown field\(s\) 'mass\.mass_lb'"),
+        ({"actuators.de.lower_deg": 30.0}, r"actuator 'de' needs lower < upper"),
+        ({"fuzzy_bounds.Va_m_s": [0.0, 500.0]}, r"Va_m_s' needs a lower bound > 0"),
+        ({"fuzzy_bounds.alpha_deg": [10.0, -10.0]}, r"alpha_deg' must have lower < upper"),
+        ({"fuzzy_bounds.beta_deg": [-100.0, 90.0]}, r"beta_deg' must be in \[-90, 90\], got -100"),
+        ({"aircraft.plant": "zeppelin"}, r"'aircraft\.plant' must be one of"),
+        ({"nosuch.key": 1}, r"there is no table 'nosuch'"),
+        ({"atmosphere.density_kg_m3": -1.0}, r"density_kg_m3' must be in \(0, 2\], got -1"),
+    ],
+)
+def test_overrides_are_validated_like_the_file(overrides, pattern):
+    with pytest.raises(ModelDefinitionError, match=pattern):
+        tsdesign.load_aircraft("a310", overrides=overrides)
+
+
+def test_missing_field_is_named(tmp_path):
+    path = _write_variant(tmp_path, lambda t: re.sub(r"\nCm_q = .*\n", "\n", t))
+    with pytest.raises(ModelDefinitionError, match=r"field 'aerodynamics\.Cm_q' is missing"):
+        tsdesign.load_aircraft(path)
+
+
+def test_missing_table_is_named(tmp_path):
+    def drop_engine(t):
+        start = t.index("[engine]")
+        end = t.index("[atmosphere]")
+        return t[:start] + t[end:]
+
+    path = _write_variant(tmp_path, drop_engine)
+    with pytest.raises(ModelDefinitionError, match=r"field 'engine' is missing \(expected a table\)"):
+        tsdesign.load_aircraft(path)
+
+
+def test_not_toml_is_reported(tmp_path):
+    path = tmp_path / "broken.toml"
+    path.write_text("[mass\nmass_kg = 3")
+    with pytest.raises(ModelDefinitionError, match="not valid TOML"):
+        tsdesign.load_aircraft(path)
+
+
+def test_every_dimensional_field_has_a_unit_or_is_a_coefficient():
+    doc = tomllib.loads(A310_TOML.read_text())
+    dimensionless = {"aerodynamics", "fuzzy_bounds", "aircraft"}
+    units = ("_kg", "_m2", "_m", "_mac", "_percent", "_N", "_K", "_degC", "_m_s", "_m_s2", "_kg_m3",
+             "_kt", "_t", "_s", "_deg", "_deg_s", "_per_s", "_kg_m2", "_per_m", "_rad_m")
+    allowed_plain = {"lower", "upper", "limits_relative_to_trim", "Vaz_over_Vax", "Vay_over_Va"}
+
+    def walk(table, path):
+        for k, v in table.items():
+            if isinstance(v, dict):
+                yield from walk(v, path + [k])
+            elif path and path[0] not in dimensionless:
+                yield ".".join(path + [k])
+
+    missing = [k for k in walk(doc, []) if not k.split(".")[-1].endswith(units)
+               and k.split(".")[-1] not in allowed_plain]
+    assert missing == []
+
+
+def test_wheel_layout_is_found_first(tmp_path, monkeypatch):
+    import tsdesign._paths as paths
+
+    fake_pkg = tmp_path / "tsdesign"
+    (fake_pkg / "_data" / "models").mkdir(parents=True)
+    monkeypatch.setattr(paths, "_PACKAGE", fake_pkg)
+    assert paths.data_dir("models") == fake_pkg / "_data" / "models"

@@ -1,0 +1,62 @@
+"""The curated public surface and the import direction of the package."""
+
+import ast
+from pathlib import Path
+
+import tsdesign
+
+PACKAGE = Path(tsdesign.__file__).parent
+
+EXPECTED = {
+    "Aircraft", "NonlinearModel", "Trim", "load_aircraft", "FuzzyAircraftModel", "fuzzy_model",
+    "SimResult", "simulate", "TsdesignError", "ModelDefinitionError", "OutOfValidityDomain", "TrimError",
+    "SimulationError", "InfeasibleDesign", "SolverFailed", "__version__",
+}
+
+
+def test_public_names_are_exactly_the_curated_ones():
+    assert set(tsdesign.__all__) == EXPECTED
+    public = {n for n in dir(tsdesign) if not n.startswith("_")}
+    # submodules are attributes too; every other public attribute must be curated
+    modules = {p.stem for p in PACKAGE.iterdir() if p.suffix == ".py" or p.is_dir()}
+    assert public - modules - EXPECTED == set()
+
+
+def test_errors_subclass_the_builtins():
+    assert issubclass(tsdesign.ModelDefinitionError, ValueError)
+    assert issubclass(tsdesign.OutOfValidityDomain, ValueError)
+    assert issubclass(tsdesign.TrimError, RuntimeError)
+    for name in ("ModelDefinitionError", "OutOfValidityDomain", "TrimError", "SimulationError",
+                 "InfeasibleDesign", "SolverFailed"):
+        assert issubclass(getattr(tsdesign, name), tsdesign.TsdesignError)
+
+
+# aircraft -> fuzzy/polytope -> lmi -> sim -> report -> (validation, design) -> cli
+LAYER = {"errors": 0, "layout": 0, "_paths": 0, "aircraft": 1, "fuzzy": 2, "polytope": 2, "lmi": 3,
+         "sim": 4, "report": 5, "validation": 6, "design": 6, "cli": 7}
+
+
+def _imports(path: Path):
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level >= 1:
+            rel = path.relative_to(PACKAGE).parts
+            base = list(rel[:-1])[: len(rel) - node.level]
+            target = (base + (node.module.split(".") if node.module else []))
+            if target:
+                yield target[0]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("tsdesign."):
+            yield node.module.split(".")[1]
+
+
+def test_import_direction_is_never_backwards():
+    bad = []
+    for path in PACKAGE.rglob("*.py"):
+        rel = path.relative_to(PACKAGE).parts
+        own = rel[0].removesuffix(".py")
+        if own == "__init__":
+            continue
+        for target in _imports(path):
+            if target in LAYER and own in LAYER and LAYER[target] > LAYER[own]:
+                bad.append(f"{'/'.join(rel)} imports {target}")
+    assert bad == []
