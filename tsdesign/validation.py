@@ -112,11 +112,18 @@ class ValidationResult:
 
 def derivative_agreement(fuzzy: FuzzyAircraftModel, nonlinear, n_points: int = 2000, seed: int = 0) -> float:
     """Largest relative difference of fuzzy and nonlinear quaternion derivatives
-    at random states inside the fuzzy bounds (relative to max(|f|, 1e-3))."""
+    at random states inside the fuzzy bounds.
+
+    Each component is compared relative to |f_i| + median_k |f_i| over the
+    sample: a derivative that is a small difference of large forces (w' near
+    trim) is judged against the scale of its component, not against the
+    cancellation result.
+    """
     x, u = random_states_in_bounds(fuzzy, n_points, seed)
     f1 = nonlinear.derivatives(0.0, x, u)
     f2 = fuzzy.derivatives(0.0, x, u)
-    return float(np.max(np.abs(f2 - f1) / np.maximum(np.abs(f1), 1e-3)))
+    scale = np.abs(f1) + np.median(np.abs(f1), axis=0)
+    return float(np.max(np.abs(f2 - f1) / np.where(scale > 0, scale, 1.0)))
 
 
 def random_states_in_bounds(fuzzy: FuzzyAircraftModel, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

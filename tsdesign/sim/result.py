@@ -18,8 +18,9 @@ class SimEvent:
 
     ``kind`` is one of ``"ground_contact"`` (H_LG <= 0; the simulation stops
     unless ``stop_on_ground=False``), ``"out_of_validity_domain"`` (a state
-    left the model's box; the simulation stops at the last valid state and
-    ``data`` names the variable, its value and bounds).
+    left the model's box; the simulation ends with the state from which no
+    step could be taken, and ``data`` names the variable, its value and
+    bounds).
     """
 
     kind: str

@@ -1,8 +1,8 @@
 """``simulate``: open-loop simulation of a plant (Algorithm 1 of [B24]).
 
 Fixed-step methods (``ode1`` = explicit Euler as CALC mandates, ``ode2``,
-``ode3``, ``rk4``) evaluate the inputs at the start of each stage, as
-Algorithm 1 reads them at t.  ``adaptive`` uses :func:`scipy.integrate.solve_ivp`
+``ode3``, ``rk4``) evaluate the inputs at the stage times (Algorithm 1
+reads them at t), the end of a step counting as its left limit.  ``adaptive`` uses :func:`scipy.integrate.solve_ivp`
 integrated piecewise between the breakpoints of the inputs and the wind,
 restarting at each one, with output on the dt grid.
 
@@ -13,8 +13,9 @@ reported in ``diagnostics["max_quaternion_drift"]``.
 
 Events: ground contact (``model.ground_clearance_m(x) <= 0``) stops the run
 unless ``stop_on_ground=False``; a state leaving the model's validity domain
-(:class:`~tsdesign.errors.OutOfValidityDomain` from the derivative) stops
-the run at the last valid state and is recorded, not raised.
+(:class:`~tsdesign.errors.OutOfValidityDomain` from the derivative) is
+recorded, not raised: the run ends with the state from which the step could
+not be taken (the first one outside the box for ODE1), at the event time.
 """
 
 from __future__ import annotations
@@ -125,10 +126,18 @@ def simulate(
     def wind_at(t):
         return None if w_sig is None else w_sig(t)
 
+    # Fixed steps read the inputs at the stage times, with the end of the step
+    # taken as its left limit: a discontinuity on the grid acts from the step
+    # that starts there (not through the last stage of the step before).
+    t_left = [math.inf]
+
+    def u_at(t):
+        return u_sig(t if t < t_left[0] else t_left[0])
+
     if act is None:
 
         def rhs(t, z):
-            return model.derivatives(t, z, u_sig(t), wind_at(t))
+            return model.derivatives(t, z, u_at(t), wind_at(t))
 
         def applied(t, z):
             return u_sig(t)
@@ -137,7 +146,7 @@ def simulate(
 
         def rhs(t, z):
             x, d = z[:n], z[n:]
-            return np.concatenate([model.derivatives(t, x, d, wind_at(t)), act.rates(d, u_sig(t), lo, hi)])
+            return np.concatenate([model.derivatives(t, x, d, wind_at(t)), act.rates(d, u_at(t), lo, hi)])
 
         def applied(t, z):
             return z[n:]
@@ -194,6 +203,7 @@ def simulate(
         for a, b in zip(edges[:-1], edges[1:], strict=True):
             ks = np.nonzero((t_grid > a + 1e-12) & (t_grid <= b + 1e-12))[0]
             t_eval = np.append(t_grid[ks], b) if ks.size == 0 or t_grid[ks[-1]] < b - 1e-12 else t_grid[ks]
+            t_eval = np.clip(t_eval, a, b)
             try:
                 sol = solve_ivp(rhs, (a, b), z, method=adaptive_method, t_eval=t_eval, rtol=rtol, atol=atol,
                                 events=ground)
@@ -222,6 +232,7 @@ def simulate(
         z = z0
         for k in range(1, n_steps + 1):
             t0, h = t_grid[k - 1], t_grid[k] - t_grid[k - 1]
+            t_left[0] = t0 + h * (1.0 - 1e-9)
             try:
                 z_new = step(rhs, t0, z, h)
             except OutOfValidityDomain as exc:
