@@ -23,10 +23,11 @@ def _coefficients_eq14_15(a, alpha, beta, va, p, q, r, h, da, de, dr, cbar):
     CL = a.CL0 + a.CL_alpha * alpha + cbar / va * a.CL_q * q + a.CL_de * de + a.CL_H * math.exp(-a.lambda_L_per_m * h)
     CY = a.CY_beta * beta + a.CY_dr * dr
     CD = a.CD0 + a.CD_alpha * alpha + a.CD_alpha2 * alpha**2
-    Cl = a.Cl_beta * beta + cbar / va * (a.Cl_p * p + (a.Cl_r0 + a.Cl_r_alpha * alpha) * r) + a.Cl_da * da + a.Cl_dr * dr
+    k = cbar / va
+    Cl = a.Cl_beta * beta + k * (a.Cl_p * p + (a.Cl_r0 + a.Cl_r_alpha * alpha) * r) + a.Cl_da * da + a.Cl_dr * dr
     Cm = (a.Cm0 + a.Cm_alpha * alpha + cbar / va * a.Cm_q * q + a.Cm_de * de
           + (a.Cm_H0 + a.Cm_H_alpha * alpha) * math.exp(-a.lambda_m_per_m * h))
-    Cn = ((a.Cn_beta0 + a.Cn_beta_alpha * alpha) * beta + cbar / va * (a.Cn_r * r + (a.Cn_p0 + a.Cn_p_alpha * alpha) * p)
+    Cn = ((a.Cn_beta0 + a.Cn_beta_alpha * alpha) * beta + k * (a.Cn_r * r + (a.Cn_p0 + a.Cn_p_alpha * alpha) * p)
           + a.Cn_da * da + a.Cn_dr * dr)
     return dict(CL=CL, CY=CY, CD=CD, Cl=Cl, Cm=Cm, Cn=Cn)
 

@@ -57,7 +57,8 @@ def _cmd_trim(args: argparse.Namespace) -> int:
     tr = model.trim(**kw)
     width = max(len(k) for k in tr.as_dict())
     for k, v in tr.as_dict().items():
-        extra = f"   ({math.degrees(v):.4f} deg)" if k.endswith("_rad") or k in ("alpha", "theta", "de", "elevator") else ""
+        angle = k.endswith("_rad") or k in ("alpha", "theta", "phi", "psi", "da", "de", "dr", "elevator")
+        extra = f"   ({math.degrees(v):.4f} deg)" if angle else ""
         print(f"{k:>{width}} = {v:.10g}{extra}")
     return 0
 

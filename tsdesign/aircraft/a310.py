@@ -233,9 +233,27 @@ class A310Model(NonlinearModel):
         P = self.params
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
-        ub, vb, wb = x[..., 0], x[..., 1], x[..., 2]
-        p, q, r = x[..., 3], x[..., 4], x[..., 5]
-        R = self.dcm(x)
+        single = x.ndim == 1 and u.ndim == 1
+        if single:
+            # one state (the simulation path): Python floats are several times
+            # faster than numpy scalars for this scalar arithmetic
+            xs = x.tolist()
+            ub, vb, wb, p, q, r = xs[:6]
+            z_pos = xs[-1]
+            if self.attitude == "quaternion":
+                R = quat_to_dcm(*xs[6:10])
+                att_args = xs[6:10]
+            else:
+                R = euler_to_dcm(*xs[6:9])
+                att_args = xs[6:8]
+            epr, da, de, dr = u.tolist()
+        else:
+            ub, vb, wb = x[..., 0], x[..., 1], x[..., 2]
+            p, q, r = x[..., 3], x[..., 4], x[..., 5]
+            z_pos = x[..., -1]
+            R = self.dcm(x)
+            att_args = [x[..., i] for i in range(6, 10 if self.attitude == "quaternion" else 8)]
+            epr, da, de, dr = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
 
         # eq. (16): air velocity in body axes, V_a = V - R_{v->b} W
@@ -248,9 +266,8 @@ class A310Model(NonlinearModel):
             vay = vb - (r12 * wn + r22 * we + r32 * wd)
             vaz = wb - (r13 * wn + r23 * we + r33 * wd)
         va, alpha, beta = self.terms.air_data(vax, vay, vaz)
-        h_lg = -(x[..., -1] + r31 * P.gear_x_m + r33 * P.gear_z_m)
+        h_lg = -(z_pos + r31 * P.gear_x_m + r33 * P.gear_z_m)
 
-        epr, da, de, dr = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
         CL, CY, CD, Cl, Cm, Cn = self.terms.coefficients(alpha, beta, va, p, q, r, h_lg, da, de, dr)
 
         # eqs. (11), (18): F_a = q_d S R (C_X, C_Y, C_Z), C_X = -C_D, C_Z = -C_L
@@ -300,14 +317,14 @@ class A310Model(NonlinearModel):
         dr_ = i13 * ex + i33 * ez
 
         if self.attitude == "quaternion":
-            datt = quat_rates(x[..., 6], x[..., 7], x[..., 8], x[..., 9], p, q, r)
+            datt = quat_rates(*att_args, p, q, r)
         else:
-            datt = euler_rates(x[..., 6], x[..., 7], p, q, r)
+            datt = euler_rates(*att_args, p, q, r)
         dxn = r11 * ub + r12 * vb + r13 * wb
         dye = r21 * ub + r22 * vb + r23 * wb
         dzd = r31 * ub + r32 * vb + r33 * wb
         out = (du, dv, dw, dp, dq, dr_, *datt, dxn, dye, dzd)
-        xdot = np.stack(np.broadcast_arrays(*out), axis=-1)
+        xdot = np.array(out, dtype=float) if single else np.stack(np.broadcast_arrays(*out), axis=-1)
         if not detail:
             return xdot
         return {
@@ -324,7 +341,9 @@ class A310Model(NonlinearModel):
             "F_gravity": np.stack(np.broadcast_arrays(fgx, fgy, fgz), axis=-1),
             "F_engine": np.stack(np.broadcast_arrays(thrust, 0.0 * thrust, 0.0 * thrust), axis=-1),
             "M_total": np.stack(np.broadcast_arrays(mx, my, mz), axis=-1),
-            "M_engine": np.stack(np.broadcast_arrays(0.0 * thrust, P.engine_offset_z_m * thrust, 0.0 * thrust), axis=-1),
+            "M_engine": np.stack(
+                np.broadcast_arrays(0.0 * thrust, P.engine_offset_z_m * thrust, 0.0 * thrust), axis=-1
+            ),
         }
 
     # -- trim -----------------------------------------------------------------
@@ -436,7 +455,8 @@ class A310Model(NonlinearModel):
             while lam > 1e-4:
                 z_new = z + lam * step
                 res_new = residual_vec(z_new)
-                if np.all(np.isfinite(res_new)) and np.max(np.abs(res_new)) < np.max(np.abs(res)) * (1 - 1e-4 * lam) + 1e-300:
+                decreased = np.max(np.abs(res_new)) < np.max(np.abs(res)) * (1 - 1e-4 * lam)
+                if np.all(np.isfinite(res_new)) and decreased:
                     break
                 lam *= 0.5
             z, res = z_new, res_new

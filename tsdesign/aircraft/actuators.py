@@ -36,6 +36,11 @@ class ActuatorSet:
 
     specs: tuple[ActuatorSpec, ...]
 
+    def __post_init__(self) -> None:
+        # the per-step rate law reads these arrays (built once, not per call)
+        object.__setattr__(self, "_tau", np.array([s.time_constant_s for s in self.specs]))
+        object.__setattr__(self, "_rate", np.array([s.rate_limit for s in self.specs]))
+
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.specs)
@@ -50,7 +55,6 @@ class ActuatorSet:
 
     def rates(self, delta: np.ndarray, command: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """Actuator state derivative for surface positions ``delta``."""
-        tau = np.array([s.time_constant_s for s in self.specs])
-        rmax = np.array([s.rate_limit for s in self.specs])
-        target = np.clip(command, lo, hi)
-        return np.clip((target - delta) / tau, -rmax, rmax)
+        target = np.minimum(np.maximum(command, lo), hi)
+        rate = (target - delta) / self._tau
+        return np.minimum(np.maximum(rate, -self._rate), self._rate)

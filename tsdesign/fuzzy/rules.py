@@ -15,8 +15,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from .memberships import SectorMembership
 
 __all__ = ["Premise", "FuzzyQuantity"]

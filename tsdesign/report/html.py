@@ -62,7 +62,8 @@ class HtmlReport:
     def image(self, png: bytes, caption: str = "") -> None:
         b64 = base64.b64encode(png).decode("ascii")
         cap = f"<figcaption>{html.escape(caption)}</figcaption>" if caption else ""
-        self._parts.append(f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{b64}"/>{cap}</figure>')
+        alt = html.escape(caption)
+        self._parts.append(f'<figure><img alt="{alt}" src="data:image/png;base64,{b64}"/>{cap}</figure>')
 
     def render(self) -> str:
         body = "\n".join(self._parts)

@@ -131,7 +131,7 @@ def as_signal(value, size: int, name: str) -> Signal:
         sig = value
     elif callable(value):
         sig = _Callable(value, size)
-    elif isinstance(value, tuple) and len(value) == 2 and np.ndim(value[0]) == 1 and np.ndim(value[1]) >= 1 and np.size(value[0]) > 1:
+    elif isinstance(value, tuple) and len(value) == 2 and np.ndim(value[0]) == 1 and np.size(value[0]) > 1:
         sig = Table(value[0], value[1], name)
     else:
         arr = np.asarray(value, dtype=float)

@@ -52,7 +52,8 @@ def _quat_drift(model: NonlinearModel, x: np.ndarray) -> float:
     if "q0" not in model.state_names:
         return 0.0
     i = model.state_names.index("q0")
-    return float(abs(math.sqrt(float(np.dot(x[i : i + 4], x[i : i + 4]))) - 1.0))
+    q = x[i : i + 4].tolist()
+    return abs(math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) - 1.0)
 
 
 def simulate(
