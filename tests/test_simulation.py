@@ -99,6 +99,11 @@ def test_bad_simulation_arguments_are_named(kwargs, pattern):
         tsdesign.simulate(LinearOscillator(), np.zeros(3), 1.0, dt=0.1, inputs=np.zeros(1))
 
 
+def test_actuators_need_a_plant_that_has_them():
+    with pytest.raises(ValueError, match="defines no actuators"):
+        tsdesign.simulate(LinearOscillator(), X0, 1.0, dt=0.1, inputs=np.zeros(1), actuators=True)
+
+
 def test_to_csv_round_trips(tmp_path):
     r = tsdesign.simulate(LinearOscillator(), X0, 1.0, dt=0.1, method="rk4", inputs=np.array([0.2]))
     path = r.to_csv(tmp_path / "run.csv")

@@ -97,6 +97,11 @@ class NonlinearModel(ABC):
     def trim(self, **conditions: Any) -> Trim:
         """Equilibrium at the given flight condition."""
 
+    @property
+    def actuators(self):
+        """The plant's :class:`~tsdesign.aircraft.actuators.ActuatorSet`, or None."""
+        return None
+
     def project(self, x: np.ndarray) -> np.ndarray:
         """Map a state back onto the model's manifold after a fixed step
         (the identity, except for quaternion attitude)."""

@@ -273,7 +273,7 @@ class FuzzyAircraftModel(A310Model):
         vax, vay, vaz = d["air_velocity_body"]
         va, alpha, beta = d["Va"], d["alpha"], d["beta"]
         p, q, r = np.asarray(x, dtype=float)[3:6]
-        lam_l, lam_m = self.fuzzy_terms._lam
+        lam_l, lam_m = self.params.aero.lambda_L_per_m, self.params.aero.lambda_m_per_m
         return {
             "Vaz/Vax": float(vaz / vax),
             "Vay/Va": float(vay / va),

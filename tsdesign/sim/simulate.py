@@ -108,7 +108,9 @@ def simulate(
 
     act: ActuatorSet | None
     if actuators is True:
-        act = model.actuators  # type: ignore[attr-defined]
+        act = model.actuators
+        if act is None:
+            raise ValueError(f"actuators=True, but {type(model).__name__} defines no actuators; pass an ActuatorSet")
     elif actuators is False:
         act = None
     elif isinstance(actuators, ActuatorSet):
