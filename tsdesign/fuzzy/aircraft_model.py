@@ -64,6 +64,15 @@ class FuzzyTerms(AeroTerms):
         def alpha_lin(slope, intercept):
             return TypeVII(al_lo, al_hi, slope, intercept)
 
+        def rate_table(name, table, text, variable, bounds, coefficient):
+            """Tables 4, 7, 9, 11: c C_x (rate / V_a), type IV on rate / V_a."""
+            lo, hi = bounds
+            return FuzzyQuantity(
+                name, table, text, [Premise(variable, TypeIV(lo, hi))],
+                lambda x: (c * coefficient * hi + 0 * x, c * coefficient * lo + 0 * x),
+                lambda x: c * coefficient * x,
+            )
+
         q = {}
         # Table 1: alpha = arctan(V_az/V_ax), types I and IV; A = (40, -40, 0, 0)
         q["alpha"] = FuzzyQuantity(
@@ -88,12 +97,7 @@ class FuzzyTerms(AeroTerms):
             np.sqrt,
         )
         # Table 4: C_L1 = c C_Lq q/V_a, type IV
-        q["C_L1"] = FuzzyQuantity(
-            "C_L1", "Table 4", "c/V_a C_Lq q",
-            [Premise("q/Va", TypeIV(*qv))],
-            lambda x: (c * a.CL_q * qv[1] + 0 * x, c * a.CL_q * qv[0] + 0 * x),
-            lambda x: c * a.CL_q * x,
-        )
+        q["C_L1"] = rate_table("C_L1", "Table 4", "c/V_a C_Lq q", "q/Va", qv, a.CL_q)
         # Table 5: C_L2 = C_LH exp(-lambda_L H_LG), type V (corrected)
         g_l = TypeV(lam_l * h_lo, lam_l * h_hi, ground_effect_sector)
         q["C_L2"] = FuzzyQuantity(
@@ -110,12 +114,7 @@ class FuzzyTerms(AeroTerms):
             lambda x: a.CD_alpha2 * x * x,
         )
         # Table 7: C_l1 = c C_lp p/V_a, type IV
-        q["C_l1"] = FuzzyQuantity(
-            "C_l1", "Table 7", "c/V_a C_lp p",
-            [Premise("p/Va", TypeIV(*pv))],
-            lambda x: (c * a.Cl_p * pv[1] + 0 * x, c * a.Cl_p * pv[0] + 0 * x),
-            lambda x: c * a.Cl_p * x,
-        )
+        q["C_l1"] = rate_table("C_l1", "Table 7", "c/V_a C_lp p", "p/Va", pv, a.Cl_p)
         # Table 8: C_l2 = c r/V_a (C_lr0 + C_lra alpha), types IV and VII (chord restored)
         j_lr = alpha_lin(a.Cl_r_alpha, a.Cl_r0)
         q["C_l2"] = FuzzyQuantity(
@@ -125,12 +124,7 @@ class FuzzyTerms(AeroTerms):
             lambda x, al: c * x * (a.Cl_r0 + a.Cl_r_alpha * al),
         )
         # Table 9: C_m1 = c C_mq q/V_a, type IV
-        q["C_m1"] = FuzzyQuantity(
-            "C_m1", "Table 9", "c/V_a C_mq q",
-            [Premise("q/Va", TypeIV(*qv))],
-            lambda x: (c * a.Cm_q * qv[1] + 0 * x, c * a.Cm_q * qv[0] + 0 * x),
-            lambda x: c * a.Cm_q * x,
-        )
+        q["C_m1"] = rate_table("C_m1", "Table 9", "c/V_a C_mq q", "q/Va", qv, a.Cm_q)
         # Table 10: C_m2 = (C_mH0 + C_mHa alpha) exp(-lambda_m H_LG), types V and VII
         g_m = TypeV(lam_m * h_lo, lam_m * h_hi, ground_effect_sector)
         j_mh = alpha_lin(a.Cm_H_alpha, a.Cm_H0)
@@ -147,12 +141,7 @@ class FuzzyTerms(AeroTerms):
             lambda x, al: (a.Cm_H0 + a.Cm_H_alpha * al) * np.exp(-x),
         )
         # Table 11: C_n1 = c C_nr r/V_a, type IV
-        q["C_n1"] = FuzzyQuantity(
-            "C_n1", "Table 11", "c/V_a C_nr r",
-            [Premise("r/Va", TypeIV(*rv))],
-            lambda x: (c * a.Cn_r * rv[1] + 0 * x, c * a.Cn_r * rv[0] + 0 * x),
-            lambda x: c * a.Cn_r * x,
-        )
+        q["C_n1"] = rate_table("C_n1", "Table 11", "c/V_a C_nr r", "r/Va", rv, a.Cn_r)
         # Table 12: C_n2 = c p/V_a (C_np0 + C_npa alpha), types IV and VII (chord restored)
         j_np = alpha_lin(a.Cn_p_alpha, a.Cn_p0)
         q["C_n2"] = FuzzyQuantity(

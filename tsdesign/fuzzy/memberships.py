@@ -81,6 +81,12 @@ class SectorMembership(ABC):
     def exact(self, x):
         """The nonlinear term k(x) itself (for checks)."""
 
+    def _interval_grades(self, x):
+        """(x - lower) / (upper - lower) and its complement: the grades of
+        types IV, VI and VII."""
+        g1 = (x - self.lower) / (self.upper - self.lower)
+        return g1, 1.0 - g1
+
     def value(self, x):
         """The fuzzy quantity mu_1 A_1 + mu_2 A_2 (equal to :meth:`exact`)."""
         m1, m2 = self.grades(x)
@@ -181,8 +187,7 @@ class TypeIV(SectorMembership):
     term = "x"
 
     def grades(self, x):
-        n1 = (x - self.lower) / (self.upper - self.lower)
-        return n1, 1.0 - n1
+        return self._interval_grades(x)
 
     def consequents(self, x):
         zero = 0.0 * np.asarray(x, dtype=float)
@@ -256,8 +261,7 @@ class TypeVI(SectorMembership):
     term = "x^2"
 
     def grades(self, x):
-        h1 = (x - self.lower) / (self.upper - self.lower)
-        return h1, 1.0 - h1
+        return self._interval_grades(x)
 
     def consequents(self, x):
         return self.upper * x, self.lower * x
@@ -278,8 +282,7 @@ class TypeVII(SectorMembership):
         self.slope, self.intercept = float(slope), float(intercept)
 
     def grades(self, x):
-        j1 = (x - self.lower) / (self.upper - self.lower)
-        return j1, 1.0 - j1
+        return self._interval_grades(x)
 
     def consequents(self, x):
         zero = 0.0 * np.asarray(x, dtype=float)
