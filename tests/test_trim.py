@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from tsdesign import TrimError  # noqa: F401  (documented failure type)
+from tsdesign import TrimError
 
 RESIDUAL = 1e-9  # the contract of the issue
 

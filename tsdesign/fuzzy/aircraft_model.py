@@ -73,6 +73,16 @@ class FuzzyTerms(AeroTerms):
                 lambda x: c * coefficient * x,
             )
 
+        def rate_alpha_table(name, table, text, variable, bounds, slope, intercept):
+            """Tables 8, 12: c (rate / V_a)(C_0 + C_a alpha), types IV and VII."""
+            lo, hi = bounds
+            lin = alpha_lin(slope, intercept)
+            return FuzzyQuantity(
+                name, table, text, [Premise(variable, TypeIV(lo, hi)), Premise("alpha", lin)],
+                _product(lambda x: (c * hi, c * lo), lin.consequents),
+                lambda x, al: c * x * (intercept + slope * al),
+            )
+
         q = {}
         # Table 1: alpha = arctan(V_az/V_ax), types I and IV; A = (40, -40, 0, 0)
         q["alpha"] = FuzzyQuantity(
@@ -116,46 +126,30 @@ class FuzzyTerms(AeroTerms):
         # Table 7: C_l1 = c C_lp p/V_a, type IV
         q["C_l1"] = rate_table("C_l1", "Table 7", "c/V_a C_lp p", "p/Va", pv, a.Cl_p)
         # Table 8: C_l2 = c r/V_a (C_lr0 + C_lra alpha), types IV and VII (chord restored)
-        j_lr = alpha_lin(a.Cl_r_alpha, a.Cl_r0)
-        q["C_l2"] = FuzzyQuantity(
-            "C_l2", "Table 8", "c/V_a r (C_lr0 + C_lra alpha)",
-            [Premise("r/Va", TypeIV(*rv)), Premise("alpha", j_lr)],
-            _bilinear(c * rv[1], c * rv[0], j_lr),
-            lambda x, al: c * x * (a.Cl_r0 + a.Cl_r_alpha * al),
-        )
+        q["C_l2"] = rate_alpha_table("C_l2", "Table 8", "c/V_a r (C_lr0 + C_lra alpha)", "r/Va", rv,
+                                     a.Cl_r_alpha, a.Cl_r0)
         # Table 9: C_m1 = c C_mq q/V_a, type IV
         q["C_m1"] = rate_table("C_m1", "Table 9", "c/V_a C_mq q", "q/Va", qv, a.Cm_q)
         # Table 10: C_m2 = (C_mH0 + C_mHa alpha) exp(-lambda_m H_LG), types V and VII
         g_m = TypeV(lam_m * h_lo, lam_m * h_hi, ground_effect_sector)
         j_mh = alpha_lin(a.Cm_H_alpha, a.Cm_H0)
-
-        def c_m2_consequents(x, al):
-            e1, e2 = g_m.consequents(x)
-            j1, j2 = j_mh.consequents(al)
-            return (e1 * j1, e1 * j2, e2 * j1, e2 * j2)
-
         q["C_m2"] = FuzzyQuantity(
             "C_m2", "Table 10", "(C_mH0 + C_mHa alpha) exp(-lambda_m H_LG)",
             [Premise("lambda_m*H_LG", g_m), Premise("alpha", j_mh)],
-            c_m2_consequents,
+            _product(g_m.consequents, j_mh.consequents),
             lambda x, al: (a.Cm_H0 + a.Cm_H_alpha * al) * np.exp(-x),
         )
         # Table 11: C_n1 = c C_nr r/V_a, type IV
         q["C_n1"] = rate_table("C_n1", "Table 11", "c/V_a C_nr r", "r/Va", rv, a.Cn_r)
         # Table 12: C_n2 = c p/V_a (C_np0 + C_npa alpha), types IV and VII (chord restored)
-        j_np = alpha_lin(a.Cn_p_alpha, a.Cn_p0)
-        q["C_n2"] = FuzzyQuantity(
-            "C_n2", "Table 12", "c/V_a p (C_np0 + C_npa alpha)",
-            [Premise("p/Va", TypeIV(*pv)), Premise("alpha", j_np)],
-            _bilinear(c * pv[1], c * pv[0], j_np),
-            lambda x, al: c * x * (a.Cn_p0 + a.Cn_p_alpha * al),
-        )
+        q["C_n2"] = rate_alpha_table("C_n2", "Table 12", "c/V_a p (C_np0 + C_npa alpha)", "p/Va", pv,
+                                     a.Cn_p_alpha, a.Cn_p0)
         # Table 13: C_n3 = (C_nb0 + C_nba alpha) beta, types IV and VII
         j_nb = alpha_lin(a.Cn_beta_alpha, a.Cn_beta0)
         q["C_n3"] = FuzzyQuantity(
             "C_n3", "Table 13", "(C_nb0 + C_nba alpha) beta",
             [Premise("beta", TypeIV(be_lo, be_hi)), Premise("alpha", j_nb)],
-            _bilinear(be_hi, be_lo, j_nb),
+            _product(lambda x: (be_hi, be_lo), j_nb.consequents),
             lambda be, al: (a.Cn_beta0 + a.Cn_beta_alpha * al) * be,
         )
         self.quantities: dict[str, FuzzyQuantity] = q
@@ -222,12 +216,14 @@ class FuzzyTerms(AeroTerms):
         return CL, CY, CD, Cl, Cm, Cn
 
 
-def _bilinear(first_hi: float, first_lo: float, lin: TypeVII):
-    """Consequents of a Type IV x Type VII product (first premise slowest)."""
+def _product(first, second):
+    """Consequents of a two-premise table whose term is the product of the two
+    premises' terms: A_(i,k) = first_i(x) second_k(y), first premise slowest."""
 
-    def consequents(x, al):
-        j1, j2 = lin.consequents(al)
-        return (first_hi * j1, first_hi * j2, first_lo * j1, first_lo * j2)
+    def consequents(x, y):
+        f1, f2 = first(x)
+        s1, s2 = second(y)
+        return (f1 * s1, f1 * s2, f2 * s1, f2 * s2)
 
     return consequents
 
