@@ -74,6 +74,8 @@ class TableReader:
         return ModelDefinitionError(f"{self._source}: field {self._key(key)!r} {message}")
 
     def table(self, key: str) -> TableReader:
+        if key in self._children:  # a second reader of the same table shares its record
+            return self._children[key]
         if key not in self._doc:
             raise self._fail(key, "is missing (expected a table)")
         value = self._doc[key]
@@ -157,6 +159,25 @@ class TableReader:
         if not lo < hi:
             raise self._fail(key, f"must have lower < upper, got [{lo}, {hi}]")
         return lo, hi
+
+    def array(self, key: str, *, ndim: int = 1) -> list:
+        """A (nested) list of finite numbers with ``ndim`` levels, rectangular."""
+        if key not in self._doc:
+            raise self._fail(key, f"is missing (expected a {ndim}-D list of numbers)")
+        value = self._doc[key]
+        self._used.add(key)
+
+        def check(v, depth):
+            if depth == 0:
+                return self._check_number(key, v, -math.inf, math.inf, False)
+            if not isinstance(v, list) or not v:
+                raise self._fail(key, f"must be a non-empty {ndim}-D list of numbers, got {v!r}")
+            rows = [check(e, depth - 1) for e in v]
+            if depth > 1 and len({len(r) for r in rows}) != 1:
+                raise self._fail(key, "must be rectangular (rows of equal length)")
+            return rows
+
+        return check(value, ndim)
 
     def _check_number(self, key: str, value: Any, low: float, high: float, low_open: bool) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -117,7 +118,7 @@ def _density(atm: TableReader) -> float:
     return (353.0 / t) * (t / t0) ** 5.25
 
 
-def parse_a310(root: TableReader) -> A310Parameters:
+def parse_a310(root: TableReader, path: Path | None = None) -> A310Parameters:
     """Build :class:`A310Parameters` from the reader of a whole a310-type file."""
     mass = root.table("mass")
     m = mass.number("mass_kg", low=0.0, high=1e7, low_open=True)

@@ -4,7 +4,9 @@
            \\left(\\frac{\\mathrm{sat}_{[\\delta_{min}, \\delta_{max}]}(\\delta_c) - \\delta}{\\tau}\\right)
 
 The position limit clips the command, so an actuator that starts inside its
-limits stays inside them.  CALC applies the surface limits to the deviation
+limits stays inside them.  A channel with ``time_constant_s = 0`` has no lag
+(e.g. the F-16 throttle, whose dynamics is the engine): the plant sees the
+clipped command and the channel's state is unused.  CALC applies the surface limits to the deviation
 from trim and the EPR limits to the absolute value (a310_calc.md); the trim
 reference is an argument of :meth:`ActuatorSet.limits`.
 """
@@ -38,7 +40,11 @@ class ActuatorSet:
 
     def __post_init__(self) -> None:
         # the per-step rate law reads these arrays (built once, not per call)
-        object.__setattr__(self, "_tau", np.array([s.time_constant_s for s in self.specs]))
+        tau = np.array([s.time_constant_s for s in self.specs], dtype=float)
+        direct = tau <= 0.0
+        object.__setattr__(self, "_direct", direct)
+        object.__setattr__(self, "_any_direct", bool(direct.any()))
+        object.__setattr__(self, "_inv_tau", np.where(direct, 0.0, 1.0 / np.where(direct, 1.0, tau)))
         object.__setattr__(self, "_rate", np.array([s.rate_limit for s in self.specs]))
 
     @property
@@ -56,5 +62,12 @@ class ActuatorSet:
     def rates(self, delta: np.ndarray, command: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """Actuator state derivative for surface positions ``delta``."""
         target = np.minimum(np.maximum(command, lo), hi)
-        rate = (target - delta) / self._tau
+        rate = (target - delta) * self._inv_tau
         return np.minimum(np.maximum(rate, -self._rate), self._rate)
+
+    def output(self, delta: np.ndarray, command: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """What the plant receives: the actuator state, or the clipped command
+        on lag-free channels."""
+        if not self._any_direct:
+            return delta
+        return np.where(self._direct, np.minimum(np.maximum(command, lo), hi), delta)

@@ -18,18 +18,42 @@ __all__ = ["NonlinearModel", "Trim", "finite_difference_jacobian"]
 _FD_REL_STEP = np.finfo(float).eps ** (1.0 / 3.0)
 
 
-def finite_difference_jacobian(fun, z: np.ndarray) -> np.ndarray:
-    """Central-difference Jacobian of ``fun`` at ``z``, evaluated in one
-    vectorised call over the 2 n perturbed points."""
+def finite_difference_jacobian(fun, z: np.ndarray, side: str = "central") -> np.ndarray:
+    """Jacobian of ``fun`` at ``z`` by finite differences, in one vectorised call.
+
+    ``z`` has shape (k,) or (N, k) (a batch); ``fun`` maps (M, k) points to
+    (M, n) values.  Returns (n, k) or (N, n, k).
+
+    ``side = "central"``: (f(z+h) - f(z-h)) / 2h.  At a kink of a
+    piecewise-linear table this is exactly the mean of the two one-sided
+    slopes.  ``"right"`` / ``"left"``: the second-order one-sided formula
+    (-3 f(z) + 4 f(z+h) - f(z+2h)) / 2h with h > 0 or h < 0, which returns
+    the slope of the piece on that side of a kink (steps are ~1e-5 relative,
+    far below any table spacing).
+    """
     z = np.asarray(z, dtype=float)
-    n = z.size
-    h = _FD_REL_STEP * np.maximum(1.0, np.abs(z))
-    pts = np.repeat(z[None, :], 2 * n, axis=0)
-    idx = np.arange(n)
-    pts[idx, idx] += h
-    pts[n + idx, idx] -= h
-    f = np.asarray(fun(pts))
-    return ((f[:n] - f[n:]) / (2.0 * h[:, None])).T
+    single = z.ndim == 1
+    Z = z[None, :] if single else z
+    N, k = Z.shape
+    h = _FD_REL_STEP * np.maximum(1.0, np.abs(Z))  # (N, k)
+    eye = np.eye(k)
+    if side == "central":
+        pts = np.concatenate([Z[None] + h[None] * eye[:, None, :], Z[None] - h[None] * eye[:, None, :]])
+        f = np.asarray(fun(pts.reshape(-1, k))).reshape(2, k, N, -1)
+        J = (f[0] - f[1]) / (2.0 * h.T[:, :, None])  # (k, N, n)
+    elif side in ("right", "left"):
+        s = 1.0 if side == "right" else -1.0
+        hs = s * h
+        pts = np.concatenate([Z[None], Z[None] + hs[None] * eye[:, None, :], Z[None] + 2 * hs[None] * eye[:, None, :]])
+        f = np.asarray(fun(pts.reshape(-1, k)))
+        f0 = f[:N]
+        f1 = f[N:N + k * N].reshape(k, N, -1)
+        f2 = f[N + k * N:].reshape(k, N, -1)
+        J = (-3.0 * f0[None] + 4.0 * f1 - f2) / (2.0 * hs.T[:, :, None])
+    else:
+        raise ValueError(f"side must be 'central', 'right' or 'left', got {side!r}")
+    J = np.moveaxis(J, 0, -1)  # (N, n, k)
+    return J[0] if single else J
 
 
 @dataclass(frozen=True)
@@ -111,18 +135,30 @@ class NonlinearModel(ABC):
         """Height above the ground of the lowest point (inf: no ground)."""
         return np.full(np.shape(x)[:-1], np.inf)
 
-    def linearize(self, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Jacobians A = df/dx, B = df/du at (x, u) by central differences.
+    def linearize(
+        self, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None = None, *, side: str = "central"
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Jacobians A = df/dx, B = df/du at (x, u) by finite differences.
 
-        The step is eps^(1/3) max(1, |z_i|) per variable (about 1e-10 relative
-        accuracy on smooth models); all 2(n+m) evaluations run in one batch.
+        ``x`` (n,) and ``u`` (m,), or batches (N, n) and (N, m), which return
+        (N, n, n) and (N, n, m).  The step is eps^(1/3) max(1, |z_i|) per
+        variable (about 1e-10 relative accuracy on smooth models); all
+        evaluations run in one batch.  ``side`` is the policy where f is not
+        differentiable (table breakpoints): ``"central"`` gives the mean of
+        the one-sided slopes, ``"right"``/``"left"`` the slope on that side
+        (see :func:`finite_difference_jacobian`).
         """
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
-        n = x.size
+        if x.ndim != u.ndim or x.shape[-1] != self.n_states or u.shape[-1] != self.n_inputs:
+            raise ValueError(
+                f"linearize needs x (..., {self.n_states}) and u (..., {self.n_inputs}) with the same batch shape, "
+                f"got {x.shape} and {u.shape}"
+            )
+        n = self.n_states
 
         def f(z):
             return self.derivatives(0.0, z[:, :n], z[:, n:], wind)
 
-        J = finite_difference_jacobian(f, np.concatenate([x, u]))
-        return J[:, :n], J[:, n:]
+        J = finite_difference_jacobian(f, np.concatenate([x, u], axis=-1), side=side)
+        return J[..., :n], J[..., n:]

@@ -22,15 +22,22 @@ __all__ = ["Aircraft", "load_aircraft", "register_plant"]
 
 @dataclass(frozen=True)
 class _Plant:
-    parse: Callable[[TableReader], Any]
+    parse: Callable[[TableReader, Path], Any]
     build: Callable[..., NonlinearModel]
 
 
 _PLANTS: dict[str, _Plant] = {}
 
 
-def register_plant(name: str, parse: Callable[[TableReader], Any], build: Callable[..., NonlinearModel]) -> None:
-    """Make a plant's equations available to aircraft files (``aircraft.plant = name``)."""
+def register_plant(
+    name: str, parse: Callable[[TableReader, Path], Any], build: Callable[..., NonlinearModel]
+) -> None:
+    """Make a plant's equations available to aircraft files (``aircraft.plant = name``).
+
+    ``parse(reader, path)`` validates the file (``path`` locates side files
+    such as tables) and returns the SI parameters; ``build(params, **options)``
+    returns the :class:`NonlinearModel`.
+    """
     _PLANTS[name] = _Plant(parse, build)
 
 
@@ -58,7 +65,7 @@ class Aircraft:
 
     def model(self, **options: Any) -> NonlinearModel:
         """The nonlinear model; options depend on the plant (A310: ``attitude``,
-        ``aero_axes``)."""
+        ``aero_axes``; F-16: ``engine``, ``equations``)."""
         return _PLANTS[self.plant].build(self.params, **options)
 
     def __repr__(self) -> str:
@@ -71,7 +78,7 @@ def load_aircraft(name_or_path: str | Path, *, overrides: Mapping[str, Any] | No
     Parameters
     ----------
     name_or_path : str or Path
-        ``"a310"`` (resolves to ``models/a310.toml``) or a path to a TOML file.
+        ``"a310"`` or ``"f16"`` (resolves to ``models/<name>.toml``) or a path to a TOML file.
     overrides : mapping, optional
         Dotted TOML keys to replace before validation, e.g.
         ``{"mass.mass_kg": 140000.0, "atmosphere.density_kg_m3": 1.2}``.
@@ -93,6 +100,6 @@ def load_aircraft(name_or_path: str | Path, *, overrides: Mapping[str, Any] | No
         raise ModelDefinitionError(
             f"{source}: field 'aircraft.plant' must be one of {sorted(_PLANTS)}, got {plant!r}"
         )
-    params = _PLANTS[plant].parse(root)
+    params = _PLANTS[plant].parse(root, path)
     root.finish()
     return Aircraft(name=name, plant=plant, source=path, params=params, overrides=dict(overrides or {}))

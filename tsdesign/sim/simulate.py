@@ -149,10 +149,12 @@ def simulate(
 
         def rhs(t, z):
             x, d = z[:n], z[n:]
-            return np.concatenate([model.derivatives(t, x, d, wind_at(t)), act.rates(d, u_at(t), lo, hi)])
+            c = u_at(t)
+            return np.concatenate([model.derivatives(t, x, act.output(d, c, lo, hi), wind_at(t)),
+                                   act.rates(d, c, lo, hi)])
 
         def applied(t, z):
-            return z[n:]
+            return act.output(z[n:], u_sig(t), lo, hi)
 
     def project(z):
         if act is None:
