@@ -21,7 +21,6 @@ not be taken (the first one outside the box for ODE1), at the event time.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from typing import Any
 
@@ -31,6 +30,7 @@ from scipy.integrate import solve_ivp
 from ..aircraft.actuators import ActuatorSet
 from ..aircraft.base import NonlinearModel
 from ..errors import OutOfValidityDomain, SimulationError
+from ..progress import progress_bar
 from .inputs import Signal, as_signal
 from .integrators import fixed_step
 from .result import SimEvent, SimResult
@@ -39,13 +39,7 @@ __all__ = ["simulate"]
 
 
 def _progress(total: int, enabled: bool | None):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="step", leave=False)
+    return progress_bar(total, enabled, unit="step")
 
 
 def _quat_drift(model: NonlinearModel, x: np.ndarray) -> float:

@@ -1,0 +1,77 @@
+"""The A310's longitudinal channel as a 5-state plant.
+
+The 6-DOF model of :mod:`.a310` restricted to the symmetric plane
+(v = p = r = φ = ψ = 0, aileron = rudder = 0), in Euler attitude, with
+altitude h = −z.  In this plane the restriction is exact: the lateral
+derivatives vanish identically (the A310 data is symmetric), so
+(u, w, q, θ, h) evolve on their own.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..layout import Layout
+from .a310 import A310Model
+from .base import NonlinearModel, Trim
+
+__all__ = ["A310Longitudinal", "A310_LONG_STATES", "A310_LONG_INPUTS"]
+
+A310_LONG_STATES = Layout(("u", "w", "q", "theta", "h"))
+A310_LONG_INPUTS = Layout(("epr", "de"))
+
+
+class A310Longitudinal(NonlinearModel):
+    """(u, w, q, θ, h) [m/s, m/s, rad/s, rad, m] with inputs (EPR, δe [rad])."""
+
+    state_layout = A310_LONG_STATES
+    input_layout = A310_LONG_INPUTS
+
+    def __init__(self, full: A310Model):
+        if full.attitude != "euler":
+            full = A310Model(full.params, attitude="euler", aero_axes=full.aero_axes, terms=full.terms)
+        self.full = full
+
+    def __repr__(self) -> str:
+        return f"A310Longitudinal({self.full!r})"
+
+    def embed(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The 12-state Euler state and 4 inputs of a longitudinal (x, u)."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        X = np.zeros(x.shape[:-1] + (12,))
+        X[..., 0], X[..., 2], X[..., 4], X[..., 7], X[..., 11] = x[..., 0], x[..., 1], x[..., 2], x[..., 3], -x[..., 4]
+        U = np.zeros(u.shape[:-1] + (4,))
+        U[..., 0], U[..., 2] = u[..., 0], u[..., 1]
+        return X, U
+
+    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
+        X, U = self.embed(x, u)
+        W = None
+        if wind is not None:  # (north, down) in the plane of symmetry, heading north
+            w = np.asarray(wind, dtype=float)
+            W = np.zeros(w.shape[:-1] + (3,))
+            W[..., 0], W[..., 2] = w[..., 0], w[..., -1]
+        d = self.full.derivatives(t, X, U, W)
+        return np.stack([d[..., 0], d[..., 2], d[..., 4], d[..., 7], -d[..., 11]], axis=-1)
+
+    def ground_clearance_m(self, x: np.ndarray) -> np.ndarray:
+        X, _ = self.embed(x, np.zeros(np.shape(x)[:-1] + (2,)))
+        return self.full.ground_clearance_m(X)
+
+    @property
+    def actuators(self):
+        from .actuators import ActuatorSet
+
+        specs = self.full.actuators.specs
+        return ActuatorSet((specs[0], specs[2]))
+
+    def trim(self, **conditions: Any) -> Trim:
+        """The full model's wings-level trim (same keywords), restricted."""
+        tr = self.full.trim(**conditions)
+        x = np.array([tr.x[0], tr.x[2], tr.x[4], tr.x[7], -tr.x[11]])
+        u = np.array([tr.u[0], tr.u[2]])
+        return Trim(x=x, u=u, residual=tr.residual, state_names=self.state_names, input_names=self.input_names,
+                    info=tr.info)

@@ -1,0 +1,13 @@
+"""TS polytopes: the common :class:`TSModel`, and its two builders — sector
+nonlinearity (exact, 2^p vertices) and the TP model transformation (HOSVD,
+convex hulls, offsets from the modified Jacobian linearisation)."""
+
+from .hulls import HULLS
+from .sector import QLPV, difference_quotient_qlpv, sector_nonlinearity
+from .tp import JacobianSampler, TPResult, nearest_trim, tp_transform
+from .ts_model import GridWeights, TPFunction, TSModel
+
+__all__ = [
+    "HULLS", "QLPV", "GridWeights", "JacobianSampler", "TPFunction", "TPResult", "TSModel",
+    "difference_quotient_qlpv", "nearest_trim", "sector_nonlinearity", "tp_transform",
+]
