@@ -3,6 +3,7 @@
     tsdesign validate a310 [--out DIR] [--scenario paper|glide|all]
     tsdesign trim AIRCRAFT [--airspeed M_S | --calibrated-airspeed M_S]
                   [--altitude M | --gear-height M] [--gamma-deg DEG]
+    tsdesign polytope RECIPE [--out DIR]
 """
 
 from __future__ import annotations
@@ -63,6 +64,20 @@ def _cmd_trim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_polytope(args: argparse.Namespace) -> int:
+    from .design import build_polytope, write_polytope_outputs
+    from .recipe import load_recipe
+
+    recipe = load_recipe(args.recipe)
+    step = build_polytope(recipe)
+    print(f"{recipe.name}: {step.ts_model}")
+    print(step.summary())
+    out = args.out or f"reports/{recipe.path.stem}/polytope"
+    for kind, path in write_polytope_outputs(step, out).items():
+        print(f"  {kind}: {path}")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tsdesign", description="TS fuzzy modelling and LMI flight-control design")
     sub = p.add_subparsers(dest="command", required=True)
@@ -81,6 +96,11 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--gear-height", type=float, help="main-gear height above the runway, m (A310)")
     t.add_argument("--gamma-deg", type=float, default=0.0, help="flight-path angle, deg")
     t.set_defaults(func=_cmd_trim)
+
+    po = sub.add_parser("polytope", help="build a recipe's TS polytope and report it")
+    po.add_argument("recipe", help="recipe name (synthesis/<name>.toml) or path")
+    po.add_argument("--out", help="output folder (default: reports/<recipe>/polytope)")
+    po.set_defaults(func=_cmd_polytope)
     return p
 
 

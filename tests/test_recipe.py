@@ -1,0 +1,107 @@
+"""Recipes: validation on load, and the polytope stage from the command line."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from tsdesign.cli import main
+from tsdesign.errors import ModelDefinitionError
+from tsdesign.recipe import load_recipe, split_unit
+
+BASE = """
+[recipe]
+name = "t"
+[plant]
+aircraft = "f16"
+[polytope]
+method = "tp"
+grid = 5
+keep = 1
+[polytope.domain]
+V_m_s = [100.0, 160.0]
+alpha_deg = [-10.0, 15.0]
+theta_deg = [-10.0, 15.0]
+h_m = [2000.0, 4100.0]
+"""
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    return p
+
+
+def test_paper_recipe_loads_in_si():
+    r = load_recipe("f16_mrc_hinf")
+    assert r.plant.aircraft == "f16" and r.polytope.method == "tp"
+    assert r.polytope.params == ("V", "alpha", "theta", "h")
+    assert r.polytope.domain[1] == pytest.approx((-math.pi / 18, math.pi / 12))
+    assert r.polytope.grid == (11, 11, 11, 11) and r.polytope.keep == (1, 1, 1, 1)
+
+
+def test_split_unit():
+    assert split_unit("alpha_deg") == ("alpha", math.pi / 180)
+    assert split_unit("q_deg_s") == ("q", math.pi / 180)
+    assert split_unit("V_m_s") == ("V", 1.0)
+    assert split_unit("h_m") == ("h", 1.0)
+    with pytest.raises(ModelDefinitionError, match="unit"):
+        split_unit("alpha")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda s: s.replace('method = "tp"', 'method = "tpp"'), "polytope.method"),
+    (lambda s: s.replace("grid = 5", "grid = [5, 5]"), "polytope.grid"),
+    (lambda s: s.replace("keep = 1", "keep = 1\nhul = 'snnn'"), "polytope.hul"),
+    (lambda s: s.replace("V_m_s = [100.0, 160.0]", "V_m_s = [160.0, 100.0]"), "lower < upper"),
+    (lambda s: s.replace("V_m_s", "V"), "unit"),
+    (lambda s: s.replace('aircraft = "f16"', ""), "plant.aircraft"),
+    (lambda s: s + "\n[lmii]\nx = 1\n", "unknown section"),
+    (lambda s: s.replace("keep = 1", 'keep = 1\nhull = "box"'), "polytope.hull"),
+])
+def test_recipe_errors_name_the_key(tmp_path, edit, message):
+    with pytest.raises(ModelDefinitionError, match=message):
+        load_recipe(_write(tmp_path, edit(BASE)))
+
+
+def test_cli_polytope_prints_and_writes(tmp_path, capsys):
+    recipe = _write(tmp_path, BASE)
+    assert main(["polytope", str(recipe), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "16 vertices" in out and "sigma[alpha]" in out and "off-grid error" in out
+    for f in ("ts_model.npz", "ts_model.json", "weights.png", "polytope.json"):
+        assert (tmp_path / "out" / f).is_file()
+
+
+def test_cli_polytope_sector_method_on_the_a310(tmp_path, capsys):
+    text = """
+[recipe]
+name = "a310 sector"
+[plant]
+aircraft = "a310"
+options = { attitude = "euler" }
+channel = "longitudinal"
+[polytope]
+method = "sector"
+[polytope.trim]
+gear_height_m = 500.0
+[polytope.deviation_box]
+u_m_s = [-10.0, 10.0]
+w_m_s = [-5.0, 5.0]
+q_deg_s = [-5.0, 5.0]
+theta_deg = [-8.0, 8.0]
+h_m = [-200.0, 200.0]
+epr_1 = [-0.2, 0.2]
+de_deg = [-10.0, 10.0]
+"""
+    assert main(["polytope", str(_write(tmp_path, text)), "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert "premises" in out and "exactness" in out
+    assert (tmp_path / "o" / "ts_model.npz").is_file()
+
+
+def test_cli_reports_recipe_errors_in_one_line(tmp_path, capsys):
+    assert main(["polytope", str(_write(tmp_path, BASE.replace("grid = 5", "grid = 1")))]) == 2
+    err = capsys.readouterr().err
+    assert "polytope.grid" in err and err.count("\n") == 1
