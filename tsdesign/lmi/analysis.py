@@ -1,0 +1,74 @@
+"""Frozen-weight analysis: the closed-loop H∞ norm at fixed β, to set beside γ."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .reference import AugmentedTS
+from .synthesis import Design
+
+__all__ = ["frozen_closed_loop", "frozen_hinf", "hinf_norm"]
+
+
+def hinf_norm(A, B, C, D, *, tol: float = 1e-6) -> float:
+    """‖C(sI − A)⁻¹B + D‖∞ by python-control (Hamiltonian bisection; inf if A
+    is not Hurwitz).  D is padded with zero rows/columns to a square shape:
+    python-control 0.10's scipy method needs square D, and zero channels do
+    not change the norm."""
+    import control
+
+    A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C, D))
+    if np.max(np.linalg.eigvals(A).real) >= 0:
+        return float("inf")
+    p, m = D.shape
+    k = max(p, m)
+    Bp = np.hstack([B, np.zeros((A.shape[0], k - m))])
+    Cp = np.vstack([C, np.zeros((k - p, A.shape[0]))])
+    Dp = np.zeros((k, k))
+    Dp[:p, :m] = D
+    return float(control.norm(control.ss(A, Bp, Cp, Dp), "inf", tol=tol))
+
+
+def frozen_closed_loop(design: Design, aug: AugmentedTS, beta: np.ndarray):
+    """(A, B, C, D) of the closed loop with the weights frozen at β:
+    A = Ā(β) + B̄_u(β)K(β), B = B̄_w⁰(β) + B̄_u(β)N(β)E_r, C = C_z + D_zu K(β),
+    D = D_zu N(β) E_r."""
+    beta = np.asarray(beta, dtype=float)
+    A = np.tensordot(beta, aug.A, axes=1)
+    Bu = np.tensordot(beta, aug.Bu, axes=1)
+    Bw0 = np.tensordot(beta, aug.Bw0, axes=1)
+    K, N = design.gains(beta)
+    return A + Bu @ K, Bw0 + Bu @ N @ aug.Er, aug.Cz + aug.Dzu @ K, aug.Dzu @ N @ aug.Er
+
+
+def frozen_hinf(design: Design, aug: AugmentedTS, grid: int | np.ndarray = 5, *, tol: float = 1e-6) -> dict:
+    """Closed-loop H∞ norms (python-control) on a grid of frozen weights.
+
+    Parameters
+    ----------
+    grid : int or (N, P) array
+        Premise points; an int gives that many points per premise over the
+        TS model's box (plus the vertices themselves, β = e_i).
+
+    Returns
+    -------
+    dict with ``norms`` (per point), ``max``, ``unstable`` (count), ``points``
+    and the design's ``gamma`` for comparison.
+    """
+    ts = aug.ts_model
+    betas = [np.eye(aug.r)[i] for i in range(aug.r)]
+    if ts.modes:
+        if np.isscalar(grid):
+            axes = [np.linspace(lo, hi, int(grid)) for lo, hi in ts.bounds]
+            P = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(axes))
+        else:
+            P = np.asarray(grid, dtype=float)
+        betas += list(ts.weights(P))
+    norms, unstable = [], 0
+    for b in betas:
+        h = hinf_norm(*frozen_closed_loop(design, aug, b), tol=tol)
+        unstable += int(not np.isfinite(h))
+        norms.append(h)
+    norms_arr = np.array(norms)
+    return {"norms": norms_arr, "max": float(np.max(norms_arr)), "unstable": unstable, "points": len(betas),
+            "gamma": design.gamma}

@@ -1,0 +1,221 @@
+"""The model-reference augmented TS system ([C] eq. 1, corrected).
+
+Plant (TS, r rules): ẋ = Σβ_i (A_i x + B_ui u + B_wi w), y = C x (+ D_u u).
+Reference model: ẋ_m = A_m x_m + B_m r, y_m = C_m x_m + D_m r.
+Augmented state ξ = [x; x_m; e_i] (that order), ė_i = y − y_m, exogenous
+input w_a = [r; w], and the law u = K_j ξ + N_j r ([C] eq. 2, its sign).
+
+.. math::
+
+    \\bar A_i = \\begin{bmatrix} A_i & 0 & 0 \\\\ 0 & A_m & 0 \\\\ C & -C_m & 0 \\end{bmatrix},\\quad
+    \\bar B_{ui} = \\begin{bmatrix} B_{ui} \\\\ 0 \\\\ D_u \\end{bmatrix},\\quad
+    \\bar B_{w,ij} = \\begin{bmatrix} B_{ui}N_j & B_{wi} \\\\ B_m & 0 \\\\ D_u N_j - D_m & D_w \\end{bmatrix}
+
+Corrections to the printed eq. (1) (theorem1.md §1): B̄_w depends on (i, j)
+through B_ui N_j, and its third block row is D_u N_j − D_m (the paper prints
+−D_m; equal when D_u = 0, as in the F-16).
+
+Performance output z = [e_i; W_u u] with W_u = ``effort_weight``·I, so
+z = (C_z + D_zu K_j) ξ + D_zu N_j E_r w_a.  The paper's z = e_i (effort 0)
+makes the H∞ problem ill-posed (cheap control: γ → 0 with unbounded gains,
+theorem1.md §2.7), so the effort channel is on by default with weight 0.1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..polytope.ts_model import TSModel
+
+__all__ = ["ReferenceModel", "AugmentedTS", "model_reference", "DEFAULT_EFFORT_WEIGHT"]
+
+DEFAULT_EFFORT_WEIGHT = 0.1
+
+
+@dataclass(frozen=True)
+class ReferenceModel:
+    """ẋ_m = A_m x_m + B_m r, y_m = C_m x_m + D_m r."""
+
+    A_m: np.ndarray
+    B_m: np.ndarray
+    C_m: np.ndarray
+    D_m: np.ndarray | float = 0.0
+
+    def __post_init__(self) -> None:
+        A = np.atleast_2d(np.asarray(self.A_m, dtype=float))
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise ValueError(f"A_m must be square, got {A.shape}")
+        B = np.asarray(self.B_m, dtype=float).reshape(n, -1)
+        C = np.atleast_2d(np.asarray(self.C_m, dtype=float))
+        if C.shape[1] != n:
+            raise ValueError(f"C_m must have {n} columns (the reference-model states), got {C.shape}")
+        D = np.asarray(self.D_m, dtype=float)
+        D = np.zeros((C.shape[0], B.shape[1])) if D.ndim == 0 and D == 0 else np.broadcast_to(
+            D, (C.shape[0], B.shape[1])).copy()
+        if np.max(np.linalg.eigvals(A).real) >= 0:
+            raise ValueError(f"A_m must be Hurwitz (a stable reference model), eigenvalues {np.linalg.eigvals(A)}")
+        object.__setattr__(self, "A_m", A)
+        object.__setattr__(self, "B_m", B)
+        object.__setattr__(self, "C_m", C)
+        object.__setattr__(self, "D_m", D)
+
+    @property
+    def n_states(self) -> int:
+        return self.A_m.shape[0]
+
+    @property
+    def n_references(self) -> int:
+        return self.B_m.shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        return self.C_m.shape[0]
+
+
+@dataclass
+class AugmentedTS:
+    """The augmented system of [C] eq. (1) for every rule i (numeric data).
+
+    Attributes
+    ----------
+    A, Bu : (r, n_a, n_a), (r, n_a, m)
+    Bw0 : (r, n_a, n_r + n_w)
+        B̄_wi⁰ (without the N_j term).
+    Cz, Dzu : (n_z, n_a), (n_z, m)
+        z = C_z ξ + D_zu u = [e_i; W_u u].
+    Er : (n_r, n_r + n_w)
+        r = E_r w_a.
+    C, Du : (n_y, n), (n_y, m)
+        The plant outputs y = C x + D_u u.
+    """
+
+    A: np.ndarray
+    Bu: np.ndarray
+    Bw0: np.ndarray
+    Cz: np.ndarray
+    Dzu: np.ndarray
+    Er: np.ndarray
+    C: np.ndarray
+    Du: np.ndarray
+    n: int
+    n_m: int
+    n_y: int
+    ts_model: TSModel
+    reference: ReferenceModel
+    effort_weight: float
+    output_names: tuple[str, ...]
+    info: dict = field(default_factory=dict)
+
+    @property
+    def r(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def n_a(self) -> int:
+        return self.A.shape[1]
+
+    @property
+    def m(self) -> int:
+        return self.Bu.shape[2]
+
+    @property
+    def n_wa(self) -> int:
+        return self.Bw0.shape[2]
+
+    @property
+    def n_r(self) -> int:
+        return self.Er.shape[0]
+
+    @property
+    def n_z(self) -> int:
+        return self.Cz.shape[0]
+
+    def Bw(self, i: int, N: np.ndarray) -> np.ndarray:
+        """B̄_w,ij = B̄_wi⁰ + B̄_ui N_j E_r (numeric)."""
+        return self.Bw0[i] + self.Bu[i] @ N @ self.Er
+
+    def Dzw(self, N: np.ndarray) -> np.ndarray:
+        return self.Dzu @ N @ self.Er
+
+    def closed_loop(self, i: int, K: np.ndarray, N: np.ndarray):
+        """(A_cl, B_cl, C_cl, D_cl) of rule i under the gains (K, N) of one rule."""
+        return (self.A[i] + self.Bu[i] @ K, self.Bw(i, N), self.Cz + self.Dzu @ K, self.Dzw(N))
+
+    def partition(self, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(K_1, K_2, K_3) on (x, x_m, e_i), [C] eq. (7)."""
+        n, nm = self.n, self.n_m
+        return K[:, :n], K[:, n:n + nm], K[:, n + nm:]
+
+
+def model_reference(
+    ts_model: TSModel,
+    reference: ReferenceModel,
+    *,
+    outputs: Sequence[str] | np.ndarray,
+    effort_weight: float = DEFAULT_EFFORT_WEIGHT,
+    disturbance: np.ndarray | None = None,
+) -> AugmentedTS:
+    """Build the augmented system of [C] eq. (1) for every vertex of ``ts_model``.
+
+    Parameters
+    ----------
+    ts_model : TSModel
+    reference : ReferenceModel
+    outputs : list of state names, or matrix C (n_y × n)
+        The tracked outputs y = C x (the paper: ``["V", "h"]``).
+    effort_weight : float
+        W_u = effort_weight · I in z = [e_i; W_u u]; 0 gives the paper's
+        z = e_i (ill-posed, see the module docstring).  Default 0.1.
+    disturbance : (n, n_w) array, optional
+        B_w of the plant (the same for every rule); w_a = [r; w].
+    """
+    n, m, r = ts_model.n_states, ts_model.n_inputs, ts_model.n_vertices
+    if isinstance(outputs, np.ndarray) and outputs.dtype.kind == "f":
+        C = np.atleast_2d(outputs.astype(float))
+        names = tuple(f"y{i + 1}" for i in range(C.shape[0]))
+    else:
+        names = tuple(outputs)
+        unknown = [s for s in names if s not in ts_model.state_names]
+        if unknown:
+            raise ValueError(f"outputs {unknown} are not states of the TS model {ts_model.state_names}")
+        C = np.zeros((len(names), n))
+        for k, s in enumerate(names):
+            C[k, ts_model.state_names.index(s)] = 1.0
+    if C.shape[1] != n:
+        raise ValueError(f"outputs: C must have {n} columns, got {C.shape}")
+    ny = C.shape[0]
+    if reference.n_outputs != ny:
+        raise ValueError(f"the reference model has {reference.n_outputs} outputs, the plant {ny} tracked outputs")
+    if not (np.isfinite(effort_weight) and effort_weight >= 0):
+        raise ValueError(f"effort_weight must be >= 0, got {effort_weight}")
+    nm, nr = reference.n_states, reference.n_references
+    Bw_p = np.zeros((n, 0)) if disturbance is None else np.asarray(disturbance, dtype=float).reshape(n, -1)
+    nw = Bw_p.shape[1]
+    Du = np.zeros((ny, m))
+    na = n + nm + ny
+    A = np.zeros((r, na, na))
+    A[:, :n, :n] = ts_model.A
+    A[:, n:n + nm, n:n + nm] = reference.A_m
+    A[:, n + nm:, :n] = C
+    A[:, n + nm:, n:n + nm] = -reference.C_m
+    Bu = np.zeros((r, na, m))
+    Bu[:, :n] = ts_model.B
+    Bu[:, n + nm:] = Du
+    Bw0 = np.zeros((r, na, nr + nw))
+    Bw0[:, :n, nr:] = Bw_p
+    Bw0[:, n:n + nm, :nr] = reference.B_m
+    Bw0[:, n + nm:, :nr] = -reference.D_m
+    Er = np.hstack([np.eye(nr), np.zeros((nr, nw))])
+    if effort_weight > 0:
+        Cz = np.vstack([np.hstack([np.zeros((ny, n + nm)), np.eye(ny)]), np.zeros((m, na))])
+        Dzu = np.vstack([np.zeros((ny, m)), effort_weight * np.eye(m)])
+    else:
+        Cz = np.hstack([np.zeros((ny, n + nm)), np.eye(ny)])
+        Dzu = np.zeros((ny, m))
+    return AugmentedTS(A=A, Bu=Bu, Bw0=Bw0, Cz=Cz, Dzu=Dzu, Er=Er, C=C, Du=Du, n=n, n_m=nm, n_y=ny,
+                       ts_model=ts_model, reference=reference, effort_weight=float(effort_weight),
+                       output_names=names)
