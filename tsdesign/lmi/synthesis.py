@@ -469,6 +469,56 @@ def _status(solver_status: str | None, verified: bool, has_values: bool) -> Desi
     return DesignStatus.VERIFICATION_FAILED
 
 
+def _balance_vector(M: np.ndarray, max_sweeps: int = 50) -> np.ndarray:
+    """Osborne balancing with powers of 2 (as LAPACK gebal): d such that
+    diag(d) M diag(d)^-1 has comparable row and column norms (off-diagonal);
+    nodes without a row or a column stay at 1."""
+    M = np.abs(np.asarray(M, dtype=float)).copy()
+    np.fill_diagonal(M, 0.0)
+    n = M.shape[0]
+    d = np.ones(n)
+    for _ in range(max_sweeps):
+        changed = False
+        for k in range(n):
+            c = M[:, k].sum()
+            r = M[k, :].sum()
+            if c == 0.0 or r == 0.0:
+                continue
+            f = 2.0 ** np.round(0.5 * np.log2(r / c))
+            if f != 1.0:
+                # d_k -> d_k / f: row k scaled by 1/f, column k by f
+                M[k, :] /= f
+                M[:, k] *= f
+                d[k] /= f
+                changed = True
+        if not changed:
+            break
+    return d
+
+
+def _balanced(aug: AugmentedTS) -> tuple[AugmentedTS, np.ndarray]:
+    """The augmented system in balanced state coordinates ξ = T ξ_s (T
+    diagonal, powers of 2).  The balanced graph is Σ|Ā_i| plus a port node
+    linked to the states through B̄_u, B̄_w (in) and C_z (out), so the
+    integral states (no column in Ā) are balanced through C_z.  The H∞
+    problem is unchanged (a similarity of the state); only its numerical
+    conditioning improves."""
+    from dataclasses import replace
+
+    na = aug.n_a
+    G = np.zeros((na + 1, na + 1))
+    G[:na, :na] = np.mean(np.abs(aug.A), axis=0)
+    G[:na, na] = np.mean(np.abs(aug.Bu), axis=0).sum(axis=1) + np.mean(np.abs(aug.Bw0), axis=0).sum(axis=1)
+    G[na, :na] = np.abs(aug.Cz).sum(axis=0)
+    d = _balance_vector(G)
+    d = d[:na] / d[na]  # the port keeps its scale
+    t = 1.0 / d  # xi = T xi_s with xi_s = D xi
+    Ti = d
+    scaled = replace(aug, A=aug.A * t[None, None, :] * Ti[None, :, None], Bu=aug.Bu * Ti[None, :, None],
+                     Bw0=aug.Bw0 * Ti[None, :, None], Cz=aug.Cz * t[None, :])
+    return scaled, t
+
+
 def synthesize(
     aug: AugmentedTS,
     *,
@@ -481,6 +531,7 @@ def synthesize(
     relaxation: str = "tanaka-wang",
     strictness: float = 1e-6,
     solver_options: dict[str, Any] | None = None,
+    scaling: bool = True,
     progress: bool | None = None,
 ) -> Design:
     """Synthesise and verify a model-reference H∞ controller.
@@ -512,6 +563,12 @@ def synthesize(
         Relaxation of the double sum over (i, j).
     strictness : float
         ε of ⪯ −εI.
+    scaling : bool
+        Solve in balanced state coordinates (a diagonal similarity of ξ; the
+        certificate and γ are the same, the conditioning is much better for
+        plants with mixed units such as V in m/s and h in m).  The LMIs are
+        verified in the coordinates they were solved in; the gains are
+        returned for the original ξ.
 
     Returns
     -------
@@ -543,11 +600,15 @@ def synthesize(
                 raise ValueError(f"mu must be > 0 (mu <= 0 makes mu He(R) < 0 infeasible), got {mus}")
     else:
         mus, search = [None], False
-    opts = {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7, "max_iter": 200}}.get(
+    opts = {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7, "max_iter": 100}}.get(
         solver, {})
     opts.update(solver_options or {})
     rel = relaxation if condition != "lti" else "tanaka-wang"
 
+    original = aug
+    tvec = np.ones(aug.n_a)
+    if scaling:
+        aug, tvec = _balanced(aug)
     t0 = time.perf_counter()
     prob = _Problem(aug, condition, phi_arr, rel, strictness, solver, opts)
     build_s = time.perf_counter() - t0
@@ -671,6 +732,10 @@ def synthesize(
                 gamma = math.sqrt(mv["delta"])
                 backoff = float(margin)
     K, F, X, condR = _gains(aug, condition, vals)
+    # back to the original coordinates: u = K_s xi_s = K_s T^-1 xi
+    K = [Kj / tvec[None, :] for Kj in K]
+    if X is not None:
+        X = [tvec[:, None] * Xk for Xk in X]  # F (T X)^-1 = F X^-1 T^-1
     design = Design(
         condition=condition, certifies=CERTIFIES[condition], status=st, gamma=gamma, K=K, N=list(vals["N"]),
         mu=chosen_mu, phi=phi_arr, margins=margins, min_margin=min(margins.values()) if margins else -math.inf,
@@ -680,4 +745,6 @@ def synthesize(
         lmi_size=max(s for _, _, s in prob.names), relaxation=rel if condition != "lti" else None, F=F, X=X,
         mu_search=trials, backoff=backoff, diagnostics=diag, partition_sizes=(aug.n, aug.n_m, aug.n_y),
     )
+    design.scaling = tvec.tolist() if scaling else None  # type: ignore[attr-defined]
+    del original
     return design
