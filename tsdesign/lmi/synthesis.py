@@ -37,13 +37,16 @@ from ..errors import InfeasibleDesign, SolverFailed
 from ..progress import progress_bar
 from .conditions import symmetric, theta_blocks, upsilon_blocks
 from .reference import AugmentedTS
+from .sdp import SOLVER_NAME, TsdesignIPM
 
 __all__ = ["CONDITIONS", "CERTIFIES", "Design", "DesignStatus", "synthesize", "MU_GRID"]
 
 _DIAG_BOX = 1e6  # |decision variables| bound of the infeasibility diagnosis
 
 CONDITIONS = ("T1-Q", "T1-phi", "T1-LI", "T1-printed", "nonPDC-phi", "quadratic", "lti")
-MU_GRID = (0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0)
+MU_GRID = (0.01, 0.1, 1.0)     # first bracket of the automatic search
+MU_LIMITS = (1e-4, 1e3)         # the bracket is extended by decades up to these
+MU_REFINE = 4                   # bounded-Brent evaluations after the bracket
 
 CERTIFIES = {
     "T1-Q": "stability and ||z||_2 < gamma ||w_a||_2 for arbitrarily time-varying weights "
@@ -384,17 +387,24 @@ class _Problem:
         try:
             with warnings.catch_warnings():  # "may be inaccurate": we verify every point ourselves
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-                self.problem.solve(solver=self.solver, **self.solver_opts)
+                self.problem.solve(solver=_solver_object(self.solver), **self.solver_opts)
             status = self.problem.status
         except cp.error.SolverError as exc:
             status, error = "solver_error", str(exc)
         wall = time.perf_counter() - t0
-        stats = self.problem.solver_stats
+        stats = self.problem.solver_stats if status != "solver_error" else None  # stale after an error
         comp = float(getattr(self.problem, "compilation_time", 0.0) or 0.0)
         solve_t = float(stats.solve_time) if stats is not None and stats.solve_time is not None else wall - comp
         iters = int(stats.num_iters) if stats is not None and stats.num_iters is not None else None
         return {"status": status, "error": error, "values": _values(self.V), "compile_s": comp,
                 "solve_s": solve_t, "wall_s": wall, "iters": iters}
+
+
+def _solver_object(name: str):
+    """cvxpy's solver argument for ``name`` (our IPM is a custom solver object)."""
+    if name.upper().replace("-", "_") == SOLVER_NAME:
+        return TsdesignIPM()
+    return name
 
 
 def _verify(aug, cond, vals, mu, phi, relaxation) -> tuple[dict[str, float], str, bool]:
@@ -544,8 +554,11 @@ def synthesize(
         One of :data:`CONDITIONS`.
     mu : float, sequence, or None
         Theorem 1's scalar (μ > 0): one value, a list to try, or None for the
-        automatic search (the log grid :data:`MU_GRID`, then golden-section
-        refinement in log μ around the best point).  Ignored by the other
+        automatic search: the log grid :data:`MU_GRID`, extended by decades
+        (within :data:`MU_LIMITS`) while the best verified point is at an
+        end, then :data:`MU_REFINE` bounded-Brent steps in log μ between the
+        best point's neighbours.  Every point is verified; the best verified
+        one is returned and all are listed in ``Design.mu_search``.  Ignored by the other
         conditions.
     phi : float or sequence of r floats
         Bounds |β̇_k| ≤ φ_k (required by ``"T1-phi"`` and ``"nonPDC-phi"``).
@@ -600,8 +613,9 @@ def synthesize(
                 raise ValueError(f"mu must be > 0 (mu <= 0 makes mu He(R) < 0 infeasible), got {mus}")
     else:
         mus, search = [None], False
-    opts = {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7, "max_iter": 100}}.get(
-        solver, {})
+    solver = solver.upper().replace("-", "_") if solver.upper().replace("-", "_") == SOLVER_NAME else solver
+    opts = {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7, "max_iter": 100},
+            SOLVER_NAME: {"tol_gap": 1e-7, "tol_feas": 1e-8, "max_iter": 100}}.get(solver, {})
     opts.update(solver_options or {})
     rel = relaxation if condition != "lti" else "tanaka-wang"
 
@@ -632,45 +646,50 @@ def synthesize(
         trials.append(rec)
         return st, gamma, vals, margins, diag, res
 
-    bar = progress_bar(len(mus) + (4 if search else 0), progress, unit="solve", desc=f"{condition} mu")
+    bar = progress_bar(len(mus) + (MU_REFINE + 2 if search else 0), progress, unit="solve",
+                       desc=f"{condition} mu")
     best = None
-    for m in mus:
+    done: dict[float, float] = {}
+
+    def evaluate(m):
+        nonlocal best
         out = attempt(m)
         if bar is not None:
             bar.update(1)
         if out[0] is DesignStatus.VERIFIED and (best is None or out[1] < best[1][1]):
             best = (m, out)
-    if search and best is not None:
-        # golden-section refinement in log10(mu) between the neighbours of the best grid point
-        k = mus.index(best[0])
-        lo = math.log10(mus[max(k - 1, 0)])
-        hi = math.log10(mus[min(k + 1, len(mus) - 1)])
-        g = (math.sqrt(5) - 1) / 2
-        cache: dict[float, float] = {}
+        done[m] = out[1] if out[0] is DesignStatus.VERIFIED else math.inf
+        return done[m]
 
-        def f(logmu):
-            m = 10.0**logmu
-            out = attempt(m)
-            if bar is not None:
-                bar.update(1)
-            nonlocal best
-            if out[0] is DesignStatus.VERIFIED and out[1] < best[1][1]:
-                best = (m, out)
-            cache[logmu] = out[1] if out[0] is DesignStatus.VERIFIED else math.inf
-            return cache[logmu]
-
-        a, b = lo, hi
-        c, d = b - g * (b - a), a + g * (b - a)
-        fc, fd = f(c), f(d)
-        for _ in range(2):
-            if fc < fd:
-                b, d, fd = d, c, fc
-                c = b - g * (b - a)
-                fc = f(c)
+    for m in mus:
+        evaluate(m)
+    if search:
+        # extend the bracket by decades while the best verified point is at an end
+        while best is not None:
+            lo_m, hi_m = min(done), max(done)
+            if best[0] == lo_m and lo_m / 10 >= MU_LIMITS[0]:
+                evaluate(lo_m / 10)
+            elif best[0] == hi_m and hi_m * 10 <= MU_LIMITS[1]:
+                evaluate(hi_m * 10)
             else:
-                a, c, fc = c, d, fd
-                d = a + g * (b - a)
-                fd = f(d)
+                break
+    if search and best is not None:
+        # bounded Brent (golden + parabolic steps) in log10(mu) between the best point's neighbours
+        from scipy.optimize import minimize_scalar
+
+        grid = sorted(done)
+        k = grid.index(best[0])
+        lo = math.log10(grid[max(k - 1, 0)])
+        hi = math.log10(grid[min(k + 1, len(grid) - 1)])
+        if hi > lo:
+            big = 1e3 * best[1][1]
+
+            def f(logmu):
+                g = evaluate(10.0**logmu)
+                return g if math.isfinite(g) else big
+
+            minimize_scalar(f, bounds=(lo, hi), method="bounded",
+                            options={"maxiter": MU_REFINE, "xatol": 0.02})
     if bar is not None:
         bar.close()
 

@@ -1,0 +1,101 @@
+"""The block-SDP interior-point solver (tsdesign.lmi.sdp) against Clarabel,
+its own dual certificate, and the conic-data unpacking."""
+
+from __future__ import annotations
+
+import cvxpy as cp
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from test_lmi import random_ts_aug
+
+from tsdesign.lmi import DesignStatus, synthesize
+from tsdesign.lmi.sdp import BlockSDP, TsdesignIPM, _smat, solve_block_sdp
+
+
+def _random_problem(seed: int):
+    """A few coupled LMIs (Lyapunov inequalities of random stable matrices
+    sharing variables), a nonnegative variable, an equality and a bound."""
+    rng = np.random.default_rng(seed)
+    n = 4
+    P = cp.Variable((n, n), symmetric=True)
+    Q = cp.Variable((n, n), symmetric=True)
+    t = cp.Variable(nonneg=True)
+    cons = [P >> np.eye(n), Q >> 0.1 * np.eye(n), P[0, 0] == Q[1, 1] + 1.0, cp.abs(Q[0, 1]) <= 0.5]
+    for _ in range(3):
+        A = rng.standard_normal((n, n))
+        A -= (np.max(np.linalg.eigvals(A).real) + 1.0) * np.eye(n)  # stable: the problem is feasible
+        cons.append(A.T @ P + P @ A + Q << -t * np.eye(n))
+    cons.append(t <= 2.0)
+    obj = cp.Minimize(cp.trace(P) + 0.3 * cp.trace(Q) - t + rng.standard_normal() * P[0, 1])
+    return cp.Problem(obj, cons), P
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_ipm_matches_clarabel_on_random_lmi_problems(seed):
+    prob, P = _random_problem(seed)
+    prob.solve(solver="CLARABEL", tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8)
+    assert prob.status == "optimal"
+    ref_val, ref_P = prob.value, P.value.copy()
+    prob.solve(solver=TsdesignIPM())
+    assert prob.status == "optimal"
+    assert prob.value == pytest.approx(ref_val, rel=1e-6, abs=1e-7)
+    assert np.max(np.abs(P.value - ref_P)) < 1e-4 * max(1.0, np.max(np.abs(ref_P)))
+
+
+def test_dual_certificate_and_gap():
+    """X ⪰ 0 with A(X) + c = 0 (weak duality makes −⟨B, X⟩ a lower bound):
+    the returned pair brackets the optimum independently of the stopping test."""
+    prob, _ = _random_problem(7)
+    data, _, _ = prob.get_problem_data(TsdesignIPM())
+    d = data["dims"]
+    sdp = BlockSDP.from_conic(data["c"], data["A"], data["b"], d.zero, d.nonneg, list(d.psd))
+    res = solve_block_sdp(sdp, tol_gap=1e-9, tol_feas=1e-9)
+    assert res.status == "Solved"
+    for Xg in res.X:
+        assert np.linalg.eigvalsh(Xg).min() > -1e-12
+    resid = sdp.adjoint(res.X) + sdp.c + (sdp.A_eq.T @ res.nu if sdp.A_eq is not None else 0.0)
+    assert np.linalg.norm(resid) < 1e-7 * (1 + np.linalg.norm(sdp.c))
+    lower = -sum(float(np.sum(g.B * Xg)) for g, Xg in zip(sdp.groups, res.X, strict=True)) - (
+        float(sdp.b_eq @ res.nu) if sdp.b_eq is not None else 0.0)
+    assert lower <= res.primal_objective + 1e-9
+    assert res.primal_objective - lower < 1e-7 * (1 + abs(lower))
+    # the primal point is feasible: every slack block is PSD
+    for Sg in sdp.slack(res.x):
+        assert np.linalg.eigvalsh(Sg).min() > -1e-8
+
+
+def test_conic_unpacking_reproduces_the_rows():
+    """svec rows → blocks → svec rows again equals b − A x for random x."""
+    prob, _ = _random_problem(3)
+    data, _, _ = prob.get_problem_data(TsdesignIPM())
+    d = data["dims"]
+    sdp = BlockSDP.from_conic(data["c"], data["A"], data["b"], d.zero, d.nonneg, list(d.psd))
+    x = np.random.default_rng(0).standard_normal(sdp.n)
+    s = data["b"] - sp.csr_array(data["A"]) @ x
+    row = d.zero + d.nonneg
+    blocks = [S for Sg in sdp.slack(x) for S in Sg]
+    nonneg = [B[0, 0] for B in blocks if B.shape == (1, 1)]
+    np.testing.assert_allclose(nonneg, s[d.zero:row], atol=1e-12)
+    psd = [B for B in blocks if B.shape != (1, 1)]
+    for size, S in zip(d.psd, psd, strict=True):
+        ns = size * (size + 1) // 2
+        np.testing.assert_allclose(_smat(s[row:row + ns][None], size)[0], S, atol=1e-12)
+        row += ns
+
+
+def test_ipm_reports_infeasible():
+    P = cp.Variable((3, 3), symmetric=True)
+    prob = cp.Problem(cp.Minimize(cp.trace(P)), [P >> np.eye(3), P << -np.eye(3)])
+    prob.solve(solver=TsdesignIPM())
+    assert prob.status == "infeasible"
+
+
+@pytest.mark.parametrize("condition", ["T1-Q", "quadratic"])
+def test_synthesize_with_ipm_agrees_with_clarabel(condition):
+    aug = random_ts_aug(4)
+    a = synthesize(aug, condition=condition, mu=0.3)
+    b = synthesize(aug, condition=condition, mu=0.3, solver="TSDESIGN-IPM")
+    assert a.status is DesignStatus.VERIFIED and b.status is DesignStatus.VERIFIED
+    assert b.solver == "TSDESIGN_IPM"
+    assert b.gamma == pytest.approx(a.gamma, rel=1e-4)
