@@ -78,6 +78,64 @@ def _cmd_polytope(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_design(args: argparse.Namespace, compare: bool = False) -> int:
+    from pathlib import Path
+
+    from .design import run_design
+    from .recipe import load_recipe
+
+    rec = load_recipe(args.recipe)
+    out = Path(args.out) if args.out else Path("reports") / rec.path.stem / ("compare" if compare else "design")
+    run = run_design(args.recipe, out, compare=compare, t_final_scale=args.time_scale)
+    d = run.design
+    print(d.summary())
+    for man, laws in run.runs.items():
+        for law, res in laws.items():
+            m = res.metrics()
+            ch = "  ".join(f"{k}: IAE {v['IAE']:.3g} peak {v['peak_error']:.3g}" for k, v in m["channels"].items())
+            status = "completed" if res.completed else res.message
+            print(f"{man} / {law}: {ch}  saturated {m['saturated_fraction']:.1%}  [{status}]")
+    print("stages (s): " + ", ".join(f"{k} {v:.1f}" for k, v in run.timings.items()))
+    print(f"report: {run.paths['report']}")
+    print(f"results: {run.paths['results']}; controller: {run.paths['controller']} (+ .json, controller.mat)")
+    return 0
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    """Fly a saved controller (controller.npz/.json + ts_model.npz/.json) on a recipe's manoeuvres."""
+    import json
+    from pathlib import Path
+
+    from .design import PolytopeStep, _offsets, build_plant, fly_recipe
+    from .lmi import Design, ReferenceModel
+    from .polytope import TSModel
+    from .recipe import controller_spec, load_recipe, reference_spec, simulation_spec
+    from .sim.closed_loop import PDCLaw
+
+    folder = Path(args.controller)
+    rec = load_recipe(args.recipe)
+    rs = reference_spec(rec)
+    cs = controller_spec(rec)
+    ss = simulation_spec(rec, rs.outputs)
+    design = Design.load(folder / "controller")
+    ts = TSModel.load(folder / "ts_model")
+    plant = build_plant(rec)
+    fam = None
+    if cs.offsets == "reference-trim":
+        import numpy as np
+
+        dom = dict(zip(rec.polytope.params, rec.polytope.domain, strict=True))
+        fam = plant.trim_family(np.linspace(*dom["V"], 11), np.linspace(*dom["h"], 11))
+    step = PolytopeStep(ts, plant, trim_family=fam)
+    trim = plant.trim(airspeed_m_s=ss.initial_airspeed_m_s, altitude_m=ss.initial_altitude_m)
+    law = PDCLaw(design, ts, offset=_offsets(cs.offsets, step, plant, trim), name=f"PDC {design.condition}")
+    ref = ReferenceModel(rs.A_m, rs.B_m, rs.C_m)
+    runs = fly_recipe(rec, step, ref, {law.name: law}, t_final_scale=args.time_scale)
+    out = {man: {k: v.metrics() for k, v in laws.items()} for man, laws in runs.items()}
+    print(json.dumps(out, indent=1, default=float))
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tsdesign", description="TS fuzzy modelling and LMI flight-control design")
     sub = p.add_subparsers(dest="command", required=True)
@@ -101,6 +159,21 @@ def _parser() -> argparse.ArgumentParser:
     po.add_argument("recipe", help="recipe name (synthesis/<name>.toml) or path")
     po.add_argument("--out", help="output folder (default: reports/<recipe>/polytope)")
     po.set_defaults(func=_cmd_polytope)
+    de = sub.add_parser("design", help="plant -> polytope -> LMI -> closed loop -> report, from a recipe")
+    de.add_argument("recipe", help="recipe name (synthesis/<name>.toml) or path")
+    de.add_argument("--out", help="output folder (default: reports/<recipe>/design)")
+    de.add_argument("--time-scale", type=float, default=1.0, help="scale the manoeuvre durations (smoke runs)")
+    de.set_defaults(func=_cmd_design)
+    co = sub.add_parser("compare", help="design plus the recipe's baselines (gain scheduling, vertex blend, ...)")
+    co.add_argument("recipe")
+    co.add_argument("--out", help="output folder (default: reports/<recipe>/compare)")
+    co.add_argument("--time-scale", type=float, default=1.0)
+    co.set_defaults(func=lambda a: _cmd_design(a, compare=True))
+    si = sub.add_parser("simulate", help="fly a saved controller folder on a recipe's manoeuvres")
+    si.add_argument("recipe")
+    si.add_argument("controller", help="folder with controller.npz/.json and ts_model.npz/.json")
+    si.add_argument("--time-scale", type=float, default=1.0)
+    si.set_defaults(func=_cmd_simulate)
     return p
 
 

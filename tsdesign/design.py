@@ -29,7 +29,8 @@ from .polytope import (
 )
 from .recipe import Recipe, load_recipe
 
-__all__ = ["PolytopeStep", "build_plant", "build_polytope", "write_polytope_outputs"]
+__all__ = ["PolytopeStep", "build_plant", "build_polytope", "write_polytope_outputs", "DesignRun", "run_design",
+           "synthesize_recipe", "fly_recipe"]
 
 
 def build_plant(recipe: Recipe) -> NonlinearModel:
@@ -127,3 +128,203 @@ def write_polytope_outputs(step: PolytopeStep, out: str | Path) -> dict[str, Pat
 
 def load_and_build_polytope(path: str | Path, *, progress: bool | None = None) -> PolytopeStep:
     return build_polytope(load_recipe(path), progress=progress)
+
+
+# -- LMI, closed loop, report -------------------------------------------------------------
+
+@dataclass
+class DesignRun:
+    """Everything ``tsdesign design`` produces."""
+
+    recipe: Recipe
+    polytope: PolytopeStep
+    aug: Any
+    design: Any
+    runs: dict[str, dict[str, Any]]
+    timings: dict[str, float]
+    paths: dict[str, Path] = field(default_factory=dict)
+    baselines: dict[str, Any] = field(default_factory=dict)
+
+    def results(self) -> dict[str, Any]:
+        return {
+            "recipe": self.recipe.name, "recipe_file": str(self.recipe.path),
+            "design": self.design.as_dict(),
+            "polytope": {k: v for k, v in self.polytope.report.items() if k not in ("singular_values",)},
+            "manoeuvres": {man: {law: res.metrics() for law, res in laws.items()} for man, laws in self.runs.items()},
+            "baselines": self.baselines, "timings_s": self.timings,
+        }
+
+
+def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | None = None):
+    """(AugmentedTS, Design) of the recipe's [reference] and [lmi]."""
+    from .lmi import ReferenceModel, model_reference, synthesize
+    from .recipe import lmi_spec, reference_spec
+
+    rs = reference_spec(recipe)
+    ls = lmi_spec(recipe)
+    ref = ReferenceModel(rs.A_m, rs.B_m, rs.C_m)
+    missing = [o for o in rs.outputs if o not in step.ts_model.state_names]
+    if missing:
+        raise ModelDefinitionError(f"{recipe.path.name}: reference.outputs {missing} are not states of the TS "
+                                   f"model {step.ts_model.state_names}")
+    aug = model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight)
+    design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
+                        relaxation=ls.relaxation, progress=progress)
+    return ref, aug, design
+
+
+def _offsets(mode: str, step: PolytopeStep, plant, trim):
+    from .sim.closed_loop import TrimOffsets
+
+    if mode == "fixed":
+        return (trim.x, trim.u)
+    if mode == "model":
+        return None
+    fam = step.trim_family
+    if fam is None:
+        raise ModelDefinitionError("controller.offsets = 'reference-trim' needs a trim family (a TP polytope)")
+    return TrimOffsets(fam, plant.state_names)
+
+
+def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *, progress: bool | None = None,
+               t_final_scale: float = 1.0) -> dict[str, dict[str, Any]]:
+    """Every manoeuvre of the recipe with every law, on the nonlinear plant."""
+    from .recipe import controller_spec, reference_spec, simulation_spec
+    from .sim.closed_loop import closed_loop
+    from .sim.references import RampSequence
+
+    rs = reference_spec(recipe)
+    cs = controller_spec(recipe)
+    ss = simulation_spec(recipe, rs.outputs)
+    plant = step.plant
+    trim = plant.trim(airspeed_m_s=ss.initial_airspeed_m_s, altitude_m=ss.initial_altitude_m)
+    y0 = [trim.x[plant.state_names.index(o)] for o in rs.outputs]
+    runs: dict[str, dict[str, Any]] = {}
+    for man in ss.manoeuvres:
+        r = RampSequence(y0, [(t, rs.outputs.index(o), tgt, rate) for t, o, tgt, rate in man.commands],
+                         channel_names=rs.outputs)
+        runs[man.name] = {}
+        for name, law in laws.items():
+            runs[man.name][name] = closed_loop(plant, law, ref, outputs=list(rs.outputs), trim=trim, reference=r,
+                                               t_final=man.t_final_s * t_final_scale, dt=ss.dt_s,
+                                               sample_time=cs.sample_time_s, anti_windup=cs.anti_windup,
+                                               progress=progress)
+    return runs
+
+
+def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = False, progress: bool | None = None,
+               t_final_scale: float = 1.0) -> DesignRun:
+    """plant → polytope → LMI → closed loop → report, writing into ``out``:
+    ``report.html``, ``results.json``, ``controller.npz/.json``,
+    ``controller.mat``, ``ts_model.npz/.json``, ``weights.png``.
+
+    ``compare`` adds the recipe's [baselines] (gain scheduling, vertex
+    blend, other conditions) flown on the same manoeuvres."""
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from scipy.io import savemat
+
+    from .lmi import frozen_hinf
+    from .recipe import baseline_spec, controller_spec, lmi_spec, reference_spec, simulation_spec
+    from .report.closed_loop import design_report
+    from .sim.closed_loop import GainScheduledLaw, PDCLaw
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    recipe = load_recipe(recipe_path)
+    rs = reference_spec(recipe)
+    ls = lmi_spec(recipe)
+    cs = controller_spec(recipe)
+    ss = simulation_spec(recipe, rs.outputs)
+    bs = baseline_spec(recipe)
+    rep_t = recipe.section("report")
+    title = rep_t.string("title") if rep_t is not None and rep_t.has("title") else recipe.name
+    recipe.root.finish()  # every section has been read: unknown keys anywhere are errors now
+    step = build_polytope(recipe, progress=progress)
+    timings["polytope"] = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
+    timings["lmi"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    fz = frozen_hinf(design, aug, 3)
+    frozen = {"points": fz["points"], "max": fz["max"], "median": float(np.median(fz["norms"])),
+              "unstable": fz["unstable"]}
+    timings["frozen_hinf"] = time.perf_counter() - t1
+    plant = step.plant
+    trim = plant.trim(airspeed_m_s=ss.initial_airspeed_m_s, altitude_m=ss.initial_altitude_m)
+    offset = _offsets(cs.offsets, step, plant, trim)
+    laws: dict[str, Any] = {f"PDC {design.condition}": PDCLaw(design, step.ts_model, offset=offset,
+                                                             name=f"PDC {design.condition}")}
+    baselines: dict[str, Any] = {}
+    comparison: dict[str, Any] = {f"PDC {design.condition}": {
+        "what": design.certifies, "cost": f"{design.n_lmis} LMIs, {design.solve_time_s:.1f} s solve"}}
+    if compare:
+        from .lmi import synthesize
+        from .lmi.gain_scheduling import gain_schedule, vertex_blend
+
+        t1 = time.perf_counter()
+        if bs.gs_airspeeds_m_s is not None:
+            gs = gain_schedule(plant, ref, outputs=list(rs.outputs), airspeeds_m_s=bs.gs_airspeeds_m_s,
+                               altitudes_m=bs.gs_altitudes_m, effort_weight=ls.effort_weight, progress=progress)
+            laws["gain scheduling"] = GainScheduledLaw.from_schedule(gs, offset=offset, name="gain scheduling")
+            baselines["gain scheduling"] = gs.as_dict()
+            comparison["gain scheduling"] = {
+                "what": "LTI H-infinity (BRL, 5 % back-off) at level trims on a (V, h) grid, multilinear "
+                        "interpolation; frozen points only",
+                "cost": f"{gs.gamma.size} LTI designs, {gs.wall_time_s:.1f} s"}
+        if bs.vertex_blend:
+            vb = vertex_blend(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight)
+            laws["vertex blend"] = PDCLaw(vb, step.ts_model, offset=offset, name="vertex blend")
+            baselines["vertex blend"] = {"gamma": vb.gamma, "wall_time_s": vb.wall_time_s}
+            comparison["vertex blend"] = {"what": "independent LTI designs on the TS vertices, same weights",
+                                          "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
+        for cond in bs.conditions:
+            d2 = synthesize(aug, condition=cond, mu=design.mu if cond.startswith("T1") else None, phi=ls.phi,
+                            solver=ls.solver, relaxation=ls.relaxation, throw=False, progress=progress)
+            baselines[cond] = d2.as_dict()
+            comparison[cond] = {"what": d2.certifies, "cost": f"{d2.status.value}, {d2.solve_time_s:.1f} s"}
+            if d2.ok:
+                laws[cond] = PDCLaw(d2, step.ts_model, offset=offset, name=cond)
+        timings["baselines"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    runs = fly_recipe(recipe, step, ref, laws, progress=progress, t_final_scale=t_final_scale)
+    timings["closed_loop"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    run = DesignRun(recipe, step, aug, design, runs, timings, baselines=baselines)
+    paths = write_polytope_outputs(step, out)
+    paths["controller"] = design.save(out / "controller")
+    mat = {"K": np.stack(design.K), "N": np.stack(design.N), "gamma": design.gamma,
+           "A_vertices": step.ts_model.A, "B_vertices": step.ts_model.B,
+           "A_m": rs.A_m, "B_m": rs.B_m, "C_m": rs.C_m, "mu": design.mu if design.mu is not None else np.nan}
+    savemat(out / "controller.mat", mat)
+    paths["mat"] = out / "controller.mat"
+    summary = {"recipe": recipe.name, "plant": recipe.plant.aircraft, "vertices": step.ts_model.n_vertices,
+               "condition": design.condition, "gamma": design.gamma, "mu": design.mu,
+               "effort weight": ls.effort_weight, "offsets (eq. 14)": cs.offsets,
+               "initial trim": f"V = {ss.initial_airspeed_m_s} m/s, h = {ss.initial_altitude_m} m",
+               "manoeuvres": ", ".join(runs)}
+    weights_png = (out / "weights.png").read_bytes() if (out / "weights.png").exists() else None
+    timings["report"] = time.perf_counter() - t1
+    timings["total"] = time.perf_counter() - t0
+    paths["report"] = design_report(out / "report.html", title=title, summary=summary, design=design,
+                                    polytope_summary=step.summary(), weights_png=weights_png, runs=runs,
+                                    frozen=frozen, timings=timings, comparison=comparison if compare else None)
+    res = run.results()
+    res["frozen_hinf"] = frozen
+    (out / "results.json").write_text(json.dumps(res, indent=1, default=_json_default))
+    paths["results"] = out / "results.json"
+    run.paths = paths
+    return run
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    return str(o)

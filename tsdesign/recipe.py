@@ -17,11 +17,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ._paths import resolve_data_file
 from .aircraft._reader import TableReader, load_toml
 from .errors import ModelDefinitionError
 
-__all__ = ["Recipe", "PlantSpec", "PolytopeSpec", "load_recipe", "split_unit"]
+__all__ = ["Recipe", "PlantSpec", "PolytopeSpec", "load_recipe", "split_unit", "ReferenceSpec", "LMISpec",
+           "ControllerSpec", "SimulationSpec", "ManoeuvreSpec", "BaselineSpec", "reference_spec", "lmi_spec",
+           "controller_spec", "simulation_spec", "baseline_spec", "OFFSET_MODES"]
 
 # longest first: "_rad_s" before "_s"-free "_rad"
 _UNITS: tuple[tuple[str, float], ...] = (
@@ -189,5 +193,193 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
     poly = _polytope(root.table("polytope"))
     for key in ("recipe", "plant", "polytope"):
         root.table(key).finish()  # typos in the parsed sections are errors now
-    sections = {k: root.table(k) for k in root.keys() if k not in ("recipe", "plant", "polytope")}
+    sections = {k: root.table(k) for k in root.keys() if k not in ("recipe", "plant", "polytope", "manoeuvres")}
     return Recipe(name=name, path=path, plant=plant, polytope=poly, sections=sections, root=root)
+
+
+# -- the later stages ------------------------------------------------------------------
+
+OFFSET_MODES = ("fixed", "reference-trim", "model")
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    outputs: tuple[str, ...]
+    A_m: np.ndarray
+    B_m: np.ndarray
+    C_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class LMISpec:
+    condition: str
+    mu: float | None  # None: automatic search
+    phi: float | None
+    effort_weight: float
+    solver: str
+    margin: float | None
+    relaxation: str
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    offsets: str
+    sample_time_s: float | None
+    anti_windup: bool
+
+
+@dataclass(frozen=True)
+class ManoeuvreSpec:
+    name: str
+    t_final_s: float
+    commands: tuple[tuple[float, str, float, float], ...]  # (t_s, output, target SI, rate SI/s)
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    dt_s: float
+    initial_airspeed_m_s: float
+    initial_altitude_m: float
+    manoeuvres: tuple[ManoeuvreSpec, ...]
+
+
+@dataclass(frozen=True)
+class BaselineSpec:
+    gs_airspeeds_m_s: tuple[float, ...] | None
+    gs_altitudes_m: tuple[float, ...] | None
+    vertex_blend: bool
+    conditions: tuple[str, ...]
+
+
+def _matrix(t: TableReader, key: str, shape: tuple[int, int] | None = None) -> np.ndarray:
+    M = np.asarray(t.array(key, ndim=2), dtype=float)
+    if shape is not None and M.shape != shape:
+        raise ModelDefinitionError(f"{t.source}: field {t._key(key)!r} must be {shape[0]} x {shape[1]}, got "
+                                   f"{M.shape[0]} x {M.shape[1]}")
+    return M
+
+
+def reference_spec(recipe: Recipe) -> ReferenceSpec:
+    t = _need(recipe, "reference")
+    outputs = tuple(t._doc.get("outputs", ()))
+    t._used.add("outputs")
+    if not outputs or not all(isinstance(o, str) for o in outputs):
+        raise ModelDefinitionError(f"{t.source}: field 'reference.outputs' must be a list of state names")
+    ny = len(outputs)
+    A = _matrix(t, "A_m")
+    nm = A.shape[0]
+    if A.shape != (nm, nm):
+        raise ModelDefinitionError(f"{t.source}: field 'reference.A_m' must be square, got {A.shape}")
+    B = _matrix(t, "B_m", (nm, ny))
+    C = _matrix(t, "C_m", (ny, nm))
+    t.finish()
+    return ReferenceSpec(outputs, A, B, C)
+
+
+def lmi_spec(recipe: Recipe) -> LMISpec:
+    from .lmi import CONDITIONS
+
+    t = _need(recipe, "lmi")
+    cond = t.string("condition")
+    if cond not in CONDITIONS:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.condition' must be one of {CONDITIONS}, got {cond!r}")
+    mu: float | None = None
+    if t.has("mu"):
+        v = t._doc["mu"]
+        if v == "auto":
+            t._used.add("mu")
+        else:
+            mu = t.number("mu", low=0.0, low_open=True)
+    phi = t.optional_number("phi", low=0.0)
+    if cond in ("T1-phi", "nonPDC-phi") and phi is None:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.phi' is missing (condition {cond} needs the bound "
+                                   "|d beta_k/dt| <= phi, 1/s)")
+    w = t.number("effort_weight", low=0.0, default=0.1)
+    solver = t.string("solver") if t.has("solver") else "CLARABEL"
+    margin = t.optional_number("margin", low=0.0, low_open=True)
+    rel = t.string("relaxation") if t.has("relaxation") else "tanaka-wang"
+    if rel not in ("tanaka-wang", "tuan"):
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.relaxation' must be 'tanaka-wang' or 'tuan'")
+    t.finish()
+    return LMISpec(cond, mu, phi, w, solver, margin, rel)
+
+
+def controller_spec(recipe: Recipe) -> ControllerSpec:
+    t = recipe.section("controller")
+    if t is None:
+        return ControllerSpec("fixed", None, True)
+    off = t.string("offsets") if t.has("offsets") else "fixed"
+    if off not in OFFSET_MODES:
+        raise ModelDefinitionError(f"{t.source}: field 'controller.offsets' must be one of {OFFSET_MODES}, "
+                                   f"got {off!r}")
+    ts = t.optional_number("sample_time_s", low=0.0, low_open=True)
+    aw = t.boolean("anti_windup") if t.has("anti_windup") else True
+    t.finish()
+    return ControllerSpec(off, ts, aw)
+
+
+def simulation_spec(recipe: Recipe, outputs: tuple[str, ...]) -> SimulationSpec:
+    t = _need(recipe, "simulation")
+    dt = t.number("dt_s", low=0.0, low_open=True, high=1.0, default=0.02)
+    ini = t.table("initial")
+    V0 = ini.number("V_m_s", low=0.0, low_open=True)
+    h0 = ini.number("h_m")
+    t.finish()
+    raw = recipe.root._doc.get("manoeuvres")
+    recipe.root._used.add("manoeuvres")
+    if not isinstance(raw, list) or not raw:
+        raise ModelDefinitionError(f"{recipe.path.name}: '[[manoeuvres]]' is missing (at least one manoeuvre)")
+    mans = []
+    for k, doc in enumerate(raw):
+        m = TableReader(doc, recipe.path.name, f"manoeuvres[{k}].")
+        name = m.string("name")
+        tf = m.number("t_final_s", low=0.0, low_open=True)
+        cmds = []
+        craw = doc.get("commands", [])
+        m._used.add("commands")
+        if not isinstance(craw, list):
+            raise ModelDefinitionError(f"{recipe.path.name}: field 'manoeuvres[{k}].commands' must be a list")
+        for j, c in enumerate(craw):
+            cr = TableReader(c, recipe.path.name, f"manoeuvres[{k}].commands[{j}].")
+            out = cr.string("output")
+            if out not in outputs:
+                raise ModelDefinitionError(f"{recipe.path.name}: field 'manoeuvres[{k}].commands[{j}].output' "
+                                           f"must be one of the reference outputs {list(outputs)}, got {out!r}")
+            cmds.append((cr.number("t_s", low=0.0, high=tf), out, cr.number("target"),
+                         cr.number("rate_per_s", low=0.0, low_open=True) if cr.has("rate_per_s") else math.inf))
+            cr.finish()
+        m.finish()
+        mans.append(ManoeuvreSpec(name, tf, tuple(cmds)))
+    return SimulationSpec(dt, V0, h0, tuple(mans))
+
+
+def baseline_spec(recipe: Recipe) -> BaselineSpec:
+    t = recipe.section("baselines")
+    if t is None:
+        return BaselineSpec(None, None, False, ())
+    Vs = hs = None
+    if t.has("gain_schedule"):
+        g = t.table("gain_schedule")
+        Vs = tuple(g.array("airspeeds_m_s"))
+        hs = tuple(g.array("altitudes_m"))
+        for key, v in (("airspeeds_m_s", Vs), ("altitudes_m", hs)):
+            if len(v) < 2 or any(b <= a for a, b in zip(v, v[1:], strict=False)):
+                raise ModelDefinitionError(f"{t.source}: field 'baselines.gain_schedule.{key}' must be an "
+                                           "increasing list of at least 2 values")
+    vb = t.boolean("vertex_blend") if t.has("vertex_blend") else False
+    conds = tuple(t._doc.get("conditions", ()))
+    t._used.add("conditions")
+    from .lmi import CONDITIONS
+
+    bad = [c for c in conds if c not in CONDITIONS]
+    if bad:
+        raise ModelDefinitionError(f"{t.source}: field 'baselines.conditions': {bad} not in {CONDITIONS}")
+    t.finish()
+    return BaselineSpec(Vs, hs, vb, conds)
+
+
+def _need(recipe: Recipe, name: str) -> TableReader:
+    t = recipe.section(name)
+    if t is None:
+        raise ModelDefinitionError(f"{recipe.path.name}: section [{name}] is missing (needed to design and fly)")
+    return t

@@ -29,6 +29,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -153,6 +154,44 @@ class Design:
         return (f"{self.condition:<11} {self.status.value:<20} gamma {g:<10} mu {mu:<7} min margin "
                 f"{self.min_margin:.3g}  cond(R) {cr}  LMIs {self.n_lmis} x {self.lmi_size}  "
                 f"compile {self.compile_time_s:.2f} s  solve {self.solve_time_s:.2f} s")
+
+    def save(self, path) -> Path:
+        """``<path>.npz`` (gains, F, X, φ) + ``<path>.json`` (everything else)."""
+        import json
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {"K": np.stack(self.K), "N": np.stack(self.N)}
+        if self.F is not None and self.X is not None:
+            arrays["F"], arrays["X"] = np.stack(self.F), np.stack(self.X)
+        if self.phi is not None:
+            arrays["phi"] = self.phi
+        np.savez(path.with_suffix(".npz"), **arrays)
+        meta = self.as_dict()
+        meta["margins"] = self.margins
+        meta["partition_sizes"] = list(self.partition_sizes)
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=1, default=float))
+        return path.with_suffix(".npz")
+
+    @classmethod
+    def load(cls, path) -> Design:
+        import json
+
+        path = Path(path)
+        meta = json.loads(path.with_suffix(".json").read_text())
+        with np.load(path.with_suffix(".npz")) as z:
+            arr = {k: z[k] for k in z.files}
+        return cls(
+            condition=meta["condition"], certifies=meta["certifies"], status=DesignStatus(meta["status"]),
+            gamma=float(meta["gamma"]), K=list(arr["K"]), N=list(arr["N"]), mu=meta["mu"],
+            phi=arr.get("phi"), margins=meta.get("margins", {}), min_margin=float(meta["min_margin"]),
+            cond_R=meta["cond_R"], solver=meta["solver"], solver_status=meta["solver_status"],
+            iterations=meta["iterations"], compile_time_s=meta["compile_time_s"],
+            solve_time_s=meta["solve_time_s"], citations=meta["citations"], n_lmis=meta["n_lmis"],
+            lmi_size=meta["lmi_size"], relaxation=meta["relaxation"],
+            F=list(arr["F"]) if "F" in arr else None, X=list(arr["X"]) if "X" in arr else None,
+            mu_search=meta.get("mu_search", []), backoff=meta.get("backoff"),
+            diagnostics=meta.get("diagnostics", ""), partition_sizes=tuple(meta.get("partition_sizes", (0, 0, 0))))
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -685,7 +724,7 @@ def synthesize(
             big = 1e3 * best[1][1]
 
             def f(logmu):
-                g = evaluate(10.0**logmu)
+                g = evaluate(float(10.0**logmu))
                 return g if math.isfinite(g) else big
 
             minimize_scalar(f, bounds=(lo, hi), method="bounded",

@@ -1,0 +1,208 @@
+"""Controller runtime and closed loop: the law reproduces the LTI closed loop
+for r = 1, anti-windup, reference shaping, gain-schedule interpolation,
+metrics, saved controllers, recipe errors, the report."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from tsdesign.aircraft.actuators import ActuatorSet, ActuatorSpec
+from tsdesign.aircraft.base import Trim
+from tsdesign.errors import ModelDefinitionError
+from tsdesign.lmi import Design, ReferenceModel, model_reference, synthesize
+from tsdesign.polytope import TSModel
+from tsdesign.sim.closed_loop import GainScheduledLaw, PDCLaw, closed_loop
+from tsdesign.sim.references import Command, RampSequence
+
+REF = ReferenceModel(-0.5 * np.eye(2), 0.5 * np.eye(2), np.eye(2))
+
+
+class LinearPlant:
+    """ẋ = A x + B u with lag-free actuators (a test plant)."""
+
+    def __init__(self, A, B, limits=1e9, tau=0.0):
+        self.A, self.B = np.asarray(A, float), np.asarray(B, float)
+        n, m = self.B.shape
+        self.state_names = tuple(f"x{i + 1}" for i in range(n))
+        self.input_names = tuple(f"u{j + 1}" for j in range(m))
+        self.actuators = ActuatorSet(tuple(ActuatorSpec(nm, tau, -limits, limits, 1e9, False)
+                                           for nm in self.input_names))
+
+    def derivatives(self, t, x, u):
+        return self.A @ x + self.B @ u
+
+
+def _plant_and_design(seed=3, effort=0.3):
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((3, 3)) - 1.0 * np.eye(3)
+    B = rng.standard_normal((3, 2))
+    plant = LinearPlant(A, B)
+    ts = TSModel.from_lti(A, B, state_names=plant.state_names, input_names=plant.input_names)
+    aug = model_reference(ts, REF, outputs=["x1", "x2"], effort_weight=effort)
+    d = synthesize(aug, condition="lti")
+    return plant, ts, aug, d
+
+
+def _trim(plant):
+    n, m = plant.B.shape
+    return Trim(np.zeros(n), np.zeros(m), 0.0, plant.state_names, plant.input_names, {})
+
+
+def test_runtime_law_reproduces_the_lti_closed_loop():
+    """Eq. (14) with r = 1, zero offsets, y0 = 0 is u = Kξ + Nr: the
+    simulated (x, x_m, e_i) equal the augmented closed loop ξ̇ = (Ā + B̄K)ξ + (B̄_w + B̄N)r."""
+    plant, ts, aug, d = _plant_and_design()
+    law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))
+    r_const = np.array([1.0, -0.5])
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0), Command(0.0, 1, -0.5)])
+    res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=5.0, dt=0.005,
+                      anti_windup=False)
+    Acl, Bcl, _, _ = aug.closed_loop(0, d.K[0], d.N[0])
+    nr = aug.n_r
+    sol = solve_ivp(lambda t, xi: Acl @ xi + Bcl[:, :nr] @ r_const, (0, 5.0), np.zeros(aug.n_a),
+                    t_eval=res.t, rtol=1e-11, atol=1e-12)
+    xi = np.hstack([res.x, res.x_m, res.e_i])
+    assert res.completed
+    np.testing.assert_allclose(xi, sol.y.T, atol=1e-6 * max(1.0, np.abs(sol.y).max()))
+    # and the law tracks: the model-following error decays
+    assert abs(res.y[-1] - res.y_m[-1]).max() < 0.05 * abs(r_const).max()
+
+
+def test_zoh_converges_to_continuous_law():
+    plant, ts, aug, d = _plant_and_design()
+    law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 2.0)])
+    kw = dict(outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=3.0, dt=0.001, anti_windup=False)
+    cont = closed_loop(plant, law, REF, **kw)
+    errs = []
+    for T in (0.02, 0.01, 0.005):
+        z = closed_loop(plant, law, REF, sample_time=T, **kw)
+        errs.append(np.abs(z.y - cont.y).max())
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[1] / errs[2] == pytest.approx(2.0, rel=0.35)  # first order in the hold period
+    with pytest.raises(ValueError, match="multiple of dt"):
+        closed_loop(plant, law, REF, sample_time=0.0015, **kw)
+
+
+def test_anti_windup_keeps_the_integral_bounded_under_saturation():
+    rng = np.random.default_rng(5)
+    A = -np.eye(2) + 0.2 * rng.standard_normal((2, 2))
+    B = np.eye(2)
+    ref_model = ReferenceModel(-0.5 * np.eye(2), 0.5 * np.eye(2), np.eye(2))
+    plant = LinearPlant(A, B, limits=0.2)  # the command 1.0 needs |u| ~ 1: saturated for good
+    ts = TSModel.from_lti(A, B, state_names=plant.state_names, input_names=plant.input_names)
+    aug = model_reference(ts, ref_model, outputs=["x1", "x2"], effort_weight=0.3)
+    d = synthesize(aug, condition="lti")
+    law = PDCLaw(d, ts, offset=(np.zeros(2), np.zeros(2)))
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0), Command(0.0, 1, 1.0)])
+    kw = dict(outputs=["x1", "x2"], trim=Trim(np.zeros(2), np.zeros(2), 0.0, plant.state_names,
+                                              plant.input_names, {}), reference=ref, dt=0.01)
+    short_on = closed_loop(plant, law, ref_model, t_final=20.0, anti_windup=True, **kw)
+    long_on = closed_loop(plant, law, ref_model, t_final=40.0, anti_windup=True, **kw)
+    long_off = closed_loop(plant, law, ref_model, t_final=40.0, anti_windup=False, **kw)
+    assert short_on.metrics()["saturated_fraction"] > 0.9
+    assert long_on.metrics()["integrator_frozen_fraction"] > 0.5
+    # clamped: the integral stops growing; without anti-windup it grows linearly in time
+    assert np.abs(long_on.e_i[-1]).max() == pytest.approx(np.abs(short_on.e_i[-1]).max(), rel=1e-6)
+    assert np.abs(long_off.e_i[-1]).max() > 1.8 * np.abs(long_off.e_i[len(long_off.t) // 2]).max()
+
+
+def test_ramp_sequence():
+    r = RampSequence([100.0, 3000.0], [(5.0, 0, 110.0, 2.0), (6.0, 0, 90.0, 1.0), (1.0, 1, 3100.0, float("inf"))])
+    assert r(0.0).tolist() == [100.0, 3000.0]
+    assert r(1.0)[1] == 3100.0
+    assert r(5.5)[0] == pytest.approx(101.0)
+    # the second command starts from 102 at t = 6 and runs down at 1/s
+    assert r(7.0)[0] == pytest.approx(101.0)
+    assert r(6.0 + 12.0)[0] == pytest.approx(90.0)
+    assert r(100.0)[0] == 90.0
+    with pytest.raises(ValueError, match="channel"):
+        RampSequence([0.0], [(1.0, 3, 1.0, 1.0)])
+    with pytest.raises(ValueError, match="rate"):
+        RampSequence([0.0], [(1.0, 0, 1.0, -1.0)])
+
+
+def test_gain_schedule_interpolates_multilinearly():
+    V = np.array([100.0, 160.0])
+    h = np.array([2000.0, 4000.0])
+    K = np.zeros((2, 2, 1, 3))
+    K[1, 0], K[0, 1], K[1, 1] = 1.0, 2.0, 3.0
+    law = GainScheduledLaw({"V": V, "h": h}, K, np.zeros((2, 2, 1, 1)), np.zeros((2, 2, 2)),
+                           np.zeros((2, 2, 1)), ("V", "h"))
+    s = law.schedule(np.array([130.0, 3000.0]))
+    assert s.K[0, 0] == pytest.approx(1.5)  # the mean of the four corners
+    assert not s.outside
+    s = law.schedule(np.array([200.0, 3000.0]))
+    assert s.outside and s.K[0, 0] == pytest.approx(2.0)  # held at the V = 160 edge
+
+
+def test_metrics_on_a_known_response():
+    plant, ts, aug, d = _plant_and_design()
+    law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))
+    ref = RampSequence([0.0, 0.0], [Command(1.0, 0, 1.0)])
+    res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=20.0,
+                      dt=0.01)
+    m = res.metrics()
+    e = res.y - res.y_m
+    assert m["channels"]["x1"]["IAE"] == pytest.approx(np.trapezoid(np.abs(e[:, 0]), res.t), rel=1e-9)
+    assert m["channels"]["x1"]["ISE"] == pytest.approx(np.trapezoid(e[:, 0] ** 2, res.t), rel=1e-9)
+    assert "cross_coupling_peak" in m["channels"]["x2"] and "overshoot_percent" in m["channels"]["x1"]
+    assert m["channels"]["x1"]["settling_time_s"] < 20.0
+    assert 0 < m["empirical_l2_gain"] <= 1.0
+
+
+def test_design_save_load_roundtrip(tmp_path):
+    _, _, _, d = _plant_and_design()
+    d.save(tmp_path / "c")
+    e = Design.load(tmp_path / "c")
+    assert e.condition == d.condition and e.gamma == d.gamma and e.status is d.status
+    np.testing.assert_array_equal(e.K[0], d.K[0])
+    np.testing.assert_array_equal(e.gains(np.ones(1))[1], d.gains(np.ones(1))[1])
+
+
+@pytest.mark.parametrize("section, text, match", [
+    ("lmi", 'condition = "T1-Z"', "lmi.condition"),
+    ("lmi", 'condition = "T1-phi"', "lmi.phi"),
+    ("lmi", 'condition = "T1-Q"\nmu = -1.0', "lmi.mu"),
+    ("lmi", 'condition = "T1-Q"\nmistake = 1', "lmi.mistake"),
+    ("controller", 'offsets = "sometimes"', "controller.offsets"),
+])
+def test_recipe_errors_name_the_key(tmp_path, section, text, match):
+    from tsdesign.design import run_design
+
+    base = (__import__("tsdesign")._paths.data_dir("synthesis") / "f16_mrc_hinf.toml").read_text()
+    # replace the section body
+    head, rest = base.split(f"[{section}]", 1)
+    tail = rest.split("\n[", 1)[1]
+    p = tmp_path / "bad.toml"
+    p.write_text(f"{head}[{section}]\n{text}\n\n[{tail}")
+    with pytest.raises(ModelDefinitionError, match=match):
+        run_design(p, tmp_path / "out")
+
+
+def test_recipe_manoeuvre_output_checked(tmp_path):
+    from tsdesign.design import run_design
+
+    base = (__import__("tsdesign")._paths.data_dir("synthesis") / "f16_mrc_hinf.toml").read_text()
+    p = tmp_path / "bad.toml"
+    p.write_text(base.replace('output = "V", target = 145.0', 'output = "alpha", target = 145.0'))
+    with pytest.raises(ModelDefinitionError, match="commands.0..output"):
+        run_design(p, tmp_path / "out")
+
+
+def test_report_has_every_section(tmp_path):
+    from tsdesign.report.closed_loop import REPORT_SECTIONS, design_report
+
+    plant, ts, aug, d = _plant_and_design()
+    law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))
+    ref = RampSequence([0.0, 0.0], [Command(1.0, 0, 1.0)])
+    res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=5.0)
+    path = design_report(tmp_path / "r.html", title="t", summary={"a": 1}, design=d, polytope_summary="lti",
+                         weights_png=None, runs={"step": {"PDC": res}}, frozen=None, timings={"x": 1.0},
+                         comparison={"PDC": {"what": "w", "cost": "c"}})
+    html = path.read_text()
+    for s in REPORT_SECTIONS:
+        assert f"<h2>{s}</h2>" in html
+    assert html.count("data:image/png;base64") >= 1

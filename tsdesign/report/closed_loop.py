@@ -1,0 +1,174 @@
+"""The design report: responses against the reference model, controls,
+weights along the trajectory, metrics, the certificate and what it covers,
+citations, run times, versions."""
+
+from __future__ import annotations
+
+import math
+import platform
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .html import HtmlReport, figure_png
+
+__all__ = ["response_figure", "weights_figure", "design_report", "REPORT_SECTIONS"]
+
+REPORT_SECTIONS = ("Summary", "Certificate", "Polytope", "Closed loop", "Metrics", "Comparison", "Run times",
+                   "Citations", "Versions")
+
+
+def response_figure(results: Sequence, title: str = ""):
+    """Outputs vs reference model (and r), inputs, for one or more laws."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    r0 = results[0]
+    ny, m = len(r0.output_names), len(r0.input_names)
+    fig, axes = plt.subplots(ny + m, 1, figsize=(9, 2.1 * (ny + m)), sharex=True)
+    for res in results:
+        for k in range(ny):
+            axes[k].plot(res.t, res.y[:, k], label=f"{res.law}: y")
+        for j in range(m):
+            scale = 180 / math.pi if res.input_names[j] in ("elevator",) else 1.0
+            axes[ny + j].plot(res.t, res.u[:, j] * scale, label=res.law)
+    for k in range(ny):
+        axes[k].plot(r0.t, r0.y_m[:, k], "k--", lw=1, label="reference model y_m")
+        axes[k].plot(r0.t, r0.r[:, k], ":", color="grey", lw=1, label="r")
+        axes[k].set_ylabel(r0.output_names[k] + (" [m/s]" if r0.output_names[k] == "V" else " [m]"))
+    for j in range(m):
+        lo, hi = r0.limits
+        scale = 180 / math.pi if r0.input_names[j] in ("elevator",) else 1.0
+        axes[ny + j].axhline(lo[j] * scale, color="r", lw=0.6)
+        axes[ny + j].axhline(hi[j] * scale, color="r", lw=0.6)
+        axes[ny + j].set_ylabel(r0.input_names[j] + (" [deg]" if scale != 1.0 else ""))
+    axes[0].legend(fontsize=7, loc="best")
+    axes[-1].set_xlabel("t [s]")
+    if title:
+        axes[0].set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def weights_figure(res):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 1, figsize=(9, 4.5), sharex=True)
+    if res.beta is not None:
+        ax[0].plot(res.t, res.beta, lw=0.8)
+    ax[0].set_ylabel("β_j(p(t))")
+    if res.p is not None:
+        span = np.ptp(res.p, axis=0)
+        span[span == 0] = 1.0
+        ax[1].plot(res.t, (res.p - res.p.min(axis=0)) / span, lw=0.8)
+    ax[1].fill_between(res.t, 0, 1, where=res.outside, color="r", alpha=0.2, label="outside the TS box")
+    ax[1].set_ylabel("premises (normalised)")
+    ax[1].set_xlabel("t [s]")
+    ax[1].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def _metric_rows(runs: dict[str, Any]) -> list[list[object]]:
+    rows = []
+    for key, res in runs.items():
+        m = res.metrics()
+        for ch, v in m["channels"].items():
+            rows.append([key, ch, v["IAE"], v["ISE"], v["ITAE"], v["peak_error"], v.get("overshoot_percent", "-"),
+                         v.get("settling_time_s", "-"), v["steady_state_error"],
+                         m["saturated_fraction"], m["empirical_l2_gain"] if m["empirical_l2_gain"] else "-",
+                         "yes" if m["completed"] else "NO: " + m["message"]])
+    return rows
+
+
+def design_report(path: str | Path, *, title: str, summary: dict[str, Any], design, polytope_summary: str,
+                  weights_png: bytes | None, runs: dict[str, dict[str, Any]], frozen: dict[str, Any] | None,
+                  timings: dict[str, float], comparison: dict[str, Any] | None = None) -> Path:
+    """Write the self-contained HTML report.
+
+    ``runs`` maps manoeuvre name -> {law name -> ClosedLoopResult}.
+    """
+    import cvxpy
+    import scipy
+
+    import tsdesign
+
+    rep = HtmlReport(title)
+    rep.heading("Summary")
+    rep.table(["item", "value"], [[k, v] for k, v in summary.items()])
+    rep.heading("Certificate")
+    rep.paragraph(f"Condition {design.condition}: {design.certifies}.")
+    rep.table(["gamma (verified)", "mu", "min LMI margin", "cond(R)", "LMIs", "solver", "solver status",
+               "iterations"],
+              [[design.gamma, design.mu if design.mu is not None else "-", design.min_margin,
+                design.cond_R if design.cond_R is not None else "-", f"{design.n_lmis} x {design.lmi_size}",
+                design.solver, design.solver_status, design.iterations if design.iterations else "-"]])
+    rep.paragraph("The certificate covers the TS polytope (the model), not the nonlinear aircraft: the TP "
+                  "approximation error, the offsets of eq. (14), actuator lag and saturation are outside it. "
+                  "Every LMI was rebuilt with numpy from the returned variables and its eigenvalues checked.",
+                  cls="note")
+    if design.mu_search:
+        rep.table(["mu", "gamma", "status", "solve s", "iterations"],
+                  [[t["mu"], t["gamma"] if t["gamma"] else "-", t["status"], t["solve_s"],
+                    t["iterations"] if t["iterations"] else "-"] for t in design.mu_search])
+    if frozen is not None:
+        rep.paragraph(f"Frozen-weight closed-loop H-infinity norm (python-control) on {frozen['points']} "
+                      f"weight vectors: max {frozen['max']:.4g}, median {frozen['median']:.4g}, against "
+                      f"gamma = {design.gamma:.4g}.")
+    rep.heading("Polytope")
+    rep.preformatted(polytope_summary)
+    if weights_png is not None:
+        rep.image(weights_png, "Weighting functions of the TS model ([C] Figure 1)")
+    rep.heading("Closed loop")
+    rep.paragraph("Nonlinear plant, actuators with lag, position and rate limits, anti-windup by conditional "
+                  "integration; reference shaped by rate-limited ramps.", cls="note")
+    for man, laws in runs.items():
+        res_list = list(laws.values())
+        rep.image(figure_png(response_figure(res_list, man)), f"{man}: outputs against the reference model, "
+                  "inputs (red: position limits)")
+        first = res_list[0]
+        if first.beta is not None:
+            rep.image(figure_png(weights_figure(first)), f"{man}: weights and premises along the trajectory "
+                      f"({first.law})")
+        for res in res_list:
+            if not res.completed:
+                rep.paragraph(f"{man} / {res.law}: {res.message}", cls="note")
+    rep.heading("Metrics")
+    rows = []
+    for man, laws in runs.items():
+        for r_ in _metric_rows({f"{man} / {k}": v for k, v in laws.items()}):
+            rows.append(r_)
+    rep.table(["run", "channel", "IAE", "ISE", "ITAE", "peak |e|", "overshoot %", "settling s", "ss error",
+               "saturated frac.", "L2 gain e/r", "completed"], rows)
+    extra = []
+    for man, laws in runs.items():
+        for k, v in laws.items():
+            m = v.metrics()
+            extra.append([f"{man} / {k}", m["effort_integral"], str({a: round(b, 4) for a, b in
+                                                                     m["max_input_rate"].items()}),
+                          m["integrator_frozen_fraction"], m["outside_box_fraction"],
+                          m.get("max_abs_beta_rate", "-")])
+    rep.table(["run", "effort ∫|u-u_trim|²", "max |du/dt|", "integrator frozen frac.", "outside box frac.",
+               "max |dβ/dt| (1/s)"], extra)
+    rep.heading("Comparison")
+    if comparison:
+        rep.table(["law", "what it is", "design cost"], [[k, v["what"], v["cost"]] for k, v in comparison.items()])
+    else:
+        rep.paragraph("No baselines in this recipe (see [baselines]; `tsdesign compare`).")
+    rep.heading("Run times")
+    rep.table(["stage", "wall time s"], [[k, float(v)] for k, v in timings.items()])
+    rep.heading("Citations")
+    for c in design.citations:
+        rep.paragraph(c)
+    rep.heading("Versions")
+    rep.table(["package", "version"], [["tsdesign", tsdesign.__version__], ["python", platform.python_version()],
+                                       ["numpy", np.__version__], ["scipy", scipy.__version__],
+                                       ["cvxpy", cvxpy.__version__]])
+    return rep.write(path)

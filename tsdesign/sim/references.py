@@ -1,0 +1,77 @@
+"""Reference shaping: steps and rate-limited ramps per channel, in sequence.
+
+A manoeuvre is a list of commands ``(t_s, channel, target, rate)``: at
+``t_s`` the reference of ``channel`` starts moving from its current value to
+``target`` at ``rate`` (units/s; ``inf`` for a step).  A later command on the
+same channel starts from wherever the ramp has got to.  This covers the
+paper's Figure 2 manoeuvres (speed and altitude changes with ramps) and
+descent-rate limits (a ramp on h at the limiting rate).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Command", "RampSequence"]
+
+
+@dataclass(frozen=True)
+class Command:
+    t_s: float
+    channel: int
+    target: float
+    rate: float = math.inf
+
+
+class RampSequence:
+    """r(t) from initial values and :class:`Command` s (piecewise linear)."""
+
+    def __init__(self, initial: Sequence[float], commands: Sequence[Command | tuple], *,
+                 channel_names: Sequence[str] | None = None) -> None:
+        self.initial = np.asarray(initial, dtype=float).ravel()
+        n = self.initial.size
+        cmds = [c if isinstance(c, Command) else Command(*c) for c in commands]
+        for k, c in enumerate(cmds):
+            if not 0 <= c.channel < n:
+                raise ValueError(f"command {k}: channel must be in [0, {n - 1}], got {c.channel}")
+            if not (c.rate > 0):
+                raise ValueError(f"command {k}: rate must be > 0 (inf for a step), got {c.rate}")
+            if not (math.isfinite(c.t_s) and c.t_s >= 0):
+                raise ValueError(f"command {k}: t_s must be finite and >= 0, got {c.t_s}")
+        self.commands = sorted(cmds, key=lambda c: c.t_s)
+        self.channel_names = tuple(channel_names) if channel_names is not None else None
+        # breakpoints per channel: (t_start, v_start, t_end, v_end)
+        self._segments: list[list[tuple[float, float, float, float]]] = [[] for _ in range(n)]
+        value = self.initial.copy()
+        last_t = np.zeros(n)
+        for c in self.commands:
+            v0 = self._value(c.channel, c.t_s) if self._segments[c.channel] else value[c.channel]
+            if self._segments[c.channel]:
+                ts, vs, te, ve = self._segments[c.channel][-1]
+                if c.t_s < te:  # cut the running ramp where the new command starts
+                    self._segments[c.channel][-1] = (ts, vs, c.t_s, v0)
+            dur = 0.0 if math.isinf(c.rate) else abs(c.target - v0) / c.rate
+            self._segments[c.channel].append((c.t_s, v0, c.t_s + dur, c.target))
+            last_t[c.channel] = c.t_s
+
+    def _value(self, ch: int, t: float) -> float:
+        v = self.initial[ch]
+        for ts, vs, te, ve in self._segments[ch]:
+            if t < ts:
+                break
+            if t >= te:
+                v = ve
+            else:
+                v = vs + (ve - vs) * (t - ts) / (te - ts)
+        return v
+
+    def __call__(self, t: float) -> np.ndarray:
+        return np.array([self._value(k, t) for k in range(self.initial.size)])
+
+    def breakpoints(self) -> list[float]:
+        """Times where r(t) has a kink or a jump (integration restarts there)."""
+        return sorted({b for seg in self._segments for s in seg for b in (s[0], s[2])})
