@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/tsdesign validate a310 --out reports/a310
+	MPLBACKEND=Agg $(BIN)/tsdesign design synthesis/f16_mrc_hinf.toml --out reports/f16
 
 test: $(STAMP)
 	$(BIN)/ruff check tsdesign tests bench examples

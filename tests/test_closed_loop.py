@@ -206,3 +206,28 @@ def test_report_has_every_section(tmp_path):
     for s in REPORT_SECTIONS:
         assert f"<h2>{s}</h2>" in html
     assert html.count("data:image/png;base64") >= 1
+
+
+@pytest.mark.slow
+def test_cli_compare_end_to_end(tmp_path):
+    """`tsdesign compare` on the GS-vs-PDC recipe (manoeuvres cut to 5 %): every
+    output file, every report section, metrics for every law."""
+    import json
+
+    from tsdesign.cli import main
+    from tsdesign.report.closed_loop import REPORT_SECTIONS
+
+    out = tmp_path / "cmp"
+    assert main(["compare", "f16_gs_vs_pdc", "--out", str(out), "--time-scale", "0.05"]) == 0
+    for f in ("report.html", "results.json", "controller.npz", "controller.json", "controller.mat",
+              "ts_model.npz", "ts_model.json", "weights.png"):
+        assert (out / f).is_file(), f
+    html = (out / "report.html").read_text()
+    for s in REPORT_SECTIONS:
+        assert f"<h2>{s}</h2>" in html
+    res = json.loads((out / "results.json").read_text())
+    laws = set(next(iter(res["manoeuvres"].values())))
+    assert {"PDC T1-Q", "gain scheduling", "vertex blend"} <= laws
+    assert res["design"]["status"] == "verified"
+    # the saved controller flies again through `tsdesign simulate`
+    assert main(["simulate", "f16_gs_vs_pdc", str(out), "--time-scale", "0.02"]) == 0

@@ -9,7 +9,9 @@ EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.py"))
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
-def test_example_runs(path, capsys):
+def test_example_runs(path, capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("TSDESIGN_SMOKE", "1")  # coarser grids, shorter flights
+    monkeypatch.setattr("sys.argv", [str(path), "f16_gs_vs_pdc", str(tmp_path / "out")])
     runpy.run_path(str(path), run_name="__main__")
     assert capsys.readouterr().out.strip()
 

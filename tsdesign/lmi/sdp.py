@@ -250,7 +250,8 @@ class _Newton:
 
 def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 1e-8, max_iter: int = 100,
                     step_fraction: float = 0.0, x0_scale: float = 1e-2, common_step: bool = False,
-                    stall_iterations: int = 6, loose_factor: float = 1e3, verbose: bool = False) -> IPMResult:
+                    stall_iterations: int = 6, loose_factor: float = 1e3,
+                    feasible_gap: float = 1e-4, verbose: bool = False) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
 
     Stops ("Solved") when the relative gap |c'x − dual| / (1 + |c'x| + |dual|)
@@ -258,7 +259,10 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
     max(gap/tol_gap, residuals/tol_feas) has not improved by 10 % for
     ``stall_iterations`` (the Schur complement loses accuracy near the
     optimum of ill-conditioned problems) or the iterations run out, the best
-    iterate is returned, "AlmostSolved" if its merit is ≤ ``loose_factor``.
+    iterate is returned, "AlmostSolved" if its merit is ≤ ``loose_factor``,
+    or else the best primal-feasible iterate (residual ≤ tol_feas) whose
+    relative gap is ≤ ``feasible_gap`` (so c'x is within that of the
+    optimum); the same happens when c'x of such iterates stops decreasing.
     Iterates are interior (S ≻ 0): once the primal residual is at round-off,
     every iterate is a feasible point and c'x an upper bound.
     """
@@ -287,6 +291,8 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
     history: list[dict[str, float]] = []
     status = "MaxIterations"
     best: dict[str, Any] = {"merit": math.inf, "iter": 0}
+    feasible: dict[str, Any] | None = None
+    pobj_hist: list[float] = []
     it = 0
 
     def sym(Ms):
@@ -326,6 +332,18 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
         elif it - best["iter"] >= stall_iterations and best["merit"] <= loose_factor:
             status = "Stalled"
             break
+        # a primal-feasible iterate (S ≻ 0 and B − A*(x) = S to round-off) is a valid point
+        # whatever the dual residual; with the gap bracketed within feasible_gap it is
+        # near-optimal.  The Schur complement of ill-conditioned LMI problems loses accuracy
+        # near the optimum, which shows as a growing dual residual while c'x has converged.
+        if pinf <= tol_feas and relgap <= feasible_gap and (feasible is None or pobj <= feasible["pobj"]):
+            feasible = {"pobj": pobj, "iter": it, "x": x.copy(), "X": [xg.copy() for xg in X], "nu": nu.copy(),
+                        "stats": history[-1]}
+            pobj_hist.append(pobj)
+            if (len(pobj_hist) > stall_iterations
+                    and pobj_hist[-1 - stall_iterations] - pobj <= 1e-7 * (1.0 + abs(pobj))):
+                status = "Stalled"
+                break
         try:
             Sinv = [np.linalg.inv(sg) for sg in S]
             Sinv = sym(Sinv)
@@ -383,9 +401,11 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
     if status in ("MaxIterations", "NumericalError", "Stalled"):
         # progress stopped short of the tolerances: return the best iterate,
         # "AlmostSolved" when it is within loose_factor of them
-        if best["merit"] < math.inf and "x" in best:
+        if best["merit"] <= loose_factor and "x" in best:
             x, X, nu, last = best["x"], best["X"], best["nu"], best["stats"]
-        if best["merit"] <= loose_factor:
+            status = "AlmostSolved"
+        elif feasible is not None:
+            x, X, nu, last = feasible["x"], feasible["X"], feasible["nu"], feasible["stats"]
             status = "AlmostSolved"
         elif status == "Stalled":
             status = "InsufficientProgress"
