@@ -8,7 +8,7 @@ with the reference model of §3.3 (A_m = −0.2 I, B_m = 0.2 I, outputs V, h):
   r = 16  the paper's model: TP over (V, α, θ, h), keep 1
   r = 64  TP over (V, α, θ, h), keep (3, 3, 1, 1)
 
-for "T1-Q" and "T1-phi" (φ = 0.5 1/s) at μ = 0.1, with the block-SDP
+for "T1-Q" and "T1-phi" (φ = 0.5 1/s; r ≤ 16) at μ = 0.1, with the block-SDP
 interior-point solver (TSDESIGN_IPM) and, for r ≤ 4, Clarabel beside it;
 then the F-16 16-rule "T1-Q" design with the automatic μ search.
 Compile = cvxpy canonicalisation (first solve), solve = the solver.
@@ -68,7 +68,7 @@ def main() -> None:
     out: dict = {"targets": {"r16_one_mu_s": 15.0, "r16_mu_search_s": 60.0}, "scaling": []}
     for r in (1, 4, 16) if quick else (1, 4, 16, 64):
         aug = model_reference(plant(model, r), REF, outputs=["V", "h"])
-        for cond in ("T1-Q", "T1-phi"):
+        for cond in ("T1-Q", "T1-phi") if r < 64 else ("T1-Q",):  # T1-phi at r = 64: 64 P_k, ~3700 variables
             solvers = ["TSDESIGN_IPM"] + (["CLARABEL"] if r <= 4 else [])
             for solver in solvers:
                 rec = one(aug, cond, solver)

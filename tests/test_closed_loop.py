@@ -231,3 +231,60 @@ def test_cli_compare_end_to_end(tmp_path):
     assert res["design"]["status"] == "verified"
     # the saved controller flies again through `tsdesign simulate`
     assert main(["simulate", "f16_gs_vs_pdc", str(out), "--time-scale", "0.02"]) == 0
+
+
+@pytest.mark.slow
+def test_a310_recipe_designs_and_flies(tmp_path):
+    """The A310 recipe end to end (manoeuvres cut to 20 %): a verified T1-Q
+    design on the TP polytope that tracks on the nonlinear model with the
+    benchmark actuators."""
+    from tsdesign.design import run_design
+
+    run = run_design("a310_longitudinal", tmp_path / "a310", t_final_scale=0.2)
+    assert run.design.ok and run.polytope.ts_model.n_vertices == 4
+    for laws in run.runs.values():
+        for res in laws.values():
+            assert res.completed, res.message
+            m = res.metrics()
+            assert m["channels"]["u"]["peak_error"] < 2.0 and m["channels"]["h"]["peak_error"] < 10.0
+    assert (tmp_path / "a310" / "report.html").is_file()
+
+
+def test_gust_and_wind_step_shapes():
+    from tsdesign.sim import one_minus_cosine_gust, wind_step
+
+    g = one_minus_cosine_gust(2.0, 4.0, [0.0, 6.0])
+    assert g(1.9).tolist() == [0.0, 0.0] and g(4.0)[1] == pytest.approx(6.0) and g(6.5)[1] == 0.0
+    assert g(3.0)[1] == pytest.approx(3.0)
+    s = wind_step(1.0, [2.0, 0.0])
+    assert s(0.5)[0] == 0.0 and s(1.0)[0] == 2.0
+
+
+def test_closed_loop_rejects_a_gust_on_the_a310_like_the_open_loop():
+    """A head-wind gust on the A310's longitudinal channel under the LTI design:
+    the wind enters the plant and the loop stays bounded.  (It does not settle:
+    a ±0.05 m/s limit cycle of ~40 s period remains, from the EPR actuator's
+    2 s lag and rate limit that the design model lacks.)"""
+    import tsdesign
+    from tsdesign.aircraft.a310_longitudinal import A310Longitudinal
+    from tsdesign.sim import one_minus_cosine_gust
+
+    plant = A310Longitudinal(tsdesign.load_aircraft("a310").model(attitude="euler"))
+    tr = plant.trim(airspeed_m_s=70.0, altitude_m=500.0)
+    A, B = plant.linearize(tr.x, tr.u)
+    ts = TSModel.from_lti(A, B, state_names=plant.state_names, input_names=plant.input_names)
+    ref = ReferenceModel(-0.2 * np.eye(2), 0.2 * np.eye(2), np.eye(2))
+    aug = model_reference(ts, ref, outputs=["u", "h"], effort_weight=10.0)
+    d = synthesize(aug, condition="lti")
+    law = PDCLaw(d, ts, offset=(tr.x, tr.u))
+    r = RampSequence(tr.x[[0, 4]], [])
+    kw = dict(outputs=["u", "h"], trim=tr, reference=r, t_final=120.0, dt=0.02)
+    calm = closed_loop(plant, law, ref, **kw)
+    gust = closed_loop(plant, law, ref, wind=one_minus_cosine_gust(5.0, 6.0, [-5.0, 0.0]), **kw)
+    assert calm.completed and gust.completed
+    assert np.abs(calm.y - calm.y_m).max() < 1e-6
+    peak = np.abs(gust.y[:, 0] - gust.y_m[:, 0]).max()
+    assert peak > 0.02  # the gust is felt (u is the inertial speed the law holds)
+    late = gust.t > 60.0
+    assert np.abs(gust.y[late, 0] - gust.y_m[late, 0]).max() <= peak  # bounded, no growth
+    assert np.abs(gust.y[:, 1] - gust.y_m[:, 1]).max() < 1.0  # altitude held within 1 m

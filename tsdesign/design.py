@@ -81,12 +81,15 @@ def build_polytope(recipe: Recipe, plant: NonlinearModel | None = None, *, progr
         if not hasattr(plant, "trim_family"):
             raise ModelDefinitionError(f"{where}: method 'tp' needs a plant with trim_family (the F-16)")
         dom = dict(zip(spec.params, spec.domain, strict=True))
-        for need in ("V", "h"):
+        sp, al = getattr(plant, "speed_state", "V"), getattr(plant, "altitude_state", "h")
+        for need in (sp, al):
             if need not in dom:
-                raise ModelDefinitionError(f"{where}.domain must include {need} (the trim family is over V, h)")
+                raise ModelDefinitionError(f"{where}.domain must include {need} (the trim family is over "
+                                           f"{sp}, {al})")
         nv, nh = spec.trim_family
-        fam = plant.trim_family(np.linspace(*dom["V"], nv), np.linspace(*dom["h"], nh))
-        sampler = JacobianSampler(plant, spec.params, nearest_trim(fam), side=spec.jacobian_side)
+        fam = plant.trim_family(np.linspace(*dom[sp], nv), np.linspace(*dom[al], nh))
+        sampler = JacobianSampler(plant, spec.params, nearest_trim(fam, airspeed=sp, altitude=al),
+                                  side=spec.jacobian_side)
         tp = tp_transform(sampler, dom, list(spec.grid), keep=list(spec.keep) if spec.keep else None, tol=spec.tol,
                           hull=spec.hull, scale=spec.scale, seed=spec.seed, progress=progress)
         step = PolytopeStep(tp.ts_model, plant, tp=tp, trim_family=fam, report=tp.as_dict())
@@ -183,7 +186,8 @@ def _offsets(mode: str, step: PolytopeStep, plant, trim):
     fam = step.trim_family
     if fam is None:
         raise ModelDefinitionError("controller.offsets = 'reference-trim' needs a trim family (a TP polytope)")
-    return TrimOffsets(fam, plant.state_names)
+    return TrimOffsets(fam, plant.state_names, speed=getattr(plant, "speed_state", "V"),
+                       altitude=getattr(plant, "altitude_state", "h"))
 
 
 def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *, progress: bool | None = None,

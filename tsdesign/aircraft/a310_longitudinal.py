@@ -28,6 +28,8 @@ class A310Longitudinal(NonlinearModel):
 
     state_layout = A310_LONG_STATES
     input_layout = A310_LONG_INPUTS
+    speed_state = "u"      # the trim family's speed axis is true airspeed, matched to u (≈ V cos α)
+    altitude_state = "h"
 
     def __init__(self, full: A310Model):
         if full.attitude != "euler":
@@ -67,6 +69,35 @@ class A310Longitudinal(NonlinearModel):
 
         specs = self.full.actuators.specs
         return ActuatorSet((specs[0], specs[2]))
+
+    def trim_family(self, airspeeds_m_s: np.ndarray, altitudes_m: np.ndarray, *,
+                    flight_path_angle_rad: float = 0.0):
+        """Wings-level trims on the grid true airspeeds × c.g. altitudes above
+        the runway (one :meth:`trim` per point); the same
+        :class:`~tsdesign.aircraft.f16.TrimFamily` as the F-16's.
+
+        Raises
+        ------
+        TrimError
+            Naming the grid points that did not converge to 1e-9.
+        """
+        from ..errors import TrimError
+        from .f16 import TrimFamily
+
+        Vs = np.sort(np.atleast_1d(np.asarray(airspeeds_m_s, dtype=float)))
+        hs = np.sort(np.atleast_1d(np.asarray(altitudes_m, dtype=float)))
+        X = np.zeros((Vs.size, hs.size, 5))
+        U = np.zeros((Vs.size, hs.size, 2))
+        R = np.zeros((Vs.size, hs.size))
+        for i, V in enumerate(Vs):
+            for j, h in enumerate(hs):
+                tr = self.trim(airspeed_m_s=float(V), altitude_m=float(h), flight_path_angle_rad=flight_path_angle_rad)
+                X[i, j], U[i, j], R[i, j] = tr.x, tr.u, tr.residual
+        if np.any(R > 1e-9):
+            raise TrimError(f"A310 trim family: {int((R > 1e-9).sum())} point(s) did not converge")
+        return TrimFamily(airspeeds_m_s=Vs, altitudes_m=hs, x=X, u=U, residual=R,
+                          flight_path_angle_rad=float(flight_path_angle_rad), state_names=self.state_names,
+                          input_names=self.input_names)
 
     def trim(self, **conditions: Any) -> Trim:
         """The full model's wings-level trim (same keywords), restricted."""

@@ -95,6 +95,9 @@ def _nearest_index(axis: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 class F16Model(NonlinearModel):
+    speed_state = "V"      # the trim family's axes (TP sampling, scheduled offsets)
+    altitude_state = "h"
+
     """The F-16 longitudinal plant.
 
     Parameters

@@ -299,6 +299,7 @@ def closed_loop(
     dt: float = 0.02,
     sample_time: float | None = None,
     anti_windup: bool = True,
+    wind: Callable[[float], np.ndarray] | None = None,
     progress: bool | None = None,
 ) -> ClosedLoopResult:
     """Fly the nonlinear plant under a scheduled model-reference law.
@@ -321,6 +322,9 @@ def closed_loop(
         None evaluates the law continuously (at every RK4 stage).
     anti_windup : bool
         Conditional integration (module docstring).
+    wind : callable t -> wind vector, optional
+        Passed to ``plant.derivatives`` (e.g. :func:`~tsdesign.sim.references.one_minus_cosine_gust`);
+        the F-16 model takes none and refuses it.
 
     Returns
     -------
@@ -374,7 +378,7 @@ def closed_loop(
             u_cmd, sch = held
             r = reference(t)
         u = act.output(d, u_cmd, lo, hi)
-        dx = plant.derivatives(t, x, u)
+        dx = plant.derivatives(t, x, u) if wind is None else plant.derivatives(t, x, u, wind(t))
         dd = act.rates(d, u_cmd, lo, hi)
         dxm = Am @ xm + Bm @ r
         y = x[yi]
@@ -452,5 +456,5 @@ def closed_loop(
         e_i=Zs[:, n + m + nm:], r=Rs, beta=beta, p=pp, outside=OUT[sl], saturated=SAT[sl], frozen=FRZ[sl],
         state_names=tuple(names), input_names=tuple(plant.input_names), output_names=tuple(outputs), y0=y0,
         u_trim=np.asarray(trim.u, float), limits=(lo, hi), completed=completed, message=message,
-        info={"dt": dt, "sample_time": sample_time, "anti_windup": anti_windup},
+        info={"dt": dt, "sample_time": sample_time, "anti_windup": anti_windup, "wind": wind is not None},
     )

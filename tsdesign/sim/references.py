@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Command", "RampSequence"]
+__all__ = ["Command", "RampSequence", "one_minus_cosine_gust", "wind_step"]
 
 
 @dataclass(frozen=True)
@@ -75,3 +75,31 @@ class RampSequence:
     def breakpoints(self) -> list[float]:
         """Times where r(t) has a kink or a jump (integration restarts there)."""
         return sorted({b for seg in self._segments for s in seg for b in (s[0], s[2])})
+
+
+def one_minus_cosine_gust(t_start_s: float, duration_s: float, amplitude: Sequence[float]):
+    """w(t) = A/2 (1 − cos(2π (t − t0)/T)) on [t0, t0 + T], zero elsewhere
+    (the discrete "1 − cosine" gust of the certification specifications);
+    ``amplitude`` is the wind vector at the peak in the plant's wind layout
+    (m/s)."""
+    A = np.asarray(amplitude, dtype=float)
+    if not duration_s > 0:
+        raise ValueError(f"duration_s must be > 0, got {duration_s}")
+
+    def wind(t: float) -> np.ndarray:
+        s = (t - t_start_s) / duration_s
+        if 0.0 <= s <= 1.0:
+            return A * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
+        return np.zeros_like(A)
+
+    return wind
+
+
+def wind_step(t_start_s: float, value: Sequence[float]):
+    """w(t) = value for t ≥ t0, zero before (m/s, the plant's wind layout)."""
+    V = np.asarray(value, dtype=float)
+
+    def wind(t: float) -> np.ndarray:
+        return V if t >= t_start_s else np.zeros_like(V)
+
+    return wind
