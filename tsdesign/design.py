@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ._json import json_default
 from .aircraft import load_aircraft
 from .aircraft.a310_longitudinal import A310Longitudinal
 from .aircraft.base import NonlinearModel
@@ -320,15 +321,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                                     frozen=frozen, timings=timings, comparison=comparison if compare else None)
     res = run.results()
     res["frozen_hinf"] = frozen
-    (out / "results.json").write_text(json.dumps(res, indent=1, default=_json_default))
+    (out / "results.json").write_text(json.dumps(res, indent=1, default=json_default))
     paths["results"] = out / "results.json"
     run.paths = paths
     return run
 
-
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    return str(o)

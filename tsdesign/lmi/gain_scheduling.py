@@ -29,6 +29,20 @@ from .synthesis import Design, synthesize
 __all__ = ["GainSchedule", "gain_schedule", "VertexBlend", "vertex_blend"]
 
 
+def _lti_design(A, B, state_names, input_names, reference, outputs, effort_weight, margin, solver, where) -> Design:
+    """The LTI bounded-real-lemma design of one linear model (``where`` names
+    it in the error)."""
+    from ..errors import InfeasibleDesign
+    from ..polytope import TSModel
+
+    ts = TSModel.from_lti(A, B, state_names=state_names, input_names=input_names)
+    aug = model_reference(ts, reference, outputs=outputs, effort_weight=effort_weight)
+    try:
+        return synthesize(aug, condition="lti", margin=margin, solver=solver)
+    except InfeasibleDesign as exc:
+        raise InfeasibleDesign(f"{where}: {exc}") from None
+
+
 @dataclass
 class GainSchedule:
     """LTI designs tabulated on (V, h): K (nV, nh, m, n_a), N (nV, nh, m, n_r),
@@ -58,9 +72,6 @@ def gain_schedule(plant, reference: ReferenceModel, *, outputs: Sequence[str], a
     Raises :class:`~tsdesign.errors.InfeasibleDesign` naming the grid point
     if a local design fails.
     """
-    from ..errors import InfeasibleDesign
-    from ..polytope import TSModel
-
     t0 = time.perf_counter()
     Vs = np.asarray(airspeeds_m_s, dtype=float)
     hs = np.asarray(altitudes_m, dtype=float)
@@ -73,12 +84,8 @@ def gain_schedule(plant, reference: ReferenceModel, *, outputs: Sequence[str], a
         for h in hs:
             tr = plant.trim(airspeed_m_s=float(V), altitude_m=float(h))
             A, B = plant.linearize(tr.x, tr.u)
-            ts = TSModel.from_lti(A, B, state_names=plant.state_names, input_names=plant.input_names)
-            aug = model_reference(ts, reference, outputs=outputs, effort_weight=effort_weight)
-            try:
-                d = synthesize(aug, condition="lti", margin=margin, solver=solver)
-            except InfeasibleDesign as exc:
-                raise InfeasibleDesign(f"gain schedule point V = {V} m/s, h = {h} m: {exc}") from None
+            d = _lti_design(A, B, plant.state_names, plant.input_names, reference, outputs, effort_weight, margin,
+                            solver, f"gain schedule point V = {V} m/s, h = {h} m")
             Ks.append(d.K[0])
             Ns.append(d.N[0])
             X0.append(tr.x)
@@ -117,19 +124,11 @@ def vertex_blend(ts_model, reference: ReferenceModel, *, outputs: Sequence[str],
     TP vertices are hull points, not flight conditions; a vertex whose LTI
     problem is infeasible raises :class:`~tsdesign.errors.InfeasibleDesign`
     naming it."""
-    from ..errors import InfeasibleDesign
-    from ..polytope import TSModel
-
     t0 = time.perf_counter()
     K, N, G = [], [], []
     for i in range(ts_model.n_vertices):
-        ts = TSModel.from_lti(ts_model.A[i], ts_model.B[i], state_names=ts_model.state_names,
-                              input_names=ts_model.input_names)
-        aug = model_reference(ts, reference, outputs=outputs, effort_weight=effort_weight)
-        try:
-            d = synthesize(aug, condition="lti", margin=margin, solver=solver)
-        except InfeasibleDesign as exc:
-            raise InfeasibleDesign(f"vertex {i + 1} of {ts_model.n_vertices}: {exc}") from None
+        d = _lti_design(ts_model.A[i], ts_model.B[i], ts_model.state_names, ts_model.input_names, reference,
+                        outputs, effort_weight, margin, solver, f"vertex {i + 1} of {ts_model.n_vertices}")
         K.append(d.K[0])
         N.append(d.N[0])
         G.append(d.gamma)

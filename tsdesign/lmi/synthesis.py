@@ -262,7 +262,7 @@ def _lmis(aug: AugmentedTS, cond: str, V: dict, mu, phi, relaxation: str, backen
         Delta = None
         if cond == "T1-phi":
             X = V["Xphi"]
-            Delta = sum(float(phi[k]) * (P[k] + X) for k in range(r))
+            Delta = V["Dphi"] if "Dphi" in V and backend == "cvxpy" else _phi_term(phi, P, X)
         for name, terms in _pairs(r, relaxation):
             mats = [c * symmetric(theta_blocks(aug, i, j, R, S[j], N[j], P[i], delta, mu, Delta, backend), backend)
                     for i, j, c in terms]
@@ -276,7 +276,7 @@ def _lmis(aug: AugmentedTS, cond: str, V: dict, mu, phi, relaxation: str, backen
         Xs, Fs, N, delta = V["Xs"], V["Fs"], V["N"], V["delta"]
         Xphi = None
         if cond == "nonPDC-phi":
-            Xphi = sum(float(phi[k]) * (Xs[k] + V["Y"]) for k in range(r))
+            Xphi = V["Dphi"] if "Dphi" in V and backend == "cvxpy" else _phi_term(phi, Xs, V["Y"])
         name_of = "Upsilon" if cond == "nonPDC-phi" else "Xi"
         for name, terms in _pairs(r, relaxation):
             mats = [c * symmetric(upsilon_blocks(aug, i, j, Xs[j], Fs[j], N[j], delta, Xphi, backend), backend)
@@ -288,6 +288,11 @@ def _lmis(aug: AugmentedTS, cond: str, V: dict, mu, phi, relaxation: str, backen
             for k in range(r):
                 out.append((f"X[{k + 1}]+Y", ">=", Xs[k] + V["Y"]))
     return out
+
+
+def _phi_term(phi, P, X):
+    """Σ_k φ_k (P_k + X), the membership-derivative bound of Mozelli et al."""
+    return sum(float(phi[k]) * (P[k] + X) for k in range(len(phi)))
 
 
 def _variables(aug: AugmentedTS, cond: str):
@@ -341,11 +346,13 @@ def _variables(aug: AugmentedTS, cond: str):
                 V["P"] = [cp.Variable((na, na), symmetric=True, name=f"P{k}") for k in range(r)]
             if cond == "T1-phi":
                 V["Xphi"] = cp.Variable((na, na), symmetric=True, name="Xphi")
+                V["Dphi"] = cp.Variable((na, na), symmetric=True, name="Dphi")
         V["S"] = [cp.Variable((m, na), name=f"S{j}") for j in range(r)]
     else:
         if cond == "nonPDC-phi":
             V["Xs"] = [cp.Variable((na, na), symmetric=True, name=f"X{k}") for k in range(r)]
             V["Y"] = cp.Variable((na, na), symmetric=True, name="Y")
+            V["Dphi"] = cp.Variable((na, na), symmetric=True, name="Dphi")
         else:
             Xc = cp.Variable((na, na), symmetric=True, name="X")
             V["Xs"] = [Xc] * r
@@ -377,6 +384,13 @@ class _Problem:
         lm = _lmis(aug, cond, self.V, self.mu, phi, relaxation, "cvxpy")
         self.names = [(name, sense, int(M.shape[0])) for name, sense, M in lm]
         cons = []
+        if "Dphi" in self.V:
+            # the derivative term Σ_k φ_k (P_k + X) enters every LMI; as its own variable (with this
+            # equality) each LMI touches one symmetric matrix instead of all r P_k, which cuts the
+            # Schur complement of the interior-point solver by ~(r·n²/2)² per block
+            other = self.V["P"] if cond == "T1-phi" else self.V["Xs"]
+            base = self.V["Xphi"] if cond == "T1-phi" else self.V["Y"]
+            cons.append(self.V["Dphi"] == _phi_term(phi, other, base))
         if diagnose:
             # bounded phase-1 problem: the largest common margin t with every
             # decision variable in a box; t* < 0 means no strictly feasible point there
@@ -391,7 +405,9 @@ class _Problem:
         elif margin_delta is None:
             for _name, sense, M in lm:
                 I = np.eye(M.shape[0])
-                cons.append(M << -eps * I if sense == "<" else (M >> eps * I if sense == ">" else M >> 0))
+                # the non-strict '>=' LMIs (P_k + X ⪰ 0) are imposed with a margin eps/10 as well: a
+                # (sound) tightening that keeps the numpy verification clear of solver round-off
+                cons.append(M << -eps * I if sense == "<" else (M >> eps * I if sense == ">" else M >> 0.1 * eps * I))
             objective = cp.Minimize(self.V["delta"])
         else:
             self.t = cp.Variable(name="t")

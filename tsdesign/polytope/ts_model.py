@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .._json import json_default
 from ..errors import OutOfValidityDomain
 
 __all__ = ["GridWeights", "TPFunction", "TSModel"]
@@ -317,7 +318,7 @@ class TSModel:
         }
         stem.parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(stem.with_suffix(".npz"), **arrays)
-        stem.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=_json_default))
+        stem.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=json_default))
         return stem.with_suffix(".npz")
 
     @classmethod
@@ -377,10 +378,3 @@ class TSModel:
         return (f"TSModel({self.n_vertices} vertices, premises {self.premise_names}, shape {self.shape}, "
                 f"states {self.state_names}, inputs {self.input_names})")
 
-
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    return str(o)
