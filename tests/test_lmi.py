@@ -270,3 +270,25 @@ def test_argument_errors():
         model_reference(aug.ts_model, REF2, outputs=["x9"])
     with pytest.raises(ValueError, match="Hurwitz"):
         ReferenceModel([[0.1]], [[1.0]], [[1.0]])
+
+
+@pytest.mark.parametrize("condition", ["T1-phi", "nonPDC-phi"])
+def test_lifted_phi_term_is_the_same_problem(condition, monkeypatch):
+    """From LIFT_MIN_RULES rules the term Σφ_k(P_k + X) is a variable tied by an
+    equality; the optimum must not change (Clarabel both ways)."""
+    import tsdesign.lmi.synthesis as S
+
+    rng = np.random.default_rng(11)
+    n, m = 2, 1
+    A0, B0 = rng.standard_normal((n, n)), rng.standard_normal((n, m))
+    A = np.stack([A0 + 0.1 * rng.standard_normal((n, n)) for _ in range(4)])
+    B = np.stack([B0 + 0.1 * rng.standard_normal((n, m)) for _ in range(4)])
+    ts = TSModel(A, B, [GridWeights("x1", np.linspace(-1, 1, 4), np.eye(4))], ("x1", "x2"), ("u",),
+                 premise_states=("x1",))
+    aug = model_reference(ts, ReferenceModel([[-0.5]], [[0.5]], [[1.0]]), outputs=["x1"])
+    kw = dict(condition=condition, phi=0.3, mu=0.3 if condition == "T1-phi" else None)
+    lifted = synthesize(aug, **kw)
+    monkeypatch.setattr(S, "LIFT_MIN_RULES", 100)
+    plain = synthesize(aug, **kw)
+    assert lifted.ok and plain.ok
+    assert lifted.gamma == pytest.approx(plain.gamma, rel=2e-4)

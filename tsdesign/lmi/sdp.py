@@ -106,6 +106,13 @@ class BlockSDP:
         if zero:
             A_eq = A[:zero].toarray()
             b_eq = b[:zero].copy()
+            # keep a row basis: redundant equalities (e.g. both triangles of a symmetric matrix
+            # equality) make the saddle system singular
+            _, R, piv = sla.qr(A_eq.T, mode="economic", pivoting=True)
+            d = np.abs(np.diag(R))
+            rank = int(np.sum(d > 1e-12 * max(1.0, d[0]))) if d.size else 0
+            keep = np.sort(piv[:rank])
+            A_eq, b_eq = A_eq[keep], b_eq[keep]
         blocks: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
         row = zero
         for _ in range(nonneg):

@@ -48,6 +48,7 @@ CONDITIONS = ("T1-Q", "T1-phi", "T1-LI", "T1-printed", "nonPDC-phi", "quadratic"
 MU_GRID = (0.01, 0.1, 1.0)     # first bracket of the automatic search
 MU_LIMITS = (1e-4, 1e3)         # the bracket is extended by decades up to these
 MU_REFINE = 4                   # bounded-Brent evaluations after the bracket
+LIFT_MIN_RULES = 4              # from this many rules the φ term is a lifted variable (see _Problem)
 
 CERTIFIES = {
     "T1-Q": "stability and ||z||_2 < gamma ||w_a||_2 for arbitrarily time-varying weights "
@@ -346,13 +347,15 @@ def _variables(aug: AugmentedTS, cond: str):
                 V["P"] = [cp.Variable((na, na), symmetric=True, name=f"P{k}") for k in range(r)]
             if cond == "T1-phi":
                 V["Xphi"] = cp.Variable((na, na), symmetric=True, name="Xphi")
-                V["Dphi"] = cp.Variable((na, na), symmetric=True, name="Dphi")
+                if r >= LIFT_MIN_RULES:
+                    V["Dphi"] = cp.Variable((na, na), symmetric=True, name="Dphi")
         V["S"] = [cp.Variable((m, na), name=f"S{j}") for j in range(r)]
     else:
         if cond == "nonPDC-phi":
             V["Xs"] = [cp.Variable((na, na), symmetric=True, name=f"X{k}") for k in range(r)]
             V["Y"] = cp.Variable((na, na), symmetric=True, name="Y")
-            V["Dphi"] = cp.Variable((na, na), symmetric=True, name="Dphi")
+            if r >= LIFT_MIN_RULES:
+                V["Dphi"] = cp.Variable((na, na), symmetric=True, name="Dphi")
         else:
             Xc = cp.Variable((na, na), symmetric=True, name="X")
             V["Xs"] = [Xc] * r
