@@ -14,7 +14,8 @@ then the F-16 16-rule "T1-Q" design with the automatic μ search.
 Compile = cvxpy canonicalisation (first solve), solve = the solver.
 Targets (2 cores): one μ for r = 16 ≤ 15 s, the μ search ≤ 60 s.
 
-Usage: python bench/lmi_scaling.py [--quick]   (--quick: r ≤ 16, no search)
+Usage: python bench/lmi_scaling.py [--quick | --search-only]
+(--quick: r ≤ 16, no search; --search-only: the F-16 mu search only)
 """
 
 from __future__ import annotations
@@ -64,9 +65,10 @@ def one(aug, condition: str, solver: str, mu=0.1) -> dict:
 
 def main() -> None:
     quick = "--quick" in sys.argv
+    search_only = "--search-only" in sys.argv
     model = tsdesign.load_aircraft("f16").model()
     out: dict = {"targets": {"r16_one_mu_s": 15.0, "r16_mu_search_s": 60.0}, "scaling": []}
-    for r in (1, 4, 16) if quick else (1, 4, 16, 64):
+    for r in () if search_only else (1, 4, 16) if quick else (1, 4, 16, 64):
         aug = model_reference(plant(model, r), REF, outputs=["V", "h"])
         for cond in ("T1-Q", "T1-phi") if r < 64 else ("T1-Q",):  # T1-phi at r = 64: 64 P_k, ~3700 variables
             solvers = ["TSDESIGN_IPM"] + (["CLARABEL"] if r <= 4 else [])

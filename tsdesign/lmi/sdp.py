@@ -258,11 +258,12 @@ class _Newton:
 def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 1e-8, max_iter: int = 100,
                     step_fraction: float = 0.0, x0_scale: float = 1e-2, common_step: bool = False,
                     stall_iterations: int = 6, loose_factor: float = 1e3,
-                    feasible_gap: float = 1e-4, verbose: bool = False) -> IPMResult:
+                    feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
 
     Stops ("Solved") when the relative gap |c'x − dual| / (1 + |c'x| + |dual|)
-    ≤ tol_gap and the relative residuals ≤ tol_feas.  When the merit
+    ≤ tol_gap and the relative residuals ≤ tol_feas ("AlmostSolved" when only
+    the dual residual is above tol_feas but below ``loose_dual``).  When the merit
     max(gap/tol_gap, residuals/tol_feas) has not improved by 10 % for
     ``stall_iterations`` (the Schur complement loses accuracy near the
     optimum of ill-conditioned problems) or the iterations run out, the best
@@ -324,6 +325,11 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
             print(f"{it:3d} pobj {pobj: .8e} dobj {dobj: .8e} pinf {pinf:.2e} dinf {dinf:.2e} gap {relgap:.2e}")
         if relgap <= tol_gap and pinf <= tol_feas and dinf <= tol_feas:
             status = "Solved"
+            break
+        if relgap <= tol_gap and pinf <= tol_feas and dinf <= loose_dual:
+            # primal feasible, gap closed, dual residual small but above tol_feas (the Schur
+            # complement's accuracy limit on ill-conditioned problems): as good as it gets
+            status = "AlmostSolved"
             break
         # primal infeasibility certificate: X ⪰ 0, A(X) + A_eqᵀν ≈ 0, dual objective → +∞
         dual_lin = -_inner([g.B for g in groups], X) - (float(b_eq @ nu) if neq else 0.0)

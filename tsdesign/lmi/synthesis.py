@@ -47,7 +47,7 @@ _DIAG_BOX = 1e6  # |decision variables| bound of the infeasibility diagnosis
 CONDITIONS = ("T1-Q", "T1-phi", "T1-LI", "T1-printed", "nonPDC-phi", "quadratic", "lti")
 MU_GRID = (0.01, 0.1, 1.0)     # first bracket of the automatic search
 MU_LIMITS = (1e-4, 1e3)         # the bracket is extended by decades up to these
-MU_REFINE = 4                   # bounded-Brent evaluations after the bracket
+MU_REFINE = 3                   # bounded-Brent evaluations after the bracket
 LIFT_MIN_RULES = 4              # from this many rules the φ term is a lifted variable (see _Problem)
 
 CERTIFIES = {
@@ -621,7 +621,10 @@ def synthesize(
     phi : float or sequence of r floats
         Bounds |β̇_k| ≤ φ_k (required by ``"T1-phi"`` and ``"nonPDC-phi"``).
     solver : str
-        ``"CLARABEL"`` (default; tolerances 1e-7), ``"SCS"`` or ``"MOSEK"``
+        ``"CLARABEL"`` (default; tolerances 1e-7), ``"TSDESIGN-IPM"``
+        (:mod:`tsdesign.lmi.sdp`; relative gap 1e-5, i.e. γ within ~5e-6 of
+        the optimum at that μ, primal residual 1e-8 — the many-rule problems),
+        ``"SCS"`` or ``"MOSEK"``
         when installed; never trusted without the verification.
     margin : float, optional
         Back-off fraction η: re-solve with γ² fixed at (1 + η)γ*² maximising
@@ -673,7 +676,7 @@ def synthesize(
         mus, search = [None], False
     solver = solver.upper().replace("-", "_") if solver.upper().replace("-", "_") == SOLVER_NAME else solver
     opts = {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7, "max_iter": 100},
-            SOLVER_NAME: {"tol_gap": 1e-7, "tol_feas": 1e-8, "max_iter": 100}}.get(solver, {})
+            SOLVER_NAME: {"tol_gap": 1e-5, "tol_feas": 1e-8, "max_iter": 100}}.get(solver, {})
     opts.update(solver_options or {})
     rel = relaxation if condition != "lti" else "tanaka-wang"
 
