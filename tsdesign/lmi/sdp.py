@@ -326,7 +326,10 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
         if relgap <= tol_gap and pinf <= tol_feas and dinf <= tol_feas:
             status = "Solved"
             break
-        if relgap <= tol_gap and pinf <= tol_feas and dinf <= loose_dual:
+        # with a dual residual rd, c'x − dobj = <X,S> − rdᵀx: the gap only brackets the optimum
+        # when rdᵀx is small too
+        relgap_eff = relgap + abs(float(rd @ x)) / (1.0 + abs(pobj) + abs(dobj))
+        if relgap_eff <= tol_gap and pinf <= tol_feas and dinf <= loose_dual:
             # primal feasible, gap closed, dual residual small but above tol_feas (the Schur
             # complement's accuracy limit on ill-conditioned problems): as good as it gets
             status = "AlmostSolved"
@@ -342,7 +345,8 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
         if merit < 0.9 * best["merit"]:
             best = {"merit": merit, "iter": it, "x": x.copy(), "X": [xg.copy() for xg in X], "nu": nu.copy(),
                     "stats": history[-1]}
-        elif it - best["iter"] >= stall_iterations and best["merit"] <= loose_factor:
+        elif (it - best["iter"] >= stall_iterations and best["merit"] <= loose_factor
+              and best["stats"]["relgap"] <= feasible_gap):
             status = "Stalled"
             break
         # a primal-feasible iterate (S ≻ 0 and B − A*(x) = S to round-off) is a valid point
@@ -414,7 +418,7 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
     if status in ("MaxIterations", "NumericalError", "Stalled"):
         # progress stopped short of the tolerances: return the best iterate,
         # "AlmostSolved" when it is within loose_factor of them
-        if best["merit"] <= loose_factor and "x" in best:
+        if best["merit"] <= loose_factor and "x" in best and best["stats"]["relgap"] <= feasible_gap:
             x, X, nu, last = best["x"], best["X"], best["nu"], best["stats"]
             status = "AlmostSolved"
         elif feasible is not None:
