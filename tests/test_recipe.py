@@ -105,3 +105,23 @@ def test_cli_reports_recipe_errors_in_one_line(tmp_path, capsys):
     assert main(["polytope", str(_write(tmp_path, BASE.replace("grid = 5", "grid = 1")))]) == 2
     err = capsys.readouterr().err
     assert "polytope.grid" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("extra, match", [
+    ('[reference]\noutputs = ["V", 3]\nA_m = [[-1.0]]\nB_m = [[1.0]]\nC_m = [[1.0]]\n',
+     r"'reference.outputs' must be a list of strings"),
+    ('[reference]\noutputs = ["V"]\nA_m = [[-1.0]]\nB_m = [[1.0, 0.0]]\nC_m = [[1.0]]\n',
+     r"'reference.B_m' must be 1 x 1"),
+    ('manoeuvres = [1, 2]\n[reference]\noutputs = ["V"]\nA_m = [[-1.0]]\nB_m = [[1.0]]\nC_m = [[1.0]]\n'
+     '[simulation]\ninitial = { V_m_s = 130.0, h_m = 3000.0 }\n', r"'manoeuvres' must be a list of tables"),
+    ('[reference]\noutputs = ["V"]\nA_m = [[-1.0]]\nB_m = [[1.0]]\nC_m = [[1.0]]\n'
+     '[simulation]\ninitial = { V_m_s = 130.0, h_m = 3000.0 }\n'
+     '[[manoeuvres]]\nname = "m"\nt_final_s = 10.0\ntypo = 1\n', r"'manoeuvres\[0\].typo'"),
+])
+def test_later_sections_name_the_bad_field(tmp_path, extra, match):
+    from tsdesign.recipe import reference_spec, simulation_spec
+
+    r = load_recipe(_write(tmp_path, extra + BASE if extra.startswith("manoeuvres") else BASE + extra))
+    with pytest.raises(ModelDefinitionError, match=match):
+        rs = reference_spec(r)
+        simulation_spec(r, rs.outputs)

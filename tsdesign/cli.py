@@ -104,33 +104,10 @@ def _cmd_design(args: argparse.Namespace, compare: bool = False) -> int:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     """Fly a saved controller (controller.npz/.json + ts_model.npz/.json) on a recipe's manoeuvres."""
     import json
-    from pathlib import Path
 
-    from .design import PolytopeStep, _offsets, build_plant, fly_recipe
-    from .lmi import Design, ReferenceModel
-    from .polytope import TSModel
-    from .recipe import controller_spec, load_recipe, reference_spec, simulation_spec
-    from .sim.closed_loop import PDCLaw
+    from .design import simulate_saved
 
-    folder = Path(args.controller)
-    rec = load_recipe(args.recipe)
-    rs = reference_spec(rec)
-    cs = controller_spec(rec)
-    ss = simulation_spec(rec, rs.outputs)
-    design = Design.load(folder / "controller")
-    ts = TSModel.load(folder / "ts_model")
-    plant = build_plant(rec)
-    fam = None
-    if cs.offsets == "reference-trim":
-        import numpy as np
-
-        dom = dict(zip(rec.polytope.params, rec.polytope.domain, strict=True))
-        fam = plant.trim_family(np.linspace(*dom["V"], 11), np.linspace(*dom["h"], 11))
-    step = PolytopeStep(ts, plant, trim_family=fam)
-    trim = plant.trim(airspeed_m_s=ss.initial_airspeed_m_s, altitude_m=ss.initial_altitude_m)
-    law = PDCLaw(design, ts, offset=_offsets(cs.offsets, step, plant, trim), name=f"PDC {design.condition}")
-    ref = ReferenceModel(rs.A_m, rs.B_m, rs.C_m)
-    runs = fly_recipe(rec, step, ref, {law.name: law}, t_final_scale=args.time_scale)
+    runs = simulate_saved(args.recipe, args.controller, t_final_scale=args.time_scale)
     out = {man: {k: v.metrics() for k, v in laws.items()} for man, laws in runs.items()}
     print(json.dumps(out, indent=1, default=float))
     return 0

@@ -31,7 +31,7 @@ from .polytope import (
 from .recipe import Recipe, load_recipe
 
 __all__ = ["PolytopeStep", "build_plant", "build_polytope", "write_polytope_outputs", "DesignRun", "run_design",
-           "synthesize_recipe", "fly_recipe"]
+           "synthesize_recipe", "fly_recipe", "simulate_saved"]
 
 
 def build_plant(recipe: Recipe) -> NonlinearModel:
@@ -68,6 +68,20 @@ class PolytopeStep:
                 f"(relative {info['exactness_max_rel']:.3g}) at {info['exactness_points']} random points")
 
 
+def _trim_family(plant: NonlinearModel, spec, where: str):
+    """The level-trim family over the TP domain's (speed, altitude) ranges, ``spec.trim_family`` points."""
+    if not hasattr(plant, "trim_family"):
+        raise ModelDefinitionError(f"{where}: method 'tp' needs a plant with trim_family (the F-16, the A310 "
+                                   "longitudinal channel)")
+    dom = dict(zip(spec.params, spec.domain, strict=True))
+    sp, al = getattr(plant, "speed_state", "V"), getattr(plant, "altitude_state", "h")
+    for need in (sp, al):
+        if need not in dom:
+            raise ModelDefinitionError(f"{where}.domain must include {need} (the trim family is over {sp}, {al})")
+    nv, nh = spec.trim_family
+    return plant.trim_family(np.linspace(*dom[sp], nv), np.linspace(*dom[al], nh))
+
+
 def build_polytope(recipe: Recipe, plant: NonlinearModel | None = None, *, progress: bool | None = None
                    ) -> PolytopeStep:
     """The TS polytope the recipe asks for."""
@@ -79,16 +93,9 @@ def build_polytope(recipe: Recipe, plant: NonlinearModel | None = None, *, progr
         missing = [p for p in spec.params if p not in plant.state_names]
         if missing:
             raise ModelDefinitionError(f"{where}.domain: {missing} are not states of the plant {plant.state_names}")
-        if not hasattr(plant, "trim_family"):
-            raise ModelDefinitionError(f"{where}: method 'tp' needs a plant with trim_family (the F-16)")
         dom = dict(zip(spec.params, spec.domain, strict=True))
+        fam = _trim_family(plant, spec, where)
         sp, al = getattr(plant, "speed_state", "V"), getattr(plant, "altitude_state", "h")
-        for need in (sp, al):
-            if need not in dom:
-                raise ModelDefinitionError(f"{where}.domain must include {need} (the trim family is over "
-                                           f"{sp}, {al})")
-        nv, nh = spec.trim_family
-        fam = plant.trim_family(np.linspace(*dom[sp], nv), np.linspace(*dom[al], nh))
         sampler = JacobianSampler(plant, spec.params, nearest_trim(fam, airspeed=sp, altitude=al),
                                   side=spec.jacobian_side)
         tp = tp_transform(sampler, dom, list(spec.grid), keep=list(spec.keep) if spec.keep else None, tol=spec.tol,
@@ -191,9 +198,10 @@ def _offsets(mode: str, step: PolytopeStep, plant, trim):
                        altitude=getattr(plant, "altitude_state", "h"))
 
 
-def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *, progress: bool | None = None,
-               t_final_scale: float = 1.0) -> dict[str, dict[str, Any]]:
-    """Every manoeuvre of the recipe with every law, on the nonlinear plant."""
+def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *, trim=None,
+               progress: bool | None = None, t_final_scale: float = 1.0) -> dict[str, dict[str, Any]]:
+    """Every manoeuvre of the recipe with every law, on the nonlinear plant,
+    from ``trim`` (default: the recipe's [simulation] initial trim)."""
     from .recipe import controller_spec, reference_spec, simulation_spec
     from .sim.closed_loop import closed_loop
     from .sim.references import RampSequence
@@ -202,7 +210,8 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
     cs = controller_spec(recipe)
     ss = simulation_spec(recipe, rs.outputs)
     plant = step.plant
-    trim = plant.trim(airspeed_m_s=ss.initial_airspeed_m_s, altitude_m=ss.initial_altitude_m)
+    if trim is None:
+        trim = _initial_trim(plant, ss)
     y0 = [trim.x[plant.state_names.index(o)] for o in rs.outputs]
     runs: dict[str, dict[str, Any]] = {}
     for man in ss.manoeuvres:
@@ -215,6 +224,36 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
                                                sample_time=cs.sample_time_s, anti_windup=cs.anti_windup,
                                                progress=progress)
     return runs
+
+
+def _initial_trim(plant: NonlinearModel, ss):
+    return plant.trim(airspeed_m_s=ss.initial_airspeed_m_s, altitude_m=ss.initial_altitude_m)
+
+
+def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: bool | None = None,
+                   t_final_scale: float = 1.0) -> dict[str, dict[str, Any]]:
+    """Fly a saved controller (``controller.npz/.json`` and ``ts_model.npz/.json``
+    in ``folder``, as :func:`run_design` writes them) on the recipe's manoeuvres."""
+    from .lmi import Design, ReferenceModel
+    from .recipe import controller_spec, reference_spec, simulation_spec
+    from .sim.closed_loop import PDCLaw
+
+    folder = Path(folder)
+    recipe = load_recipe(recipe_path)
+    rs = reference_spec(recipe)
+    cs = controller_spec(recipe)
+    ss = simulation_spec(recipe, rs.outputs)
+    design = Design.load(folder / "controller")
+    ts = TSModel.load(folder / "ts_model")
+    plant = build_plant(recipe)
+    fam = None
+    if cs.offsets == "reference-trim":
+        fam = _trim_family(plant, recipe.polytope, f"{recipe.path.name}: polytope")
+    step = PolytopeStep(ts, plant, trim_family=fam)
+    trim = _initial_trim(plant, ss)
+    law = PDCLaw(design, ts, offset=_offsets(cs.offsets, step, plant, trim), name=f"PDC {design.condition}")
+    return fly_recipe(recipe, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m), {law.name: law}, trim=trim,
+                      progress=progress, t_final_scale=t_final_scale)
 
 
 def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = False, progress: bool | None = None,
@@ -261,7 +300,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
               "unstable": fz["unstable"]}
     timings["frozen_hinf"] = time.perf_counter() - t1
     plant = step.plant
-    trim = plant.trim(airspeed_m_s=ss.initial_airspeed_m_s, altitude_m=ss.initial_altitude_m)
+    trim = _initial_trim(plant, ss)
     offset = _offsets(cs.offsets, step, plant, trim)
     laws: dict[str, Any] = {f"PDC {design.condition}": PDCLaw(design, step.ts_model, offset=offset,
                                                              name=f"PDC {design.condition}")}
@@ -297,7 +336,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                 laws[cond] = PDCLaw(d2, step.ts_model, offset=offset, name=cond)
         timings["baselines"] = time.perf_counter() - t1
     t1 = time.perf_counter()
-    runs = fly_recipe(recipe, step, ref, laws, progress=progress, t_final_scale=t_final_scale)
+    runs = fly_recipe(recipe, step, ref, laws, trim=trim, progress=progress, t_final_scale=t_final_scale)
     timings["closed_loop"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     run = DesignRun(recipe, step, aug, design, runs, timings, baselines=baselines)

@@ -261,10 +261,9 @@ def _matrix(t: TableReader, key: str, shape: tuple[int, int] | None = None) -> n
 
 def reference_spec(recipe: Recipe) -> ReferenceSpec:
     t = _need(recipe, "reference")
-    outputs = tuple(t._doc.get("outputs", ()))
-    t._used.add("outputs")
-    if not outputs or not all(isinstance(o, str) for o in outputs):
-        raise ModelDefinitionError(f"{t.source}: field 'reference.outputs' must be a list of state names")
+    outputs = tuple(t.strings("outputs"))
+    if not outputs:
+        raise ModelDefinitionError(f"{t.source}: field 'reference.outputs' must list at least one state name")
     ny = len(outputs)
     A = _matrix(t, "A_m")
     nm = A.shape[0]
@@ -325,22 +324,14 @@ def simulation_spec(recipe: Recipe, outputs: tuple[str, ...]) -> SimulationSpec:
     V0 = ini.number("V_m_s", low=0.0, low_open=True)
     h0 = ini.number("h_m")
     t.finish()
-    raw = recipe.root._doc.get("manoeuvres")
-    recipe.root._used.add("manoeuvres")
-    if not isinstance(raw, list) or not raw:
+    if not recipe.root.has("manoeuvres") or not recipe.root._doc["manoeuvres"]:
         raise ModelDefinitionError(f"{recipe.path.name}: '[[manoeuvres]]' is missing (at least one manoeuvre)")
     mans = []
-    for k, doc in enumerate(raw):
-        m = TableReader(doc, recipe.path.name, f"manoeuvres[{k}].")
+    for k, m in enumerate(recipe.root.tables("manoeuvres")):
         name = m.string("name")
         tf = m.number("t_final_s", low=0.0, low_open=True)
         cmds = []
-        craw = doc.get("commands", [])
-        m._used.add("commands")
-        if not isinstance(craw, list):
-            raise ModelDefinitionError(f"{recipe.path.name}: field 'manoeuvres[{k}].commands' must be a list")
-        for j, c in enumerate(craw):
-            cr = TableReader(c, recipe.path.name, f"manoeuvres[{k}].commands[{j}].")
+        for j, cr in enumerate(m.tables("commands") if m.has("commands") else []):
             out = cr.string("output")
             if out not in outputs:
                 raise ModelDefinitionError(f"{recipe.path.name}: field 'manoeuvres[{k}].commands[{j}].output' "
@@ -367,8 +358,7 @@ def baseline_spec(recipe: Recipe) -> BaselineSpec:
                 raise ModelDefinitionError(f"{t.source}: field 'baselines.gain_schedule.{key}' must be an "
                                            "increasing list of at least 2 values")
     vb = t.boolean("vertex_blend") if t.has("vertex_blend") else False
-    conds = tuple(t._doc.get("conditions", ()))
-    t._used.add("conditions")
+    conds = tuple(t.strings("conditions")) if t.has("conditions") else ()
     from .lmi import CONDITIONS
 
     bad = [c for c in conds if c not in CONDITIONS]

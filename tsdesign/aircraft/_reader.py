@@ -86,6 +86,24 @@ class TableReader:
         self._children[key] = child
         return child
 
+    def tables(self, key: str) -> list[TableReader]:
+        """An array of tables (``[[key]]`` or a list of inline tables), one
+        reader each, checked by :meth:`finish` like any child table."""
+        if f"{key}[0]" in self._children:  # a second reader shares the records
+            return [self._children[f"{key}[{i}]"] for i in range(len(self._doc[key]))]
+        if key not in self._doc:
+            raise self._fail(key, "is missing (expected a list of tables)")
+        value = self._doc[key]
+        if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
+            raise self._fail(key, f"must be a list of tables, got {value!r}")
+        self._used.add(key)
+        out = []
+        for i, v in enumerate(value):
+            child = TableReader(v, self._source, f"{self._key(key)}[{i}].")
+            self._children[f"{key}[{i}]"] = child
+            out.append(child)
+        return out
+
     def has(self, key: str) -> bool:
         return key in self._doc
 
@@ -178,6 +196,16 @@ class TableReader:
             return rows
 
         return check(value, ndim)
+
+    def strings(self, key: str) -> list[str]:
+        """A list of strings."""
+        if key not in self._doc:
+            raise self._fail(key, "is missing (expected a list of strings)")
+        value = self._doc[key]
+        self._used.add(key)
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self._fail(key, f"must be a list of strings, got {value!r}")
+        return list(value)
 
     def _check_number(self, key: str, value: Any, low: float, high: float, low_open: bool) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):

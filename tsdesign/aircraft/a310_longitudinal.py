@@ -81,23 +81,17 @@ class A310Longitudinal(NonlinearModel):
         TrimError
             Naming the grid points that did not converge to 1e-9.
         """
-        from ..errors import TrimError
         from .f16 import TrimFamily
 
-        Vs = np.sort(np.atleast_1d(np.asarray(airspeeds_m_s, dtype=float)))
-        hs = np.sort(np.atleast_1d(np.asarray(altitudes_m, dtype=float)))
-        X = np.zeros((Vs.size, hs.size, 5))
-        U = np.zeros((Vs.size, hs.size, 2))
-        R = np.zeros((Vs.size, hs.size))
-        for i, V in enumerate(Vs):
-            for j, h in enumerate(hs):
-                tr = self.trim(airspeed_m_s=float(V), altitude_m=float(h), flight_path_angle_rad=flight_path_angle_rad)
-                X[i, j], U[i, j], R[i, j] = tr.x, tr.u, tr.residual
-        if np.any(R > 1e-9):
-            raise TrimError(f"A310 trim family: {int((R > 1e-9).sum())} point(s) did not converge")
-        return TrimFamily(airspeeds_m_s=Vs, altitudes_m=hs, x=X, u=U, residual=R,
-                          flight_path_angle_rad=float(flight_path_angle_rad), state_names=self.state_names,
-                          input_names=self.input_names)
+        def solve(V: np.ndarray, h: np.ndarray):
+            trims = [self.trim(airspeed_m_s=float(v), altitude_m=float(hh), flight_path_angle_rad=flight_path_angle_rad)
+                     for v, hh in zip(V, h, strict=True)]
+            return (np.array([t.x for t in trims]), np.array([t.u for t in trims]),
+                    np.array([t.residual for t in trims]))
+
+        return TrimFamily.from_grid("A310", airspeeds_m_s, altitudes_m, solve, tol=1e-9,
+                                    flight_path_angle_rad=flight_path_angle_rad, state_names=self.state_names,
+                                    input_names=self.input_names)
 
     def trim(self, **conditions: Any) -> Trim:
         """The full model's wings-level trim (same keywords), restricted."""

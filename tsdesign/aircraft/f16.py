@@ -78,6 +78,31 @@ class TrimFamily:
     state_names: tuple[str, ...]
     input_names: tuple[str, ...]
 
+    @classmethod
+    def from_grid(cls, label: str, airspeeds_m_s, altitudes_m, solve, *, tol: float, flight_path_angle_rad: float,
+                  state_names: tuple[str, ...], input_names: tuple[str, ...]) -> TrimFamily:
+        """Trim every point of the grid (sorted) airspeeds × altitudes with
+        ``solve(V, h) -> (x, u, residual)`` on the flattened grid.
+
+        Raises
+        ------
+        TrimError
+            Naming (up to 5 of) the points whose residual exceeds ``tol``.
+        """
+        Vs = np.sort(np.atleast_1d(np.asarray(airspeeds_m_s, dtype=float)))
+        hs = np.sort(np.atleast_1d(np.asarray(altitudes_m, dtype=float)))
+        VV, HH = np.meshgrid(Vs, hs, indexing="ij")
+        x, u, res = solve(VV.ravel(), HH.ravel())
+        bad = res > tol
+        if np.any(bad):
+            pts = ", ".join(f"(V {v:g} m/s, h {hh:g} m)" for v, hh in zip(VV.ravel()[bad][:5], HH.ravel()[bad][:5],
+                                                                         strict=True))
+            raise TrimError(f"{label} trim family: {int(bad.sum())} point(s) did not converge to {tol:g}, e.g. {pts}")
+        shape = VV.shape
+        return cls(airspeeds_m_s=Vs, altitudes_m=hs, x=x.reshape(*shape, -1), u=u.reshape(*shape, -1),
+                   residual=res.reshape(shape), flight_path_angle_rad=float(flight_path_angle_rad),
+                   state_names=tuple(state_names), input_names=tuple(input_names))
+
     def nearest(self, airspeed_m_s: np.ndarray, altitude_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The family member nearest to each (V, h), grid-index distance
         (each axis scaled by its spacing).  Returns (x_eq, u_eq), batched."""
@@ -452,21 +477,10 @@ class F16Model(NonlinearModel):
         TrimError
             Naming the grid points that did not converge to 1e-10.
         """
-        Vs = np.sort(np.atleast_1d(np.asarray(airspeeds_m_s, dtype=float)))
-        hs = np.sort(np.atleast_1d(np.asarray(altitudes_m, dtype=float)))
-        VV, HH = np.meshgrid(Vs, hs, indexing="ij")
-        x, u, res = self._trim_points(VV.ravel(), HH.ravel(), flight_path_angle_rad)
-        bad = res > 1e-10
-        if np.any(bad):
-            pts = ", ".join(f"(V {v:g} m/s, h {hh:g} m)" for v, hh in zip(VV.ravel()[bad][:5], HH.ravel()[bad][:5],
-                                                                         strict=True))
-            raise TrimError(f"F-16 trim family: {int(bad.sum())} point(s) did not converge, e.g. {pts}")
-        shape = VV.shape
-        return TrimFamily(
-            airspeeds_m_s=Vs, altitudes_m=hs, x=x.reshape(*shape, -1), u=u.reshape(*shape, -1),
-            residual=res.reshape(shape), flight_path_angle_rad=float(flight_path_angle_rad),
-            state_names=self.state_names, input_names=self.input_names,
-        )
+        return TrimFamily.from_grid(
+            "F-16", airspeeds_m_s, altitudes_m, lambda V, h: self._trim_points(V, h, flight_path_angle_rad),
+            tol=1e-10, flight_path_angle_rad=flight_path_angle_rad, state_names=self.state_names,
+            input_names=self.input_names)
 
 
 def _clip_alpha(z: np.ndarray, lo: float, hi: float) -> np.ndarray:

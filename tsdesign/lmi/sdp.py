@@ -256,7 +256,7 @@ class _Newton:
 
 
 def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 1e-8, max_iter: int = 100,
-                    step_fraction: float = 0.0, x0_scale: float = 1e-2, common_step: bool = False,
+                    step_fraction: float = 0.0, x0_scale: float = 1e-2,
                     stall_iterations: int = 6, loose_factor: float = 1e3,
                     feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
@@ -335,10 +335,9 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
             status = "AlmostSolved"
             break
         # primal infeasibility certificate: X ⪰ 0, A(X) + A_eqᵀν ≈ 0, dual objective → +∞
-        dual_lin = -_inner([g.B for g in groups], X) - (float(b_eq @ nu) if neq else 0.0)
-        if dual_lin > 0:
+        if dobj > 0:
             res = float(np.linalg.norm(AX + (A_eq.T @ nu if neq else 0.0)))
-            if res / dual_lin < tol_feas and dual_lin > 1e8 * (1.0 + normc):
+            if res / dobj < tol_feas and dobj > 1e8 * (1.0 + normc):
                 status = "PrimalInfeasible"
                 break
         merit = max(relgap / tol_gap, pinf / tol_feas, dinf / tol_feas)
@@ -398,8 +397,6 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
         frac = step_fraction if step_fraction > 0 else 0.9 + 0.09 * min(ap, ad)
         ap = min(1.0, frac * _max_step(X, dX))
         ad = min(1.0, frac * _max_step(S, dS))
-        if common_step:
-            ap = ad = min(ap, ad)
         history[-1].update(alpha_p=ap, alpha_d=ad, sigma=sigma)
         if verbose:
             print(f"      alpha_p {ap:.3f} alpha_d {ad:.3f} sigma {sigma:.3g}")
@@ -408,7 +405,7 @@ def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 
         x = x + ad * dx
         nu = nu + ap * dnu if neq else nu
         S = [sg + ad * d for sg, d in zip(S, dS, strict=True)]
-        if not all(np.all(np.isfinite(v)) for v in (x,)):
+        if not np.all(np.isfinite(x)):
             status = "NumericalError"
             break
     else:
@@ -450,8 +447,6 @@ def _make_cvxpy_solver():
             return None
 
         def solve_via_data(self, data, warm_start, verbose, solver_opts, solver_cache=None):
-            from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
-
             dims = data[ConicSolver.DIMS]
             if dims.soc or dims.exp or dims.p3d or getattr(dims, "pnd", []):
                 raise ValueError(f"{SOLVER_NAME} handles zero, nonnegative and PSD cones only")

@@ -123,6 +123,7 @@ class Design:
     backoff: float | None = None
     diagnostics: str = ""
     partition_sizes: tuple[int, int, int] = (0, 0, 0)
+    state_scaling: list[float] | None = None  # T of ξ = T ξ_s used to solve (None: unscaled)
 
     @property
     def ok(self) -> bool:
@@ -192,7 +193,8 @@ class Design:
             lmi_size=meta["lmi_size"], relaxation=meta["relaxation"],
             F=list(arr["F"]) if "F" in arr else None, X=list(arr["X"]) if "X" in arr else None,
             mu_search=meta.get("mu_search", []), backoff=meta.get("backoff"),
-            diagnostics=meta.get("diagnostics", ""), partition_sizes=tuple(meta.get("partition_sizes", (0, 0, 0))))
+            diagnostics=meta.get("diagnostics", ""), partition_sizes=tuple(meta.get("partition_sizes", (0, 0, 0))),
+            state_scaling=meta.get("state_scaling"))
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -203,7 +205,7 @@ class Design:
             "compile_time_s": self.compile_time_s, "solve_time_s": self.solve_time_s,
             "citations": self.citations, "n_lmis": self.n_lmis, "lmi_size": self.lmi_size,
             "relaxation": self.relaxation, "mu_search": self.mu_search, "backoff": self.backoff,
-            "diagnostics": self.diagnostics,
+            "diagnostics": self.diagnostics, "state_scaling": self.state_scaling,
         }
 
 
@@ -458,11 +460,14 @@ class _Problem:
                 "solve_s": solve_t, "wall_s": wall, "iters": iters}
 
 
+def _canonical_solver(name: str) -> str:
+    """``"TSDESIGN-IPM"``/``"tsdesign_ipm"``... → :data:`SOLVER_NAME`; other names unchanged."""
+    return SOLVER_NAME if name.upper().replace("-", "_") == SOLVER_NAME else name
+
+
 def _solver_object(name: str):
     """cvxpy's solver argument for ``name`` (our IPM is a custom solver object)."""
-    if name.upper().replace("-", "_") == SOLVER_NAME:
-        return TsdesignIPM()
-    return name
+    return TsdesignIPM() if _canonical_solver(name) == SOLVER_NAME else name
 
 
 def _verify(aug, cond, vals, mu, phi, relaxation) -> tuple[dict[str, float], str, bool]:
@@ -580,10 +585,9 @@ def _balanced(aug: AugmentedTS) -> tuple[AugmentedTS, np.ndarray]:
     G[na, :na] = np.abs(aug.Cz).sum(axis=0)
     d = _balance_vector(G)
     d = d[:na] / d[na]  # the port keeps its scale
-    t = 1.0 / d  # xi = T xi_s with xi_s = D xi
-    Ti = d
-    scaled = replace(aug, A=aug.A * t[None, None, :] * Ti[None, :, None], Bu=aug.Bu * Ti[None, :, None],
-                     Bw0=aug.Bw0 * Ti[None, :, None], Cz=aug.Cz * t[None, :])
+    t = 1.0 / d  # xi = T xi_s with xi_s = D xi, D = T^-1
+    scaled = replace(aug, A=aug.A * t[None, None, :] * d[None, :, None], Bu=aug.Bu * d[None, :, None],
+                     Bw0=aug.Bw0 * d[None, :, None], Cz=aug.Cz * t[None, :])
     return scaled, t
 
 
@@ -674,13 +678,12 @@ def synthesize(
                 raise ValueError(f"mu must be > 0 (mu <= 0 makes mu He(R) < 0 infeasible), got {mus}")
     else:
         mus, search = [None], False
-    solver = solver.upper().replace("-", "_") if solver.upper().replace("-", "_") == SOLVER_NAME else solver
+    solver = _canonical_solver(solver)
     opts = {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7, "max_iter": 100},
             SOLVER_NAME: {"tol_gap": 1e-5, "tol_feas": 1e-8, "max_iter": 100}}.get(solver, {})
     opts.update(solver_options or {})
     rel = relaxation if condition != "lti" else "tanaka-wang"
 
-    original = aug
     tvec = np.ones(aug.n_a)
     if scaling:
         aug, tvec = _balanced(aug)
@@ -824,7 +827,6 @@ def synthesize(
         citations=_citations(condition, rel if condition != "lti" else None), n_lmis=len(prob.names),
         lmi_size=max(s for _, _, s in prob.names), relaxation=rel if condition != "lti" else None, F=F, X=X,
         mu_search=trials, backoff=backoff, diagnostics=diag, partition_sizes=(aug.n, aug.n_m, aug.n_y),
+        state_scaling=tvec.tolist() if scaling else None,
     )
-    design.scaling = tvec.tolist() if scaling else None  # type: ignore[attr-defined]
-    del original
     return design

@@ -76,10 +76,9 @@ def weights_figure(res):
     return fig
 
 
-def _metric_rows(runs: dict[str, Any]) -> list[list[object]]:
+def _metric_rows(metrics: dict[str, dict[str, Any]]) -> list[list[object]]:
     rows = []
-    for key, res in runs.items():
-        m = res.metrics()
+    for key, m in metrics.items():
         for ch, v in m["channels"].items():
             rows.append([key, ch, v["IAE"], v["ISE"], v["ITAE"], v["peak_error"], v.get("overshoot_percent", "-"),
                          v.get("settling_time_s", "-"), v["steady_state_error"],
@@ -141,20 +140,12 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
             if not res.completed:
                 rep.paragraph(f"{man} / {res.law}: {res.message}", cls="note")
     rep.heading("Metrics")
-    rows = []
-    for man, laws in runs.items():
-        for r_ in _metric_rows({f"{man} / {k}": v for k, v in laws.items()}):
-            rows.append(r_)
+    metrics = {f"{man} / {k}": v.metrics() for man, laws in runs.items() for k, v in laws.items()}
     rep.table(["run", "channel", "IAE", "ISE", "ITAE", "peak |e|", "overshoot %", "settling s", "ss error",
-               "saturated frac.", "L2 gain e/r", "completed"], rows)
-    extra = []
-    for man, laws in runs.items():
-        for k, v in laws.items():
-            m = v.metrics()
-            extra.append([f"{man} / {k}", m["effort_integral"], str({a: round(b, 4) for a, b in
-                                                                     m["max_input_rate"].items()}),
-                          m["integrator_frozen_fraction"], m["outside_box_fraction"],
-                          m.get("max_abs_beta_rate", "-")])
+               "saturated frac.", "L2 gain e/r", "completed"], _metric_rows(metrics))
+    extra = [[key, m["effort_integral"], str({a: round(b, 4) for a, b in m["max_input_rate"].items()}),
+              m["integrator_frozen_fraction"], m["outside_box_fraction"], m.get("max_abs_beta_rate", "-")]
+             for key, m in metrics.items()]
     rep.table(["run", "effort ∫|u-u_trim|²", "max |du/dt|", "integrator frozen frac.", "outside box frac.",
                "max |dβ/dt| (1/s)"], extra)
     rep.heading("Comparison")

@@ -255,13 +255,14 @@ class ClosedLoopResult:
             if abs(change) > 0:
                 over = (yk - rf) * np.sign(change)
                 rec["overshoot_percent"] = float(max(0.0, over.max()) / abs(change) * 100)
-                band = settle_band * abs(change)
-                outside = np.abs(yk - rf) > band
-                rec["settling_time_s"] = float(t[np.flatnonzero(outside)[-1] + 1] if outside.any() and
-                                               np.flatnonzero(outside)[-1] + 1 < t.size else
-                                               (t[-1] if outside.any() else t[0]))
-                if outside[-1]:
+                # the time of the last entry into the band (inf if it ends outside)
+                out_idx = np.flatnonzero(np.abs(yk - rf) > settle_band * abs(change))
+                if out_idx.size == 0:
+                    rec["settling_time_s"] = float(t[0])
+                elif out_idx[-1] == t.size - 1:
                     rec["settling_time_s"] = math.inf
+                else:
+                    rec["settling_time_s"] = float(t[out_idx[-1] + 1])
             else:
                 rec["cross_coupling_peak"] = float(np.max(np.abs(yk - self.y0[k])))
             chans[name] = rec
@@ -411,11 +412,13 @@ def closed_loop(
     k_done = 0
     for k in range(steps + 1):
         t = k * dt
-        u_cmd, sch, r = command(z, t)
-        if hold_steps and k % hold_steps == 0:
-            held = (u_cmd, sch)
-        if hold_steps:
+        if hold_steps:  # the law runs at the sample instants only
+            if k % hold_steps == 0:
+                held = command(z, t)[:2]
             u_cmd, sch = held
+            r = reference(t)
+        else:
+            u_cmd, sch, r = command(z, t)
         T[k], Z[k], U_cmd[k], R[k] = t, z, u_cmd, r
         U[k] = act.output(z[n:n + m], u_cmd, lo, hi)
         P.append(sch.p if sch.p is not None else np.zeros(0))
@@ -427,7 +430,7 @@ def closed_loop(
             break
         h = held if hold_steps else None
         try:
-            k1, FRZ[k] = rhs(t, z, h)
+            k1, FRZ[k] = rhs(t, z, (u_cmd, sch))  # the law at (t, z) was just evaluated
             k2, _ = rhs(t + dt / 2, z + dt / 2 * k1, h)
             k3, _ = rhs(t + dt / 2, z + dt / 2 * k2, h)
             k4, _ = rhs(t + dt, z + dt * k3, h)
