@@ -288,3 +288,11 @@ def test_closed_loop_rejects_a_gust_on_the_a310_like_the_open_loop():
     late = gust.t > 60.0
     assert np.abs(gust.y[late, 0] - gust.y_m[late, 0]).max() <= peak  # bounded, no growth
     assert np.abs(gust.y[:, 1] - gust.y_m[:, 1]).max() < 1.0  # altitude held within 1 m
+
+
+def test_simulate_names_the_missing_controller_files(tmp_path, capsys):
+    from tsdesign.cli import main
+
+    assert main(["simulate", "f16_gs_vs_pdc", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "controller.npz" in err and "ts_model.json" in err

@@ -239,6 +239,10 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     from .sim.closed_loop import PDCLaw
 
     folder = Path(folder)
+    missing = [f for f in ("controller.npz", "controller.json", "ts_model.npz", "ts_model.json")
+               if not (folder / f).is_file()]
+    if missing:
+        raise ValueError(f"controller folder {folder}: missing {missing} (written by `tsdesign design --out`)")
     recipe = load_recipe(recipe_path)
     rs = reference_spec(recipe)
     cs = controller_spec(recipe)
