@@ -274,9 +274,9 @@ def test_argument_errors():
 
 @pytest.mark.parametrize("condition", ["T1-phi", "nonPDC-phi"])
 def test_lifted_phi_term_is_the_same_problem(condition, monkeypatch):
-    """From LIFT_MIN_RULES rules the term Σφ_k(P_k + X) is a variable tied by an
+    """From Condition.lift_min_rules rules the term Σφ_k(P_k + X) is a variable tied by an
     equality; the optimum must not change (Clarabel both ways)."""
-    import tsdesign.lmi.synthesis as S
+    from tsdesign.lmi.conditions import Condition
 
     rng = np.random.default_rng(11)
     n, m = 2, 1
@@ -288,7 +288,7 @@ def test_lifted_phi_term_is_the_same_problem(condition, monkeypatch):
     aug = model_reference(ts, ReferenceModel([[-0.5]], [[0.5]], [[1.0]]), outputs=["x1"])
     kw = dict(condition=condition, phi=0.3, mu=0.3 if condition == "T1-phi" else None)
     lifted = synthesize(aug, **kw)
-    monkeypatch.setattr(S, "LIFT_MIN_RULES", 100)
+    monkeypatch.setattr(Condition, "lift_min_rules", 100)
     plain = synthesize(aug, **kw)
     assert lifted.ok and plain.ok
     assert lifted.gamma == pytest.approx(plain.gamma, rel=2e-4)

@@ -1,14 +1,20 @@
 """LMI synthesis: model-reference H∞ by Theorem 1 of [C] (corrected, sound
-variants), non-PDC, quadratic PDC and LTI baselines; frozen-weight analysis."""
+variants), non-PDC, quadratic PDC and LTI baselines; frozen-weight analysis.
+
+The conditions are objects (:mod:`tsdesign.lmi.conditions`); ``synthesize``
+takes their registered names or instances."""
 
 from .analysis import frozen_hinf
+from .conditions import CERTIFIES, CONDITIONS, REGISTRY, Condition, make_condition
+from .design_record import Design, DesignStatus
 from .gain_scheduling import GainSchedule, VertexBlend, gain_schedule, vertex_blend
+from .mu_search import MU_GRID
 from .reference import DEFAULT_EFFORT_WEIGHT, AugmentedTS, ReferenceModel, model_reference
 from .sdp import SOLVER_NAME, TsdesignIPM
-from .synthesis import CERTIFIES, CONDITIONS, MU_GRID, Design, DesignStatus, synthesize
+from .synthesis import synthesize
 
 __all__ = [
-    "AugmentedTS", "CERTIFIES", "CONDITIONS", "DEFAULT_EFFORT_WEIGHT", "Design", "DesignStatus", "MU_GRID",
-    "GainSchedule", "ReferenceModel", "SOLVER_NAME", "TsdesignIPM", "VertexBlend", "frozen_hinf", "gain_schedule",
-    "model_reference", "synthesize", "vertex_blend",
+    "AugmentedTS", "CERTIFIES", "CONDITIONS", "Condition", "DEFAULT_EFFORT_WEIGHT", "Design", "DesignStatus",
+    "MU_GRID", "GainSchedule", "REGISTRY", "ReferenceModel", "SOLVER_NAME", "TsdesignIPM", "VertexBlend",
+    "frozen_hinf", "gain_schedule", "make_condition", "model_reference", "synthesize", "vertex_blend",
 ]

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .design_record import Design
 from .reference import AugmentedTS
-from .synthesis import Design
 
 __all__ = ["frozen_closed_loop", "frozen_hinf", "hinf_norm"]
 

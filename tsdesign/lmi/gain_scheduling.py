@@ -23,8 +23,9 @@ from typing import Any
 import numpy as np
 
 from ..progress import progress_bar
+from .design_record import Design
 from .reference import ReferenceModel, model_reference
-from .synthesis import Design, synthesize
+from .synthesis import synthesize
 
 __all__ = ["GainSchedule", "gain_schedule", "VertexBlend", "vertex_blend"]
 

@@ -1,0 +1,55 @@
+"""What the dual (V = ξᵀX⁻¹ξ) conditions share: variables X_j, F_j, the
+Υ_ij LMIs (:func:`~.blocks.upsilon_blocks`) and the gains K_j = F_j X_j⁻¹."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .base import LMI, Condition, Gains, relaxation_pairs
+from .blocks import symmetric, upsilon_blocks
+
+__all__ = ["DualCondition"]
+
+
+class DualCondition(Condition):
+    """Base of quadratic, lti and nonPDC-phi (not registered itself)."""
+
+    lmi_label = "Xi"
+
+    def lyapunov(self, aug) -> dict[str, Any]:
+        """The cvxpy variables ``Xs`` (r matrices, possibly one repeated) and extras."""
+        import cvxpy as cp
+
+        X = cp.Variable((aug.n_a, aug.n_a), symmetric=True, name="X")
+        return {"Xs": [X] * aug.r}
+
+    def derivative_term(self, aug, V, backend) -> Any:
+        return None
+
+    def positivity(self, aug, V) -> list[LMI]:
+        return [LMI("X[1]", ">", V["Xs"][0])]
+
+    def variables(self, aug) -> dict[str, Any]:
+        import cvxpy as cp
+
+        V = self._common_variables(aug)
+        V.update(self.lyapunov(aug))
+        V["Fs"] = [cp.Variable((aug.m, aug.n_a), name=f"F{j}") for j in range(aug.r)]
+        return V
+
+    def lmis(self, aug, V, mu, backend) -> list[LMI]:
+        Xs, Fs, N, delta = V["Xs"], V["Fs"], V["N"], V["delta"]
+        Xphi = self.derivative_term(aug, V, backend)
+        out = []
+        for name, terms in relaxation_pairs(aug.r, self.relaxation):
+            mats = [c * symmetric(upsilon_blocks(aug, i, j, Xs[j], Fs[j], N[j], delta, Xphi, backend), backend)
+                    for i, j, c in terms]
+            out.append(LMI(f"{self.lmi_label}{name}", "<", sum(mats[1:], mats[0])))
+        return out + self.positivity(aug, V)
+
+    def gains(self, aug, values) -> Gains:
+        X = values["Xs"][0]
+        K = [np.linalg.solve(X.T, F.T).T for F in values["Fs"]]
+        return Gains(K=K, cond=float(np.linalg.cond(X)))

@@ -1,0 +1,67 @@
+"""What the Theorem 1 conditions share: the Finsler variables R, S_j, the
+Θ_ij LMIs of [C] eq. (6) (corrected, :func:`~.blocks.theta_blocks`) and the
+gains K_j = S_j R⁻¹.  The variants differ only in the Lyapunov matrices P̃_i
+and the membership-derivative term Δ."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..reference import AugmentedTS
+from .base import CITATIONS, LMI, Condition, Gains, relaxation_pairs
+from .blocks import symmetric, theta_blocks
+
+__all__ = ["Theorem1"]
+
+
+class Theorem1(Condition):
+    """Base of T1-Q, T1-phi, T1-LI and T1-printed (not registered itself)."""
+
+    uses_mu = True
+
+    def lyapunov(self, aug: AugmentedTS) -> dict[str, Any]:
+        """The cvxpy Lyapunov variables: ``P`` (a list of r matrices) and any extras."""
+        raise NotImplementedError
+
+    def finsler_matrix(self, aug: AugmentedTS) -> Any:
+        """The slack matrix R of the Finsler form (full by default)."""
+        import cvxpy as cp
+
+        return cp.Variable((aug.n_a, aug.n_a), name="R")
+
+    def derivative_term(self, aug: AugmentedTS, V: dict[str, Any], backend: str) -> Any:
+        """Δ of the (1,1) block, or None."""
+        return None
+
+    def positivity(self, aug: AugmentedTS, V: dict[str, Any]) -> list[LMI]:
+        """P̃_k ≻ 0 for the distinct Lyapunov matrices."""
+        return [LMI(f"P[{k + 1}]", ">", V["P"][k]) for k in range(len(V["P"]))]
+
+    def variables(self, aug: AugmentedTS) -> dict[str, Any]:
+        import cvxpy as cp
+
+        V = self._common_variables(aug)
+        V["R"] = self.finsler_matrix(aug)
+        V.update(self.lyapunov(aug))
+        V["S"] = [cp.Variable((aug.m, aug.n_a), name=f"S{j}") for j in range(aug.r)]
+        return V
+
+    def lmis(self, aug, V, mu, backend) -> list[LMI]:
+        R, S, N, delta, P = V["R"], V["S"], V["N"], V["delta"], V["P"]
+        Delta = self.derivative_term(aug, V, backend)
+        out = []
+        for name, terms in relaxation_pairs(aug.r, self.relaxation):
+            mats = [c * symmetric(theta_blocks(aug, i, j, R, S[j], N[j], P[i], delta, mu, Delta, backend), backend)
+                    for i, j, c in terms]
+            out.append(LMI(f"Theta{name}", "<", sum(mats[1:], mats[0])))
+        return out + self.positivity(aug, V)
+
+    def gains(self, aug, values) -> Gains:
+        R = values["R"]
+        Rinv = np.linalg.inv(R)
+        return Gains(K=[S @ Rinv for S in values["S"]], cond=float(np.linalg.cond(R)))
+
+    def citations(self) -> list[str]:
+        return [CITATIONS["T1"], CITATIONS["Tuan" if self.relaxation == "tuan" else "TW"]]

@@ -1,0 +1,169 @@
+"""The contract of an LMI design condition.
+
+A condition owns its decision variables, states its LMIs **once** for two
+back-ends (cvxpy expressions for the solver, numpy arrays for the independent
+eigenvalue verification of :mod:`tsdesign.lmi.verification`), recovers the
+gains from a solution, and says what it certifies and whom to cite.
+
+Adding a condition: subclass :class:`Condition` in a new file of this package
+and add one line to :data:`tsdesign.lmi.conditions.REGISTRY` (or pass an
+instance to :func:`~tsdesign.lmi.synthesize` directly).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+from ..reference import AugmentedTS
+
+__all__ = ["Condition", "Gains", "LMI", "Sense", "Backend", "CITATIONS", "relaxation_pairs"]
+
+Sense = Literal["<", ">", ">="]
+"""``"<"``: imposed ⪯ −εI; ``">"``: ⪰ εI; ``">="``: ⪰ (ε/10)I (a sound tightening of ⪰ 0)."""
+Backend = Literal["cvxpy", "numpy"]
+
+CITATIONS = {
+    "T1": "Campos et al., model-reference H-infinity fuzzy control of the F-16, Theorem 1, eqs. (1)-(7), "
+          "corrected as derived in docs/theorem1.md",
+    "phi": "Mozelli, Palhares & Avellar (2009), Information Sciences 179(8):1149-1162",
+    "LI": "Rhee & Won (2006), Fuzzy Sets and Systems 157(9):1211-1228",
+    "nonPDC": "Guerra & Vermeiren (2004), Automatica 40(5):823-829",
+    "TW": "Tanaka & Wang (2001), Fuzzy Control Systems Design and Analysis, Wiley",
+    "Tuan": "Tuan, Apkarian, Narikiyo & Yamamoto (2001), IEEE TFS 9(2):324-332",
+    "BRL": "Boyd, El Ghaoui, Feron & Balakrishnan (1994), LMIs in System and Control Theory, SIAM",
+}
+
+RELAXATIONS = ("tanaka-wang", "tuan")
+
+
+@dataclass(frozen=True)
+class LMI:
+    """One LMI: ``matrix`` (sense) 0, named as in the reports."""
+
+    name: str
+    sense: Sense
+    matrix: Any
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Gains recovered from a solution (in the solver's coordinates).
+
+    ``K[j]`` of the law u = Σβ_j K_j ξ; for a non-PDC law also ``F``, ``X``
+    (u = F(β)X(β)⁻¹ξ); ``cond`` is the condition number of the matrix inverted
+    to get them (R or X)."""
+
+    K: list[np.ndarray]
+    cond: float
+    F: list[np.ndarray] | None = None
+    X: list[np.ndarray] | None = None
+
+
+def relaxation_pairs(r: int, relaxation: str) -> list[tuple[str, list[tuple[int, int, float]]]]:
+    """(name, [(i, j, coefficient), ...]) of the double-sum relaxation:
+    Tanaka & Wang (2001) Thm 2.2 (M_ii ≺ 0, M_ij + M_ji ≺ 0) or Tuan et al.
+    (2001) Thm 2.2 (M_ii ≺ 0, 2/(r−1) M_ii + M_ij + M_ji ≺ 0)."""
+    out = [(f"[{i + 1},{i + 1}]", [(i, i, 1.0)]) for i in range(r)]
+    if relaxation == "tanaka-wang":
+        out += [(f"[{i + 1},{j + 1}]+[{j + 1},{i + 1}]", [(i, j, 1.0), (j, i, 1.0)])
+                for i in range(r) for j in range(i + 1, r)]
+    elif relaxation == "tuan":
+        c = 2.0 / (r - 1) if r > 1 else 0.0
+        out += [(f"tuan[{i + 1},{j + 1}]", [(i, i, c), (i, j, 1.0), (j, i, 1.0)])
+                for i in range(r) for j in range(r) if i != j]
+    else:
+        raise ValueError(f"relaxation must be one of {RELAXATIONS}, got {relaxation!r}")
+    return out
+
+
+class Condition(ABC):
+    """An LMI synthesis condition for the augmented model-reference system.
+
+    Parameters
+    ----------
+    relaxation : {"tanaka-wang", "tuan"}
+        Relaxation of the double sum over rule pairs (i, j).
+    phi : float or sequence of r floats, optional
+        Bounds |β̇_k| ≤ φ_k (1/s) of the conditions with ``needs_phi``.
+
+    Every condition has the decision variables ``delta`` (γ², minimised)
+    and ``N`` (the feed-forward gains N_j); the rest are its own.
+    """
+
+    name: ClassVar[str]
+    certifies: ClassVar[str]
+    uses_mu: ClassVar[bool] = False      # Theorem 1's Finsler scalar μ
+    needs_phi: ClassVar[bool] = False
+    lift_min_rules: ClassVar[int] = 4    # from this many rules the φ term is a lifted variable
+
+    def __init__(self, *, relaxation: str = "tanaka-wang", phi: float | Sequence[float] | None = None):
+        if relaxation not in RELAXATIONS:
+            raise ValueError(f"relaxation must be one of {RELAXATIONS}, got {relaxation!r}")
+        self.relaxation = relaxation
+        if self.needs_phi and phi is None:
+            raise ValueError(f"condition {self.name!r} needs phi, the bounds |d beta_k/dt| <= phi_k (1/s)")
+        self._phi = phi
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(relaxation={self.relaxation!r}, phi={self._phi!r})"
+
+    # -- set-up --------------------------------------------------------------------
+    def phi_vector(self, r: int) -> np.ndarray | None:
+        """φ broadcast to the r rules (None for conditions without φ)."""
+        if not self.needs_phi:
+            return None
+        phi = np.broadcast_to(np.asarray(self._phi, dtype=float), (r,)).copy()
+        if np.any(phi < 0) or not np.all(np.isfinite(phi)):
+            raise ValueError(f"phi must be finite and >= 0, got {phi}")
+        return phi
+
+    def check(self, aug: AugmentedTS) -> None:  # noqa: B027 - optional hook
+        """Raise ValueError (with the reason) when the condition does not
+        apply to ``aug``; called before any variable is built."""
+
+    def lifted(self, aug: AugmentedTS) -> bool:
+        """Whether the membership-derivative term is its own (equality-tied) variable."""
+        return self.needs_phi and aug.r >= self.lift_min_rules
+
+    def citations(self) -> list[str]:
+        return []
+
+    @property
+    def relaxation_used(self) -> str | None:
+        """The relaxation reported in the Design (None where it does not apply)."""
+        return self.relaxation
+
+    # -- the optimisation problem --------------------------------------------------
+    @abstractmethod
+    def variables(self, aug: AugmentedTS) -> dict[str, Any]:
+        """The cvxpy decision variables, including ``delta`` and ``N``."""
+
+    @abstractmethod
+    def lmis(self, aug: AugmentedTS, V: dict[str, Any], mu: Any, backend: Backend) -> list[LMI]:
+        """Every LMI, from the variables ``V`` (cvxpy) or their values (numpy)."""
+
+    def equalities(self, aug: AugmentedTS, V: dict[str, Any]) -> list[Any]:
+        """cvxpy equality constraints tying lifted variables (none by default)."""
+        return []
+
+    @abstractmethod
+    def gains(self, aug: AugmentedTS, values: dict[str, Any]) -> Gains:
+        """The control law's gains from a solution's values."""
+
+    # -- shared helpers ------------------------------------------------------------
+    @staticmethod
+    def _common_variables(aug: AugmentedTS) -> dict[str, Any]:
+        import cvxpy as cp
+
+        return {"delta": cp.Variable(nonneg=True, name="delta"),
+                "N": [cp.Variable((aug.m, aug.n_r), name=f"N{j}") for j in range(aug.r)]}
+
+    @staticmethod
+    def _phi_term(phi: np.ndarray, P: Sequence[Any], X: Any) -> Any:
+        """Σ_k φ_k (P_k + X), the membership-derivative bound of Mozelli et al. (2009)."""
+        return sum(float(phi[k]) * (P[k] + X) for k in range(len(phi)))

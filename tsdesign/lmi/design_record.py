@@ -1,0 +1,155 @@
+"""The Design record: a synthesised controller, its certificate, and its
+persistence (``controller.npz`` + ``controller.json``)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._json import json_default
+
+__all__ = ["Design", "DesignStatus"]
+
+
+class DesignStatus(StrEnum):
+    VERIFIED = "verified"
+    VERIFICATION_FAILED = "verification failed"
+    INFEASIBLE = "infeasible"
+    INACCURATE = "inaccurate"
+    SOLVER_FAILED = "solver failed"
+    ITERATION_LIMIT = "iteration limit"
+
+
+@dataclass
+class Design:
+    """A synthesised controller and its certificate.
+
+    ``K[j]`` (m × n_a) and ``N[j]`` (m × n_r) are the gains of rule j for the
+    law u = Σβ_j (K_j ξ + N_j r), ξ = [x; x_m; e_i] ([C] eq. 2).  For
+    ``"nonPDC-phi"`` the law is u = F(β)X(β)⁻¹ξ + N(β)r: ``F``, ``X`` hold
+    the rule matrices and ``K`` the vertex values F_j X_j⁻¹ (for reference);
+    use :meth:`gains`.
+
+    ``strictness`` is the ε the strict LMIs were imposed with (⪯ −εI) and
+    ``solver_options`` the options the solver ran with; both are None/empty
+    for controllers saved before they were recorded.
+    """
+
+    condition: str
+    certifies: str
+    status: DesignStatus
+    gamma: float
+    K: list[np.ndarray]
+    N: list[np.ndarray]
+    mu: float | None
+    phi: np.ndarray | None
+    margins: dict[str, float]
+    min_margin: float
+    cond_R: float | None
+    solver: str
+    solver_status: str
+    iterations: int | None
+    compile_time_s: float
+    solve_time_s: float
+    citations: list[str]
+    n_lmis: int
+    lmi_size: int
+    relaxation: str | None = None
+    F: list[np.ndarray] | None = None
+    X: list[np.ndarray] | None = None
+    mu_search: list[dict[str, Any]] = field(default_factory=list)
+    backoff: float | None = None
+    diagnostics: str = ""
+    partition_sizes: tuple[int, int, int] = (0, 0, 0)
+    state_scaling: list[float] | None = None  # T of ξ = T ξ_s used to solve (None: unscaled)
+    strictness: float | None = None
+    solver_options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status is DesignStatus.VERIFIED
+
+    @property
+    def r(self) -> int:
+        return len(self.N)
+
+    def gains(self, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(K(β), N(β)) of the law u = K(β)ξ + N(β)r at weights β (r,)."""
+        beta = np.asarray(beta, dtype=float)
+        Nb = np.tensordot(beta, np.stack(self.N), axes=1)
+        if self.F is not None and self.X is not None:
+            Fb = np.tensordot(beta, np.stack(self.F), axes=1)
+            Xb = np.tensordot(beta, np.stack(self.X), axes=1)
+            return np.linalg.solve(Xb.T, Fb.T).T, Nb
+        return np.tensordot(beta, np.stack(self.K), axes=1), Nb
+
+    def partitioned(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(K_1j, K_2j, K_3j, N_j) on (x, x_m, ∫e) and r ([C] eq. 7)."""
+        n, nm, ny = self.partition_sizes
+        K = self.K[j]
+        return K[:, :n], K[:, n:n + nm], K[:, n + nm:n + nm + ny], self.N[j]
+
+    def summary(self) -> str:
+        g = f"{self.gamma:.6g}" if math.isfinite(self.gamma) else "-"
+        mu = f"{self.mu:.4g}" if self.mu is not None else "-"
+        cr = f"{self.cond_R:.3g}" if self.cond_R is not None else "-"
+        return (f"{self.condition:<11} {self.status.value:<20} gamma {g:<10} mu {mu:<7} min margin "
+                f"{self.min_margin:.3g}  cond(R) {cr}  LMIs {self.n_lmis} x {self.lmi_size}  "
+                f"compile {self.compile_time_s:.2f} s  solve {self.solve_time_s:.2f} s")
+
+    def save(self, path: str | Path) -> Path:
+        """``<path>.npz`` (gains, F, X, φ) + ``<path>.json`` (everything else)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {"K": np.stack(self.K), "N": np.stack(self.N)}
+        if self.F is not None and self.X is not None:
+            arrays["F"], arrays["X"] = np.stack(self.F), np.stack(self.X)
+        if self.phi is not None:
+            arrays["phi"] = self.phi
+        np.savez(path.with_suffix(".npz"), **arrays)
+        meta = self.as_dict()
+        meta["margins"] = self.margins
+        meta["partition_sizes"] = list(self.partition_sizes)
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=1, default=json_default))
+        return path.with_suffix(".npz")
+
+    @classmethod
+    def load(cls, path: str | Path) -> Design:
+        """Read what :meth:`save` wrote (also the files of earlier versions,
+        which lack ``strictness`` and ``solver_options``)."""
+        path = Path(path)
+        meta = json.loads(path.with_suffix(".json").read_text())
+        with np.load(path.with_suffix(".npz"), allow_pickle=False) as z:
+            arr = {k: z[k] for k in z.files}
+        return cls(
+            condition=meta["condition"], certifies=meta["certifies"], status=DesignStatus(meta["status"]),
+            gamma=float(meta["gamma"]), K=list(arr["K"]), N=list(arr["N"]), mu=meta["mu"],
+            phi=arr.get("phi"), margins=meta.get("margins", {}), min_margin=float(meta["min_margin"]),
+            cond_R=meta["cond_R"], solver=meta["solver"], solver_status=meta["solver_status"],
+            iterations=meta["iterations"], compile_time_s=meta["compile_time_s"],
+            solve_time_s=meta["solve_time_s"], citations=meta["citations"], n_lmis=meta["n_lmis"],
+            lmi_size=meta["lmi_size"], relaxation=meta["relaxation"],
+            F=list(arr["F"]) if "F" in arr else None, X=list(arr["X"]) if "X" in arr else None,
+            mu_search=meta.get("mu_search", []), backoff=meta.get("backoff"),
+            diagnostics=meta.get("diagnostics", ""), partition_sizes=tuple(meta.get("partition_sizes", (0, 0, 0))),
+            state_scaling=meta.get("state_scaling"), strictness=meta.get("strictness"),
+            solver_options=meta.get("solver_options") or {})
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "condition": self.condition, "certifies": self.certifies, "status": self.status.value,
+            "gamma": self.gamma, "mu": self.mu, "phi": None if self.phi is None else self.phi.tolist(),
+            "min_margin": self.min_margin, "cond_R": self.cond_R, "solver": self.solver,
+            "solver_status": self.solver_status, "iterations": self.iterations,
+            "compile_time_s": self.compile_time_s, "solve_time_s": self.solve_time_s,
+            "citations": self.citations, "n_lmis": self.n_lmis, "lmi_size": self.lmi_size,
+            "relaxation": self.relaxation, "mu_search": self.mu_search, "backoff": self.backoff,
+            "diagnostics": self.diagnostics, "state_scaling": self.state_scaling,
+            "strictness": self.strictness, "solver_options": self.solver_options,
+        }

@@ -1,0 +1,173 @@
+"""The cvxpy problem of a condition, and the balanced coordinates it is
+solved in.
+
+One :class:`Problem` is compiled once; μ is a ``cvxpy.Parameter``, so a new
+μ re-solves without rebuilding.  Three objectives share the LMIs:
+
+* design (default): minimise δ = γ² with strict LMIs ⪯ −εI / ⪰ εI and the
+  non-strict ones ⪰ (ε/10)I (a sound tightening that keeps the numpy
+  verification clear of solver round-off);
+* back-off (``margin_delta``): δ fixed, the common margin t maximised
+  (Θ ⪯ −tI, P ⪰ tI, t ≤ 1);
+* diagnosis (``diagnose``): the bounded phase-1 problem, the largest common
+  margin t with every decision variable in a box; t* < 0 means no strictly
+  feasible point there.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from .conditions.base import Condition
+from .reference import AugmentedTS
+from .sdp import SOLVER_NAME, TsdesignIPM
+
+__all__ = ["Problem", "balanced", "canonical_solver", "default_solver_options", "DIAG_BOX"]
+
+DIAG_BOX = 1e6  # |decision variables| bound of the infeasibility diagnosis
+
+
+def canonical_solver(name: str) -> str:
+    """``"TSDESIGN-IPM"``/``"tsdesign_ipm"``... → :data:`SOLVER_NAME`; other names unchanged."""
+    return SOLVER_NAME if name.upper().replace("-", "_") == SOLVER_NAME else name
+
+
+def default_solver_options(solver: str) -> dict[str, Any]:
+    """Clarabel: tolerances 1e-7 (ε = 1e-6 is ten times that); the IPM: relative gap 1e-5."""
+    return {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7, "max_iter": 100},
+            SOLVER_NAME: {"tol_gap": 1e-5, "tol_feas": 1e-8, "max_iter": 100}}.get(solver, {})
+
+
+def _solver_object(name: str) -> Any:
+    """cvxpy's solver argument for ``name`` (our IPM is a custom solver object, new per problem)."""
+    return TsdesignIPM() if canonical_solver(name) == SOLVER_NAME else name
+
+
+def balanced(aug: AugmentedTS) -> tuple[AugmentedTS, np.ndarray]:
+    """The augmented system in balanced state coordinates ξ = T ξ_s (T
+    diagonal, powers of 2).
+
+    The balanced graph is Σ|Ā_i| (mean over rules) plus a port node linked
+    to the states through B̄_u, B̄_w (in) and C_z (out), so the integral
+    states (no column in Ā) are balanced through C_z.  The diagonal
+    similarity is LAPACK's ``gebal`` without permutation
+    (``scipy.linalg.matrix_balance(permute=False)``; Parlett & Reinsch 1969)
+    on the off-diagonal graph.  The H∞ problem is unchanged (a similarity of
+    the state); only its numerical conditioning improves."""
+    na = aug.n_a
+    G = np.zeros((na + 1, na + 1))
+    G[:na, :na] = np.mean(np.abs(aug.A), axis=0)
+    G[:na, na] = np.mean(np.abs(aug.Bu), axis=0).sum(axis=1) + np.mean(np.abs(aug.Bw0), axis=0).sum(axis=1)
+    G[na, :na] = np.abs(aug.Cz).sum(axis=0)
+    np.fill_diagonal(G, 0.0)
+    _, (s, _perm) = sla.matrix_balance(G, permute=False, separate=True)
+    # gebal returns D with D^-1 G D balanced; ξ_s = D^-1 ξ in our convention, the port keeps its scale
+    d = 1.0 / s
+    d = d[:na] / d[na]
+    t = 1.0 / d  # xi = T xi_s with xi_s = D xi, D = T^-1
+    scaled = replace(aug, A=aug.A * t[None, None, :] * d[None, :, None], Bu=aug.Bu * d[None, :, None],
+                     Bw0=aug.Bw0 * d[None, :, None], Cz=aug.Cz * t[None, :])
+    return scaled, t
+
+
+def _values(V: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in V.items():
+        if isinstance(v, list):
+            out[k] = [np.asarray(x.value, dtype=float) if x.value is not None else None for x in v]
+        elif k == "delta":
+            out[k] = None if v.value is None else float(v.value)
+        else:
+            out[k] = None if v.value is None else np.asarray(v.value, dtype=float)
+    return out
+
+
+class Problem:
+    """One compiled cvxpy problem of ``condition`` on ``aug`` (module docstring)."""
+
+    def __init__(self, aug: AugmentedTS, condition: Condition, eps: float, solver: str,
+                 solver_opts: dict[str, Any], *, margin_delta: float | None = None, diagnose: bool = False):
+        import cvxpy as cp
+
+        self.aug, self.condition = aug, condition
+        self.solver, self.solver_opts = solver, solver_opts
+        self.mu = cp.Parameter(nonneg=True, name="mu", value=0.1)
+        self.V = condition.variables(aug)
+        lm = condition.lmis(aug, self.V, self.mu, "cvxpy")
+        self.names = [(x.name, x.sense, int(x.matrix.shape[0])) for x in lm]
+        cons = list(condition.equalities(aug, self.V))
+        if diagnose:
+            self.t = cp.Variable(name="t")
+            for x in lm:
+                I = np.eye(x.matrix.shape[0])
+                cons.append(x.matrix << -self.t * I if x.sense == "<" else
+                            (x.matrix >> self.t * I if x.sense == ">" else x.matrix >> 0))
+            for v in self.problem_variables():
+                cons.append(cp.abs(v) <= DIAG_BOX)
+            cons.append(self.t <= 1.0)
+            objective = cp.Maximize(self.t)
+        elif margin_delta is None:
+            for x in lm:
+                I = np.eye(x.matrix.shape[0])
+                cons.append(x.matrix << -eps * I if x.sense == "<" else
+                            (x.matrix >> eps * I if x.sense == ">" else x.matrix >> 0.1 * eps * I))
+            objective = cp.Minimize(self.V["delta"])
+        else:
+            self.t = cp.Variable(name="t")
+            self.delta_fixed = cp.Parameter(nonneg=True, value=margin_delta)
+            for x in lm:
+                I = np.eye(x.matrix.shape[0])
+                cons.append(x.matrix << -self.t * I if x.sense == "<" else
+                            (x.matrix >> self.t * I if x.sense == ">" else x.matrix >> 0.1 * eps * I))
+            cons += [self.V["delta"] == self.delta_fixed, self.t <= 1.0]
+            objective = cp.Maximize(self.t)
+        self.problem = cp.Problem(objective, cons)
+
+    @property
+    def n_lmis(self) -> int:
+        return len(self.names)
+
+    @property
+    def lmi_size(self) -> int:
+        return max(s for _, _, s in self.names)
+
+    def problem_variables(self) -> list[Any]:
+        import cvxpy as cp
+
+        seen, out = set(), []
+        for v in self.V.values():
+            for x in (v if isinstance(v, list) else [v]):
+                for var in (x.variables() if isinstance(x, cp.Expression) else [x]):
+                    if var.id not in seen:
+                        seen.add(var.id)
+                        out.append(var)
+        return out
+
+    def solve(self, mu: float | None) -> dict[str, Any]:
+        """Solve at μ; returns status, error, values (numpy), compile_s, solve_s, wall_s, iters."""
+        import cvxpy as cp
+
+        if mu is not None:
+            self.mu.value = float(mu)
+        t0 = time.perf_counter()
+        status, error = None, ""
+        try:
+            with warnings.catch_warnings():  # "may be inaccurate": we verify every point ourselves
+                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+                self.problem.solve(solver=_solver_object(self.solver), **self.solver_opts)
+            status = self.problem.status
+        except cp.error.SolverError as exc:
+            status, error = "solver_error", str(exc)
+        wall = time.perf_counter() - t0
+        stats = self.problem.solver_stats if status != "solver_error" else None  # stale after an error
+        comp = float(self.problem.compilation_time or 0.0)
+        solve_t = float(stats.solve_time) if stats is not None and stats.solve_time is not None else wall - comp
+        iters = int(stats.num_iters) if stats is not None and stats.num_iters is not None else None
+        return {"status": status, "error": error, "values": _values(self.V), "compile_s": comp,
+                "solve_s": solve_t, "wall_s": wall, "iters": iters}
