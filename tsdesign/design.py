@@ -312,7 +312,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     comparison: dict[str, Any] = {f"PDC {design.condition}": {
         "what": design.certifies, "cost": f"{design.n_lmis} LMIs, {design.solve_time_s:.1f} s solve"}}
     if compare:
-        from .lmi import synthesize
+        from .lmi import REGISTRY, synthesize
         from .lmi.gain_scheduling import gain_schedule, vertex_blend
 
         t1 = time.perf_counter()
@@ -332,7 +332,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
             comparison["vertex blend"] = {"what": "independent LTI designs on the TS vertices, same weights",
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
         for cond in bs.conditions:
-            d2 = synthesize(aug, condition=cond, mu=design.mu if cond.startswith("T1") else None, phi=ls.phi,
+            d2 = synthesize(aug, condition=cond, mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi,
                             solver=ls.solver, relaxation=ls.relaxation, throw=False, progress=progress)
             baselines[cond] = d2.as_dict()
             comparison[cond] = {"what": d2.certifies, "cost": f"{d2.status.value}, {d2.solve_time_s:.1f} s"}

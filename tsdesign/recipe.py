@@ -276,12 +276,13 @@ def reference_spec(recipe: Recipe) -> ReferenceSpec:
 
 
 def lmi_spec(recipe: Recipe) -> LMISpec:
-    from .lmi import CONDITIONS
+    from .lmi import REGISTRY
 
     t = _need(recipe, "lmi")
     cond = t.string("condition")
-    if cond not in CONDITIONS:
-        raise ModelDefinitionError(f"{t.source}: field 'lmi.condition' must be one of {CONDITIONS}, got {cond!r}")
+    if cond not in REGISTRY:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.condition' must be one of {tuple(REGISTRY)}, "
+                                   f"got {cond!r}")
     mu: float | None = None
     if t.has("mu"):
         v = t._doc["mu"]
@@ -290,7 +291,7 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
         else:
             mu = t.number("mu", low=0.0, low_open=True)
     phi = t.optional_number("phi", low=0.0)
-    if cond in ("T1-phi", "nonPDC-phi") and phi is None:
+    if REGISTRY[cond].needs_phi and phi is None:
         raise ModelDefinitionError(f"{t.source}: field 'lmi.phi' is missing (condition {cond} needs the bound "
                                    "|d beta_k/dt| <= phi, 1/s)")
     w = t.number("effort_weight", low=0.0, default=0.1)

@@ -162,7 +162,8 @@ def synthesize(
                   relaxation=cond.relaxation_used, mu_search=trials, partition_sizes=(aug.n, aug.n_m, aug.n_y),
                   strictness=strictness, solver_options=dict(opts))
     if not verified:
-        design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common)
+        last_check = outcomes[trials[-1]["mu"]][4]
+        design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check)
         if throw:
             if design.status in (DesignStatus.SOLVER_FAILED, DesignStatus.ITERATION_LIMIT):
                 raise SolverFailed(design.diagnostics)
@@ -196,13 +197,15 @@ def synthesize(
                   state_scaling=tvec.tolist() if scaling else None, **common)
 
 
-def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common) -> Design:
+def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check: str) -> Design:
     """The Design of a search without a verified point, with the diagnosis
     of the bounded phase-1 problem at the last μ tried."""
     last = trials[-1]
     st = DesignStatus(last["status"])
     msg = (f"{cond.name}: no verified design; attempts: "
            + ", ".join(f"mu={t['mu']}: {t['status']} ({t['solver_status']})" for t in trials))
+    if last_check:
+        msg += f"; last verification: {last_check}"
     diag_mu = mus[-1]
     t1 = time.perf_counter()
     dprob = Problem(aug, cond, strictness, solver, opts, diagnose=True)

@@ -57,5 +57,6 @@ def make_condition(condition: str | Condition, *, phi: float | Sequence[float] |
     try:
         cls = REGISTRY[condition]
     except (KeyError, TypeError):
-        raise ValueError(f"condition must be one of {CONDITIONS} or a Condition object, got {condition!r}") from None
+        raise ValueError(f"condition must be one of {tuple(REGISTRY)} or a Condition object, "
+                         f"got {condition!r}") from None
     return cls(relaxation=relaxation, phi=phi if cls.needs_phi else None)
