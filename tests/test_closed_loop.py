@@ -13,7 +13,7 @@ from tsdesign.aircraft.base import Trim
 from tsdesign.errors import ModelDefinitionError
 from tsdesign.lmi import Design, ReferenceModel, model_reference, synthesize
 from tsdesign.polytope import TSModel
-from tsdesign.sim.closed_loop import GainScheduledLaw, PDCLaw, closed_loop
+from tsdesign.sim import GainScheduledLaw, PDCLaw, closed_loop
 from tsdesign.sim.references import Command, RampSequence
 
 REF = ReferenceModel(-0.5 * np.eye(2), 0.5 * np.eye(2), np.eye(2))

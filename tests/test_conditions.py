@@ -233,3 +233,16 @@ def test_f16_t1q_gamma_at_the_recipes_optimum():
     d = synthesize(aug, condition="T1-Q", mu=0.172, solver="TSDESIGN-IPM", progress=False)
     assert d.ok
     assert round(d.gamma, 4) == 0.4641
+
+
+def test_balancing_leaves_every_row_and_column_sum_within_a_factor_two():
+    from tsdesign.lmi.problem import balance_vector
+
+    rng = np.random.default_rng(0)
+    M = np.abs(rng.standard_normal((7, 7))) * 10.0 ** rng.uniform(-4, 4, (7, 7))
+    d = balance_vector(M)
+    assert np.all(np.log2(d) == np.round(np.log2(d)))  # powers of 2: exact in floating point
+    B = np.abs(np.diag(d) @ M @ np.diag(1 / d))
+    np.fill_diagonal(B, 0.0)
+    ratio = B.sum(axis=1) / B.sum(axis=0)
+    assert np.all((ratio > 0.5) & (ratio < 2.0))

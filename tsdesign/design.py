@@ -185,7 +185,7 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
 
 
 def _offsets(mode: str, step: PolytopeStep, plant, trim):
-    from .sim.closed_loop import TrimOffsets
+    from .sim.laws import TrimOffsets
 
     if mode == "fixed":
         return (trim.x, trim.u)
@@ -236,7 +236,7 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     in ``folder``, as :func:`run_design` writes them) on the recipe's manoeuvres."""
     from .lmi import Design, ReferenceModel
     from .recipe import controller_spec, reference_spec, simulation_spec
-    from .sim.closed_loop import PDCLaw
+    from .sim.laws import PDCLaw
 
     folder = Path(folder)
     missing = [f for f in ("controller.npz", "controller.json", "ts_model.npz", "ts_model.json")
@@ -278,7 +278,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     from .lmi import frozen_hinf
     from .recipe import baseline_spec, controller_spec, lmi_spec, reference_spec, simulation_spec
     from .report.closed_loop import design_report
-    from .sim.closed_loop import GainScheduledLaw, PDCLaw
+    from .sim.laws import GainScheduledLaw, PDCLaw
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

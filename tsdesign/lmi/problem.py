@@ -22,13 +22,12 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
 
 from .conditions.base import Condition
 from .reference import AugmentedTS
 from .sdp import SOLVER_NAME, TsdesignIPM
 
-__all__ = ["Problem", "balanced", "canonical_solver", "default_solver_options", "DIAG_BOX"]
+__all__ = ["Problem", "balance_vector", "balanced", "canonical_solver", "default_solver_options", "DIAG_BOX"]
 
 DIAG_BOX = 1e6  # |decision variables| bound of the infeasibility diagnosis
 
@@ -49,27 +48,57 @@ def _solver_object(name: str) -> Any:
     return TsdesignIPM() if canonical_solver(name) == SOLVER_NAME else name
 
 
+def balance_vector(M: np.ndarray, max_sweeps: int = 50) -> np.ndarray:
+    """Osborne balancing with powers of 2 and 1-norms (Parlett & Reinsch 1969):
+    d such that diag(d) M diag(d)⁻¹ has comparable off-diagonal row and
+    column sums; nodes without a row or a column stay at 1.
+
+    Why not ``scipy.linalg.matrix_balance``: LAPACK's ``gebal`` (since 3.5)
+    balances 2-norms and accepts a factor only if it reduces the sum by 5 %,
+    so it converges to other powers of 2.  On the F-16 TS model both agree,
+    but on the gain-schedule point V = 100 m/s, h = 2700 m gebal's scaling
+    leaves Clarabel an answer that violates Ξ by 1.2e-6 (verification
+    fails) where this one verifies with margin 1e-6 (tests/test_lmi.py).
+    """
+    M = np.abs(np.asarray(M, dtype=float)).copy()
+    np.fill_diagonal(M, 0.0)
+    n = M.shape[0]
+    d = np.ones(n)
+    for _ in range(max_sweeps):
+        changed = False
+        for k in range(n):
+            c = M[:, k].sum()
+            r = M[k, :].sum()
+            if c == 0.0 or r == 0.0:
+                continue
+            f = 2.0 ** np.round(0.5 * np.log2(r / c))
+            if f != 1.0:
+                # d_k -> d_k / f: row k scaled by 1/f, column k by f
+                M[k, :] /= f
+                M[:, k] *= f
+                d[k] /= f
+                changed = True
+        if not changed:
+            break
+    return d
+
+
 def balanced(aug: AugmentedTS) -> tuple[AugmentedTS, np.ndarray]:
     """The augmented system in balanced state coordinates ξ = T ξ_s (T
     diagonal, powers of 2).
 
     The balanced graph is Σ|Ā_i| (mean over rules) plus a port node linked
     to the states through B̄_u, B̄_w (in) and C_z (out), so the integral
-    states (no column in Ā) are balanced through C_z.  The diagonal
-    similarity is LAPACK's ``gebal`` without permutation
-    (``scipy.linalg.matrix_balance(permute=False)``; Parlett & Reinsch 1969)
-    on the off-diagonal graph.  The H∞ problem is unchanged (a similarity of
-    the state); only its numerical conditioning improves."""
+    states (no column in Ā) are balanced through C_z (:func:`balance_vector`).
+    The H∞ problem is unchanged (a similarity of the state); only its
+    numerical conditioning improves."""
     na = aug.n_a
     G = np.zeros((na + 1, na + 1))
     G[:na, :na] = np.mean(np.abs(aug.A), axis=0)
     G[:na, na] = np.mean(np.abs(aug.Bu), axis=0).sum(axis=1) + np.mean(np.abs(aug.Bw0), axis=0).sum(axis=1)
     G[na, :na] = np.abs(aug.Cz).sum(axis=0)
-    np.fill_diagonal(G, 0.0)
-    _, (s, _perm) = sla.matrix_balance(G, permute=False, separate=True)
-    # gebal returns D with D^-1 G D balanced; ξ_s = D^-1 ξ in our convention, the port keeps its scale
-    d = 1.0 / s
-    d = d[:na] / d[na]
+    d = balance_vector(G)
+    d = d[:na] / d[na]  # the port keeps its scale
     t = 1.0 / d  # xi = T xi_s with xi_s = D xi, D = T^-1
     scaled = replace(aug, A=aug.A * t[None, None, :] * d[None, :, None], Bu=aug.Bu * d[None, :, None],
                      Bw0=aug.Bw0 * d[None, :, None], Cz=aug.Cz * t[None, :])

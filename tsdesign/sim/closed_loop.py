@@ -23,6 +23,21 @@ frozen (ė_k = 0) while some actuator j is commanded beyond a position limit
 and the integral's contribution K3[j, k]·ė_k would push it further beyond
 that limit.  Rate limiting does not freeze the integral.
 
+Integration (what makes a verdict trustworthy): classical RK4 whose step
+is chosen by the solver, not by the recipe.  Every output interval ``dt``
+is split into k substeps with h = dt/k ≤ ``safety``·2.785/ρ, ρ the spectral
+radius of the finite-difference Jacobian of the whole closed-loop right-hand
+side (plant, actuators, law with its position limits removed, reference
+model, integrators), re-evaluated every ``jacobian_interval`` seconds —
+so a loop with 1000 rad/s poles is integrated stably at any ``dt``.  Every
+run is then repeated with every step halved; it is reported only when the
+two agree (outputs within ``rtol`` of the peak tracking error, or the same
+envelope exit within two output intervals).  Otherwise the steps are halved
+again, up to ``max_refinements`` times, and a run that never agrees is
+reported as ``not converged``.  The law is evaluated at every RK4 stage
+(continuous) or at the sample instants (ZOH, ``sample_time``): the sample
+period belongs to the controller, the integration step to the solver.
+
 Validity monitoring: the premises p(x) are recorded with a flag where they
 leave the TS model's box (the weights are then held at the box edge, TPtool's
 rule), and the weights β(t) are recorded so that |β̇| can be compared with
@@ -33,7 +48,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -41,256 +56,212 @@ import numpy as np
 from ..aircraft.base import NonlinearModel, Trim
 from ..errors import OutOfValidityDomain
 from ..progress import progress_bar
+from .closed_loop_result import ClosedLoopResult, RunStatus
+from .integrators import RK4_REAL_STABILITY, rk4_step
+from .laws import ScheduledLaw
 
-__all__ = ["Schedule", "PDCLaw", "TrimOffsets", "GainScheduledLaw", "ClosedLoopResult", "closed_loop"]
-
-
-@dataclass
-class Schedule:
-    """The law's matrices at one state."""
-
-    K: np.ndarray
-    N: np.ndarray
-    x0: np.ndarray
-    u0: np.ndarray
-    beta: np.ndarray | None = None
-    p: np.ndarray | None = None
-    outside: bool = False
+__all__ = ["ClosedLoopResult", "IntegrationSettings", "RunStatus", "closed_loop"]
 
 
-class PDCLaw:
-    """Gains blended by the TS weights: K(β) = Σβ_j K_j (or F(β)X(β)⁻¹ for a
-    non-PDC design), offsets x0(p), u0(p) of the TS model ([C] eq. 14).
+@dataclass(frozen=True)
+class IntegrationSettings:
+    """How :func:`closed_loop` chooses and checks its integration steps (module docstring).
 
-    Parameters
-    ----------
-    gains : Design, or a callable β -> (K, N)
-        A :class:`~tsdesign.lmi.Design` (its ``gains``) or any blend, e.g.
-        the vertex-blend baseline.
-    ts_model : TSModel
-        Premises, weights and offsets.
-    offset : None, (x0, u0), or callable x -> (x0, u0)
-        None: the TS model's x0(p), u0(p) ([C] eq. 14 as printed; zeros for
-        a model without offsets).  A pair: fixed offsets (an LTI design about
-        a trim).  A callable, e.g. :class:`TrimOffsets`: equilibria scheduled
-        on the slow variables, as classical gain scheduling does.
+    safety : h·ρ ≤ safety·2.785 (RK4's real-axis stability bound)
+    jacobian_interval_s : how often ρ is re-evaluated (s)
+    max_step_s : an upper bound on h (s); None: the output interval
+    rtol : agreement of the halved-step run, relative to each output's peak
+        tracking error (with a floor of 1e-3 of its commanded change and 1e-6 absolute)
+    max_refinements : halvings tried before a run is called not converged
+    max_substeps : substeps per output interval beyond which the run is refused as too stiff
     """
 
-    def __init__(self, gains, ts_model, *, name: str = "PDC", offset=None):
-        self.name = name
-        self._gains = gains.gains if hasattr(gains, "gains") else gains
-        self.ts = ts_model
-        self.state_names = ts_model.state_names
-        self._offset = offset
+    safety: float = 0.5
+    jacobian_interval_s: float = 0.25
+    max_step_s: float | None = None
+    rtol: float = 0.01
+    max_refinements: int = 3
+    max_substeps: int = 20000
 
-    def schedule(self, x_ts: np.ndarray, x_m: np.ndarray | None = None) -> Schedule:
-        ts = self.ts
-        if ts.modes:
-            p = ts.premises(x_ts)
-            out = bool(np.any(ts.outside(p)))
-            beta = ts.weights(p, outside="clamp")
+    def __post_init__(self) -> None:
+        if not 0 < self.safety <= 1:
+            raise ValueError(f"IntegrationSettings.safety must be in (0, 1], got {self.safety}")
+        if not self.rtol > 0:
+            raise ValueError(f"IntegrationSettings.rtol must be > 0, got {self.rtol}")
+        if self.max_refinements < 1:
+            raise ValueError(f"IntegrationSettings.max_refinements must be >= 1, got {self.max_refinements}")
+
+
+class _Loop:
+    """The closed-loop right-hand side on z = [x, d, x_m, e_i] (plant state, actuator
+    states, reference-model state, output-error integrals)."""
+
+    def __init__(self, plant, law, reference_model, outputs, trim, reference, anti_windup, wind):
+        names = plant.state_names
+        try:
+            self.yi = [names.index(s) for s in outputs]
+            self.ti = [names.index(s) for s in law.state_names]
+        except ValueError as exc:
+            raise ValueError(f"outputs/law states must be plant states {names}: {exc}") from None
+        self.act = plant.actuators
+        if self.act is None:
+            raise ValueError("the plant has no actuator models (plant.actuators is None)")
+        self.plant, self.law, self.reference, self.wind = plant, law, reference, wind
+        self.lo, self.hi = self.act.limits(trim.u)
+        self.Am, self.Bm, self.Cm, self.Dm = (np.asarray(reference_model.A_m, float),
+                                              np.asarray(reference_model.B_m, float),
+                                              np.asarray(reference_model.C_m, float),
+                                              np.asarray(reference_model.D_m, float))
+        self.n, self.m = len(names), len(plant.input_names)
+        self.nm, self.ny = self.Am.shape[0], len(self.yi)
+        if self.Cm.shape[0] != self.ny:
+            raise ValueError(f"the reference model has {self.Cm.shape[0]} outputs, outputs lists {self.ny}")
+        x_init = np.asarray(trim.x, float)
+        self.y0 = x_init[self.yi].copy()
+        # x_m0 = y0 ([C] §3.3 with C_m = I); general C_m: least squares
+        self.xm0 = np.linalg.lstsq(self.Cm, self.y0, rcond=None)[0]
+        self.nts = len(self.ti)
+        self.anti_windup = anti_windup
+        self.z0 = np.concatenate([x_init, np.asarray(trim.u, float), self.xm0, np.zeros(self.ny)])
+
+    def command(self, z, t):
+        n, m, nm = self.n, self.m, self.nm
+        x, xm, ei = z[:n], z[n + m:n + m + nm], z[n + m + nm:]
+        sch = self.law.schedule(x[self.ti], xm)
+        xi = np.concatenate([x[self.ti] - sch.x0, xm - self.xm0, ei])
+        r = self.reference(t)
+        return sch.u0 + sch.K @ xi + sch.N @ (r - self.y0), sch
+
+    def rhs(self, t, z, held=None, limits=None):
+        """(ż, frozen integrators); ``held`` = (u_cmd, schedule) of a ZOH law."""
+        n, m, nm = self.n, self.m, self.nm
+        lo, hi = (self.lo, self.hi) if limits is None else limits
+        x, d, xm = z[:n], z[n:n + m], z[n + m:n + m + nm]
+        u_cmd, sch = self.command(z, t) if held is None else held
+        r = self.reference(t)
+        u = self.act.output(d, u_cmd, lo, hi)
+        dx = self.plant.derivatives(t, x, u) if self.wind is None else self.plant.derivatives(t, x, u, self.wind(t))
+        dd = self.act.rates(d, u_cmd, lo, hi)
+        dxm = self.Am @ xm + self.Bm @ r
+        de = x[self.yi] - (self.Cm @ xm + self.Dm @ r)
+        frozen = np.zeros(self.ny, dtype=bool)
+        if self.anti_windup:
+            push = sch.K[:, self.nts + nm:] * de[None, :]
+            frozen = np.any(((u_cmd > hi)[:, None] & (push > 0)) | ((u_cmd < lo)[:, None] & (push < 0)), axis=0)
+            de = np.where(frozen, 0.0, de)
+        return np.concatenate([dx, dd, dxm, de]), frozen
+
+    def spectral_radius(self, t, z, held) -> float:
+        """ρ of the forward-difference Jacobian of ż(z), position limits removed (the
+        stiffest the loop can be when no actuator saturates)."""
+        free = (np.full(self.m, -np.inf), np.full(self.m, np.inf))
+        f0, _ = self.rhs(t, z, held, free)
+        J = np.empty((z.size, z.size))
+        for k in range(z.size):
+            step = 1e-7 * max(1.0, abs(z[k]))
+            zk = z.copy()
+            zk[k] += step
+            J[:, k] = (self.rhs(t, zk, held, free)[0] - f0) / step
+        return float(np.max(np.abs(np.linalg.eigvals(J)))) if np.all(np.isfinite(J)) else math.inf
+
+
+def _fly(loop: _Loop, times: np.ndarray, hold_steps: int, settings: IntegrationSettings, refine: int,
+         schedule: list[int], bar) -> dict[str, Any]:
+    """One integration over ``times`` with k = refine·k_auto substeps per interval;
+    ``schedule`` holds the k_auto already chosen (extended here)."""
+    dt = float(times[1] - times[0]) if times.size > 1 else 0.0
+    n, m = loop.n, loop.m
+    steps = times.size - 1
+    Z = np.zeros((steps + 1, loop.z0.size))
+    U_cmd = np.zeros((steps + 1, m))
+    U = np.zeros((steps + 1, m))
+    R = np.zeros((steps + 1, loop.ny))
+    P: list[np.ndarray] = []
+    B: list[np.ndarray] = []
+    OUT = np.zeros(steps + 1, dtype=bool)
+    SAT = np.zeros((steps + 1, m), dtype=bool)
+    FRZ = np.zeros((steps + 1, loop.ny), dtype=bool)
+    z = loop.z0.copy()
+    held = None
+    every = max(1, int(round(settings.jacobian_interval_s / dt))) if dt > 0 else 1
+    h_cap = settings.max_step_s if settings.max_step_s is not None else dt
+    stop, how, k_done = "", "completed", 0
+    for k in range(steps + 1):
+        t = float(times[k])
+        if hold_steps:
+            if k % hold_steps == 0:
+                held = loop.command(z, t)
+            u_cmd, sch = held
         else:
-            p, out, beta = np.zeros(0), False, np.ones(1)
-        K, N = self._gains(beta)
-        if callable(self._offset):
-            x0, u0 = self._offset(x_ts, x_m)
-        elif self._offset is not None:
-            x0, u0 = self._offset
-        elif ts.offsets is not None:
-            x0, u0 = ts.offset(p)
-        else:
-            x0, u0 = np.zeros(ts.n_states), np.zeros(ts.n_inputs)
-        return Schedule(K, N, np.asarray(x0, float), np.asarray(u0, float), beta, p, out)
-
-
-class TrimOffsets:
-    """x0, u0 = the trim family interpolated (multilinear) at (V, h), held at
-    the family's edge outside it.
-
-    ``source="reference"`` (default) reads (V, h) from the reference-model
-    state x_m (C_m = I: y_m = x_m), so x − x0 keeps the true V and h errors
-    and the offsets move with the commanded flight condition (scheduling on
-    the exogenous reference, free of the hidden coupling of Rugh & Shamma
-    2000).  ``source="state"`` reads the measured V, h: then the V and h
-    components of x − x0 vanish and only the integrators act on them."""
-
-    def __init__(self, family, state_names: Sequence[str], *, speed: str = "V", altitude: str = "h",
-                 source: str = "reference", reference_index: tuple[int, int] = (0, 1)):
-        from scipy.interpolate import RegularGridInterpolator
-
-        self.family = family
-        grid = (np.asarray(family.airspeeds_m_s, float), np.asarray(family.altitudes_m, float))
-        self._lo = np.array([g[0] for g in grid])
-        self._hi = np.array([g[-1] for g in grid])
-        self._fx = RegularGridInterpolator(grid, np.asarray(family.x, float))
-        self._fu = RegularGridInterpolator(grid, np.asarray(family.u, float))
-        names = tuple(state_names)
-        self._iv, self._ih = names.index(speed), names.index(altitude)
-        if source not in ("reference", "state"):
-            raise ValueError(f"source must be 'reference' or 'state', got {source!r}")
-        self.source = source
-        self._ref_idx = reference_index
-
-    def __call__(self, x: np.ndarray, x_m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        if self.source == "reference" and x_m is not None:
-            v = np.array([x_m[self._ref_idx[0]], x_m[self._ref_idx[1]]])
-        else:
-            v = np.array([x[self._iv], x[self._ih]])
-        q = np.clip(v, self._lo, self._hi)[None]
-        return self._fx(q)[0], self._fu(q)[0]
-
-
-class GainScheduledLaw:
-    """Classical gain scheduling: K, N, x0, u0 tabulated on a grid of
-    scheduling states and interpolated multilinearly (held at the grid edge
-    outside it, which is flagged).
-
-    Parameters
-    ----------
-    axes : dict name -> 1-D increasing array
-        Scheduling states (names of ``state_names``) and their grids.
-    K, N, x0, u0 : arrays with leading grid shape
-    """
-
-    def __init__(self, axes: dict[str, np.ndarray], K: np.ndarray, N: np.ndarray, x0: np.ndarray, u0: np.ndarray,
-                 state_names: Sequence[str], *, name: str = "GS", offset=None):
-        from scipy.interpolate import RegularGridInterpolator
-
-        self.name = name
-        self._offset = offset
-        self.state_names = tuple(state_names)
-        self.axes = {k: np.asarray(v, dtype=float) for k, v in axes.items()}
-        missing = [k for k in self.axes if k not in self.state_names]
-        if missing:
-            raise ValueError(f"scheduling variables {missing} are not states {self.state_names}")
-        self._idx = [self.state_names.index(k) for k in self.axes]
-        grid = tuple(self.axes.values())
-        gshape = tuple(a.size for a in grid)
-        self.tables = {"K": np.asarray(K, float), "N": np.asarray(N, float), "x0": np.asarray(x0, float),
-                       "u0": np.asarray(u0, float)}
-        self._interp = {}
-        for key, tab in self.tables.items():
-            if tab.shape[:len(gshape)] != gshape:
-                raise ValueError(f"{key} has shape {tab.shape}; its leading axes must be the grid {gshape}")
-            self._interp[key] = (RegularGridInterpolator(grid, tab.reshape(gshape + (-1,)), method="linear"),
-                                 tab.shape[len(gshape):])
-        self._lo = np.array([a[0] for a in grid])
-        self._hi = np.array([a[-1] for a in grid])
-
-    def schedule(self, x_ts: np.ndarray, x_m: np.ndarray | None = None) -> Schedule:
-        p = np.asarray(x_ts, float)[self._idx]
-        out = bool(np.any((p < self._lo) | (p > self._hi)))
-        pc = np.clip(p, self._lo, self._hi)[None]
-        vals = {k: f(pc)[0].reshape(shape) for k, (f, shape) in self._interp.items()}
-        x0, u0 = vals["x0"], vals["u0"]
-        if callable(self._offset):
-            x0, u0 = self._offset(x_ts, x_m)
-        elif self._offset is not None:
-            x0, u0 = self._offset
-        return Schedule(vals["K"], vals["N"], np.asarray(x0, float), np.asarray(u0, float), None, p, out)
-
-    @classmethod
-    def from_schedule(cls, gs, *, offset=None, name: str = "GS") -> GainScheduledLaw:
-        """From a :class:`~tsdesign.lmi.gain_scheduling.GainSchedule`."""
-        return cls(gs.axes, gs.K, gs.N, gs.x0, gs.u0, gs.state_names, name=name, offset=offset)
-
-
-@dataclass
-class ClosedLoopResult:
-    """Time histories of one closed-loop run (SI units)."""
-
-    law: str
-    t: np.ndarray
-    x: np.ndarray
-    u_command: np.ndarray
-    u: np.ndarray
-    x_m: np.ndarray
-    y: np.ndarray
-    y_m: np.ndarray
-    e_i: np.ndarray
-    r: np.ndarray
-    beta: np.ndarray | None
-    p: np.ndarray | None
-    outside: np.ndarray
-    saturated: np.ndarray
-    frozen: np.ndarray
-    state_names: tuple[str, ...]
-    input_names: tuple[str, ...]
-    output_names: tuple[str, ...]
-    y0: np.ndarray
-    u_trim: np.ndarray
-    limits: tuple[np.ndarray, np.ndarray]
-    completed: bool = True
-    message: str = ""
-    info: dict[str, Any] = field(default_factory=dict)
-
-    def metrics(self, *, settle_band: float = 0.02) -> dict[str, Any]:
-        """Tracking, effort and validity figures (theorem1.md §5).
-
-        Per output channel: IAE, ISE, ITAE of e = y − y_m; peak |e|; the
-        overshoot of y past its final reference, relative to the commanded
-        change; settling time (last entry into ±``settle_band`` of the change
-        around the final reference); steady-state error y − r at the end;
-        cross-coupling (peak |y − y0| of a channel that is never commanded).
-        Effort: ∫‖u − u_trim‖², max |u̇| per input, fraction of time any
-        command is beyond a position limit.  Empirical L2 gain
-        ‖y − y_m‖₂ / ‖r − y0‖₂.  Validity: fraction of time outside the box,
-        max |β̇_k|.
-        """
-        t = self.t
-        e = self.y - self.y_m
-        dt = np.diff(t)
-
-        def integ(v):
-            return float(np.sum(0.5 * (v[1:] + v[:-1]) * dt))
-
-        chans = {}
-        for k, name in enumerate(self.output_names):
-            ek = e[:, k]
-            r0, rf = self.r[0, k], self.r[-1, k]
-            change = rf - r0
-            yk = self.y[:, k]
-            rec = {"IAE": integ(np.abs(ek)), "ISE": integ(ek**2), "ITAE": integ(t * np.abs(ek)),
-                   "peak_error": float(np.max(np.abs(ek))), "steady_state_error": float(yk[-1] - rf)}
-            if abs(change) > 0:
-                over = (yk - rf) * np.sign(change)
-                rec["overshoot_percent"] = float(max(0.0, over.max()) / abs(change) * 100)
-                # the time of the last entry into the band (inf if it ends outside)
-                out_idx = np.flatnonzero(np.abs(yk - rf) > settle_band * abs(change))
-                if out_idx.size == 0:
-                    rec["settling_time_s"] = float(t[0])
-                elif out_idx[-1] == t.size - 1:
-                    rec["settling_time_s"] = math.inf
-                else:
-                    rec["settling_time_s"] = float(t[out_idx[-1] + 1])
+            u_cmd, sch = loop.command(z, t)
+        Z[k], U_cmd[k], R[k] = z, u_cmd, loop.reference(t)
+        U[k] = loop.act.output(z[n:n + m], u_cmd, loop.lo, loop.hi)
+        P.append(sch.p if sch.p is not None else np.zeros(0))
+        B.append(sch.beta if sch.beta is not None else np.zeros(0))
+        OUT[k] = sch.outside
+        SAT[k] = (u_cmd > loop.hi) | (u_cmd < loop.lo)
+        k_done = k
+        if k == steps:
+            break
+        h_held = held if hold_steps else None
+        if k >= len(schedule):
+            if k % every == 0 or not schedule:
+                rho = loop.spectral_radius(t, z, h_held)
+                h_max = min(h_cap, settings.safety * RK4_REAL_STABILITY / rho) if rho > 0 else h_cap
+                k_auto = max(1, math.ceil(dt / h_max - 1e-9)) if math.isfinite(h_max) else settings.max_substeps + 1
             else:
-                rec["cross_coupling_peak"] = float(np.max(np.abs(yk - self.y0[k])))
-            chans[name] = rec
-        du = np.diff(self.u, axis=0) / dt[:, None]
-        dev = self.u - self.u_trim
-        rnorm = math.sqrt(integ(np.sum((self.r - self.y0) ** 2, axis=1)))
-        enorm = math.sqrt(integ(np.sum(e**2, axis=1)))
-        out: dict[str, Any] = {
-            "law": self.law, "completed": self.completed, "message": self.message,
-            "duration_s": float(t[-1] - t[0]), "channels": chans,
-            "effort_integral": integ(np.sum(dev**2, axis=1)),
-            "max_input_rate": {n: float(np.max(np.abs(du[:, j]))) if du.size else 0.0
-                               for j, n in enumerate(self.input_names)},
-            "max_input_deviation": {n: float(np.max(np.abs(dev[:, j]))) for j, n in enumerate(self.input_names)},
-            "saturated_fraction": float(np.mean(np.any(self.saturated, axis=1))),
-            "integrator_frozen_fraction": float(np.mean(np.any(self.frozen, axis=1))),
-            "empirical_l2_gain": enorm / rnorm if rnorm > 0 else None,
-            "outside_box_fraction": float(np.mean(self.outside)),
-        }
-        if self.beta is not None and self.beta.shape[1] > 1:
-            db = np.diff(self.beta, axis=0) / dt[:, None]
-            out["max_abs_beta_rate"] = float(np.max(np.abs(db)))
-        return out
+                k_auto = schedule[-1]
+            schedule.append(k_auto)
+        sub = refine * schedule[k]
+        if sub > settings.max_substeps:
+            stop, how = (f"stopped at t = {t:.3f} s: the loop needs {sub} substeps per {dt:g} s "
+                         f"(more than {settings.max_substeps})"), "too stiff"
+            break
+        h = dt / sub
+
+        def f(tt, zz, held_now=h_held):
+            return loop.rhs(tt, zz, held_now)[0]
+
+        try:
+            k1, FRZ[k] = loop.rhs(t, z, (u_cmd, sch))  # the law at (t, z) was just evaluated
+            for q in range(sub):
+                z = rk4_step(f, t + q * h, z, h, k1=k1 if q == 0 else None)
+        except OutOfValidityDomain as exc:
+            stop, how = f"stopped at t = {t:.3f} s: {exc}", "left envelope"
+            break
+        if not np.all(np.isfinite(z)):
+            stop, how = f"stopped at t = {t:.3f} s: non-finite state", "non-finite"
+            break
+        if bar is not None:
+            bar.update(1)
+    sl = slice(0, k_done + 1)
+    return {"how": how, "message": stop, "k_done": k_done, "Z": Z[sl], "U_cmd": U_cmd[sl], "U": U[sl], "R": R[sl],
+            "P": P[:k_done + 1], "B": B[:k_done + 1], "OUT": OUT[sl], "SAT": SAT[sl], "FRZ": FRZ[sl],
+            "h_min": dt / (refine * max(schedule[:max(k_done, 1)])) if schedule else dt,
+            "h_max": dt / (refine * min(schedule[:max(k_done, 1)])) if schedule else dt}
+
+
+def _agreement(loop: _Loop, coarse: dict[str, Any], fine: dict[str, Any], rtol: float,
+               dt: float) -> tuple[bool, float, str]:
+    """Whether two runs tell the same story; (agree, worst relative difference, why not)."""
+    if coarse["how"] != fine["how"]:
+        return False, math.inf, f"the outcome changed ({coarse['how']} -> {fine['how']})"
+    if coarse["how"] != "completed" and abs(coarse["k_done"] - fine["k_done"]) > 2:
+        return False, math.inf, (f"the stop time moved by {abs(coarse['k_done'] - fine['k_done']) * dt:.3g} s")
+    kk = min(coarse["k_done"], fine["k_done"]) + 1
+    n, m, nm = loop.n, loop.m, loop.nm
+    yc, yf = coarse["Z"][:kk, :n][:, loop.yi], fine["Z"][:kk, :n][:, loop.yi]
+    ymf = fine["Z"][:kk, n + m:n + m + nm] @ loop.Cm.T + fine["R"][:kk] @ loop.Dm.T
+    peak = np.max(np.abs(yf - ymf), axis=0)
+    change = np.max(np.abs(fine["R"][:kk] - loop.y0), axis=0)
+    scale = np.maximum(np.maximum(peak, 1e-3 * change), 1e-6 * (1.0 + np.abs(loop.y0)))
+    worst = float(np.max(np.max(np.abs(yc - yf), axis=0) / scale))
+    return worst <= rtol, worst, "" if worst <= rtol else f"outputs differ by {worst:.3g} of the tracking error"
 
 
 def closed_loop(
     plant: NonlinearModel,
-    law,
+    law: ScheduledLaw,
     reference_model,
     *,
     outputs: Sequence[str],
@@ -302,6 +273,7 @@ def closed_loop(
     anti_windup: bool = True,
     wind: Callable[[float], np.ndarray] | None = None,
     progress: bool | None = None,
+    integration: IntegrationSettings | None = None,
 ) -> ClosedLoopResult:
     """Fly the nonlinear plant under a scheduled model-reference law.
 
@@ -310,50 +282,39 @@ def closed_loop(
     plant : NonlinearModel
         With ``actuators`` (position limits relative to trim where the model
         says so).
-    law : PDCLaw or GainScheduledLaw
+    law : ScheduledLaw (PDCLaw, GainScheduledLaw, ...)
     reference_model : ReferenceModel
     outputs : state names of the tracked outputs y (the reference model's order)
     trim : Trim
         The initial condition (x, u); y0 = x_m0 = y(trim).
     reference : callable t -> r (e.g. :class:`~tsdesign.sim.references.RampSequence`)
-    t_final, dt : float
-        Duration and RK4 step (s).
+    t_final : float
+        Duration (s).
+    dt : float
+        The output interval (s): the recorded time grid.  The integration
+        steps are chosen inside it (module docstring), never larger.
     sample_time : float, optional
         Zero-order-hold controller at this period (a multiple of ``dt``);
         None evaluates the law continuously (at every RK4 stage).
     anti_windup : bool
         Conditional integration (module docstring).
     wind : callable t -> wind vector, optional
-        Passed to ``plant.derivatives`` (e.g. :func:`~tsdesign.sim.references.one_minus_cosine_gust`);
-        the F-16 model takes none and refuses it.
+        Passed to ``plant.derivatives``; the F-16 model takes none and refuses it.
+    integration : IntegrationSettings, optional
+        Step selection and the convergence check.
 
     Returns
     -------
     ClosedLoopResult
-        A run that leaves the plant's envelope stops there with
-        ``completed=False`` and the reason in ``message``.
+        ``status`` is one of :class:`RunStatus`; ``integration`` records the
+        method, the step range, the refinements and the check's result.
     """
-    names = plant.state_names
-    try:
-        yi = [names.index(s) for s in outputs]
-        ti = [names.index(s) for s in law.state_names]
-    except ValueError as exc:
-        raise ValueError(f"outputs/law states must be plant states {names}: {exc}") from None
-    act = plant.actuators
-    if act is None:
-        raise ValueError("the plant has no actuator models (plant.actuators is None)")
-    lo, hi = act.limits(trim.u)
-    Am, Bm, Cm, Dm = (np.asarray(reference_model.A_m), np.asarray(reference_model.B_m),
-                      np.asarray(reference_model.C_m), np.asarray(reference_model.D_m))
-    n, m = len(names), len(plant.input_names)
-    nm, ny = Am.shape[0], len(yi)
-    if Cm.shape[0] != ny:
-        raise ValueError(f"the reference model has {Cm.shape[0]} outputs, outputs lists {ny}")
-    x_init = np.asarray(trim.x, float)
-    y0 = x_init[yi].copy()
-    # x_m0 = y0 ([C] §3.3 with C_m = I); general C_m: least squares
-    xm0 = np.linalg.lstsq(Cm, y0, rcond=None)[0]
-    nts = len(ti)
+    settings = integration or IntegrationSettings()
+    if not (dt > 0 and math.isfinite(dt)):
+        raise ValueError(f"dt (the output interval) must be a positive number of seconds, got {dt}")
+    if not (t_final > 0 and math.isfinite(t_final)):
+        raise ValueError(f"t_final must be a positive number of seconds, got {t_final}")
+    loop = _Loop(plant, law, reference_model, outputs, trim, reference, anti_windup, wind)
     if sample_time is not None:
         ratio = sample_time / dt
         if sample_time <= 0 or abs(ratio - round(ratio)) > 1e-9:
@@ -361,103 +322,51 @@ def closed_loop(
         hold_steps = int(round(ratio))
     else:
         hold_steps = 0
-
-    def command(z, t):
-        x, xm, ei = z[:n], z[n + m:n + m + nm], z[n + m + nm:]
-        sch = law.schedule(x[ti], xm)
-        K = sch.K
-        xi = np.concatenate([x[ti] - sch.x0, xm - xm0, ei])
-        r = reference(t)
-        u = sch.u0 + K @ xi + sch.N @ (r - y0)
-        return u, sch, r
-
-    def rhs(t, z, held=None):
-        x, d, xm = z[:n], z[n:n + m], z[n + m:n + m + nm]
-        if held is None:
-            u_cmd, sch, r = command(z, t)
-        else:
-            u_cmd, sch = held
-            r = reference(t)
-        u = act.output(d, u_cmd, lo, hi)
-        dx = plant.derivatives(t, x, u) if wind is None else plant.derivatives(t, x, u, wind(t))
-        dd = act.rates(d, u_cmd, lo, hi)
-        dxm = Am @ xm + Bm @ r
-        y = x[yi]
-        de = y - (Cm @ xm + Dm @ r)
-        frozen = np.zeros(ny, dtype=bool)
-        if anti_windup:
-            K3 = sch.K[:, nts + nm:]
-            push = K3 * de[None, :]
-            sat_hi = u_cmd > hi
-            sat_lo = u_cmd < lo
-            frozen = np.any((sat_hi[:, None] & (push > 0)) | (sat_lo[:, None] & (push < 0)), axis=0)
-            de = np.where(frozen, 0.0, de)
-        return np.concatenate([dx, dd, dxm, de]), frozen
-
-    z = np.concatenate([x_init, np.asarray(trim.u, float), xm0, np.zeros(ny)])
     steps = int(math.ceil(t_final / dt - 1e-9))
-    T = np.zeros(steps + 1)
-    Z = np.zeros((steps + 1, z.size))
-    U_cmd = np.zeros((steps + 1, m))
-    U = np.zeros((steps + 1, m))
-    R = np.zeros((steps + 1, ny))
-    P: list[np.ndarray] = []
-    B: list[np.ndarray] = []
-    OUT = np.zeros(steps + 1, dtype=bool)
-    SAT = np.zeros((steps + 1, m), dtype=bool)
-    FRZ = np.zeros((steps + 1, ny), dtype=bool)
-    completed, message = True, ""
-    held = None
-    bar = progress_bar(steps, progress, unit="step", desc=f"closed loop ({law.name})")
-    k_done = 0
-    for k in range(steps + 1):
-        t = k * dt
-        if hold_steps:  # the law runs at the sample instants only
-            if k % hold_steps == 0:
-                held = command(z, t)[:2]
-            u_cmd, sch = held
-            r = reference(t)
-        else:
-            u_cmd, sch, r = command(z, t)
-        T[k], Z[k], U_cmd[k], R[k] = t, z, u_cmd, r
-        U[k] = act.output(z[n:n + m], u_cmd, lo, hi)
-        P.append(sch.p if sch.p is not None else np.zeros(0))
-        B.append(sch.beta if sch.beta is not None else np.zeros(0))
-        OUT[k] = sch.outside
-        SAT[k] = (u_cmd > hi) | (u_cmd < lo)
-        k_done = k
-        if k == steps:
+    times = np.arange(steps + 1) * dt
+    schedule: list[int] = []
+    bar = progress_bar(steps * (1 + 2 + 4), progress, unit="step", desc=f"closed loop ({law.name})")
+    runs = [_fly(loop, times, hold_steps, settings, 1, schedule, bar)]
+    checks: list[dict[str, Any]] = []
+    converged = False
+    for level in range(1, settings.max_refinements + 1):
+        runs.append(_fly(loop, times, hold_steps, settings, 2**level, schedule, bar))
+        ok, worst, why = _agreement(loop, runs[-2], runs[-1], settings.rtol, dt)
+        checks.append({"refine": 2**level, "agree": ok, "difference": worst if math.isfinite(worst) else None,
+                       "why": why})
+        if ok:
+            converged = True
             break
-        h = held if hold_steps else None
-        try:
-            k1, FRZ[k] = rhs(t, z, (u_cmd, sch))  # the law at (t, z) was just evaluated
-            k2, _ = rhs(t + dt / 2, z + dt / 2 * k1, h)
-            k3, _ = rhs(t + dt / 2, z + dt / 2 * k2, h)
-            k4, _ = rhs(t + dt, z + dt * k3, h)
-        except OutOfValidityDomain as exc:
-            completed, message = False, f"stopped at t = {t:.3f} s: {exc}"
-            break
-        z = z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        if not np.all(np.isfinite(z)):
-            completed, message = False, f"stopped at t = {t:.3f} s: non-finite state"
-            break
-        if bar is not None:
-            bar.update(1)
     if bar is not None:
         bar.close()
-    sl = slice(0, k_done + 1)
-    Zs = Z[sl]
-    X = Zs[:, :n]
-    Xm = Zs[:, n + m:n + m + nm]
-    Rs = R[sl]
-    Y = X[:, yi]
-    Ym = Xm @ Cm.T + Rs @ Dm.T
-    beta = np.array(B[:k_done + 1]) if B and B[0].size else None
-    pp = np.array(P[:k_done + 1]) if P and P[0].size else None
+    fine = runs[-1]
+    if not converged:
+        status = RunStatus.NOT_CONVERGED
+        message = (f"not converged: with steps halved {len(checks)} times the answer still changes "
+                   f"({checks[-1]['why']}); finest run: {fine['message'] or 'completed'}")
+    elif fine["how"] == "completed":
+        status, message = RunStatus.FLOWN, ""
+    elif fine["how"] == "left envelope":
+        status, message = RunStatus.LEFT_ENVELOPE, fine["message"]
+    else:
+        status, message = RunStatus.NUMERICALLY_UNSTABLE, f"numerically unstable: {fine['message']}"
+    n, m, nm = loop.n, loop.m, loop.nm
+    Zs, Rs = fine["Z"], fine["R"]
+    X, Xm = Zs[:, :n], Zs[:, n + m:n + m + nm]
+    Y = X[:, loop.yi]
+    Ym = Xm @ loop.Cm.T + Rs @ loop.Dm.T
+    beta = np.array(fine["B"]) if fine["B"] and fine["B"][0].size else None
+    pp = np.array(fine["P"]) if fine["P"] and fine["P"][0].size else None
+    kd = fine["k_done"]
+    integ = {"method": "rk4, substeps from the closed loop's spectral radius (safety "
+                       f"{settings.safety}), step halving check (rtol {settings.rtol})",
+             "output_interval_s": dt, "step_min_s": fine["h_min"], "step_max_s": fine["h_max"],
+             "refinements": len(checks), "converged": converged, "checks": checks}
     return ClosedLoopResult(
-        law=law.name, t=T[sl], x=X, u_command=U_cmd[sl], u=U[sl], x_m=Xm, y=Y, y_m=Ym,
-        e_i=Zs[:, n + m + nm:], r=Rs, beta=beta, p=pp, outside=OUT[sl], saturated=SAT[sl], frozen=FRZ[sl],
-        state_names=tuple(names), input_names=tuple(plant.input_names), output_names=tuple(outputs), y0=y0,
-        u_trim=np.asarray(trim.u, float), limits=(lo, hi), completed=completed, message=message,
+        law=law.name, t=times[:kd + 1], x=X, u_command=fine["U_cmd"], u=fine["U"], x_m=Xm, y=Y, y_m=Ym,
+        e_i=Zs[:, n + m + nm:], r=Rs, beta=beta, p=pp, outside=fine["OUT"], saturated=fine["SAT"],
+        frozen=fine["FRZ"], state_names=tuple(plant.state_names), input_names=tuple(plant.input_names),
+        output_names=tuple(outputs), y0=loop.y0, u_trim=np.asarray(trim.u, float), limits=(loop.lo, loop.hi),
+        completed=status == RunStatus.FLOWN, message=message, status=status, integration=integ,
         info={"dt": dt, "sample_time": sample_time, "anti_windup": anti_windup, "wind": wind is not None},
     )

@@ -20,7 +20,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["FIXED_STEP_METHODS", "ORDER", "fixed_step"]
+__all__ = ["FIXED_STEP_METHODS", "ORDER", "RK4_REAL_STABILITY", "fixed_step", "rk4_step"]
+
+RK4_REAL_STABILITY = 2.785  # |h λ| bound of classical RK4's stability region on the negative real axis
 
 Rhs = Callable[[float, np.ndarray], np.ndarray]
 
@@ -42,8 +44,10 @@ def _ode3(f: Rhs, t: float, x: np.ndarray, h: float) -> np.ndarray:
     return x + h * (2.0 * k1 + 3.0 * k2 + 4.0 * k3) / 9.0
 
 
-def _rk4(f: Rhs, t: float, x: np.ndarray, h: float) -> np.ndarray:
-    k1 = f(t, x)
+def rk4_step(f: Rhs, t: float, x: np.ndarray, h: float, k1: np.ndarray | None = None) -> np.ndarray:
+    """One classical RK4 step (the only RK4 of the package); ``k1`` = f(t, x) when already known."""
+    if k1 is None:
+        k1 = f(t, x)
     k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
     k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
     k4 = f(t + h, x + h * k3)
@@ -54,7 +58,7 @@ FIXED_STEP_METHODS: dict[str, Callable[[Rhs, float, np.ndarray, float], np.ndarr
     "ode1": _ode1,
     "ode2": _ode2,
     "ode3": _ode3,
-    "rk4": _rk4,
+    "rk4": rk4_step,
 }
 ORDER = {"ode1": 1, "ode2": 2, "ode3": 3, "rk4": 4}
 
