@@ -296,3 +296,47 @@ def test_simulate_names_the_missing_controller_files(tmp_path, capsys):
     assert main(["simulate", "f16_gs_vs_pdc", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "controller.npz" in err and "ts_model.json" in err
+
+
+# -- the integration chooses its own steps and checks them ------------------------------------
+
+def _stiff_loop():
+    """A 2-state plant under u = -1000 (x - r): closed-loop poles near -1001 and -1002 rad/s."""
+    A = np.array([[-1.0, 0.5], [0.0, -2.0]])
+    plant = LinearPlant(A, np.eye(2))
+    ts = TSModel.from_lti(A, np.eye(2), state_names=plant.state_names, input_names=plant.input_names)
+    K = np.zeros((2, 6))
+    K[:, :2] = -1000.0 * np.eye(2)
+    law = PDCLaw(lambda beta: (K, 1000.0 * np.eye(2)), ts, offset=(np.zeros(2), np.zeros(2)), name="stiff")
+    return plant, law, A, K
+
+
+def test_a_loop_with_1000_rad_s_poles_is_integrated_stably_at_a_20_ms_output_interval():
+    from tsdesign.sim import RunStatus
+
+    plant, law, A, K = _stiff_loop()
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 5.0), Command(0.1, 1, -0.5, 5.0)])
+    res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=1.0,
+                      dt=0.02, anti_windup=False)
+    assert res.status == RunStatus.FLOWN and res.integration["converged"]
+    # |lambda| h within half of RK4's real-axis stability bound
+    assert res.integration["step_max_s"] * 1002.0 <= 0.5 * 2.785 * 1.01
+
+    def rhs(t, x):  # the same closed loop, written directly, by a stiff solver
+        return (A - 1000.0 * np.eye(2)) @ x + 1000.0 * ref(t)
+
+    sol = solve_ivp(rhs, (0.0, 1.0), np.zeros(2), method="Radau", t_eval=res.t, rtol=1e-10, atol=1e-12,
+                    max_step=0.005)
+    np.testing.assert_allclose(res.x, sol.y.T, atol=1e-5)
+
+
+def test_a_run_whose_answer_changes_under_step_halving_is_reported_not_converged():
+    from tsdesign.sim import IntegrationSettings, RunStatus
+
+    plant, law, _, _ = _stiff_loop()
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 5.0)])
+    res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=0.5,
+                      dt=0.02, anti_windup=False, integration=IntegrationSettings(rtol=1e-15, max_refinements=1))
+    assert res.status == RunStatus.NOT_CONVERGED and not res.completed
+    assert "not converged" in res.message and res.integration["refinements"] == 1
+    assert res.metrics()["status"] == RunStatus.NOT_CONVERGED

@@ -60,3 +60,25 @@ def test_import_direction_is_never_backwards():
             if target in LAYER and own in LAYER and LAYER[target] > LAYER[own]:
                 bad.append(f"{'/'.join(rel)} imports {target}")
     assert bad == []
+
+
+def test_library_code_never_touches_matplotlibs_global_state():
+    """No backend switching and no pyplot figures in tsdesign/ (figures are
+    matplotlib.figure.Figure objects the caller owns)."""
+    bad = []
+    for path in PACKAGE.rglob("*.py"):
+        text = path.read_text()
+        for needle in ("matplotlib.use(", "pyplot"):
+            if needle in text:
+                bad.append(f"{path.relative_to(PACKAGE)}: {needle}")
+    assert bad == []
+
+
+def test_plot_units_come_from_the_plants_layout():
+    from tsdesign.aircraft.a310_longitudinal import A310_LONG_INPUTS, A310_LONG_STATES
+    from tsdesign.aircraft.f16 import F16_INPUTS, F16_STATES
+    from tsdesign.layout import display_unit
+
+    assert display_unit(A310_LONG_INPUTS.unit("de")) == ("deg", 180.0 / 3.141592653589793)
+    assert display_unit(A310_LONG_STATES.unit("u")) == ("m/s", 1.0)
+    assert display_unit(F16_STATES.unit("alpha"))[0] == "deg" and F16_INPUTS.unit("throttle") == "-"

@@ -120,17 +120,11 @@ def write_polytope_outputs(step: PolytopeStep, out: str | Path) -> dict[str, Pat
     """Weights figure, the TS model (npz + JSON) and ``polytope.json``."""
     import json
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"model": step.ts_model.save(out / "ts_model")}
     if len(step.ts_model.modes) <= 8:
-        fig = step.ts_model.plot_weights(out / "weights.png")
-        plt.close(fig)
+        step.ts_model.plot_weights(out / "weights.png")
         paths["weights"] = out / "weights.png"
     (out / "polytope.json").write_text(json.dumps(step.report, indent=2, default=str))
     paths["report"] = out / "polytope.json"
@@ -270,9 +264,6 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     blend, other conditions) flown on the same manoeuvres."""
     import json
 
-    import matplotlib
-
-    matplotlib.use("Agg")
     from scipy.io import savemat
 
     from .lmi import frozen_hinf

@@ -180,13 +180,11 @@ def run_validation(aircraft: Aircraft, scenario: Scenario = PAPER_SCENARIO) -> V
 
 
 def _plot_group(results: ValidationResult, names: tuple[str, ...], title: str):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     idx = [COMPARED.index(n) for n in names]
-    fig, axes = plt.subplots(len(idx) // 2, 2, figsize=(11, 2.2 * len(idx) // 2), sharex=True)
+    fig = Figure(figsize=(11, 2.2 * len(idx) // 2))
+    axes = fig.subplots(len(idx) // 2, 2, sharex=True)
     styles = {"nonlinear_euler": ("k-", "nonlinear (Euler, CALC)"),
               "nonlinear_quaternion": ("b--", "nonlinear (quaternion)"),
               "fuzzy": ("r:", "fuzzy (quaternion)")}
@@ -204,13 +202,11 @@ def _plot_group(results: ValidationResult, names: tuple[str, ...], title: str):
 
 
 def _plot_actuators(results: ValidationResult):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     run = results.runs["fuzzy"]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 4.5), sharex=True)
+    fig = Figure(figsize=(11, 4.5))
+    axes = fig.subplots(2, 2, sharex=True)
     for ax, (j, name) in zip(axes.ravel(), enumerate(run.input_names), strict=True):
         scale, unit = (1.0, "") if name == "epr" else (180 / math.pi, " (deg)")
         ax.plot(run.t, run.u_command[:, j] * scale, "k--", lw=1, label="command")

@@ -53,9 +53,11 @@ __all__ = [
     "A310_INPUTS",
 ]
 
-QUATERNION_STATES = Layout(("u", "v", "w", "p", "q", "r", "q0", "q1", "q2", "q3", "x", "y", "z"))
-EULER_STATES = Layout(("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x", "y", "z"))
-A310_INPUTS = Layout(("epr", "da", "de", "dr"))
+QUATERNION_STATES = Layout(("u", "v", "w", "p", "q", "r", "q0", "q1", "q2", "q3", "x", "y", "z"),
+                           ("m/s",) * 3 + ("rad/s",) * 3 + ("-",) * 4 + ("m",) * 3)
+EULER_STATES = Layout(("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x", "y", "z"),
+                      ("m/s",) * 3 + ("rad/s",) * 3 + ("rad",) * 3 + ("m",) * 3)
+A310_INPUTS = Layout(("epr", "da", "de", "dr"), ("-", "rad", "rad", "rad"))
 
 Attitude = Literal["quaternion", "euler"]
 AeroAxes = Literal["stability", "wind"]

@@ -19,8 +19,8 @@ from .base import NonlinearModel, Trim
 
 __all__ = ["A310Longitudinal", "A310_LONG_STATES", "A310_LONG_INPUTS"]
 
-A310_LONG_STATES = Layout(("u", "w", "q", "theta", "h"))
-A310_LONG_INPUTS = Layout(("epr", "de"))
+A310_LONG_STATES = Layout(("u", "w", "q", "theta", "h"), ("m/s", "m/s", "rad/s", "rad", "m"))
+A310_LONG_INPUTS = Layout(("epr", "de"), ("-", "rad"))
 
 
 class A310Longitudinal(NonlinearModel):

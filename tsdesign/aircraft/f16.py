@@ -46,9 +46,9 @@ from .f16_data import F16Parameters
 
 __all__ = ["F16Model", "F16_STATES", "F16_LAG_STATES", "F16_INPUTS", "TrimFamily"]
 
-F16_STATES = Layout(("V", "alpha", "q", "theta", "h"))
-F16_LAG_STATES = Layout(("V", "alpha", "q", "theta", "h", "power"))
-F16_INPUTS = Layout(("throttle", "elevator"))
+F16_STATES = Layout(("V", "alpha", "q", "theta", "h"), ("m/s", "rad", "rad/s", "rad", "m"))
+F16_LAG_STATES = Layout(("V", "alpha", "q", "theta", "h", "power"), ("m/s", "rad", "rad/s", "rad", "m", "%"))
+F16_INPUTS = Layout(("throttle", "elevator"), ("-", "rad"))
 
 _TRIM_TOL = 1e-12  # Newton stops here; the contract is residual <= 1e-10
 _TRIM_MAX_IT = 60

@@ -349,12 +349,13 @@ class TSModel:
     def plot_weights(self, path: str | Path | None = None, *, dense: int = 201):
         """Figure of the weighting functions, one panel per premise (like [C]
         Figure 1).  Returns the matplotlib figure; writes it when ``path``."""
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure
 
         P = max(1, len(self.modes))
         cols = min(P, 2)
         rows = int(np.ceil(P / cols))
-        fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 3.2 * rows), squeeze=False)
+        fig = Figure(figsize=(5.0 * cols, 3.2 * rows))
+        axes = fig.subplots(rows, cols, squeeze=False)
         for k, mode in enumerate(self.modes):
             ax = axes[k // cols][k % cols]
             pp = np.linspace(mode.grid[0], mode.grid[-1], dense)

@@ -4,7 +4,6 @@ citations, run times, versions."""
 
 from __future__ import annotations
 
-import math
 import platform
 from collections.abc import Sequence
 from pathlib import Path
@@ -12,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ..layout import display_unit
 from .html import HtmlReport, figure_png
 
 __all__ = ["response_figure", "weights_figure", "design_report", "REPORT_SECTIONS"]
@@ -22,30 +22,30 @@ REPORT_SECTIONS = ("Summary", "Certificate", "Polytope", "Closed loop", "Metrics
 
 def response_figure(results: Sequence, title: str = ""):
     """Outputs vs reference model (and r), inputs, for one or more laws."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     r0 = results[0]
     ny, m = len(r0.output_names), len(r0.input_names)
-    fig, axes = plt.subplots(ny + m, 1, figsize=(9, 2.1 * (ny + m)), sharex=True)
+    fig = Figure(figsize=(9, 2.1 * (ny + m)))
+    axes = fig.subplots(ny + m, 1, sharex=True, squeeze=False)[:, 0]
+    out_disp = [display_unit(r0.unit_of(n)) for n in r0.output_names]
+    in_disp = [display_unit(r0.unit_of(n)) for n in r0.input_names]
     for res in results:
         for k in range(ny):
-            axes[k].plot(res.t, res.y[:, k], label=f"{res.law}: y")
+            axes[k].plot(res.t, res.y[:, k] * out_disp[k][1], label=f"{res.law}: y")
         for j in range(m):
-            scale = 180 / math.pi if res.input_names[j] in ("elevator",) else 1.0
-            axes[ny + j].plot(res.t, res.u[:, j] * scale, label=res.law)
+            axes[ny + j].plot(res.t, res.u[:, j] * in_disp[j][1], label=res.law)
     for k in range(ny):
-        axes[k].plot(r0.t, r0.y_m[:, k], "k--", lw=1, label="reference model y_m")
-        axes[k].plot(r0.t, r0.r[:, k], ":", color="grey", lw=1, label="r")
-        axes[k].set_ylabel(r0.output_names[k] + (" [m/s]" if r0.output_names[k] == "V" else " [m]"))
+        f = out_disp[k][1]
+        axes[k].plot(r0.t, r0.y_m[:, k] * f, "k--", lw=1, label="reference model y_m")
+        axes[k].plot(r0.t, r0.r[:, k] * f, ":", color="grey", lw=1, label="r")
+        axes[k].set_ylabel(_label(r0.output_names[k], out_disp[k][0]))
     for j in range(m):
         lo, hi = r0.limits
-        scale = 180 / math.pi if r0.input_names[j] in ("elevator",) else 1.0
-        axes[ny + j].axhline(lo[j] * scale, color="r", lw=0.6)
-        axes[ny + j].axhline(hi[j] * scale, color="r", lw=0.6)
-        axes[ny + j].set_ylabel(r0.input_names[j] + (" [deg]" if scale != 1.0 else ""))
+        f = in_disp[j][1]
+        axes[ny + j].axhline(lo[j] * f, color="r", lw=0.6)
+        axes[ny + j].axhline(hi[j] * f, color="r", lw=0.6)
+        axes[ny + j].set_ylabel(_label(r0.input_names[j], in_disp[j][0]))
     axes[0].legend(fontsize=7, loc="best")
     axes[-1].set_xlabel("t [s]")
     if title:
@@ -54,13 +54,15 @@ def response_figure(results: Sequence, title: str = ""):
     return fig
 
 
+def _label(name: str, unit: str) -> str:
+    return f"{name} [{unit}]" if unit else name
+
+
 def weights_figure(res):
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(2, 1, figsize=(9, 4.5), sharex=True)
+    fig = Figure(figsize=(9, 4.5))
+    ax = fig.subplots(2, 1, sharex=True)
     if res.beta is not None:
         ax[0].plot(res.t, res.beta, lw=0.8)
     ax[0].set_ylabel("β_j(p(t))")

@@ -21,11 +21,9 @@ img { max-width: 100%; } .note { color: #555; font-size: 0.92em; } pre { backgro
 
 def figure_png(fig) -> bytes:
     """Render a Matplotlib figure to PNG bytes and close it."""
-    import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
-    plt.close(fig)
     return buf.getvalue()
 
 

@@ -259,6 +259,10 @@ def _agreement(loop: _Loop, coarse: dict[str, Any], fine: dict[str, Any], rtol: 
     return worst <= rtol, worst, "" if worst <= rtol else f"outputs differ by {worst:.3g} of the tracking error"
 
 
+def _units(layout, names) -> tuple[str, ...]:
+    return tuple(layout.unit(n) for n in names) if layout is not None else ("",) * len(names)
+
+
 def closed_loop(
     plant: NonlinearModel,
     law: ScheduledLaw,
@@ -368,5 +372,7 @@ def closed_loop(
         frozen=fine["FRZ"], state_names=tuple(plant.state_names), input_names=tuple(plant.input_names),
         output_names=tuple(outputs), y0=loop.y0, u_trim=np.asarray(trim.u, float), limits=(loop.lo, loop.hi),
         completed=status == RunStatus.FLOWN, message=message, status=status, integration=integ,
+        state_units=_units(plant.state_layout if isinstance(plant, NonlinearModel) else None, plant.state_names),
+        input_units=_units(plant.input_layout if isinstance(plant, NonlinearModel) else None, plant.input_names),
         info={"dt": dt, "sample_time": sample_time, "anti_windup": anti_windup, "wind": wind is not None},
     )

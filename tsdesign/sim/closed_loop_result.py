@@ -55,6 +55,15 @@ class ClosedLoopResult:
     info: dict[str, Any] = field(default_factory=dict)
     status: str = RunStatus.FLOWN
     integration: dict[str, Any] = field(default_factory=dict)
+    state_units: tuple[str, ...] = ()   # SI unit per state (the plant's layout), "" where unknown
+    input_units: tuple[str, ...] = ()
+
+    def unit_of(self, name: str) -> str:
+        """The SI unit of a state or input by name ("" when the plant declares none)."""
+        for names, units in ((self.state_names, self.state_units), (self.input_names, self.input_units)):
+            if name in names and units:
+                return units[names.index(name)]
+        return ""
 
     def metrics(self, *, settle_band: float = 0.02) -> dict[str, Any]:
         """Tracking, effort and validity figures (theorem1.md §5).
