@@ -16,6 +16,12 @@ from tsdesign.polytope import TSModel
 from tsdesign.sim import GainScheduledLaw, PDCLaw, closed_loop
 from tsdesign.sim.references import Command, RampSequence
 
+
+def _trapezoid_sum(v, t):
+    """The trapezoid rule written out (independent of the scipy call the metrics use)."""
+    return float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)))
+
+
 REF = ReferenceModel(-0.5 * np.eye(2), 0.5 * np.eye(2), np.eye(2))
 
 
@@ -146,8 +152,8 @@ def test_metrics_on_a_known_response():
                       dt=0.01)
     m = res.metrics()
     e = res.y - res.y_m
-    assert m["channels"]["x1"]["IAE"] == pytest.approx(np.trapezoid(np.abs(e[:, 0]), res.t), rel=1e-9)
-    assert m["channels"]["x1"]["ISE"] == pytest.approx(np.trapezoid(e[:, 0] ** 2, res.t), rel=1e-9)
+    assert m["channels"]["x1"]["IAE"] == pytest.approx(_trapezoid_sum(np.abs(e[:, 0]), res.t), rel=1e-9)
+    assert m["channels"]["x1"]["ISE"] == pytest.approx(_trapezoid_sum(e[:, 0] ** 2, res.t), rel=1e-9)
     assert "cross_coupling_peak" in m["channels"]["x2"] and "overshoot_percent" in m["channels"]["x1"]
     assert m["channels"]["x1"]["settling_time_s"] < 20.0
     assert 0 < m["empirical_l2_gain"] <= 1.0

@@ -59,12 +59,20 @@ def test_type_v_corrected_is_a_true_sector(form, upper, frac):
     _check(mf, frac * upper, scale=1.0 if form == "constant" else 1e-3 * max(1.0, upper))
 
 
-def test_type_v_as_printed_is_not_a_membership():
-    # eq. (31): G1 = exp(-x)/(1 - x) >= 1 and G2 <= 0 for 0 < x < 1, singular at 1
+def test_type_v_corrected_differs_from_the_printed_form_and_is_a_membership():
+    """Eq. (31) as printed, G1 = exp(-x)/(1 - x) and G2 = (1 - x - exp(-x))/(1 - x),
+    is >= 1 and <= 0 on 0 < x < 1 (no membership); tsdesign's corrected TypeV
+    gives grades in [0, 1] there, summing to 1, and not the printed ones."""
     x = np.linspace(0.05, 0.95, 10)
-    g1 = np.exp(-x) / (1 - x)
-    g2 = (1 - x - np.exp(-x)) / (1 - x)
-    assert np.all(g1 > 1.0) and np.all(g2 < 0.0)
+    g1_printed = np.exp(-x) / (1 - x)
+    assert np.all(g1_printed > 1.0)
+    for form in ("constant", "tangent-chord"):
+        mf = TypeV(0.0, 1.0, form)
+        G = np.column_stack(mf.grades(x))
+        assert np.all((G >= -GRADE_TOL) & (G <= 1 + GRADE_TOL))
+        np.testing.assert_allclose(G.sum(axis=1), 1.0, atol=GRADE_TOL)
+        np.testing.assert_allclose(mf.value(x), np.exp(-x), rtol=1e-12)  # still the exact exp(-x)
+        assert not np.allclose(G[:, 0], g1_printed)
 
 
 def test_type_v_rejects_negative_heights_and_unknown_forms():

@@ -118,10 +118,7 @@ def test_cli_reports_recipe_errors_in_one_line(tmp_path, capsys):
      '[simulation]\ninitial = { V_m_s = 130.0, h_m = 3000.0 }\n'
      '[[manoeuvres]]\nname = "m"\nt_final_s = 10.0\ntypo = 1\n', r"'manoeuvres\[0\].typo'"),
 ])
-def test_later_sections_name_the_bad_field(tmp_path, extra, match):
-    from tsdesign.recipe import reference_spec, simulation_spec
-
-    r = load_recipe(_write(tmp_path, extra + BASE if extra.startswith("manoeuvres") else BASE + extra))
+def test_later_sections_name_the_bad_field_at_load_time(tmp_path, extra, match):
+    """Every section is validated when the recipe is loaded, before any expensive step."""
     with pytest.raises(ModelDefinitionError, match=match):
-        rs = reference_spec(r)
-        simulation_spec(r, rs.outputs)
+        load_recipe(_write(tmp_path, extra + BASE if extra.startswith("manoeuvres") else BASE + extra))

@@ -103,13 +103,12 @@ def _cmd_design(args: argparse.Namespace, compare: bool = False) -> int:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     """Fly a saved controller (controller.npz/.json + ts_model.npz/.json) on a recipe's manoeuvres."""
-    import json
-
+    from ._json import dumps
     from .design import simulate_saved
 
     runs = simulate_saved(args.recipe, args.controller, t_final_scale=args.time_scale)
     out = {man: {k: v.metrics() for k, v in laws.items()} for man, laws in runs.items()}
-    print(json.dumps(out, indent=1, default=float))
+    print(dumps(out))
     return 0
 
 

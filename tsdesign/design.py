@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from ._json import json_default
+from ._json import dumps
 from .aircraft import load_aircraft
 from .aircraft.a310_longitudinal import A310Longitudinal
 from .aircraft.base import NonlinearModel
+from .aircraft.trim import TrimFamily, TrimmablePlant
 from .errors import ModelDefinitionError
 from .polytope import (
     JacobianSampler,
@@ -68,18 +69,24 @@ class PolytopeStep:
                 f"(relative {info['exactness_max_rel']:.3g}) at {info['exactness_points']} random points")
 
 
-def _trim_family(plant: NonlinearModel, spec, where: str):
+def _trimmable(plant: NonlinearModel, where: str) -> TrimmablePlant:
+    if not isinstance(plant, TrimmablePlant):
+        raise ModelDefinitionError(f"{where}: this step needs a plant with level trims and trim families "
+                                   "(the F-16, the A310 longitudinal channel), got "
+                                   f"{type(plant).__name__}")
+    return plant
+
+
+def _trim_family(plant: NonlinearModel, spec, where: str) -> TrimFamily:
     """The level-trim family over the TP domain's (speed, altitude) ranges, ``spec.trim_family`` points."""
-    if not hasattr(plant, "trim_family"):
-        raise ModelDefinitionError(f"{where}: method 'tp' needs a plant with trim_family (the F-16, the A310 "
-                                   "longitudinal channel)")
+    tp = _trimmable(plant, f"{where}: method 'tp'")
     dom = dict(zip(spec.params, spec.domain, strict=True))
-    sp, al = getattr(plant, "speed_state", "V"), getattr(plant, "altitude_state", "h")
+    sp, al = tp.speed_state, tp.altitude_state
     for need in (sp, al):
         if need not in dom:
             raise ModelDefinitionError(f"{where}.domain must include {need} (the trim family is over {sp}, {al})")
     nv, nh = spec.trim_family
-    return plant.trim_family(np.linspace(*dom[sp], nv), np.linspace(*dom[al], nh))
+    return tp.trim_family(np.linspace(*dom[sp], nv), np.linspace(*dom[al], nh))
 
 
 def build_polytope(recipe: Recipe, plant: NonlinearModel | None = None, *, progress: bool | None = None
@@ -95,8 +102,9 @@ def build_polytope(recipe: Recipe, plant: NonlinearModel | None = None, *, progr
             raise ModelDefinitionError(f"{where}.domain: {missing} are not states of the plant {plant.state_names}")
         dom = dict(zip(spec.params, spec.domain, strict=True))
         fam = _trim_family(plant, spec, where)
-        sp, al = getattr(plant, "speed_state", "V"), getattr(plant, "altitude_state", "h")
-        sampler = JacobianSampler(plant, spec.params, nearest_trim(fam, airspeed=sp, altitude=al),
+        tp_plant = _trimmable(plant, where)
+        sampler = JacobianSampler(plant, spec.params,
+                                  nearest_trim(fam, airspeed=tp_plant.speed_state, altitude=tp_plant.altitude_state),
                                   side=spec.jacobian_side)
         tp = tp_transform(sampler, dom, list(spec.grid), keep=list(spec.keep) if spec.keep else None, tol=spec.tol,
                           hull=spec.hull, scale=spec.scale, seed=spec.seed, progress=progress)
@@ -118,7 +126,6 @@ def build_polytope(recipe: Recipe, plant: NonlinearModel | None = None, *, progr
 
 def write_polytope_outputs(step: PolytopeStep, out: str | Path) -> dict[str, Path]:
     """Weights figure, the TS model (npz + JSON) and ``polytope.json``."""
-    import json
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -126,7 +133,7 @@ def write_polytope_outputs(step: PolytopeStep, out: str | Path) -> dict[str, Pat
     if len(step.ts_model.modes) <= 8:
         step.ts_model.plot_weights(out / "weights.png")
         paths["weights"] = out / "weights.png"
-    (out / "polytope.json").write_text(json.dumps(step.report, indent=2, default=str))
+    (out / "polytope.json").write_text(dumps(step.report, indent=2))
     paths["report"] = out / "polytope.json"
     return paths
 
@@ -188,8 +195,8 @@ def _offsets(mode: str, step: PolytopeStep, plant, trim):
     fam = step.trim_family
     if fam is None:
         raise ModelDefinitionError("controller.offsets = 'reference-trim' needs a trim family (a TP polytope)")
-    return TrimOffsets(fam, plant.state_names, speed=getattr(plant, "speed_state", "V"),
-                       altitude=getattr(plant, "altitude_state", "h"))
+    tp = _trimmable(plant, "controller.offsets = 'reference-trim'")
+    return TrimOffsets(fam, plant.state_names, speed=tp.speed_state, altitude=tp.altitude_state)
 
 
 def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *, trim=None,
@@ -221,7 +228,8 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
 
 
 def _initial_trim(plant: NonlinearModel, ss):
-    return plant.trim(airspeed_m_s=ss.initial_airspeed_m_s, altitude_m=ss.initial_altitude_m)
+    return _trimmable(plant, "simulation.initial").trim(airspeed_m_s=ss.initial_airspeed_m_s,
+                                                         altitude_m=ss.initial_altitude_m)
 
 
 def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: bool | None = None,
@@ -262,12 +270,11 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
 
     ``compare`` adds the recipe's [baselines] (gain scheduling, vertex
     blend, other conditions) flown on the same manoeuvres."""
-    import json
 
     from scipy.io import savemat
 
     from .lmi import frozen_hinf
-    from .recipe import baseline_spec, controller_spec, lmi_spec, reference_spec, simulation_spec
+    from .recipe import baseline_spec, controller_spec, lmi_spec, reference_spec, report_title, simulation_spec
     from .report.closed_loop import design_report
     from .sim.laws import GainScheduledLaw, PDCLaw
 
@@ -281,9 +288,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     cs = controller_spec(recipe)
     ss = simulation_spec(recipe, rs.outputs)
     bs = baseline_spec(recipe)
-    rep_t = recipe.section("report")
-    title = rep_t.string("title") if rep_t is not None and rep_t.has("title") else recipe.name
-    recipe.root.finish()  # every section has been read: unknown keys anywhere are errors now
+    title = report_title(recipe)
     step = build_polytope(recipe, progress=progress)
     timings["polytope"] = time.perf_counter() - t0
     t1 = time.perf_counter()
@@ -355,7 +360,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                                     frozen=frozen, timings=timings, comparison=comparison if compare else None)
     res = run.results()
     res["frozen_hinf"] = frozen
-    (out / "results.json").write_text(json.dumps(res, indent=1, default=json_default))
+    (out / "results.json").write_text(dumps(res))
     paths["results"] = out / "results.json"
     run.paths = paths
     return run

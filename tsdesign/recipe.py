@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ._paths import resolve_data_file
-from .aircraft._reader import TableReader, load_toml
+from .aircraft.reader import TableReader, load_toml
 from .errors import ModelDefinitionError
 
 __all__ = ["Recipe", "PlantSpec", "PolytopeSpec", "load_recipe", "split_unit", "ReferenceSpec", "LMISpec",
@@ -94,16 +94,8 @@ KNOWN_SECTIONS = ("recipe", "plant", "polytope", "reference", "lmi", "controller
 
 def _plant(t: TableReader) -> PlantSpec:
     aircraft = t.string("aircraft")
-    options = dict(t.table("options")._doc) if t.has("options") else {}
-    if t.has("options"):
-        for k in options:
-            t.table("options")._used.add(k)
-    overrides = {}
-    if t.has("overrides"):
-        ov = t.table("overrides")
-        for k in ov.keys():
-            overrides[k] = ov._doc[k]
-            ov._used.add(k)
+    options = t.mapping("options") if t.has("options") else {}
+    overrides = t.mapping("overrides") if t.has("overrides") else {}
     channel = t.string("channel") if t.has("channel") else None
     if channel not in (None, "longitudinal"):
         raise ModelDefinitionError(f"{t.source}: field 'plant.channel' must be 'longitudinal', got {channel!r}")
@@ -142,8 +134,7 @@ def _polytope(t: TableReader) -> PolytopeSpec:
     def ints(key: str, default=None, low: int = 1) -> tuple[int, ...] | None:
         if not t.has(key):
             return default
-        v = t._doc[key]
-        t._used.add(key)
+        v = t.raw(key)
         vals = [v] * P if isinstance(v, int) and not isinstance(v, bool) else v
         if not (isinstance(vals, list) and len(vals) == P and all(isinstance(x, int) and x >= low for x in vals)):
             raise ModelDefinitionError(
@@ -194,7 +185,38 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
     for key in ("recipe", "plant", "polytope"):
         root.table(key).finish()  # typos in the parsed sections are errors now
     sections = {k: root.table(k) for k in root.keys() if k not in ("recipe", "plant", "polytope", "manoeuvres")}
-    return Recipe(name=name, path=path, plant=plant, polytope=poly, sections=sections, root=root)
+    recipe = Recipe(name=name, path=path, plant=plant, polytope=poly, sections=sections, root=root)
+    validate_recipe(recipe)
+    return recipe
+
+
+def validate_recipe(recipe: Recipe) -> None:
+    """Parse every section the recipe has, so that a typo or a bad value in
+    any of them is an error at load time, before any expensive step; then
+    reject unknown keys anywhere.  (The commands still require the sections
+    they use: :func:`reference_spec` etc. raise when theirs is missing.)"""
+    outputs: tuple[str, ...] = ()
+    if recipe.section("reference") is not None:
+        outputs = reference_spec(recipe).outputs
+    if recipe.section("lmi") is not None:
+        lmi_spec(recipe)
+    if recipe.section("controller") is not None:
+        controller_spec(recipe)
+    if recipe.section("simulation") is not None:
+        simulation_spec(recipe, outputs)
+    if recipe.section("baselines") is not None:
+        baseline_spec(recipe)
+    report_title(recipe)
+    recipe.root.finish()
+
+
+def report_title(recipe: Recipe) -> str:
+    """``[report] title`` (default: the recipe's name)."""
+    t = recipe.section("report")
+    title = t.string("title") if t is not None and t.has("title") else recipe.name
+    if t is not None:
+        t.finish()
+    return title
 
 
 # -- the later stages ------------------------------------------------------------------
@@ -285,10 +307,7 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
                                    f"got {cond!r}")
     mu: float | None = None
     if t.has("mu"):
-        v = t._doc["mu"]
-        if v == "auto":
-            t._used.add("mu")
-        else:
+        if t.raw("mu") != "auto":
             mu = t.number("mu", low=0.0, low_open=True)
     phi = t.optional_number("phi", low=0.0)
     if REGISTRY[cond].needs_phi and phi is None:
@@ -325,7 +344,7 @@ def simulation_spec(recipe: Recipe, outputs: tuple[str, ...]) -> SimulationSpec:
     V0 = ini.number("V_m_s", low=0.0, low_open=True)
     h0 = ini.number("h_m")
     t.finish()
-    if not recipe.root.has("manoeuvres") or not recipe.root._doc["manoeuvres"]:
+    if not recipe.root.has("manoeuvres") or not recipe.root.tables("manoeuvres"):
         raise ModelDefinitionError(f"{recipe.path.name}: '[[manoeuvres]]' is missing (at least one manoeuvre)")
     mans = []
     for k, m in enumerate(recipe.root.tables("manoeuvres")):
@@ -360,11 +379,11 @@ def baseline_spec(recipe: Recipe) -> BaselineSpec:
                                            "increasing list of at least 2 values")
     vb = t.boolean("vertex_blend") if t.has("vertex_blend") else False
     conds = tuple(t.strings("conditions")) if t.has("conditions") else ()
-    from .lmi import CONDITIONS
+    from .lmi import REGISTRY
 
-    bad = [c for c in conds if c not in CONDITIONS]
+    bad = [c for c in conds if c not in REGISTRY]
     if bad:
-        raise ModelDefinitionError(f"{t.source}: field 'baselines.conditions': {bad} not in {CONDITIONS}")
+        raise ModelDefinitionError(f"{t.source}: field 'baselines.conditions': {bad} not in {tuple(REGISTRY)}")
     t.finish()
     return BaselineSpec(Vs, hs, vb, conds)
 

@@ -17,7 +17,6 @@ with psi unwrapped, over the common time span.
 
 from __future__ import annotations
 
-import json
 import math
 import platform
 import time
@@ -27,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from ._json import dumps
 from .aircraft.loader import Aircraft
 from .fuzzy.aircraft_model import FuzzyAircraftModel, fuzzy_model
 from .report.html import HtmlReport, figure_png
@@ -275,5 +275,5 @@ def write_validation_report(results: list[ValidationResult], out_dir: str | Path
     rep.paragraph("Brusola, Garcia-Nieto, Salcedo, Martinez, Bishop: Fuzzy Modeling Framework Using Sector "
                   "Non-Linearity Techniques for Fixed-Wing Aircrafts. Aerospace 11(4):258, 2024.")
     rep.paragraph("Biannic, Boada-Bauxell: A Civilian Aircraft Landing Challenge, ONERA benchmark, 2016.")
-    (out / "vaf.json").write_text(json.dumps(summary, indent=2))
+    (out / "vaf.json").write_text(dumps(summary, indent=2))
     return rep.write(out / "report.html")

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelDefinitionError
-from ._reader import TableReader
 from .actuators import ActuatorSet, ActuatorSpec
+from .reader import TableReader
 
 __all__ = ["A310Parameters", "A310Aero", "parse_a310"]
 

@@ -74,14 +74,14 @@ class A310Longitudinal(NonlinearModel):
                     flight_path_angle_rad: float = 0.0):
         """Wings-level trims on the grid true airspeeds × c.g. altitudes above
         the runway (one :meth:`trim` per point); the same
-        :class:`~tsdesign.aircraft.f16.TrimFamily` as the F-16's.
+        :class:`~tsdesign.aircraft.trim.TrimFamily` as the F-16's.
 
         Raises
         ------
         TrimError
             Naming the grid points that did not converge to 1e-9.
         """
-        from .f16 import TrimFamily
+        from .trim import TrimFamily
 
         def solve(V: np.ndarray, h: np.ndarray):
             trims = [self.trim(airspeed_m_s=float(v), altitude_m=float(hh), flight_path_angle_rad=flight_path_angle_rad)

@@ -34,7 +34,6 @@ positive trailing edge down].
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -43,8 +42,9 @@ from ..layout import Layout
 from .actuators import ActuatorSet
 from .base import NonlinearModel, Trim, finite_difference_jacobian
 from .f16_data import F16Parameters
+from .trim import TrimFamily
 
-__all__ = ["F16Model", "F16_STATES", "F16_LAG_STATES", "F16_INPUTS", "TrimFamily"]
+__all__ = ["F16Model", "F16_STATES", "F16_LAG_STATES", "F16_INPUTS", "TrimFamily"]  # TrimFamily: from .trim
 
 F16_STATES = Layout(("V", "alpha", "q", "theta", "h"), ("m/s", "rad", "rad/s", "rad", "m"))
 F16_LAG_STATES = Layout(("V", "alpha", "q", "theta", "h", "power"), ("m/s", "rad", "rad/s", "rad", "m", "%"))
@@ -54,75 +54,7 @@ _TRIM_TOL = 1e-12  # Newton stops here; the contract is residual <= 1e-10
 _TRIM_MAX_IT = 60
 
 
-@dataclass(frozen=True)
-class TrimFamily:
-    """Equilibria on a grid of airspeeds × altitudes (same flight-path angle).
-
-    Attributes
-    ----------
-    airspeeds_m_s, altitudes_m : ndarray
-        The grid axes.
-    x, u : ndarray
-        Shapes (n_V, n_h, n_states) and (n_V, n_h, n_inputs).
-    residual : ndarray
-        (n_V, n_h), the largest |derivative| trim sets to zero at each point.
-    flight_path_angle_rad : float
-    """
-
-    airspeeds_m_s: np.ndarray
-    altitudes_m: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    residual: np.ndarray
-    flight_path_angle_rad: float
-    state_names: tuple[str, ...]
-    input_names: tuple[str, ...]
-
-    @classmethod
-    def from_grid(cls, label: str, airspeeds_m_s, altitudes_m, solve, *, tol: float, flight_path_angle_rad: float,
-                  state_names: tuple[str, ...], input_names: tuple[str, ...]) -> TrimFamily:
-        """Trim every point of the grid (sorted) airspeeds × altitudes with
-        ``solve(V, h) -> (x, u, residual)`` on the flattened grid.
-
-        Raises
-        ------
-        TrimError
-            Naming (up to 5 of) the points whose residual exceeds ``tol``.
-        """
-        Vs = np.sort(np.atleast_1d(np.asarray(airspeeds_m_s, dtype=float)))
-        hs = np.sort(np.atleast_1d(np.asarray(altitudes_m, dtype=float)))
-        VV, HH = np.meshgrid(Vs, hs, indexing="ij")
-        x, u, res = solve(VV.ravel(), HH.ravel())
-        bad = res > tol
-        if np.any(bad):
-            pts = ", ".join(f"(V {v:g} m/s, h {hh:g} m)" for v, hh in zip(VV.ravel()[bad][:5], HH.ravel()[bad][:5],
-                                                                         strict=True))
-            raise TrimError(f"{label} trim family: {int(bad.sum())} point(s) did not converge to {tol:g}, e.g. {pts}")
-        shape = VV.shape
-        return cls(airspeeds_m_s=Vs, altitudes_m=hs, x=x.reshape(*shape, -1), u=u.reshape(*shape, -1),
-                   residual=res.reshape(shape), flight_path_angle_rad=float(flight_path_angle_rad),
-                   state_names=tuple(state_names), input_names=tuple(input_names))
-
-    def nearest(self, airspeed_m_s: np.ndarray, altitude_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The family member nearest to each (V, h), grid-index distance
-        (each axis scaled by its spacing).  Returns (x_eq, u_eq), batched."""
-        iv = _nearest_index(self.airspeeds_m_s, np.asarray(airspeed_m_s, dtype=float))
-        ih = _nearest_index(self.altitudes_m, np.asarray(altitude_m, dtype=float))
-        return self.x[iv, ih], self.u[iv, ih]
-
-
-def _nearest_index(axis: np.ndarray, v: np.ndarray) -> np.ndarray:
-    if axis.size == 1:
-        return np.zeros(v.shape, dtype=np.intp)
-    k = np.clip(np.searchsorted(axis, v), 1, axis.size - 1)
-    left_closer = (v - axis[k - 1]) <= (axis[k] - v)
-    return np.where(left_closer, k - 1, k)
-
-
 class F16Model(NonlinearModel):
-    speed_state = "V"      # the trim family's axes (TP sampling, scheduled offsets)
-    altitude_state = "h"
-
     """The F-16 longitudinal plant.
 
     Parameters
@@ -136,6 +68,9 @@ class F16Model(NonlinearModel):
     equations : {"wind", "body"}
         The wind-axes form of [C] eq. (15) (default) or the body-axes form.
     """
+
+    speed_state = "V"      # the trim family's axes (TP sampling, scheduled offsets)
+    altitude_state = "h"
 
     input_layout = F16_INPUTS
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelDefinitionError
-from ._reader import TableReader, load_toml
 from .actuators import ActuatorSet, ActuatorSpec
+from .reader import TableReader, load_toml
 from .tables import Axis, Table1D, Table2D
 
 __all__ = ["F16Parameters", "F16Tables", "parse_f16", "FT", "SLUG", "LBF"]

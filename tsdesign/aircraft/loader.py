@@ -14,8 +14,8 @@ from typing import Any
 
 from .._paths import resolve_data_file
 from ..errors import ModelDefinitionError
-from ._reader import TableReader, apply_overrides, load_toml
 from .base import NonlinearModel
+from .reader import TableReader, apply_overrides, load_toml
 
 __all__ = ["Aircraft", "load_aircraft", "register_plant"]
 

@@ -12,9 +12,14 @@ from typing import Any
 
 import numpy as np
 
-from .._json import json_default
+from .._json import dumps
 
 __all__ = ["Design", "DesignStatus"]
+
+
+def _number(v: float | None, missing: float) -> float:
+    """A float read back from JSON, where non-finite values are written as null."""
+    return missing if v is None else float(v)
 
 
 class DesignStatus(StrEnum):
@@ -116,7 +121,7 @@ class Design:
         meta = self.as_dict()
         meta["margins"] = self.margins
         meta["partition_sizes"] = list(self.partition_sizes)
-        path.with_suffix(".json").write_text(json.dumps(meta, indent=1, default=json_default))
+        path.with_suffix(".json").write_text(dumps(meta))
         return path.with_suffix(".npz")
 
     @classmethod
@@ -129,8 +134,8 @@ class Design:
             arr = {k: z[k] for k in z.files}
         return cls(
             condition=meta["condition"], certifies=meta["certifies"], status=DesignStatus(meta["status"]),
-            gamma=float(meta["gamma"]), K=list(arr["K"]), N=list(arr["N"]), mu=meta["mu"],
-            phi=arr.get("phi"), margins=meta.get("margins", {}), min_margin=float(meta["min_margin"]),
+            gamma=_number(meta["gamma"], math.inf), K=list(arr["K"]), N=list(arr["N"]), mu=meta["mu"],
+            phi=arr.get("phi"), margins=meta.get("margins", {}), min_margin=_number(meta["min_margin"], -math.inf),
             cond_R=meta["cond_R"], solver=meta["solver"], solver_status=meta["solver_status"],
             iterations=meta["iterations"], compile_time_s=meta["compile_time_s"],
             solve_time_s=meta["solve_time_s"], citations=meta["citations"], n_lmis=meta["n_lmis"],

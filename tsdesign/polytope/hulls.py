@@ -16,6 +16,7 @@ span(U), else r + 1 (SN needs it).
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import brentq
 
 __all__ = ["HULLS", "sn", "snnn", "ino", "rno_ino", "cno", "close", "hull_weights"]
 
@@ -118,7 +119,7 @@ def rno_ino(U: np.ndarray) -> np.ndarray:
 
     The SNNN simplex is projected down to two columns, then grown back one
     dimension at a time; at each step the scalar a of :func:`_rno_step` is
-    found by doubling, then bisection, to |D| < 1e-13.  Two weights: the
+    bracketed by doubling, then found by Brent's method (brentq).  Two weights: the
     min–max rescaling (TPtool returns SNNN unchanged there, which is not INO).
     """
     W = snnn(U)
@@ -142,7 +143,7 @@ def rno_ino(U: np.ndarray) -> np.ndarray:
 
 
 def _find_root(D) -> float:
-    """Root of D(a) near a = 1: bracket by doubling the step, then bisect."""
+    """Root of D(a) near a = 1: bracket by doubling the step, then ``scipy.optimize.brentq``."""
     a0 = 1.0
     d0 = D(a0)
     if d0 == 0.0:
@@ -161,19 +162,7 @@ def _find_root(D) -> float:
     if bracket is None:
         raise RuntimeError("RNO-INO: no root of the normality condition found (degenerate weights)")
     lo, hi = bracket
-    dlo = D(lo)
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        dm = D(mid)
-        if not np.isfinite(dm):
-            break
-        if abs(dm) < 1e-13 or hi - lo < 1e-15 * max(1.0, abs(mid)):
-            return mid
-        if np.sign(dm) == np.sign(dlo):
-            lo, dlo = mid, dm
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return float(brentq(D, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200))
 
 
 def cno(U: np.ndarray, *, seed: int = 0, starts: int = 8) -> np.ndarray:

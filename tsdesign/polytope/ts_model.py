@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .._json import json_default
+from .._json import dumps
 from ..errors import OutOfValidityDomain
 
 __all__ = ["GridWeights", "TPFunction", "TSModel"]
@@ -318,7 +318,7 @@ class TSModel:
         }
         stem.parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(stem.with_suffix(".npz"), **arrays)
-        stem.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=json_default))
+        stem.with_suffix(".json").write_text(dumps(meta, indent=2))
         return stem.with_suffix(".npz")
 
     @classmethod

@@ -107,6 +107,22 @@ class TableReader:
     def has(self, key: str) -> bool:
         return key in self._doc
 
+    def raw(self, key: str) -> Any:
+        """The value at ``key`` as parsed (marked as read); for fields whose
+        type depends on the value (e.g. ``mu = "auto"`` or a number)."""
+        if key not in self._doc:
+            raise self._fail(key, "is missing")
+        self._used.add(key)
+        return self._doc[key]
+
+    def mapping(self, key: str) -> dict[str, Any]:
+        """A table taken whole as {name: value} (every entry marked as read),
+        for free-form option tables checked by their consumer."""
+        child = self.table(key)
+        for k in child._doc:
+            child._used.add(k)
+        return dict(child._doc)
+
     def keys(self) -> list[str]:
         return list(self._doc.keys())
 
