@@ -17,7 +17,7 @@ from test_lmi import random_lti_aug, random_ts_aug
 from tsdesign.lmi import REGISTRY, Design, DesignStatus, synthesize
 from tsdesign.lmi.analysis import hinf_norm
 from tsdesign.lmi.conditions import LMI, Condition, Gains, NonPDCPhi, Quadratic, make_condition
-from tsdesign.lmi.sdp import SUPPORTED_CVXPY, cvxpy_version_supported
+from tsdesign.lmi.sdp_cvxpy import SUPPORTED_CVXPY, cvxpy_version_supported
 from tsdesign.lmi.verification import verify
 
 # -- a condition written outside the package ----------------------------------------------

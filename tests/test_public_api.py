@@ -11,7 +11,52 @@ EXPECTED = {
     "Aircraft", "NonlinearModel", "Trim", "load_aircraft", "FuzzyAircraftModel", "fuzzy_model",
     "SimResult", "simulate", "TsdesignError", "ModelDefinitionError", "OutOfValidityDomain", "TrimError",
     "SimulationError", "InfeasibleDesign", "SolverFailed", "__version__",
+    # the design path
+    "load_recipe", "build_polytope", "run_design", "TSModel", "tp_transform", "sector_nonlinearity",
+    "ReferenceModel", "model_reference", "synthesize", "Design", "closed_loop", "PDCLaw",
 }
+
+
+def test_version_comes_from_the_installed_metadata():
+    import tomllib
+    from importlib.metadata import version
+
+    pyproject = tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())
+    assert tsdesign.__version__ == version("tsdesign") == pyproject["project"]["version"]
+
+
+def test_plants_and_laws_satisfy_their_protocols():
+    """The typed seams: the design path's plants are TrimmablePlant (with the
+    keyword signature it calls), the runtime's laws are ScheduledLaw."""
+    import inspect
+
+    import numpy as np
+
+    from tsdesign.aircraft import TrimmablePlant
+    from tsdesign.aircraft.a310 import A310Model
+    from tsdesign.aircraft.a310_longitudinal import A310Longitudinal
+    from tsdesign.aircraft.f16 import F16Model
+    from tsdesign.sim import GainScheduledLaw, PDCLaw, ScheduledLaw
+
+    for cls in (F16Model, A310Longitudinal):
+        for member in ("speed_state", "altitude_state", "state_names", "trim", "trim_family"):
+            assert hasattr(cls, member), (cls, member)
+        inspect.signature(cls.trim).bind(None, airspeed_m_s=130.0, altitude_m=3000.0, flight_path_angle_rad=0.0)
+        inspect.signature(cls.trim_family).bind(None, np.zeros(2), np.zeros(2), flight_path_angle_rad=0.0)
+    f16 = tsdesign.load_aircraft("f16").model()
+    assert isinstance(f16, TrimmablePlant)
+    assert not isinstance(tsdesign.load_aircraft("a310").model(), TrimmablePlant)  # no trim families
+    assert A310Model is not None
+    for cls in (PDCLaw, GainScheduledLaw):
+        inspect.signature(cls.schedule).bind(None, np.zeros(2), None)
+    ts = TSModel_lti()
+    assert isinstance(PDCLaw(lambda b: (np.zeros((1, 3)), np.zeros((1, 1))), ts), ScheduledLaw)
+
+
+def TSModel_lti():  # noqa: N802 - a small factory for the protocol test
+    import numpy as np
+
+    return tsdesign.TSModel.from_lti(-np.eye(1), np.eye(1))
 
 
 def test_public_names_are_exactly_the_curated_ones():

@@ -10,7 +10,8 @@ import scipy.sparse as sp
 from test_lmi import random_ts_aug
 
 from tsdesign.lmi import DesignStatus, synthesize
-from tsdesign.lmi.sdp import BlockSDP, TsdesignIPM, _smat, solve_block_sdp
+from tsdesign.lmi.sdp import BlockSDP, _smat, solve_block_sdp
+from tsdesign.lmi.sdp_cvxpy import TsdesignIPM
 
 
 def _random_problem(seed: int):

@@ -1,5 +1,8 @@
 """The A310 6-DOF plant of the ONERA landing benchmark, [B24] eqs. (2)-(18).
 
+(Over 400 lines on purpose: eqs. (2)-(18) and the trim of one aircraft, each
+beside its equation number.)
+
 Equations only; every number comes from ``models/a310.toml`` through
 :class:`~tsdesign.aircraft.a310_data.A310Parameters`.  Corrections of
 ``shared/references/a310_calc.md`` applied here:

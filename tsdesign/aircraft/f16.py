@@ -1,5 +1,8 @@
 """F-16 longitudinal model in wind axes (Stevens & Lewis; [C] eq. 15).
 
+(Over 400 lines on purpose: the equations, the trim and the Jacobian policy
+of one aircraft, each beside the equation it implements.)
+
 .. math::
 
     m \\dot V &= T\\cos\\alpha - D - m g \\sin(\\theta - \\alpha) \\\\

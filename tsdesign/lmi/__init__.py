@@ -10,7 +10,8 @@ from .design_record import Design, DesignStatus
 from .gain_scheduling import GainSchedule, VertexBlend, gain_schedule, vertex_blend
 from .mu_search import MU_GRID
 from .reference import DEFAULT_EFFORT_WEIGHT, AugmentedTS, ReferenceModel, model_reference
-from .sdp import SOLVER_NAME, TsdesignIPM
+from .sdp import SOLVER_NAME
+from .sdp_cvxpy import TsdesignIPM
 from .synthesis import synthesize
 
 __all__ = [

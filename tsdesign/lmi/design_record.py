@@ -87,12 +87,25 @@ class Design:
     def gains(self, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(K(β), N(β)) of the law u = K(β)ξ + N(β)r at weights β (r,)."""
         beta = np.asarray(beta, dtype=float)
-        Nb = np.tensordot(beta, np.stack(self.N), axes=1)
-        if self.F is not None and self.X is not None:
-            Fb = np.tensordot(beta, np.stack(self.F), axes=1)
-            Xb = np.tensordot(beta, np.stack(self.X), axes=1)
+        st = self._stacks()
+        Nb = np.tensordot(beta, st["N"], axes=1)
+        if "F" in st:
+            Fb = np.tensordot(beta, st["F"], axes=1)
+            Xb = np.tensordot(beta, st["X"], axes=1)
             return np.linalg.solve(Xb.T, Fb.T).T, Nb
-        return np.tensordot(beta, np.stack(self.K), axes=1), Nb
+        return np.tensordot(beta, st["K"], axes=1), Nb
+
+    def _stacks(self) -> dict[str, np.ndarray]:
+        """The rule matrices stacked once (gains() runs at every integration stage)."""
+        key = tuple(tuple(map(id, m)) if m is not None else None for m in (self.K, self.N, self.F, self.X))
+        cache = self.__dict__.get("_stack_cache")
+        if cache is None or cache[0] != key:
+            st = {"K": np.stack(self.K), "N": np.stack(self.N)}
+            if self.F is not None and self.X is not None:
+                st["F"], st["X"] = np.stack(self.F), np.stack(self.X)
+            cache = (key, st)
+            self.__dict__["_stack_cache"] = cache
+        return cache[1]
 
     def partitioned(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(K_1j, K_2j, K_3j, N_j) on (x, x_m, ∫e) and r ([C] eq. 7)."""

@@ -25,7 +25,8 @@ import numpy as np
 
 from .conditions.base import Condition
 from .reference import AugmentedTS
-from .sdp import SOLVER_NAME, TsdesignIPM
+from .sdp import SOLVER_NAME
+from .sdp_cvxpy import TsdesignIPM
 
 __all__ = ["Problem", "balance_vector", "balanced", "canonical_solver", "default_solver_options", "DIAG_BOX"]
 

@@ -16,6 +16,7 @@ Jacobian-based TP models ([C] eqs. 13–14).
 from __future__ import annotations
 
 import json
+from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,6 +60,7 @@ class GridWeights:
             raise ValueError(f"GridWeights {self.name!r}: values must be ({g.size}, r), got {v.shape}")
         object.__setattr__(self, "grid", g)
         object.__setattr__(self, "values", v)
+        object.__setattr__(self, "_grid_list", g.tolist())  # the scalar path (closed loops) bisects a list
 
     @property
     def n_functions(self) -> int:
@@ -73,6 +75,13 @@ class GridWeights:
         Shape ``p.shape + (r,)``."""
         p = np.asarray(p, dtype=float)
         g = self.grid
+        if p.size == 1:  # one point (the closed-loop runtime): plain floats, same formula
+            gl = self._grid_list
+            x = min(max(float(p.reshape(())), gl[0]), gl[-1])
+            k = min(max(bisect_right(gl, x) - 1, 0), len(gl) - 2)
+            f = (x - gl[k]) / (gl[k + 1] - gl[k])
+            v = self.values
+            return (v[k] + f * (v[k + 1] - v[k])).reshape(p.shape + (v.shape[1],))
         pc = np.clip(p, g[0], g[-1])
         k = np.clip(np.searchsorted(g, pc, side="right") - 1, 0, g.size - 2)
         f = (pc - g[k]) / (g[k + 1] - g[k])
@@ -215,10 +224,9 @@ class TSModel:
     def outside(self, p: np.ndarray) -> np.ndarray:
         """Boolean (..., P): which premises lie outside the validity box."""
         p = np.asarray(p, dtype=float)
-        lo = np.array([b[0] for b in self.bounds])
-        hi = np.array([b[1] for b in self.bounds])
-        slack = _BOX_SLACK * (hi - lo)
-        return ~((p >= lo - slack) & (p <= hi + slack))
+        b = np.array(self.bounds, dtype=float).reshape(-1, 2)
+        slack = _BOX_SLACK * (b[:, 1] - b[:, 0])
+        return ~((p >= b[:, 0] - slack) & (p <= b[:, 1] + slack))
 
     def weights(self, p: np.ndarray, *, outside: str = "raise") -> np.ndarray:
         """Vertex weights β(p), shape (R,) or (N, R).
