@@ -317,16 +317,18 @@ def _stiff_loop():
     return plant, law, A, K
 
 
-def test_a_loop_with_1000_rad_s_poles_is_integrated_stably_at_a_20_ms_output_interval():
-    from tsdesign.sim import RunStatus
+@pytest.mark.parametrize("method", ["auto", "rk4", "lsoda"])
+def test_a_loop_with_1000_rad_s_poles_is_integrated_stably_at_a_20_ms_output_interval(method):
+    from tsdesign.sim import IntegrationSettings, RunStatus
 
     plant, law, A, K = _stiff_loop()
     ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 5.0), Command(0.1, 1, -0.5, 5.0)])
     res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=1.0,
-                      dt=0.02, anti_windup=False)
+                      dt=0.02, anti_windup=False, integration=IntegrationSettings(method=method))
     assert res.status == RunStatus.FLOWN and res.integration["converged"]
-    # |lambda| h within half of RK4's real-axis stability bound
-    assert res.integration["step_max_s"] * 1002.0 <= 0.5 * 2.785 * 1.01
+    assert ("LSODA" in res.integration["method"]) == (method != "rk4")  # auto: stiff -> LSODA
+    if method == "rk4":  # |lambda| h within half of RK4's real-axis stability bound
+        assert res.integration["step_max_s"] * 1002.0 <= 0.5 * 2.785 * 1.01
 
     def rhs(t, x):  # the same closed loop, written directly, by a stiff solver
         return (A - 1000.0 * np.eye(2)) @ x + 1000.0 * ref(t)
@@ -342,7 +344,8 @@ def test_a_run_whose_answer_changes_under_step_halving_is_reported_not_converged
     plant, law, _, _ = _stiff_loop()
     ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 5.0)])
     res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=0.5,
-                      dt=0.02, anti_windup=False, integration=IntegrationSettings(rtol=1e-15, max_refinements=1))
+                      dt=0.02, anti_windup=False,
+                      integration=IntegrationSettings(method="rk4", rtol=1e-15, max_refinements=1))
     assert res.status == RunStatus.NOT_CONVERGED and not res.completed
     assert "not converged" in res.message and res.integration["refinements"] == 1
     assert res.metrics()["status"] == RunStatus.NOT_CONVERGED

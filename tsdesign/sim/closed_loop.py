@@ -74,10 +74,21 @@ class IntegrationSettings:
         tracking error (with a floor of 1e-3 of its commanded change and 1e-6 absolute)
     max_refinements : halvings tried before a run is called not converged
     max_substeps : substeps per output interval beyond which the run is refused as too stiff
+    method : "auto" (RK4, or LSODA for a continuous law whose loop needs more than
+        ``stiff_substeps`` RK4 substeps per output interval at the start), "rk4" or "lsoda"
+    lsoda_rtol : LSODA's relative tolerance; the check re-runs it at a tenth (atol 1e-2 of it
+        per state, scaled by the initial magnitude)
+    lsoda_max_steps, rk4_hold_s : LSODA steps per output interval beyond which the interval and the
+        next ``rk4_hold_s`` seconds are integrated by RK4 substeps instead (chattering on a limit)
     """
 
+    method: str = "auto"
     safety: float = 0.5
     jacobian_interval_s: float = 0.25
+    stiff_substeps: int = 4
+    lsoda_rtol: float = 1e-6
+    lsoda_max_steps: int = 200
+    rk4_hold_s: float = 1.0
     max_step_s: float | None = None
     rtol: float = 0.01
     max_refinements: int = 3
@@ -88,6 +99,8 @@ class IntegrationSettings:
             raise ValueError(f"IntegrationSettings.safety must be in (0, 1], got {self.safety}")
         if not self.rtol > 0:
             raise ValueError(f"IntegrationSettings.rtol must be > 0, got {self.rtol}")
+        if self.method not in ("auto", "rk4", "lsoda"):
+            raise ValueError(f"IntegrationSettings.method must be 'auto', 'rk4' or 'lsoda', got {self.method!r}")
         if self.max_refinements < 1:
             raise ValueError(f"IntegrationSettings.max_refinements must be >= 1, got {self.max_refinements}")
 
@@ -165,22 +178,47 @@ class _Loop:
         return float(np.max(np.abs(np.linalg.eigvals(J)))) if np.all(np.isfinite(J)) else math.inf
 
 
+class _Record:
+    """The output-grid histories of one run."""
+
+    def __init__(self, loop: _Loop, times: np.ndarray):
+        steps = times.size - 1
+        self.loop, self.times = loop, times
+        m = loop.m
+        self.Z = np.zeros((steps + 1, loop.z0.size))
+        self.U_cmd = np.zeros((steps + 1, m))
+        self.U = np.zeros((steps + 1, m))
+        self.R = np.zeros((steps + 1, loop.ny))
+        self.P: list[np.ndarray] = []
+        self.B: list[np.ndarray] = []
+        self.OUT = np.zeros(steps + 1, dtype=bool)
+        self.SAT = np.zeros((steps + 1, m), dtype=bool)
+        self.FRZ = np.zeros((steps + 1, loop.ny), dtype=bool)
+
+    def put(self, k: int, z: np.ndarray, u_cmd: np.ndarray, sch) -> None:
+        loop, n, m = self.loop, self.loop.n, self.loop.m
+        t = float(self.times[k])
+        self.Z[k], self.U_cmd[k], self.R[k] = z, u_cmd, loop.reference(t)
+        self.U[k] = loop.act.output(z[n:n + m], u_cmd, loop.lo, loop.hi)
+        self.P.append(sch.p if sch.p is not None else np.zeros(0))
+        self.B.append(sch.beta if sch.beta is not None else np.zeros(0))
+        self.OUT[k] = sch.outside
+        self.SAT[k] = (u_cmd > loop.hi) | (u_cmd < loop.lo)
+
+    def result(self, k_done: int, how: str, message: str, **extra: Any) -> dict[str, Any]:
+        sl = slice(0, k_done + 1)
+        return {"how": how, "message": message, "k_done": k_done, "Z": self.Z[sl], "U_cmd": self.U_cmd[sl],
+                "U": self.U[sl], "R": self.R[sl], "P": self.P[:k_done + 1], "B": self.B[:k_done + 1],
+                "OUT": self.OUT[sl], "SAT": self.SAT[sl], "FRZ": self.FRZ[sl], **extra}
+
+
 def _fly(loop: _Loop, times: np.ndarray, hold_steps: int, settings: IntegrationSettings, refine: int,
          schedule: list[int], bar) -> dict[str, Any]:
-    """One integration over ``times`` with k = refine·k_auto substeps per interval;
+    """RK4 over ``times`` with k = refine·k_auto substeps per interval;
     ``schedule`` holds the k_auto already chosen (extended here)."""
     dt = float(times[1] - times[0]) if times.size > 1 else 0.0
-    n, m = loop.n, loop.m
     steps = times.size - 1
-    Z = np.zeros((steps + 1, loop.z0.size))
-    U_cmd = np.zeros((steps + 1, m))
-    U = np.zeros((steps + 1, m))
-    R = np.zeros((steps + 1, loop.ny))
-    P: list[np.ndarray] = []
-    B: list[np.ndarray] = []
-    OUT = np.zeros(steps + 1, dtype=bool)
-    SAT = np.zeros((steps + 1, m), dtype=bool)
-    FRZ = np.zeros((steps + 1, loop.ny), dtype=bool)
+    rec = _Record(loop, times)
     z = loop.z0.copy()
     held = None
     every = max(1, int(round(settings.jacobian_interval_s / dt))) if dt > 0 else 1
@@ -194,24 +232,16 @@ def _fly(loop: _Loop, times: np.ndarray, hold_steps: int, settings: IntegrationS
             u_cmd, sch = held
         else:
             u_cmd, sch = loop.command(z, t)
-        Z[k], U_cmd[k], R[k] = z, u_cmd, loop.reference(t)
-        U[k] = loop.act.output(z[n:n + m], u_cmd, loop.lo, loop.hi)
-        P.append(sch.p if sch.p is not None else np.zeros(0))
-        B.append(sch.beta if sch.beta is not None else np.zeros(0))
-        OUT[k] = sch.outside
-        SAT[k] = (u_cmd > loop.hi) | (u_cmd < loop.lo)
+        rec.put(k, z, u_cmd, sch)
         k_done = k
         if k == steps:
             break
         h_held = held if hold_steps else None
         if k >= len(schedule):
             if k % every == 0 or not schedule:
-                rho = loop.spectral_radius(t, z, h_held)
-                h_max = min(h_cap, settings.safety * RK4_REAL_STABILITY / rho) if rho > 0 else h_cap
-                k_auto = max(1, math.ceil(dt / h_max - 1e-9)) if math.isfinite(h_max) else settings.max_substeps + 1
+                schedule.append(_substeps(loop, t, z, h_held, dt, h_cap, settings))
             else:
-                k_auto = schedule[-1]
-            schedule.append(k_auto)
+                schedule.append(schedule[-1])
         sub = refine * schedule[k]
         if sub > settings.max_substeps:
             stop, how = (f"stopped at t = {t:.3f} s: the loop needs {sub} substeps per {dt:g} s "
@@ -223,7 +253,7 @@ def _fly(loop: _Loop, times: np.ndarray, hold_steps: int, settings: IntegrationS
             return loop.rhs(tt, zz, held_now)[0]
 
         try:
-            k1, FRZ[k] = loop.rhs(t, z, (u_cmd, sch))  # the law at (t, z) was just evaluated
+            k1, rec.FRZ[k] = loop.rhs(t, z, (u_cmd, sch))  # the law at (t, z) was just evaluated
             for q in range(sub):
                 z = rk4_step(f, t + q * h, z, h, k1=k1 if q == 0 else None)
         except OutOfValidityDomain as exc:
@@ -234,11 +264,90 @@ def _fly(loop: _Loop, times: np.ndarray, hold_steps: int, settings: IntegrationS
             break
         if bar is not None:
             bar.update(1)
-    sl = slice(0, k_done + 1)
-    return {"how": how, "message": stop, "k_done": k_done, "Z": Z[sl], "U_cmd": U_cmd[sl], "U": U[sl], "R": R[sl],
-            "P": P[:k_done + 1], "B": B[:k_done + 1], "OUT": OUT[sl], "SAT": SAT[sl], "FRZ": FRZ[sl],
-            "h_min": dt / (refine * max(schedule[:max(k_done, 1)])) if schedule else dt,
-            "h_max": dt / (refine * min(schedule[:max(k_done, 1)])) if schedule else dt}
+    used = schedule[:max(k_done, 1)]
+    return rec.result(k_done, how, stop, h_min=dt / (refine * max(used)), h_max=dt / (refine * min(used)))
+
+
+def _substeps(loop: _Loop, t: float, z: np.ndarray, held, dt: float, h_cap: float,
+              settings: IntegrationSettings) -> int:
+    """k with dt/k ≤ min(h_cap, safety·2.785/ρ)."""
+    rho = loop.spectral_radius(t, z, held)
+    h_max = min(h_cap, settings.safety * RK4_REAL_STABILITY / rho) if rho > 0 else h_cap
+    return max(1, math.ceil(dt / h_max - 1e-9)) if math.isfinite(h_max) else settings.max_substeps + 1
+
+
+def _fly_lsoda(loop: _Loop, times: np.ndarray, rtol: float, settings: IntegrationSettings, refine: int,
+               bar) -> dict[str, Any]:
+    """LSODA (scipy; Adams, switching to BDF where the loop is stiff) with the
+    continuous law inside the right-hand side, sampled on ``times`` from its
+    dense output.  Where LSODA needs more than ``lsoda_max_steps`` steps for
+    one output interval (a lag-free actuator chattering on a limit under a
+    high-gain law), that interval and the next ``rk4_hold_s`` seconds are
+    integrated by RK4 with spectral-radius substeps (times ``refine``), then
+    LSODA restarts.  An envelope exit stops at the last accepted step."""
+    from scipy.integrate import LSODA
+
+    steps = times.size - 1
+    dt = float(times[1] - times[0]) if steps else 0.0
+    rec = _Record(loop, times)
+    z = loop.z0.copy()
+    atol = rtol * 1e-2 * np.maximum(1.0, np.abs(z))
+    h_cap = settings.max_step_s if settings.max_step_s is not None else dt
+    hold = max(1, int(round(settings.rk4_hold_s / dt))) if dt > 0 else 1
+    every = max(1, int(round(settings.jacobian_interval_s / dt))) if dt > 0 else 1
+    sub = 1
+
+    def fun(t, zz):
+        return loop.rhs(t, zz)[0]
+
+    def record(k: int, zk: np.ndarray) -> None:
+        u_cmd, sch = loop.command(zk, float(times[k]))
+        rec.put(k, zk, u_cmd, sch)
+        rec.FRZ[k] = loop.rhs(float(times[k]), zk, (u_cmd, sch))[1]
+
+    k, how, stop, hs, rk4_until, solver, n_rk4 = 0, "completed", "", [], -1, None, 0
+    try:
+        record(0, z)
+        while k < steps:
+            t_k, t_next = float(times[k]), float(times[k + 1])
+            if k < rk4_until:
+                if (rk4_until - k) % every == 0:  # re-evaluate rho as the fixed-step path does
+                    sub = refine * _substeps(loop, t_k, z, None, dt, h_cap, settings)
+                if sub > settings.max_substeps:
+                    stop, how = f"stopped at t = {t_k:.3f} s: over {settings.max_substeps} substeps", "too stiff"
+                    break
+                h = dt / sub
+                for q in range(sub):
+                    z = rk4_step(fun, t_k + q * h, z, h)
+                hs.append(h)
+                n_rk4 += 1
+                solver = None
+            else:
+                if solver is None:
+                    solver = LSODA(fun, t_k, z, float(times[-1]), rtol=rtol, atol=atol, max_step=10 * dt)
+                n = 0
+                while solver.t < t_next - 1e-12 and solver.status == "running" and n <= settings.lsoda_max_steps:
+                    msg = solver.step()
+                    n += 1
+                    if solver.status == "failed":
+                        raise FloatingPointError(f"the integrator failed ({msg})")
+                    hs.append(solver.t - solver.t_old)
+                if n > settings.lsoda_max_steps:  # chattering: this interval and the next ones by RK4
+                    rk4_until, solver = k + hold - (hold % every), None  # rho is evaluated at entry
+                    continue  # z is still the state at t_k
+                z = solver.dense_output()(t_next) if solver.t > t_next else solver.y.copy()
+            if not np.all(np.isfinite(z)):
+                raise FloatingPointError("non-finite state")
+            k += 1
+            record(k, z)
+            if bar is not None:
+                bar.update(1)
+    except OutOfValidityDomain as exc:
+        stop, how = f"stopped at t = {times[min(k + 1, steps)]:.3f} s: {exc}", "left envelope"
+    except FloatingPointError as exc:
+        stop, how = f"stopped at t = {times[min(k + 1, steps)]:.3f} s: {exc}", "non-finite"
+    return rec.result(k, how, stop, h_min=min(hs) if hs else 0.0, h_max=max(hs) if hs else 0.0,
+                      rk4_intervals=n_rk4)
 
 
 def _agreement(loop: _Loop, coarse: dict[str, Any], fine: dict[str, Any], rtol: float,
@@ -329,24 +438,50 @@ def closed_loop(
     steps = int(math.ceil(t_final / dt - 1e-9))
     times = np.arange(steps + 1) * dt
     schedule: list[int] = []
-    bar = progress_bar(steps * (1 + 2 + 4), progress, unit="step", desc=f"closed loop ({law.name})")
-    runs = [_fly(loop, times, hold_steps, settings, 1, schedule, bar)]
+    method = settings.method
+    if method == "auto":
+        h_cap = settings.max_step_s if settings.max_step_s is not None else dt
+        schedule.append(_substeps(loop, 0.0, loop.z0, loop.command(loop.z0, 0.0) if hold_steps else None, dt,
+                                  h_cap, settings))
+        method = "lsoda" if not hold_steps and schedule[0] > settings.stiff_substeps else "rk4"
+    if method == "lsoda" and hold_steps:
+        raise ValueError("IntegrationSettings.method 'lsoda' is for continuous laws; a ZOH law (sample_time) "
+                         "is integrated with RK4 between its samples")
+    bar = progress_bar(steps * 3, progress, unit="step", desc=f"closed loop ({law.name})")
     checks: list[dict[str, Any]] = []
     converged = False
-    for level in range(1, settings.max_refinements + 1):
-        runs.append(_fly(loop, times, hold_steps, settings, 2**level, schedule, bar))
-        ok, worst, why = _agreement(loop, runs[-2], runs[-1], settings.rtol, dt)
-        checks.append({"refine": 2**level, "agree": ok, "difference": worst if math.isfinite(worst) else None,
-                       "why": why})
-        if ok:
-            converged = True
-            break
+    if method == "rk4":
+        runs = [_fly(loop, times, hold_steps, settings, 1, schedule, bar)]
+        for level in range(1, settings.max_refinements + 1):
+            runs.append(_fly(loop, times, hold_steps, settings, 2**level, schedule, bar))
+            ok, worst, why = _agreement(loop, runs[-2], runs[-1], settings.rtol, dt)
+            checks.append({"refine": 2**level, "agree": ok, "difference": worst if math.isfinite(worst) else None,
+                           "why": why})
+            if ok:
+                converged = True
+                break
+        described = (f"rk4, substeps from the closed loop's spectral radius (safety {settings.safety}), "
+                     f"step-halving check (rtol {settings.rtol})")
+    else:
+        rt = settings.lsoda_rtol
+        runs = [_fly_lsoda(loop, times, rt, settings, 1, bar)]
+        for level in range(1, settings.max_refinements + 1):
+            runs.append(_fly_lsoda(loop, times, rt * 10.0**-level, settings, 2**level, bar))
+            ok, worst, why = _agreement(loop, runs[-2], runs[-1], settings.rtol, dt)
+            checks.append({"lsoda_rtol": rt * 10.0**-level, "agree": ok,
+                           "difference": worst if math.isfinite(worst) else None, "why": why})
+            if ok:
+                converged = True
+                break
+        described = (f"LSODA (scipy), law inside the right-hand side, rtol {rt:g} (RK4 substeps where it "
+                     f"chatters: {runs[-1]['rk4_intervals']} output intervals); check: re-run at a tenth of the "
+                     f"tolerance and half the RK4 steps (rtol {settings.rtol} of the tracking error)")
     if bar is not None:
         bar.close()
     fine = runs[-1]
     if not converged:
         status = RunStatus.NOT_CONVERGED
-        message = (f"not converged: with steps halved {len(checks)} times the answer still changes "
+        message = (f"not converged: with {len(checks)} refinement(s) the answer still changes "
                    f"({checks[-1]['why']}); finest run: {fine['message'] or 'completed'}")
     elif fine["how"] == "completed":
         status, message = RunStatus.FLOWN, ""
@@ -362,8 +497,7 @@ def closed_loop(
     beta = np.array(fine["B"]) if fine["B"] and fine["B"][0].size else None
     pp = np.array(fine["P"]) if fine["P"] and fine["P"][0].size else None
     kd = fine["k_done"]
-    integ = {"method": "rk4, substeps from the closed loop's spectral radius (safety "
-                       f"{settings.safety}), step halving check (rtol {settings.rtol})",
+    integ = {"method": described,
              "output_interval_s": dt, "step_min_s": fine["h_min"], "step_max_s": fine["h_max"],
              "refinements": len(checks), "converged": converged, "checks": checks}
     return ClosedLoopResult(
