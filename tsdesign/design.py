@@ -181,7 +181,7 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
                                    f"model {step.ts_model.state_names}")
     aug = model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight)
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
-                        relaxation=ls.relaxation, progress=progress)
+                        relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region)
     return ref, aug, design
 
 

@@ -241,6 +241,7 @@ class LMISpec:
     solver: str
     margin: float | None
     relaxation: str
+    pole_region: Any = None  # tsdesign.lmi.PoleRegion or None
 
 
 @dataclass(frozen=True)
@@ -319,8 +320,25 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
     rel = t.string("relaxation") if t.has("relaxation") else "tanaka-wang"
     if rel not in ("tanaka-wang", "tuan"):
         raise ModelDefinitionError(f"{t.source}: field 'lmi.relaxation' must be 'tanaka-wang' or 'tuan'")
+    region = pole_region_spec(t.table("pole_region")) if t.has("pole_region") else None
+    if region is not None and region.max_angle_deg is not None and not REGISTRY[cond].supports_sector:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.pole_region.max_angle_deg': the damping sector is "
+                                   f"available with quadratic, nonPDC-phi and lti, not {cond!r}")
     t.finish()
-    return LMISpec(cond, mu, phi, w, solver, margin, rel)
+    return LMISpec(cond, mu, phi, w, solver, margin, rel, region)
+
+
+def pole_region_spec(t: TableReader):
+    """``[lmi.pole_region]``: ``min_decay_rad_s``, ``max_radius_rad_s``, ``max_angle_deg``."""
+    from .lmi import PoleRegion
+
+    decay = t.number("min_decay_rad_s", low=0.0, default=0.0)
+    radius = t.optional_number("max_radius_rad_s", low=decay, low_open=True)
+    angle = t.optional_number("max_angle_deg", low=0.0, high=90.0, low_open=True)
+    if angle is not None and angle >= 90.0:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.pole_region.max_angle_deg' must be below 90, got {angle}")
+    t.finish()
+    return PoleRegion(decay, radius, angle)
 
 
 def controller_spec(recipe: Recipe) -> ControllerSpec:

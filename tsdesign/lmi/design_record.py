@@ -75,6 +75,7 @@ class Design:
     state_scaling: list[float] | None = None  # T of ξ = T ξ_s used to solve (None: unscaled)
     strictness: float | None = None
     solver_options: dict[str, Any] = field(default_factory=dict)
+    constraints: dict[str, Any] = field(default_factory=dict)  # e.g. {"pole_region": {...}}
 
     @property
     def ok(self) -> bool:
@@ -157,7 +158,7 @@ class Design:
             mu_search=meta.get("mu_search", []), backoff=meta.get("backoff"),
             diagnostics=meta.get("diagnostics", ""), partition_sizes=tuple(meta.get("partition_sizes", (0, 0, 0))),
             state_scaling=meta.get("state_scaling"), strictness=meta.get("strictness"),
-            solver_options=meta.get("solver_options") or {})
+            solver_options=meta.get("solver_options") or {}, constraints=meta.get("constraints") or {})
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -170,4 +171,5 @@ class Design:
             "relaxation": self.relaxation, "mu_search": self.mu_search, "backoff": self.backoff,
             "diagnostics": self.diagnostics, "state_scaling": self.state_scaling,
             "strictness": self.strictness, "solver_options": self.solver_options,
+            "constraints": self.constraints,
         }

@@ -28,6 +28,7 @@ from .design_record import Design, DesignStatus
 from .mu_search import MU_GRID, n_search_steps, search_mu
 from .problem import DIAG_BOX, Problem, balanced, canonical_solver, default_solver_options
 from .reference import AugmentedTS
+from .regions import PoleRegion
 from .verification import status_of, verify
 
 __all__ = ["CONDITIONS", "CERTIFIES", "Design", "DesignStatus", "synthesize", "MU_GRID"]
@@ -47,6 +48,7 @@ def synthesize(
     solver_options: dict[str, Any] | None = None,
     scaling: bool = True,
     progress: bool | None = None,
+    pole_region: PoleRegion | None = None,
 ) -> Design:
     """Synthesise and verify a model-reference H∞ controller.
 
@@ -89,12 +91,16 @@ def synthesize(
         plants with mixed units such as V in m/s and h in m).  The LMIs are
         verified in the coordinates they were solved in; the gains are
         returned for the original ξ.
+    pole_region : PoleRegion, optional
+        Closed-loop poles of the feedback-movable modes in this region for
+        every frozen weight vector (:mod:`tsdesign.lmi.regions`); recorded in
+        ``Design.constraints``.
 
     Returns
     -------
     Design
     """
-    cond = make_condition(condition, phi=phi, relaxation=relaxation)
+    cond = make_condition(condition, phi=phi, relaxation=relaxation).with_region(pole_region)
     if not strictness > 0:
         raise ValueError(f"strictness (epsilon of the strict LMIs) must be > 0, got {strictness}")
     if margin is not None and not margin > 0:
@@ -160,7 +166,8 @@ def synthesize(
     common = dict(condition=cond.name, certifies=cond.certifies, phi=phi_arr, solver=solver,
                   citations=cond.citations(), n_lmis=prob.n_lmis, lmi_size=prob.lmi_size,
                   relaxation=cond.relaxation_used, mu_search=trials, partition_sizes=(aug.n, aug.n_m, aug.n_y),
-                  strictness=strictness, solver_options=dict(opts))
+                  strictness=strictness, solver_options=dict(opts),
+                  constraints={"pole_region": cond.region.as_dict()} if cond.region is not None else {})
     if not verified:
         last_check = outcomes[trials[-1]["mu"]][4]
         design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check)

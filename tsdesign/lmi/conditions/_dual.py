@@ -17,6 +17,7 @@ class DualCondition(Condition):
     """Base of quadratic, lti and nonPDC-phi (not registered itself)."""
 
     lmi_label = "Xi"
+    supports_sector = True
 
     def lyapunov(self, aug) -> dict[str, Any]:
         """The cvxpy variables ``Xs`` (r matrices, possibly one repeated) and extras."""
@@ -47,7 +48,35 @@ class DualCondition(Condition):
             mats = [c * symmetric(upsilon_blocks(aug, i, j, Xs[j], Fs[j], N[j], delta, Xphi, backend), backend)
                     for i, j, c in terms]
             out.append(LMI(f"{self.lmi_label}{name}", "<", sum(mats[1:], mats[0])))
-        return out + self.positivity(aug, V)
+        return out + self.positivity(aug, V) + self.region_lmis(aug, V, mu, backend)
+
+    def region_lmis(self, aug, V, mu, backend) -> list[LMI]:
+        """Chilali & Gahinet's region LMIs with the H∞ matrices X_j, F_j (:mod:`tsdesign.lmi.regions`)."""
+        if self.region is None:
+            return []
+        import math
+
+        from ..regions import movable_A
+
+        reg, Xs, Fs = self.region, V["Xs"], V["Fs"]
+        A = movable_A(aug, reg)
+        blocks = []
+        if reg.min_decay > 0:
+            alpha = reg.min_decay
+            blocks.append(("decay", lambda AX, X: AX + AX.T + 2.0 * alpha * X))
+        if reg.max_radius is not None:
+            rho = float(reg.max_radius)
+            blocks.append(("radius", lambda AX, X: symmetric([[-rho * X], [AX.T, -rho * X]], backend)))
+        if reg.max_angle_deg is not None:
+            sn, cs = math.sin(math.radians(reg.max_angle_deg)), math.cos(math.radians(reg.max_angle_deg))
+            blocks.append(("sector", lambda AX, X: symmetric([[sn * (AX + AX.T)], [cs * (AX.T - AX),
+                                                                                     sn * (AX + AX.T)]], backend)))
+        out = []
+        for name, terms in relaxation_pairs(aug.r, self.relaxation):
+            for label, block in blocks:
+                mats = [c * block(A[i] @ Xs[j] + aug.Bu[i] @ Fs[j], Xs[j]) for i, j, c in terms]
+                out.append(LMI(f"{label}{name}", "<", sum(mats[1:], mats[0])))
+        return out
 
     def gains(self, aug, values) -> Gains:
         X = values["Xs"][0]

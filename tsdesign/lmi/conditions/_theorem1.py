@@ -46,6 +46,12 @@ class Theorem1(Condition):
         V["R"] = self.finsler_matrix(aug)
         V.update(self.lyapunov(aug))
         V["S"] = [cp.Variable((aug.m, aug.n_a), name=f"S{j}") for j in range(aug.r)]
+        if self.region is not None:
+            na = aug.n_a
+            if self.region.min_decay > 0:
+                V["P_decay"] = cp.Variable((na, na), symmetric=True, name="P_decay")
+            if self.region.max_radius is not None:
+                V["X_radius"] = cp.Variable((na, na), symmetric=True, name="X_radius")
         return V
 
     def lmis(self, aug, V, mu, backend) -> list[LMI]:
@@ -56,7 +62,38 @@ class Theorem1(Condition):
             mats = [c * symmetric(theta_blocks(aug, i, j, R, S[j], N[j], P[i], delta, mu, Delta, backend), backend)
                     for i, j, c in terms]
             out.append(LMI(f"Theta{name}", "<", sum(mats[1:], mats[0])))
-        return out + self.positivity(aug, V)
+        return out + self.positivity(aug, V) + self.region_lmis(aug, V, mu, backend)
+
+    def region_lmis(self, aug, V, mu, backend) -> list[LMI]:
+        """Decay rate and disk in Theorem 1's variables (R, S_j): :mod:`tsdesign.lmi.regions`."""
+        if self.region is None:
+            return []
+        from ..regions import movable_A
+
+        reg, R, S = self.region, V["R"], V["S"]
+        A = movable_A(aug, reg)
+        out = []
+        for name, terms in relaxation_pairs(aug.r, self.relaxation):
+            if reg.min_decay > 0:
+                mats = []
+                for i, j, c in terms:
+                    AR = A[i] @ R + aug.Bu[i] @ S[j] + reg.min_decay * R
+                    mats.append(c * symmetric([[-(AR + AR.T)], [V["P_decay"] + R.T - mu * AR, mu * (R + R.T)]],
+                                              backend))
+                out.append(LMI(f"decay{name}", "<", sum(mats[1:], mats[0])))
+            if reg.max_radius is not None:
+                rho = float(reg.max_radius)
+                mats = []
+                for i, j, c in terms:
+                    AR = A[i] @ R + aug.Bu[i] @ S[j]
+                    mats.append(c * symmetric([[-rho * V["X_radius"]], [AR.T, rho * (R + R.T + V["X_radius"])]],
+                                              backend))
+                out.append(LMI(f"radius{name}", "<", sum(mats[1:], mats[0])))
+        if reg.min_decay > 0:
+            out.append(LMI("P_decay", ">", V["P_decay"]))
+        if reg.max_radius is not None:
+            out.append(LMI("X_radius", ">", V["X_radius"]))
+        return out
 
     def gains(self, aug, values) -> Gains:
         R = values["R"]

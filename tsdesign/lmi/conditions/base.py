@@ -109,8 +109,31 @@ class Condition(ABC):
             raise ValueError(f"condition {self.name!r} needs phi, the bounds |d beta_k/dt| <= phi_k (1/s)")
         self._phi = phi
 
+    region: Any = None  # a PoleRegion set by with_region (None: no pole constraint)
+    supports_sector: ClassVar[bool] = False
+
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(relaxation={self.relaxation!r}, phi={self._phi!r})"
+        return f"{type(self).__name__}(relaxation={self.relaxation!r}, phi={self._phi!r}, region={self.region!r})"
+
+    def with_region(self, region: Any) -> Condition:
+        """A copy of this condition with the pole-region LMIs of
+        :mod:`tsdesign.lmi.regions` added (None or an inactive region: unchanged)."""
+        import copy
+
+        if region is None or not region.active:
+            return self
+        if region.max_angle_deg is not None and not self.supports_sector:
+            raise ValueError(f"condition {self.name!r}: the damping sector (max_angle_deg) is available with the "
+                             "dual conditions (quadratic, nonPDC-phi, lti); use min_decay / max_radius here")
+        out = copy.copy(self)
+        out.region = region
+        return out
+
+    def region_lmis(self, aug: AugmentedTS, V: dict[str, Any], mu: Any, backend: Backend) -> list[LMI]:
+        """The pole-region LMIs (none without a region)."""
+        if self.region is None:
+            return []
+        raise ValueError(f"condition {self.name!r} does not implement pole-region constraints")
 
     # -- set-up --------------------------------------------------------------------
     def phi_vector(self, r: int) -> np.ndarray | None:
