@@ -115,6 +115,35 @@ def test_anti_windup_keeps_the_integral_bounded_under_saturation():
     assert np.abs(long_off.e_i[-1]).max() > 1.8 * np.abs(long_off.e_i[len(long_off.t) // 2]).max()
 
 
+def test_back_calculation_brings_the_command_back_to_the_limit():
+    """Back-calculation (T_t = 0.5 s): in lasting saturation the integrator settles where
+    its input vanishes, (y − y_m) + K3⁻¹(sat(u_c) − u_c)/T_t = 0 (K3 square here), so the
+    command's excess over the limit is T_t·K3·(y − y_m), smaller than clamping leaves."""
+    rng = np.random.default_rng(5)
+    A = -np.eye(2) + 0.2 * rng.standard_normal((2, 2))
+    B = np.eye(2)
+    ref_model = ReferenceModel(-0.5 * np.eye(2), 0.5 * np.eye(2), np.eye(2))
+    plant = LinearPlant(A, B, limits=0.2)
+    ts = TSModel.from_lti(A, B, state_names=plant.state_names, input_names=plant.input_names)
+    aug = model_reference(ts, ref_model, outputs=["x1", "x2"], effort_weight=0.3)
+    law = PDCLaw(synthesize(aug, condition="lti"), ts, offset=(np.zeros(2), np.zeros(2)))
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0), Command(0.0, 1, 1.0)])
+    kw = dict(outputs=["x1", "x2"], trim=Trim(np.zeros(2), np.zeros(2), 0.0, plant.state_names,
+                                              plant.input_names, {}), reference=ref, dt=0.01, t_final=30.0)
+    bc = closed_loop(plant, law, ref_model, anti_windup="back-calculation", tracking_time_s=0.5, **kw)
+    cl = closed_loop(plant, law, ref_model, anti_windup="clamp", **kw)
+    assert bc.completed and bc.info["anti_windup"] == "back-calculation"
+    excess = np.clip(bc.u_command[-1], -0.2, 0.2) - bc.u_command[-1]
+    K3 = law.schedule(bc.x[-1]).K[:, 2 + 2:]
+    e = bc.y[-1] - bc.y_m[-1]
+    np.testing.assert_allclose(excess, -0.5 * K3 @ e, rtol=1e-3, atol=1e-6)
+    excess_cl = np.abs(cl.u_command[-1] - np.clip(cl.u_command[-1], -0.2, 0.2)).max()
+    assert np.abs(excess).max() < excess_cl
+    assert np.abs(bc.e_i[-1] - bc.e_i[-500]).max() < 1e-3 * max(1.0, np.abs(bc.e_i[-1]).max())  # settled
+    with pytest.raises(ValueError, match="anti_windup must be one of"):
+        closed_loop(plant, law, ref_model, anti_windup="freeze", **kw)
+
+
 def test_ramp_sequence():
     r = RampSequence([100.0, 3000.0], [(5.0, 0, 110.0, 2.0), (6.0, 0, 90.0, 1.0), (1.0, 1, 3100.0, float("inf"))])
     assert r(0.0).tolist() == [100.0, 3000.0]

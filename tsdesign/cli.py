@@ -106,7 +106,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from ._json import dumps
     from .design import simulate_saved
 
-    runs = simulate_saved(args.recipe, args.controller, t_final_scale=args.time_scale)
+    runs = simulate_saved(args.recipe, args.controller, t_final_scale=args.time_scale, law=args.law)
     out = {man: {k: v.metrics() for k, v in laws.items()} for man, laws in runs.items()}
     print(dumps(out))
     return 0
@@ -148,7 +148,8 @@ def _parser() -> argparse.ArgumentParser:
     si = sub.add_parser("simulate", help="fly a saved controller folder on a recipe's manoeuvres")
     si.add_argument("recipe")
     si.add_argument("controller", help="folder with controller.npz/.json and ts_model.npz/.json")
-    si.add_argument("--time-scale", type=float, default=1.0)
+    si.add_argument("--time-scale", type=float, default=1.0, help="scale the manoeuvre durations (smoke runs)")
+    si.add_argument("--law", help="one of a comparison's other TS laws (controllers/<law>.npz), by name")
     si.set_defaults(func=_cmd_simulate)
     return p
 

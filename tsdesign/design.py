@@ -223,6 +223,7 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
             runs[man.name][name] = closed_loop(plant, law, ref, outputs=list(rs.outputs), trim=trim, reference=r,
                                                t_final=man.t_final_s * t_final_scale, dt=ss.dt_s,
                                                sample_time=cs.sample_time_s, anti_windup=cs.anti_windup,
+                                               tracking_time_s=cs.tracking_time_s,
                                                progress=progress)
     return runs
 
@@ -233,9 +234,10 @@ def _initial_trim(plant: NonlinearModel, ss):
 
 
 def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: bool | None = None,
-                   t_final_scale: float = 1.0) -> dict[str, dict[str, Any]]:
+                   t_final_scale: float = 1.0, law: str | None = None) -> dict[str, dict[str, Any]]:
     """Fly a saved controller (``controller.npz/.json`` and ``ts_model.npz/.json``
-    in ``folder``, as :func:`run_design` writes them) on the recipe's manoeuvres."""
+    in ``folder``, as :func:`run_design` writes them) on the recipe's manoeuvres;
+    ``law`` names one of a comparison's other TS laws (``controllers/<law>.npz``)."""
     from .lmi import Design, ReferenceModel
     from .recipe import controller_spec, reference_spec, simulation_spec
     from .sim.laws import PDCLaw
@@ -249,7 +251,15 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     rs = reference_spec(recipe)
     cs = controller_spec(recipe)
     ss = simulation_spec(recipe, rs.outputs)
-    design = Design.load(folder / "controller")
+    if law is not None:
+        stem = folder / "controllers" / _slug(law)
+        if not (stem.with_suffix(".npz").is_file() and stem.with_suffix(".json").is_file()):
+            saved = sorted(p.stem for p in (folder / "controllers").glob("*.json"))
+            raise ModelDefinitionError(f"controller folder {folder}: no saved law {law!r} "
+                                       f"(saved: {saved or 'none'}; `tsdesign compare` writes them)")
+        design = Design.load(stem)
+    else:
+        design = Design.load(folder / "controller")
     ts = TSModel.load(folder / "ts_model")
     plant = build_plant(recipe)
     fam = None
@@ -257,9 +267,17 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
         fam = _trim_family(plant, recipe.polytope, f"{recipe.path.name}: polytope")
     step = PolytopeStep(ts, plant, trim_family=fam)
     trim = _initial_trim(plant, ss)
-    law = PDCLaw(design, ts, offset=_offsets(cs.offsets, step, plant, trim), name=f"PDC {design.condition}")
-    return fly_recipe(recipe, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m), {law.name: law}, trim=trim,
+    pdc = PDCLaw(design, ts, offset=_offsets(cs.offsets, step, plant, trim),
+                 name=law if law is not None else f"PDC {design.condition}")
+    return fly_recipe(recipe, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m), {pdc.name: pdc}, trim=trim,
                       progress=progress, t_final_scale=t_final_scale)
+
+
+def _slug(name: str) -> str:
+    """A file name for a law name ("T1-Q, 10 rad/s" -> "T1-Q_10_rad_s")."""
+    import re
+
+    return re.sub(r"[^A-Za-z0-9.-]+", "_", name).strip("_")
 
 
 def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = False, progress: bool | None = None,
@@ -305,6 +323,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     laws: dict[str, Any] = {f"PDC {design.condition}": PDCLaw(design, step.ts_model, offset=offset,
                                                              name=f"PDC {design.condition}")}
     baselines: dict[str, Any] = {}
+    extra_designs: dict[str, Any] = {}
     comparison: dict[str, Any] = {f"PDC {design.condition}": {
         "what": design.certifies, "cost": f"{design.n_lmis} LMIs, {design.solve_time_s:.1f} s solve"}}
     if compare:
@@ -327,13 +346,18 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
             baselines["vertex blend"] = {"gamma": vb.gamma, "wall_time_s": vb.wall_time_s}
             comparison["vertex blend"] = {"what": "independent LTI designs on the TS vertices, same weights",
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
-        for cond in bs.conditions:
+        extra = [(c, c, None) for c in bs.conditions] + [(v.name, v.condition, v.pole_region) for v in bs.variants]
+        for name, cond, region in extra:
             d2 = synthesize(aug, condition=cond, mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi,
-                            solver=ls.solver, relaxation=ls.relaxation, throw=False, progress=progress)
-            baselines[cond] = d2.as_dict()
-            comparison[cond] = {"what": d2.certifies, "cost": f"{d2.status.value}, {d2.solve_time_s:.1f} s"}
+                            solver=ls.solver, relaxation=ls.relaxation, throw=False, progress=progress,
+                            pole_region=region)
+            baselines[name] = d2.as_dict()
+            what = d2.certifies + (f"; poles of every frozen loop in {region!r}" if region is not None else "")
+            comparison[name] = {"what": what, "cost": f"{d2.status.value}, gamma {d2.gamma:.4g}, "
+                                                      f"{d2.solve_time_s:.1f} s"}
             if d2.ok:
-                laws[cond] = PDCLaw(d2, step.ts_model, offset=offset, name=cond)
+                laws[name] = PDCLaw(d2, step.ts_model, offset=offset, name=name)
+                extra_designs[name] = d2
         timings["baselines"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     runs = fly_recipe(recipe, step, ref, laws, trim=trim, progress=progress, t_final_scale=t_final_scale)
@@ -342,6 +366,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     run = DesignRun(recipe, step, aug, design, runs, timings, baselines=baselines)
     paths = write_polytope_outputs(step, out)
     paths["controller"] = design.save(out / "controller")
+    for name, d2 in extra_designs.items():  # every TS law of a comparison, re-flyable by `tsdesign simulate --law`
+        paths[f"controller {name}"] = d2.save(out / "controllers" / _slug(name))
     mat = {"K": np.stack(design.K), "N": np.stack(design.N), "gamma": design.gamma,
            "A_vertices": step.ts_model.A, "B_vertices": step.ts_model.B,
            "A_m": rs.A_m, "B_m": rs.B_m, "C_m": rs.C_m, "mu": design.mu if design.mu is not None else np.nan}

@@ -248,7 +248,8 @@ class LMISpec:
 class ControllerSpec:
     offsets: str
     sample_time_s: float | None
-    anti_windup: bool
+    anti_windup: str  # "clamp", "back-calculation" or "none"
+    tracking_time_s: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -272,6 +273,16 @@ class BaselineSpec:
     gs_altitudes_m: tuple[float, ...] | None
     vertex_blend: bool
     conditions: tuple[str, ...]
+    variants: tuple[VariantSpec, ...] = ()
+
+
+@dataclass(frozen=True)
+class VariantSpec:
+    """``[[baselines.variants]]``: an extra LMI design (name, condition, optional pole region)."""
+
+    name: str
+    condition: str
+    pole_region: Any = None
 
 
 def _matrix(t: TableReader, key: str, shape: tuple[int, int] | None = None) -> np.ndarray:
@@ -344,15 +355,22 @@ def pole_region_spec(t: TableReader):
 def controller_spec(recipe: Recipe) -> ControllerSpec:
     t = recipe.section("controller")
     if t is None:
-        return ControllerSpec("fixed", None, True)
+        return ControllerSpec("fixed", None, "clamp")
     off = t.string("offsets") if t.has("offsets") else "fixed"
     if off not in OFFSET_MODES:
         raise ModelDefinitionError(f"{t.source}: field 'controller.offsets' must be one of {OFFSET_MODES}, "
                                    f"got {off!r}")
     ts = t.optional_number("sample_time_s", low=0.0, low_open=True)
-    aw = t.boolean("anti_windup") if t.has("anti_windup") else True
+    aw = "clamp"
+    if t.has("anti_windup"):
+        raw = t.raw("anti_windup")
+        aw = {True: "clamp", False: "none"}.get(raw, raw) if isinstance(raw, bool) else raw
+        if aw not in ("clamp", "back-calculation", "none"):
+            raise ModelDefinitionError(f"{t.source}: field 'controller.anti_windup' must be one of 'clamp', "
+                                       f"'back-calculation', 'none' (or true/false), got {raw!r}")
+    tt = t.number("tracking_time_s", low=0.0, low_open=True, default=1.0)
     t.finish()
-    return ControllerSpec(off, ts, aw)
+    return ControllerSpec(off, ts, aw, tt)
 
 
 def simulation_spec(recipe: Recipe, outputs: tuple[str, ...]) -> SimulationSpec:
@@ -385,7 +403,7 @@ def simulation_spec(recipe: Recipe, outputs: tuple[str, ...]) -> SimulationSpec:
 def baseline_spec(recipe: Recipe) -> BaselineSpec:
     t = recipe.section("baselines")
     if t is None:
-        return BaselineSpec(None, None, False, ())
+        return BaselineSpec(None, None, False, (), ())
     Vs = hs = None
     if t.has("gain_schedule"):
         g = t.table("gain_schedule")
@@ -402,8 +420,23 @@ def baseline_spec(recipe: Recipe) -> BaselineSpec:
     bad = [c for c in conds if c not in REGISTRY]
     if bad:
         raise ModelDefinitionError(f"{t.source}: field 'baselines.conditions': {bad} not in {tuple(REGISTRY)}")
+    variants = []
+    for k, v in enumerate(t.tables("variants") if t.has("variants") else []):
+        cond = v.string("condition")
+        if cond not in REGISTRY:
+            raise ModelDefinitionError(f"{t.source}: field 'baselines.variants[{k}].condition' must be one of "
+                                       f"{tuple(REGISTRY)}, got {cond!r}")
+        region = pole_region_spec(v.table("pole_region")) if v.has("pole_region") else None
+        if region is not None and region.max_angle_deg is not None and not REGISTRY[cond].supports_sector:
+            raise ModelDefinitionError(f"{t.source}: field 'baselines.variants[{k}].pole_region.max_angle_deg': the "
+                                       f"damping sector is available with quadratic, nonPDC-phi and lti, not {cond!r}")
+        variants.append(VariantSpec(v.string("name"), cond, region))
+        v.finish()
+    names = [v.name for v in variants]
+    if len(set(names)) != len(names):
+        raise ModelDefinitionError(f"{t.source}: field 'baselines.variants': names must be unique, got {names}")
     t.finish()
-    return BaselineSpec(Vs, hs, vb, conds)
+    return BaselineSpec(Vs, hs, vb, conds, tuple(variants))
 
 
 def _need(recipe: Recipe, name: str) -> TableReader:

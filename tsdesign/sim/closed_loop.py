@@ -60,7 +60,9 @@ from .closed_loop_result import ClosedLoopResult, RunStatus
 from .integrators import RK4_REAL_STABILITY, rk4_step
 from .laws import ScheduledLaw
 
-__all__ = ["ClosedLoopResult", "IntegrationSettings", "RunStatus", "closed_loop"]
+__all__ = ["ANTI_WINDUP", "ClosedLoopResult", "IntegrationSettings", "RunStatus", "closed_loop"]
+
+ANTI_WINDUP = ("clamp", "back-calculation", "none")
 
 
 @dataclass(frozen=True)
@@ -109,7 +111,8 @@ class _Loop:
     """The closed-loop right-hand side on z = [x, d, x_m, e_i] (plant state, actuator
     states, reference-model state, output-error integrals)."""
 
-    def __init__(self, plant, law, reference_model, outputs, trim, reference, anti_windup, wind):
+    def __init__(self, plant, law, reference_model, outputs, trim, reference, anti_windup, wind,
+                 tracking_time_s=1.0):
         names = plant.state_names
         try:
             self.yi = [names.index(s) for s in outputs]
@@ -134,7 +137,14 @@ class _Loop:
         # x_m0 = y0 ([C] §3.3 with C_m = I); general C_m: least squares
         self.xm0 = np.linalg.lstsq(self.Cm, self.y0, rcond=None)[0]
         self.nts = len(self.ti)
-        self.anti_windup = anti_windup
+        self.anti_windup = {True: "clamp", False: "none"}.get(anti_windup, anti_windup)
+        if self.anti_windup not in ANTI_WINDUP:
+            raise ValueError(f"anti_windup must be one of {ANTI_WINDUP} (or True = 'clamp', False = 'none'), "
+                             f"got {anti_windup!r}")
+        if not (tracking_time_s > 0 and math.isfinite(tracking_time_s)):
+            raise ValueError(f"tracking_time_s (back-calculation) must be a positive number of seconds, "
+                             f"got {tracking_time_s}")
+        self.tracking_time_s = float(tracking_time_s)
         self.z0 = np.concatenate([x_init, np.asarray(trim.u, float), self.xm0, np.zeros(self.ny)])
 
     def command(self, z, t):
@@ -158,10 +168,17 @@ class _Loop:
         dxm = self.Am @ xm + self.Bm @ r
         de = x[self.yi] - (self.Cm @ xm + self.Dm @ r)
         frozen = np.zeros(self.ny, dtype=bool)
-        if self.anti_windup:
+        if self.anti_windup == "clamp":
             push = sch.K[:, self.nts + nm:] * de[None, :]
             frozen = np.any(((u_cmd > hi)[:, None] & (push > 0)) | ((u_cmd < lo)[:, None] & (push < 0)), axis=0)
             de = np.where(frozen, 0.0, de)
+        elif self.anti_windup == "back-calculation":
+            excess = np.clip(u_cmd, lo, hi) - u_cmd  # position-limit excess of the command (0 inside)
+            if np.any(excess != 0.0):
+                K3 = sch.K[:, self.nts + nm:]
+                # drive K3 e_i towards the limit with time constant T_t: K3 de_aw = excess / T_t
+                de = de + np.linalg.lstsq(K3, excess, rcond=None)[0] / self.tracking_time_s
+                frozen = np.abs(K3.T @ excess) > 0.0
         return np.concatenate([dx, dd, dxm, de]), frozen
 
     def spectral_radius(self, t, z, held) -> float:
@@ -383,7 +400,8 @@ def closed_loop(
     t_final: float,
     dt: float = 0.02,
     sample_time: float | None = None,
-    anti_windup: bool = True,
+    anti_windup: bool | str = True,
+    tracking_time_s: float = 1.0,
     wind: Callable[[float], np.ndarray] | None = None,
     progress: bool | None = None,
     integration: IntegrationSettings | None = None,
@@ -409,7 +427,12 @@ def closed_loop(
     sample_time : float, optional
         Zero-order-hold controller at this period (a multiple of ``dt``);
         None evaluates the law continuously (at every RK4 stage).
-    anti_windup : bool
+    anti_windup : {"clamp", "back-calculation", "none"} or bool
+        ``"clamp"`` (True): conditional integration per channel (module docstring).
+        ``"back-calculation"``: ė_i = y − y_m + K3⁺(sat(u_c) − u_c)/T_t, which drives
+        K3·e_i back to the limit with the tracking time constant T_t =
+        ``tracking_time_s`` (Åström & Hägglund, Advanced PID Control, ISA 2006, §3.5).
+        ``"none"`` (False).
         Conditional integration (module docstring).
     wind : callable t -> wind vector, optional
         Passed to ``plant.derivatives``; the F-16 model takes none and refuses it.
@@ -427,7 +450,7 @@ def closed_loop(
         raise ValueError(f"dt (the output interval) must be a positive number of seconds, got {dt}")
     if not (t_final > 0 and math.isfinite(t_final)):
         raise ValueError(f"t_final must be a positive number of seconds, got {t_final}")
-    loop = _Loop(plant, law, reference_model, outputs, trim, reference, anti_windup, wind)
+    loop = _Loop(plant, law, reference_model, outputs, trim, reference, anti_windup, wind, tracking_time_s)
     if sample_time is not None:
         ratio = sample_time / dt
         if sample_time <= 0 or abs(ratio - round(ratio)) > 1e-9:
@@ -508,5 +531,6 @@ def closed_loop(
         completed=status == RunStatus.FLOWN, message=message, status=status, integration=integ,
         state_units=_units(plant.state_layout if isinstance(plant, NonlinearModel) else None, plant.state_names),
         input_units=_units(plant.input_layout if isinstance(plant, NonlinearModel) else None, plant.input_names),
-        info={"dt": dt, "sample_time": sample_time, "anti_windup": anti_windup, "wind": wind is not None},
+        info={"dt": dt, "sample_time": sample_time, "anti_windup": loop.anti_windup,
+              "tracking_time_s": loop.tracking_time_s, "wind": wind is not None},
     )
