@@ -13,7 +13,7 @@ import math
 import sys
 from collections.abc import Sequence
 
-from .errors import TsdesignError
+from .errors import ModelDefinitionError, TsdesignError
 
 __all__ = ["main"]
 
@@ -112,6 +112,29 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_table(args: argparse.Namespace) -> int:
+    """The Markdown comparison table of a results.json (the README's table)."""
+    import json
+    from pathlib import Path
+
+    from .report.tables import comparison_table
+
+    path = Path(args.results)
+    if path.is_dir():
+        path = path / "results.json"
+    try:
+        results = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ModelDefinitionError(f"{path}: no such results file (written by `tsdesign design/compare --out`)") \
+            from None
+    except json.JSONDecodeError as exc:
+        raise ModelDefinitionError(f"{path}: not a results.json ({exc})") from None
+    if "manoeuvres" not in results:
+        raise ModelDefinitionError(f"{path}: no 'manoeuvres' in it (written by `tsdesign design/compare --out`)")
+    print(comparison_table(results))
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tsdesign", description="TS fuzzy modelling and LMI flight-control design")
     sub = p.add_subparsers(dest="command", required=True)
@@ -151,6 +174,9 @@ def _parser() -> argparse.ArgumentParser:
     si.add_argument("--time-scale", type=float, default=1.0, help="scale the manoeuvre durations (smoke runs)")
     si.add_argument("--law", help="one of a comparison's other TS laws (controllers/<law>.npz), by name")
     si.set_defaults(func=_cmd_simulate)
+    ta = sub.add_parser("table", help="print the Markdown comparison table of a results.json")
+    ta.add_argument("results", help="results.json, or the folder `tsdesign compare --out` wrote")
+    ta.set_defaults(func=_cmd_table)
     return p
 
 

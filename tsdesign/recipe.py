@@ -355,13 +355,13 @@ def pole_region_spec(t: TableReader):
 def controller_spec(recipe: Recipe) -> ControllerSpec:
     t = recipe.section("controller")
     if t is None:
-        return ControllerSpec("fixed", None, "clamp")
+        return ControllerSpec("fixed", None, "back-calculation")
     off = t.string("offsets") if t.has("offsets") else "fixed"
     if off not in OFFSET_MODES:
         raise ModelDefinitionError(f"{t.source}: field 'controller.offsets' must be one of {OFFSET_MODES}, "
                                    f"got {off!r}")
     ts = t.optional_number("sample_time_s", low=0.0, low_open=True)
-    aw = "clamp"
+    aw = "back-calculation"  # the default chosen by measurement (README, "Closing the loop")
     if t.has("anti_windup"):
         raw = t.raw("anti_windup")
         aw = {True: "clamp", False: "none"}.get(raw, raw) if isinstance(raw, bool) else raw

@@ -93,7 +93,7 @@ class IntegrationSettings:
     rk4_hold_s: float = 1.0
     max_step_s: float | None = None
     rtol: float = 0.01
-    max_refinements: int = 3
+    max_refinements: int = 2
     max_substeps: int = 20000
 
     def __post_init__(self) -> None:
@@ -400,7 +400,7 @@ def closed_loop(
     t_final: float,
     dt: float = 0.02,
     sample_time: float | None = None,
-    anti_windup: bool | str = True,
+    anti_windup: bool | str = "back-calculation",
     tracking_time_s: float = 1.0,
     wind: Callable[[float], np.ndarray] | None = None,
     progress: bool | None = None,
@@ -428,8 +428,10 @@ def closed_loop(
         Zero-order-hold controller at this period (a multiple of ``dt``);
         None evaluates the law continuously (at every RK4 stage).
     anti_windup : {"clamp", "back-calculation", "none"} or bool
+        ``"back-calculation"`` (default, chosen by measurement on the F-16 manoeuvres: continuous,
+        so the integration converges, and it flies T1-Q across the box where clamping does not).
         ``"clamp"`` (True): conditional integration per channel (module docstring).
-        ``"back-calculation"``: ė_i = y − y_m + K3⁺(sat(u_c) − u_c)/T_t, which drives
+        Back-calculation: ė_i = y − y_m + K3⁺(sat(u_c) − u_c)/T_t, which drives
         K3·e_i back to the limit with the tracking time constant T_t =
         ``tracking_time_s`` (Åström & Hägglund, Advanced PID Control, ISA 2006, §3.5).
         ``"none"`` (False).

@@ -1,0 +1,54 @@
+"""The comparison table of a ``results.json`` (``tsdesign table``): one row a
+law, per manoeuvre its converged verdict, peak tracking errors and saturated
+fraction, and the integration that supports the verdict."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+__all__ = ["comparison_table"]
+
+
+def _fmt(v: float | None, digits: int = 3) -> str:
+    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{digits}g}"
+
+
+def _gamma(results: dict[str, Any], law: str) -> str:
+    design = results.get("design", {})
+    if law == f"PDC {design.get('condition')}":
+        return _fmt(design.get("gamma"), 4)
+    b = results.get("baselines", {}).get(law)
+    if isinstance(b, dict) and "gamma" in b and not isinstance(b["gamma"], list | dict):
+        return _fmt(b["gamma"], 4)
+    return "–"
+
+
+def comparison_table(results: dict[str, Any]) -> str:
+    """Markdown: rows = laws, columns = γ and, per manoeuvre, verdict / peak errors / saturation."""
+    mans = results["manoeuvres"]
+    laws: list[str] = []
+    for per_law in mans.values():
+        laws += [k for k in per_law if k not in laws]
+    head = "| law | γ | " + " | ".join(mans) + " |"
+    sep = "|---|---|" + "---|" * len(mans)
+    rows = [head, sep]
+    for law in laws:
+        cells = []
+        for per_law in mans.values():
+            m = per_law.get(law)
+            if m is None:
+                cells.append("–")
+                continue
+            peaks = ", ".join(f"{_fmt(c['peak_error'])} ({name})" for name, c in m["channels"].items())
+            integ = m.get("integration", {})
+            how = "LSODA" if "LSODA" in integ.get("method", "") else "RK4"
+            check = "checked" if integ.get("converged") else "NOT converged"
+            status = m.get("status", "flown" if m.get("completed") else "stopped")
+            where = ""
+            if status != "flown" and m.get("message"):
+                where = " — " + m["message"].split(":")[0].replace("stopped at ", "")
+            cells.append(f"{status}{where}; peak e {peaks}; {m['saturated_fraction']:.0%} saturated "
+                         f"[{how}, {check}]")
+        rows.append(f"| {law} | {_gamma(results, law)} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
