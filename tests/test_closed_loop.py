@@ -244,16 +244,26 @@ def test_report_has_every_section(tmp_path):
 
 
 @pytest.mark.slow
-def test_cli_compare_end_to_end(tmp_path):
-    """`tsdesign compare` on the GS-vs-PDC recipe (manoeuvres cut to 5 %): every
-    output file, every report section, metrics for every law."""
+def test_cli_compare_end_to_end(tmp_path, capsys):
+    """`tsdesign compare` on the GS-vs-PDC recipe (manoeuvres cut to 5 %, one
+    extra condition and one constrained variant to keep the suite short): every
+    output file, every report section, metrics for every law, each saved TS law
+    re-flown by `simulate --law`, the README table from results.json."""
     import json
+    import re
 
     from tsdesign.cli import main
+    from tsdesign.recipe import load_recipe
     from tsdesign.report.closed_loop import REPORT_SECTIONS
 
+    text = load_recipe("f16_gs_vs_pdc").path.read_text()
+    text = text.replace('conditions = ["T1-phi", "nonPDC-phi", "quadratic"]', 'conditions = ["quadratic"]')
+    keep = text.split("[[baselines.variants]]")
+    text = keep[0] + "[[baselines.variants]]" + keep[1] + "\n[report]" + text.split("[report]", 1)[1]
+    recipe = tmp_path / "f16_gs_vs_pdc_short.toml"
+    recipe.write_text(text)
     out = tmp_path / "cmp"
-    assert main(["compare", "f16_gs_vs_pdc", "--out", str(out), "--time-scale", "0.05"]) == 0
+    assert main(["compare", str(recipe), "--out", str(out), "--time-scale", "0.05"]) == 0
     for f in ("report.html", "results.json", "controller.npz", "controller.json", "controller.mat",
               "ts_model.npz", "ts_model.json", "weights.png"):
         assert (out / f).is_file(), f
@@ -262,10 +272,24 @@ def test_cli_compare_end_to_end(tmp_path):
         assert f"<h2>{s}</h2>" in html
     res = json.loads((out / "results.json").read_text())
     laws = set(next(iter(res["manoeuvres"].values())))
-    assert {"PDC T1-Q", "gain scheduling", "vertex blend"} <= laws
+    variant = "T1-Q, |poles| <= 10 rad/s"
+    assert {"PDC T1-Q", "gain scheduling", "vertex blend", "quadratic", variant} <= laws
     assert res["design"]["status"] == "verified"
-    # the saved controller flies again through `tsdesign simulate`
-    assert main(["simulate", "f16_gs_vs_pdc", str(out), "--time-scale", "0.02"]) == 0
+    assert res["baselines"][variant]["constraints"]["pole_region"]["max_radius_rad_s"] == 10.0
+    for law in laws:
+        m = next(iter(res["manoeuvres"].values()))[law]
+        assert m["status"] in ("flown", "left the envelope", "numerically unstable", "not converged")
+        assert m["integration"]["method"] and "converged" in m["integration"]
+    # the saved controllers fly again through `tsdesign simulate`
+    capsys.readouterr()
+    assert main(["simulate", str(recipe), str(out), "--time-scale", "0.02"]) == 0
+    assert "PDC T1-Q" in next(iter(json.loads(capsys.readouterr().out).values()))
+    assert main(["simulate", str(recipe), str(out), "--time-scale", "0.02", "--law", variant]) == 0
+    assert variant in next(iter(json.loads(capsys.readouterr().out).values()))
+    assert main(["simulate", str(recipe), str(out), "--law", "nope"]) == 2
+    assert main(["table", str(out)]) == 0
+    table = capsys.readouterr().out
+    assert re.search(r"^\| law \| γ \|", table, re.M) and variant in table and table.count("\n") >= 6
 
 
 @pytest.mark.slow

@@ -85,7 +85,7 @@ def _metric_rows(metrics: dict[str, dict[str, Any]]) -> list[list[object]]:
             rows.append([key, ch, v["IAE"], v["ISE"], v["ITAE"], v["peak_error"], v.get("overshoot_percent", "-"),
                          v.get("settling_time_s", "-"), v["steady_state_error"],
                          m["saturated_fraction"], m["empirical_l2_gain"] if m["empirical_l2_gain"] else "-",
-                         "yes" if m["completed"] else "NO: " + m["message"]])
+                         m.get("status", "flown" if m["completed"] else "stopped")])
     return rows
 
 
@@ -128,8 +128,23 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
     if weights_png is not None:
         rep.image(weights_png, "Weighting functions of the TS model ([C] Figure 1)")
     rep.heading("Closed loop")
-    rep.paragraph("Nonlinear plant, actuators with lag, position and rate limits, anti-windup by conditional "
-                  "integration; reference shaped by rate-limited ramps.", cls="note")
+    first_run = next(iter(next(iter(runs.values())).values()), None) if runs else None
+    aw = first_run.info.get("anti_windup", "-") if first_run is not None else "-"
+    rep.paragraph("Nonlinear plant, actuators with lag, position and rate limits, anti-windup "
+                  f"'{aw}'; reference shaped by rate-limited ramps.  A verdict (flown / left the envelope) is "
+                  "stated only for a run whose integration passed its convergence check (the run repeated with "
+                  "halved steps or a tenth of the tolerance gives the same outputs to 1 % of the tracking "
+                  "error); otherwise the run is 'not converged' or 'numerically unstable'.", cls="note")
+    integ_rows = []
+    for man, laws in runs.items():
+        for law_name, res in laws.items():
+            ig = res.integration
+            integ_rows.append([f"{man} / {law_name}", res.status, ig.get("method", "-"),
+                               f"{ig.get('step_min_s', 0):.3g} .. {ig.get('step_max_s', 0):.3g}",
+                               "passed" if ig.get("converged") else "FAILED",
+                               "; ".join(f"{c.get('difference')}" for c in ig.get("checks", [])) or "-"])
+    rep.table(["run", "verdict", "integration", "step s (min .. max)", "convergence check",
+               "difference / tracking error"], integ_rows)
     for man, laws in runs.items():
         res_list = list(laws.values())
         rep.image(figure_png(response_figure(res_list, man)), f"{man}: outputs against the reference model, "
@@ -139,12 +154,12 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
             rep.image(figure_png(weights_figure(first)), f"{man}: weights and premises along the trajectory "
                       f"({first.law})")
         for res in res_list:
-            if not res.completed:
-                rep.paragraph(f"{man} / {res.law}: {res.message}", cls="note")
+            if res.status != "flown":
+                rep.paragraph(f"{man} / {res.law}: {res.status}: {res.message}", cls="note")
     rep.heading("Metrics")
     metrics = {f"{man} / {k}": v.metrics() for man, laws in runs.items() for k, v in laws.items()}
     rep.table(["run", "channel", "IAE", "ISE", "ITAE", "peak |e|", "overshoot %", "settling s", "ss error",
-               "saturated frac.", "L2 gain e/r", "completed"], _metric_rows(metrics))
+               "saturated frac.", "L2 gain e/r", "verdict"], _metric_rows(metrics))
     extra = [[key, m["effort_integral"], str({a: round(b, 4) for a, b in m["max_input_rate"].items()}),
               m["integrator_frozen_fraction"], m["outside_box_fraction"], m.get("max_abs_beta_rate", "-")]
              for key, m in metrics.items()]

@@ -18,10 +18,15 @@ Actuators are the plant's (:class:`~tsdesign.aircraft.actuators.ActuatorSet`):
 position limits clip the command, first-order lag with a rate limit, lag-free
 channels pass the clipped command.
 
-Anti-windup (conditional integration, "clamping"): integral channel k is
-frozen (ė_k = 0) while some actuator j is commanded beyond a position limit
-and the integral's contribution K3[j, k]·ė_k would push it further beyond
-that limit.  Rate limiting does not freeze the integral.
+Anti-windup (``anti_windup``): back-calculation (the default) adds
+K3⁺(sat(u_c) − u_c)/T_t to ė_i, so K3·e_i is driven back towards the limits
+with the tracking time T_t; conditional integration ("clamp") freezes
+channel k (ė_k = 0) while some actuator j is commanded beyond a position
+limit and K3[j, k]·ė_k would push it further.  Rate limiting acts on neither.
+Back-calculation is continuous in the state, clamping is not: with the
+lag-free F-16 throttle at idle, clamping switches the integrators on and off
+and the integration does not converge, back-calculation converges and flies
+(README, "Closing the loop").
 
 Integration (what makes a verdict trustworthy): classical RK4 whose step
 is chosen by the solver, not by the recipe.  Every output interval ``dt``
