@@ -287,6 +287,13 @@ def test_cli_compare_end_to_end(tmp_path, capsys):
     assert main(["simulate", str(recipe), str(out), "--time-scale", "0.02", "--law", variant]) == 0
     assert variant in next(iter(json.loads(capsys.readouterr().out).values()))
     assert main(["simulate", str(recipe), str(out), "--law", "nope"]) == 2
+    # a manoeuvre the aircraft cannot fly: exit code 3, the verdict in the JSON
+    wild = tmp_path / "wild.toml"
+    wild.write_text(text.replace("target = 145.0, rate_per_s = 1.0", "target = 400.0, rate_per_s = 50.0"))
+    capsys.readouterr()
+    assert main(["simulate", str(wild), str(out), "--time-scale", "0.1", "--out", str(tmp_path / "w.json")]) == 3
+    verdicts = json.loads((tmp_path / "w.json").read_text())
+    assert next(iter(verdicts.values()))["PDC T1-Q"]["status"] != "flown"
     assert main(["table", str(out)]) == 0
     table = capsys.readouterr().out
     assert re.search(r"^\| law \| γ \|", table, re.M) and variant in table and table.count("\n") >= 6

@@ -93,23 +93,40 @@ def _cmd_design(args: argparse.Namespace, compare: bool = False) -> int:
         for law, res in laws.items():
             m = res.metrics()
             ch = "  ".join(f"{k}: IAE {v['IAE']:.3g} peak {v['peak_error']:.3g}" for k, v in m["channels"].items())
-            status = "completed" if res.completed else res.message
+            status = res.status if res.status == "flown" else f"{res.status}: {res.message}"
             print(f"{man} / {law}: {ch}  saturated {m['saturated_fraction']:.1%}  [{status}]")
     print("stages (s): " + ", ".join(f"{k} {v:.1f}" for k, v in run.timings.items()))
     print(f"report: {run.paths['report']}")
     print(f"results: {run.paths['results']}; controller: {run.paths['controller']} (+ .json, controller.mat)")
-    return 0
+    return _exit_code(run.runs)
+
+
+EXIT_NOT_FLOWN = 3  # a manoeuvre did not end "flown" (left the envelope, not converged, numerically unstable)
+
+
+def _exit_code(runs) -> int:
+    """0 when every run of every manoeuvre was flown (converged), EXIT_NOT_FLOWN otherwise."""
+    return 0 if all(r.status == "flown" for laws in runs.values() for r in laws.values()) else EXIT_NOT_FLOWN
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     """Fly a saved controller (controller.npz/.json + ts_model.npz/.json) on a recipe's manoeuvres."""
+    from pathlib import Path
+
     from ._json import dumps
     from .design import simulate_saved
 
+    if args.out is not None and Path(args.out).is_dir():
+        raise ModelDefinitionError(f"--out {args.out}: is a folder; give a file name for the JSON")
     runs = simulate_saved(args.recipe, args.controller, t_final_scale=args.time_scale, law=args.law)
     out = {man: {k: v.metrics() for k, v in laws.items()} for man, laws in runs.items()}
-    print(dumps(out))
-    return 0
+    if args.out is not None:
+        tmp = Path(args.out).with_suffix(Path(args.out).suffix + ".part")
+        tmp.write_text(dumps(out))
+        tmp.replace(args.out)  # never a half-written file
+    else:
+        print(dumps(out))
+    return _exit_code(runs)
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
@@ -136,7 +153,12 @@ def _cmd_table(args: argparse.Namespace) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="tsdesign", description="TS fuzzy modelling and LMI flight-control design")
+    from . import __version__
+
+    p = argparse.ArgumentParser(prog="tsdesign", description="TS fuzzy modelling and LMI flight-control design",
+                                epilog="exit codes: 0 done (every manoeuvre flown), 2 bad input, "
+                                       f"{EXIT_NOT_FLOWN} a manoeuvre was not flown (see its verdict)")
+    p.add_argument("--version", action="version", version=f"tsdesign {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     v = sub.add_parser("validate", help="fuzzy vs nonlinear validation report ([B24] Section 5)")
@@ -173,6 +195,7 @@ def _parser() -> argparse.ArgumentParser:
     si.add_argument("controller", help="folder with controller.npz/.json and ts_model.npz/.json")
     si.add_argument("--time-scale", type=float, default=1.0, help="scale the manoeuvre durations (smoke runs)")
     si.add_argument("--law", help="one of a comparison's other TS laws (controllers/<law>.npz), by name")
+    si.add_argument("--out", help="write the metrics JSON to this file instead of standard output")
     si.set_defaults(func=_cmd_simulate)
     ta = sub.add_parser("table", help="print the Markdown comparison table of a results.json")
     ta.add_argument("results", help="results.json, or the folder `tsdesign compare --out` wrote")
