@@ -122,3 +122,24 @@ def test_later_sections_name_the_bad_field_at_load_time(tmp_path, extra, match):
     """Every section is validated when the recipe is loaded, before any expensive step."""
     with pytest.raises(ModelDefinitionError, match=match):
         load_recipe(_write(tmp_path, extra + BASE if extra.startswith("manoeuvres") else BASE + extra))
+
+
+@pytest.mark.parametrize("region, match", [
+    ("{ max_angle_deg = 30.0 }", r"'lmi.pole_region.max_angle_deg': the damping sector is available"),
+    ("{ max_radius_rad_s = -1.0 }", r"'lmi.pole_region.max_radius_rad_s'"),
+    ("{ max_radius = 10.0 }", r"unknown field\(s\) 'lmi.pole_region.max_radius'"),
+])
+def test_pole_region_fields_are_checked_at_load(tmp_path, region, match):
+    text = load_recipe("f16_gs_vs_pdc").path.read_text()
+    text = text.replace('phi = 0.5                        #', f'pole_region = {region}\nphi = 0.5  #')
+    with pytest.raises(ModelDefinitionError, match=match):
+        load_recipe(_write(tmp_path, text))
+
+
+def test_pole_region_and_variants_are_read():
+    from tsdesign.recipe import baseline_spec, lmi_spec
+
+    r = load_recipe("f16_gs_vs_pdc")
+    assert lmi_spec(r).pole_region is None
+    v = {x.name: x for x in baseline_spec(r).variants}
+    assert v["quadratic, |poles| <= 10 rad/s"].pole_region.max_radius == 10.0

@@ -331,23 +331,24 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
     rel = t.string("relaxation") if t.has("relaxation") else "tanaka-wang"
     if rel not in ("tanaka-wang", "tuan"):
         raise ModelDefinitionError(f"{t.source}: field 'lmi.relaxation' must be 'tanaka-wang' or 'tuan'")
-    region = pole_region_spec(t.table("pole_region")) if t.has("pole_region") else None
-    if region is not None and region.max_angle_deg is not None and not REGISTRY[cond].supports_sector:
-        raise ModelDefinitionError(f"{t.source}: field 'lmi.pole_region.max_angle_deg': the damping sector is "
-                                   f"available with quadratic, nonPDC-phi and lti, not {cond!r}")
+    region = pole_region_spec(t.table("pole_region"), cond) if t.has("pole_region") else None
     t.finish()
     return LMISpec(cond, mu, phi, w, solver, margin, rel, region)
 
 
-def pole_region_spec(t: TableReader):
-    """``[lmi.pole_region]``: ``min_decay_rad_s``, ``max_radius_rad_s``, ``max_angle_deg``."""
-    from .lmi import PoleRegion
+def pole_region_spec(t: TableReader, condition: str):
+    """``pole_region`` tables: ``min_decay_rad_s``, ``max_radius_rad_s``, ``max_angle_deg``
+    (the sector only where ``condition`` supports it)."""
+    from .lmi import REGISTRY, PoleRegion
 
     decay = t.number("min_decay_rad_s", low=0.0, default=0.0)
     radius = t.optional_number("max_radius_rad_s", low=decay, low_open=True)
     angle = t.optional_number("max_angle_deg", low=0.0, high=90.0, low_open=True)
     if angle is not None and angle >= 90.0:
-        raise ModelDefinitionError(f"{t.source}: field 'lmi.pole_region.max_angle_deg' must be below 90, got {angle}")
+        raise ModelDefinitionError(f"{t.source}: field '{t.prefix}max_angle_deg' must be below 90, got {angle}")
+    if angle is not None and not REGISTRY[condition].supports_sector:
+        raise ModelDefinitionError(f"{t.source}: field '{t.prefix}max_angle_deg': the damping sector is available "
+                                   f"with quadratic, nonPDC-phi and lti, not {condition!r}")
     t.finish()
     return PoleRegion(decay, radius, angle)
 
@@ -426,10 +427,7 @@ def baseline_spec(recipe: Recipe) -> BaselineSpec:
         if cond not in REGISTRY:
             raise ModelDefinitionError(f"{t.source}: field 'baselines.variants[{k}].condition' must be one of "
                                        f"{tuple(REGISTRY)}, got {cond!r}")
-        region = pole_region_spec(v.table("pole_region")) if v.has("pole_region") else None
-        if region is not None and region.max_angle_deg is not None and not REGISTRY[cond].supports_sector:
-            raise ModelDefinitionError(f"{t.source}: field 'baselines.variants[{k}].pole_region.max_angle_deg': the "
-                                       f"damping sector is available with quadratic, nonPDC-phi and lti, not {cond!r}")
+        region = pole_region_spec(v.table("pole_region"), cond) if v.has("pole_region") else None
         variants.append(VariantSpec(v.string("name"), cond, region))
         v.finish()
     names = [v.name for v in variants]

@@ -67,6 +67,11 @@ class TableReader:
     def source(self) -> str:
         return self._source
 
+    @property
+    def prefix(self) -> str:
+        """The dotted path of this table in its file ("lmi.pole_region.")."""
+        return self._prefix
+
     def _key(self, key: str) -> str:
         return f"{self._prefix}{key}"
 

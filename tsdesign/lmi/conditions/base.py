@@ -21,7 +21,7 @@ import numpy as np
 
 from ..reference import AugmentedTS
 
-__all__ = ["Condition", "Gains", "LMI", "Sense", "Backend", "CITATIONS", "relaxation_pairs"]
+__all__ = ["Condition", "Gains", "LMI", "PhiBound", "Sense", "Backend", "CITATIONS", "relaxation_pairs"]
 
 Sense = Literal["<", ">", ">="]
 """``"<"``: imposed ⪯ −εI; ``">"``: ⪰ εI; ``">="``: ⪰ (ε/10)I (a sound tightening of ⪰ 0)."""
@@ -190,3 +190,40 @@ class Condition(ABC):
     def _phi_term(phi: np.ndarray, P: Sequence[Any], X: Any) -> Any:
         """Σ_k φ_k (P_k + X), the membership-derivative bound of Mozelli et al. (2009)."""
         return sum(float(phi[k]) * (P[k] + X) for k in range(len(phi)))
+
+
+class PhiBound:
+    """The membership-derivative bound Σ_k φ_k (M_k + Z) shared by T1-phi
+    (M = P̃, Z = X) and nonPDC-phi (M = X, Z = Y), lifted to its own variable
+    ``Dphi`` (tied by an equality) from ``lift_min_rules`` rules on: then each
+    LMI touches one symmetric matrix instead of all r rule matrices, which cuts
+    the interior-point solver's Schur complement by ~(r n²/2)² per block."""
+
+    rule_key: ClassVar[str]   # the rule matrices M_k in the variables
+    free_key: ClassVar[str]   # the free symmetric Z
+
+    def phi_variables(self, aug: AugmentedTS) -> dict[str, Any]:
+        import cvxpy as cp
+
+        na = aug.n_a
+        V = {self.rule_key: [cp.Variable((na, na), symmetric=True, name=f"{self.rule_key.rstrip('s')}{k}")
+                               for k in range(aug.r)],
+             self.free_key: cp.Variable((na, na), symmetric=True, name=self.free_key)}
+        if self.lifted(aug):
+            V["Dphi"] = cp.Variable((na, na), symmetric=True, name="Dphi")
+        return V
+
+    def derivative_term(self, aug: AugmentedTS, V: dict[str, Any], backend: str) -> Any:
+        if backend == "cvxpy" and "Dphi" in V:
+            return V["Dphi"]
+        return self._phi_term(self.phi_vector(aug.r), V[self.rule_key], V[self.free_key])
+
+    def equalities(self, aug: AugmentedTS, V: dict[str, Any]) -> list[Any]:
+        if "Dphi" not in V:
+            return []
+        return [V["Dphi"] == self._phi_term(self.phi_vector(aug.r), V[self.rule_key], V[self.free_key])]
+
+    def bound_positivity(self, aug: AugmentedTS, V: dict[str, Any], label: str) -> list[LMI]:
+        """M_k + Z ⪰ 0 (the condition under which the bound holds)."""
+        return [LMI(f"{label}[{k + 1}]+{self.free_key[0]}", ">=", V[self.rule_key][k] + V[self.free_key])
+                for k in range(aug.r)]

@@ -9,42 +9,26 @@ from typing import Any, final
 import numpy as np
 
 from ._dual import DualCondition
-from .base import CITATIONS, LMI, Gains
+from .base import CITATIONS, LMI, Gains, PhiBound
 
 __all__ = ["NonPDCPhi"]
 
 
 @final
-class NonPDCPhi(DualCondition):
+class NonPDCPhi(PhiBound, DualCondition):
     name = "nonPDC-phi"
     certifies = ("stability and the H-infinity bound for |d beta_k/dt| <= phi_k (dual fuzzy Lyapunov "
                  "function, non-PDC law); local")
     needs_phi = True
     lmi_label = "Upsilon"
 
+    rule_key, free_key = "Xs", "Y"
+
     def lyapunov(self, aug) -> dict[str, Any]:
-        import cvxpy as cp
-
-        na = aug.n_a
-        V = {"Xs": [cp.Variable((na, na), symmetric=True, name=f"X{k}") for k in range(aug.r)],
-             "Y": cp.Variable((na, na), symmetric=True, name="Y")}
-        if self.lifted(aug):
-            V["Dphi"] = cp.Variable((na, na), symmetric=True, name="Dphi")
-        return V
-
-    def derivative_term(self, aug, V, backend):
-        if backend == "cvxpy" and "Dphi" in V:
-            return V["Dphi"]
-        return self._phi_term(self.phi_vector(aug.r), V["Xs"], V["Y"])
-
-    def equalities(self, aug, V):
-        if "Dphi" not in V:
-            return []
-        return [V["Dphi"] == self._phi_term(self.phi_vector(aug.r), V["Xs"], V["Y"])]
+        return self.phi_variables(aug)
 
     def positivity(self, aug, V) -> list[LMI]:
-        return ([LMI(f"X[{k + 1}]", ">", V["Xs"][k]) for k in range(aug.r)]
-                + [LMI(f"X[{k + 1}]+Y", ">=", V["Xs"][k] + V["Y"]) for k in range(aug.r)])
+        return [LMI(f"X[{k + 1}]", ">", V["Xs"][k]) for k in range(aug.r)] + self.bound_positivity(aug, V, "X")
 
     def gains(self, aug, values) -> Gains:
         Xs, Fs = list(values["Xs"][:aug.r]), list(values["Fs"])
