@@ -272,7 +272,7 @@ def test_cli_compare_end_to_end(tmp_path, capsys):
         assert f"<h2>{s}</h2>" in html
     res = json.loads((out / "results.json").read_text())
     laws = set(next(iter(res["manoeuvres"].values())))
-    variant = "T1-Q, |poles| <= 10 rad/s"
+    variant = "T1-Q, poles within 10 rad/s"
     assert {"PDC T1-Q", "gain scheduling", "vertex blend", "quadratic", variant} <= laws
     assert res["design"]["status"] == "verified"
     assert res["baselines"][variant]["constraints"]["pole_region"]["max_radius_rad_s"] == 10.0

@@ -14,6 +14,11 @@ def _fmt(v: float | None, digits: int = 3) -> str:
     return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{digits}g}"
 
 
+def _cell(text: str) -> str:
+    """A Markdown table cell (a '|' in a name would split the row)."""
+    return text.replace("|", "\\|")
+
+
 def _gamma(results: dict[str, Any], law: str) -> str:
     design = results.get("design", {})
     if law == f"PDC {design.get('condition')}":
@@ -46,9 +51,13 @@ def comparison_table(results: dict[str, Any]) -> str:
             check = "checked" if integ.get("converged") else "NOT converged"
             status = m.get("status", "flown" if m.get("completed") else "stopped")
             where = ""
-            if status != "flown" and m.get("message"):
-                where = " — " + m["message"].split(":")[0].replace("stopped at ", "")
+            msg = m.get("message") or ""
+            if status == "left the envelope" and msg.startswith("stopped at "):
+                where = " at " + msg.removeprefix("stopped at ").split(":")[0]
+            elif status == "not converged":
+                worst = [c.get("difference") for c in integ.get("checks", []) if c.get("difference") is not None]
+                where = f" (refined runs differ by {worst[-1]:.2g} of the tracking error)" if worst else ""
             cells.append(f"{status}{where}; peak e {peaks}; {m['saturated_fraction']:.0%} saturated "
                          f"[{how}, {check}]")
-        rows.append(f"| {law} | {_gamma(results, law)} | " + " | ".join(cells) + " |")
+        rows.append(f"| {_cell(law)} | {_gamma(results, law)} | " + " | ".join(_cell(c) for c in cells) + " |")
     return "\n".join(rows)
