@@ -4,6 +4,8 @@ metrics, saved controllers, recipe errors, the report."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -409,3 +411,30 @@ def test_a_run_whose_answer_changes_under_step_halving_is_reported_not_converged
     assert res.status == RunStatus.NOT_CONVERGED and not res.completed
     assert "not converged" in res.message and res.integration["refinements"] == 1
     assert res.metrics()["status"] == RunStatus.NOT_CONVERGED
+
+
+def test_reference_feasibility_flags_a_deceleration_below_idle_thrust():
+    """Across the box, V is commanded down 155 -> 110 m/s at 1 m/s^2 in level flight
+    (t = 110-155 s): that needs the thrust of a descent with sin(gamma) = -1/g, which the
+    F-16's trim puts below idle; the moderate manoeuvre is feasible throughout."""
+    import math
+
+    from tsdesign.design import build_plant
+    from tsdesign.recipe import load_recipe, reference_spec, simulation_spec
+    from tsdesign.sim.feasibility import G0_M_S2, reference_feasibility
+
+    rec = load_recipe("f16_gs_vs_pdc")
+    plant = build_plant(rec)
+    rs = reference_spec(rec)
+    limits = plant.actuators.limits(plant.trim(airspeed_m_s=130.0, altitude_m=3000.0).u)
+    found = {}
+    for man in simulation_spec(rec, rs.outputs).manoeuvres:
+        r = RampSequence([130.0, 3000.0], [(t, rs.outputs.index(o), g, k) for t, o, g, k in man.commands])
+        found[man.name] = reference_feasibility(plant, r, man.t_final_s, limits)
+    assert found["speed and altitude steps (moderate)"] == []
+    (warning,) = found["speed and altitude across the box"]
+    start, end = (float(v) for v in re.search(r"t = (\d+)-(\d+) s", warning).groups())
+    assert 110.0 <= start <= 135.0 and 140.0 <= end <= 160.0 and "throttle" in warning
+    # the same demand computed by hand: level flight at 130 m/s decelerating at 1 m/s^2
+    tr = plant.trim(airspeed_m_s=130.0, altitude_m=3800.0, flight_path_angle_rad=math.asin(-1.0 / G0_M_S2))
+    assert tr.u[0] < limits[0][0]

@@ -205,6 +205,7 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
     from ``trim`` (default: the recipe's [simulation] initial trim)."""
     from .recipe import controller_spec, reference_spec, simulation_spec
     from .sim.closed_loop import closed_loop
+    from .sim.feasibility import reference_feasibility
     from .sim.references import RampSequence
 
     rs = reference_spec(recipe)
@@ -215,9 +216,16 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
         trim = _initial_trim(plant, ss)
     y0 = [trim.x[plant.state_names.index(o)] for o in rs.outputs]
     runs: dict[str, dict[str, Any]] = {}
+    limits = plant.actuators.limits(trim.u)
+    tp = _trimmable(plant, "the reference-feasibility check")
     for man in ss.manoeuvres:
         r = RampSequence(y0, [(t, rs.outputs.index(o), tgt, rate) for t, o, tgt, rate in man.commands],
                          channel_names=rs.outputs)
+        warnings = []
+        if {tp.speed_state, tp.altitude_state} == set(rs.outputs):
+            warnings = reference_feasibility(tp, r, man.t_final_s * t_final_scale, limits,
+                                             speed_index=rs.outputs.index(tp.speed_state),
+                                             altitude_index=rs.outputs.index(tp.altitude_state))
         runs[man.name] = {}
         for name, law in laws.items():
             runs[man.name][name] = closed_loop(plant, law, ref, outputs=list(rs.outputs), trim=trim, reference=r,
@@ -225,6 +233,7 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
                                                sample_time=cs.sample_time_s, anti_windup=cs.anti_windup,
                                                tracking_time_s=cs.tracking_time_s,
                                                progress=progress)
+            runs[man.name][name].info["reference_feasibility"] = warnings
     return runs
 
 

@@ -150,6 +150,9 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
         rep.image(figure_png(response_figure(res_list, man)), f"{man}: outputs against the reference model, "
                   "inputs (red: position limits)")
         first = res_list[0]
+        for w in first.info.get("reference_feasibility", []):
+            rep.paragraph(f"{man}: reference not feasible in quasi-steady flight, {w} "
+                          "(inputs on their limits there are the aircraft's answer)", cls="note")
         if first.beta is not None:
             rep.image(figure_png(weights_figure(first)), f"{man}: weights and premises along the trajectory "
                       f"({first.law})")

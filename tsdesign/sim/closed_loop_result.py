@@ -123,6 +123,7 @@ class ClosedLoopResult:
             "integrator_frozen_fraction": float(np.mean(np.any(self.frozen, axis=1))),
             "empirical_l2_gain": enorm / rnorm if rnorm > 0 else None,
             "outside_box_fraction": float(np.mean(self.outside)),
+            "reference_feasibility": list(self.info.get("reference_feasibility", [])),
         }
         if self.beta is not None and self.beta.shape[1] > 1:
             db = np.diff(self.beta, axis=0) / dt[:, None]
