@@ -111,6 +111,9 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
               [[design.gamma, design.mu if design.mu is not None else "-", design.min_margin,
                 design.cond_R if design.cond_R is not None else "-", f"{design.n_lmis} x {design.lmi_size}",
                 design.solver, design.solver_status, design.iterations if design.iterations else "-"]])
+    for kind, params in (design.constraints or {}).items():
+        rep.paragraph(f"Constraint {kind}: " + ", ".join(f"{k} = {v}" for k, v in params.items() if v is not None)
+                      + " (for every frozen weight vector; the reference model's own poles excluded).")
     rep.paragraph("The certificate covers the TS polytope (the model), not the nonlinear aircraft: the TP "
                   "approximation error, the offsets of eq. (14), actuator lag and saturation are outside it. "
                   "Every LMI was rebuilt with numpy from the returned variables and its eigenvalues checked.",
