@@ -260,8 +260,8 @@ def test_cli_compare_end_to_end(tmp_path, capsys):
 
     text = load_recipe("f16_gs_vs_pdc").path.read_text()
     text = text.replace('conditions = ["T1-phi", "nonPDC-phi", "quadratic"]', 'conditions = ["quadratic"]')
-    keep = text.split("[[baselines.variants]]")
-    text = keep[0] + "[[baselines.variants]]" + keep[1] + "\n[report]" + text.split("[report]", 1)[1]
+    keep = text.split("\n[[baselines.variants]]\n")  # the tables, not the header comment's mention
+    text = keep[0] + "\n[[baselines.variants]]\n" + keep[1] + "\n[report]" + text.split("\n[report]", 1)[1]
     recipe = tmp_path / "f16_gs_vs_pdc_short.toml"
     recipe.write_text(text)
     out = tmp_path / "cmp"
@@ -291,11 +291,12 @@ def test_cli_compare_end_to_end(tmp_path, capsys):
     assert main(["simulate", str(recipe), str(out), "--law", "nope"]) == 2
     # a manoeuvre the aircraft cannot fly: exit code 3, the verdict in the JSON
     wild = tmp_path / "wild.toml"
-    wild.write_text(text.replace("target = 145.0, rate_per_s = 1.0", "target = 400.0, rate_per_s = 50.0"))
+    dive = '{ t_s = 1.0, output = "h", target = 0.0, rate_per_s = 3000.0 }'  # a 3000 m step down at 1 s
+    wild.write_text(text.replace('{ t_s = 40.0, output = "h", target = 3300.0, rate_per_s = 10.0 }', dive))
     capsys.readouterr()
     assert main(["simulate", str(wild), str(out), "--time-scale", "0.1", "--out", str(tmp_path / "w.json")]) == 3
-    verdicts = json.loads((tmp_path / "w.json").read_text())
-    assert next(iter(verdicts.values()))["PDC T1-Q"]["status"] != "flown"
+    verdict = next(iter(json.loads((tmp_path / "w.json").read_text()).values()))["PDC T1-Q"]
+    assert verdict["status"] == "left the envelope" and "alpha" in verdict["message"]
     assert main(["table", str(out)]) == 0
     table = capsys.readouterr().out
     assert re.search(r"^\| law \| γ \|", table, re.M) and variant in table and table.count("\n") >= 6
