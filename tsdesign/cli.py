@@ -12,6 +12,7 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from .errors import ModelDefinitionError, TsdesignError
 
@@ -19,9 +20,11 @@ __all__ = ["main"]
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from ._outputs import check_destination, output_folder
     from .aircraft import load_aircraft
     from .validation import GLIDE_SCENARIO, PAPER_SCENARIO, run_validation, write_validation_report
 
+    check_destination(args.out)  # before the simulations
     aircraft = load_aircraft(args.aircraft)
     scenarios = {"paper": [PAPER_SCENARIO], "glide": [GLIDE_SCENARIO], "all": [PAPER_SCENARIO, GLIDE_SCENARIO]}
     results = []
@@ -35,8 +38,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         print("  wall time: " + ", ".join(f"{k} {v:.3f} s" for k, v in res.wall_times_s.items()))
         print()
         results.append(res)
-    path = write_validation_report(results, args.out, aircraft)
-    print(f"report: {path}")
+    with output_folder(args.out) as tmp:
+        written = write_validation_report(results, tmp, aircraft)
+    print(f"report: {Path(args.out) / Path(written).relative_to(tmp)}")
     return 0
 
 
@@ -65,22 +69,23 @@ def _cmd_trim(args: argparse.Namespace) -> int:
 
 
 def _cmd_polytope(args: argparse.Namespace) -> int:
+    from ._outputs import check_destination, output_folder
     from .design import build_polytope, write_polytope_outputs
     from .recipe import load_recipe
 
     recipe = load_recipe(args.recipe)
+    out = check_destination(args.out or f"reports/{recipe.path.stem}/polytope")  # before the polytope
     step = build_polytope(recipe)
     print(f"{recipe.name}: {step.ts_model}")
     print(step.summary())
-    out = args.out or f"reports/{recipe.path.stem}/polytope"
-    for kind, path in write_polytope_outputs(step, out).items():
-        print(f"  {kind}: {path}")
+    with output_folder(out) as tmp:
+        written = write_polytope_outputs(step, tmp)
+    for kind, path in written.items():
+        print(f"  {kind}: {out / Path(path).relative_to(tmp)}")
     return 0
 
 
 def _cmd_design(args: argparse.Namespace, compare: bool = False) -> int:
-    from pathlib import Path
-
     from .design import run_design
     from .recipe import load_recipe
 
@@ -132,7 +137,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_table(args: argparse.Namespace) -> int:
     """The Markdown comparison table of a results.json (the README's table)."""
     import json
-    from pathlib import Path
 
     from .report.tables import comparison_table
 

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ._json import dumps
+from ._outputs import check_destination, output_folder
 from .aircraft import load_aircraft
 from .aircraft.a310_longitudinal import A310Longitudinal
 from .aircraft.base import NonlinearModel
@@ -237,6 +238,15 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
     return runs
 
 
+def _check_time_scale(scale: float) -> None:
+    """``--time-scale`` (``t_final_scale``): a positive finite number."""
+    import math
+
+    if not (isinstance(scale, int | float) and math.isfinite(scale) and scale > 0):
+        raise ModelDefinitionError(f"--time-scale (t_final_scale) must be a positive number that scales the "
+                                   f"manoeuvre durations, got {scale!r}")
+
+
 def _initial_trim(plant: NonlinearModel, ss):
     return _trimmable(plant, "simulation.initial").trim(airspeed_m_s=ss.initial_airspeed_m_s,
                                                          altitude_m=ss.initial_altitude_m)
@@ -251,6 +261,7 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     from .recipe import controller_spec, reference_spec, simulation_spec
     from .sim.laws import PDCLaw
 
+    _check_time_scale(t_final_scale)
     folder = Path(folder)
     missing = [f for f in ("controller.npz", "controller.json", "ts_model.npz", "ts_model.json")
                if not (folder / f).is_file()]
@@ -305,8 +316,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     from .report.closed_loop import design_report
     from .sim.laws import GainScheduledLaw, PDCLaw
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    final = check_destination(out)
+    _check_time_scale(t_final_scale)
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     recipe = load_recipe(recipe_path)
@@ -373,30 +384,31 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     timings["closed_loop"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     run = DesignRun(recipe, step, aug, design, runs, timings, baselines=baselines)
-    paths = write_polytope_outputs(step, out)
-    paths["controller"] = design.save(out / "controller")
-    for name, d2 in extra_designs.items():  # every TS law of a comparison, re-flyable by `tsdesign simulate --law`
-        paths[f"controller {name}"] = d2.save(out / "controllers" / _slug(name))
-    mat = {"K": np.stack(design.K), "N": np.stack(design.N), "gamma": design.gamma,
-           "A_vertices": step.ts_model.A, "B_vertices": step.ts_model.B,
-           "A_m": rs.A_m, "B_m": rs.B_m, "C_m": rs.C_m, "mu": design.mu if design.mu is not None else np.nan}
-    savemat(out / "controller.mat", mat)
-    paths["mat"] = out / "controller.mat"
-    summary = {"recipe": recipe.name, "plant": recipe.plant.aircraft, "vertices": step.ts_model.n_vertices,
-               "condition": design.condition, "gamma": design.gamma, "mu": design.mu,
-               "effort weight": ls.effort_weight, "offsets (eq. 14)": cs.offsets,
-               "initial trim": f"V = {ss.initial_airspeed_m_s} m/s, h = {ss.initial_altitude_m} m",
-               "manoeuvres": ", ".join(runs)}
-    weights_png = (out / "weights.png").read_bytes() if (out / "weights.png").exists() else None
-    timings["report"] = time.perf_counter() - t1
-    timings["total"] = time.perf_counter() - t0
-    paths["report"] = design_report(out / "report.html", title=title, summary=summary, design=design,
-                                    polytope_summary=step.summary(), weights_png=weights_png, runs=runs,
-                                    frozen=frozen, timings=timings, comparison=comparison if compare else None)
-    res = run.results()
-    res["frozen_hinf"] = frozen
-    (out / "results.json").write_text(dumps(res))
-    paths["results"] = out / "results.json"
-    run.paths = paths
+    with output_folder(final) as out:  # complete or not at all (tsdesign/_outputs.py)
+        paths = write_polytope_outputs(step, out)
+        paths["controller"] = design.save(out / "controller")
+        for name, d2 in extra_designs.items():  # every TS law of a comparison, re-flyable by `tsdesign simulate --law`
+            paths[f"controller {name}"] = d2.save(out / "controllers" / _slug(name))
+        mat = {"K": np.stack(design.K), "N": np.stack(design.N), "gamma": design.gamma,
+               "A_vertices": step.ts_model.A, "B_vertices": step.ts_model.B,
+               "A_m": rs.A_m, "B_m": rs.B_m, "C_m": rs.C_m, "mu": design.mu if design.mu is not None else np.nan}
+        savemat(out / "controller.mat", mat)
+        paths["mat"] = out / "controller.mat"
+        summary = {"recipe": recipe.name, "plant": recipe.plant.aircraft, "vertices": step.ts_model.n_vertices,
+                   "condition": design.condition, "gamma": design.gamma, "mu": design.mu,
+                   "effort weight": ls.effort_weight, "offsets (eq. 14)": cs.offsets,
+                   "initial trim": f"V = {ss.initial_airspeed_m_s} m/s, h = {ss.initial_altitude_m} m",
+                   "manoeuvres": ", ".join(runs)}
+        weights_png = (out / "weights.png").read_bytes() if (out / "weights.png").exists() else None
+        timings["report"] = time.perf_counter() - t1
+        timings["total"] = time.perf_counter() - t0
+        paths["report"] = design_report(out / "report.html", title=title, summary=summary, design=design,
+                                        polytope_summary=step.summary(), weights_png=weights_png, runs=runs,
+                                        frozen=frozen, timings=timings, comparison=comparison if compare else None)
+        res = run.results()
+        res["frozen_hinf"] = frozen
+        (out / "results.json").write_text(dumps(res))
+        paths["results"] = out / "results.json"
+    run.paths = {k: final / Path(p).relative_to(out) for k, p in paths.items()}
     return run
 
