@@ -127,6 +127,8 @@ class Problem:
 
         self.aug, self.condition = aug, condition
         self.solver, self.solver_opts = solver, solver_opts
+        # one solver object per problem: cvxpy keys its compiled chain on it, so a new μ re-solves only
+        self._solver_arg = _solver_object(solver)
         self.mu = cp.Parameter(nonneg=True, name="mu", value=0.1)
         self.V = condition.variables(aug)
         lm = condition.lmis(aug, self.V, self.mu, "cvxpy")
@@ -190,7 +192,7 @@ class Problem:
         try:
             with warnings.catch_warnings():  # "may be inaccurate": we verify every point ourselves
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-                self.problem.solve(solver=_solver_object(self.solver), **self.solver_opts)
+                self.problem.solve(solver=self._solver_arg, **self.solver_opts)
             status = self.problem.status
         except cp.error.SolverError as exc:
             status, error = "solver_error", str(exc)
