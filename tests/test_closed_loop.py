@@ -286,8 +286,11 @@ def test_cli_compare_end_to_end(tmp_path, capsys):
     capsys.readouterr()
     assert main(["simulate", str(recipe), str(out), "--time-scale", "0.02"]) == 0
     assert "PDC T1-Q" in next(iter(json.loads(capsys.readouterr().out).values()))
-    assert main(["simulate", str(recipe), str(out), "--time-scale", "0.02", "--law", variant]) == 0
-    assert variant in next(iter(json.loads(capsys.readouterr().out).values()))
+    for law in (variant, "gain scheduling", "vertex blend"):  # every law of the comparison is saved
+        assert main(["simulate", str(recipe), str(out), "--time-scale", "0.02", "--law", law]) == 0
+        flown = next(iter(json.loads(capsys.readouterr().out).values()))[law]
+        first = next(iter(res["manoeuvres"].values()))[law]
+        assert flown["status"] == "flown" and first["status"] == "flown"
     assert main(["simulate", str(recipe), str(out), "--law", "nope"]) == 2
     # a manoeuvre the aircraft cannot fly: exit code 3, the verdict in the JSON
     wild = tmp_path / "wild.toml"

@@ -257,9 +257,9 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     """Fly a saved controller (``controller.npz/.json`` and ``ts_model.npz/.json``
     in ``folder``, as :func:`run_design` writes them) on the recipe's manoeuvres;
     ``law`` names one of a comparison's other TS laws (``controllers/<law>.npz``)."""
-    from .lmi import Design, ReferenceModel
+    from .lmi import Design, GainSchedule, ReferenceModel, VertexBlend
     from .recipe import controller_spec, reference_spec, simulation_spec
-    from .sim.laws import PDCLaw
+    from .sim.laws import GainScheduledLaw, PDCLaw
 
     _check_time_scale(t_final_scale)
     folder = Path(folder)
@@ -271,15 +271,16 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     rs = reference_spec(recipe)
     cs = controller_spec(recipe)
     ss = simulation_spec(recipe, rs.outputs)
+    saved = None
     if law is not None:
         stem = folder / "controllers" / _slug(law)
-        if not (stem.with_suffix(".npz").is_file() and stem.with_suffix(".json").is_file()):
-            saved = sorted(p.stem for p in (folder / "controllers").glob("*.json"))
+        if not stem.with_suffix(".npz").is_file():
+            names = sorted(p.stem for p in (folder / "controllers").glob("*.npz"))
             raise ModelDefinitionError(f"controller folder {folder}: no saved law {law!r} "
-                                       f"(saved: {saved or 'none'}; `tsdesign compare` writes them)")
-        design = Design.load(stem)
-    else:
-        design = Design.load(folder / "controller")
+                                       f"(saved: {names or 'none'}; `tsdesign compare` writes them)")
+        saved = GainSchedule.load(stem) if law == "gain scheduling" else (
+            VertexBlend.load(stem) if law == "vertex blend" else Design.load(stem))
+    design = saved if isinstance(saved, Design) else Design.load(folder / "controller")
     ts = TSModel.load(folder / "ts_model")
     plant = build_plant(recipe)
     fam = None
@@ -287,9 +288,13 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
         fam = _trim_family(plant, recipe.polytope, f"{recipe.path.name}: polytope")
     step = PolytopeStep(ts, plant, trim_family=fam)
     trim = _initial_trim(plant, ss)
-    pdc = PDCLaw(design, ts, offset=_offsets(cs.offsets, step, plant, trim),
-                 name=law if law is not None else f"PDC {design.condition}")
-    return fly_recipe(recipe, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m), {pdc.name: pdc}, trim=trim,
+    offset = _offsets(cs.offsets, step, plant, trim)
+    name = law if law is not None else f"PDC {design.condition}"
+    if isinstance(saved, GainSchedule):
+        flown = GainScheduledLaw.from_schedule(saved, offset=offset, name=name)
+    else:
+        flown = PDCLaw(saved if isinstance(saved, VertexBlend) else design, ts, offset=offset, name=name)
+    return fly_recipe(recipe, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m), {name: flown}, trim=trim,
                       progress=progress, t_final_scale=t_final_scale)
 
 
@@ -355,6 +360,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
             gs = gain_schedule(plant, ref, outputs=list(rs.outputs), airspeeds_m_s=bs.gs_airspeeds_m_s,
                                altitudes_m=bs.gs_altitudes_m, effort_weight=ls.effort_weight, progress=progress)
             laws["gain scheduling"] = GainScheduledLaw.from_schedule(gs, offset=offset, name="gain scheduling")
+            extra_designs["gain scheduling"] = gs
             baselines["gain scheduling"] = gs.as_dict()
             comparison["gain scheduling"] = {
                 "what": "LTI H-infinity (BRL, 5 % back-off) at level trims on a (V, h) grid, multilinear "
@@ -363,6 +369,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         if bs.vertex_blend:
             vb = vertex_blend(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight)
             laws["vertex blend"] = PDCLaw(vb, step.ts_model, offset=offset, name="vertex blend")
+            extra_designs["vertex blend"] = vb
             baselines["vertex blend"] = {"gamma": vb.gamma, "wall_time_s": vb.wall_time_s}
             comparison["vertex blend"] = {"what": "independent LTI designs on the TS vertices, same weights",
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
@@ -387,7 +394,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     with output_folder(final) as out:  # complete or not at all (tsdesign/_outputs.py)
         paths = write_polytope_outputs(step, out)
         paths["controller"] = design.save(out / "controller")
-        for name, d2 in extra_designs.items():  # every TS law of a comparison, re-flyable by `tsdesign simulate --law`
+        for name, d2 in extra_designs.items():  # every law of a comparison, re-flyable by `tsdesign simulate --law`
             paths[f"controller {name}"] = d2.save(out / "controllers" / _slug(name))
         mat = {"K": np.stack(design.K), "N": np.stack(design.N), "gamma": design.gamma,
                "A_vertices": step.ts_model.A, "B_vertices": step.ts_model.B,

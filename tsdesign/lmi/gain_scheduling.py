@@ -18,6 +18,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -63,6 +64,22 @@ class GainSchedule:
         return {"axes": {k: v.tolist() for k, v in self.axes.items()}, "gamma": self.gamma.tolist(),
                 "n_designs": int(self.gamma.size), "wall_time_s": self.wall_time_s,
                 "max_gamma": float(np.max(self.gamma))}
+
+    def save(self, path: str | Path) -> Path:
+        """``<path>.npz``: the tables, the axes (``axis_<name>``) and the state names."""
+        path = Path(path).with_suffix(".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, kind="gain schedule", K=self.K, N=self.N, x0=self.x0, u0=self.u0, gamma=self.gamma,
+                 state_names=np.array(self.state_names), axis_names=np.array(list(self.axes)),
+                 **{f"axis_{k}": v for k, v in self.axes.items()})
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> GainSchedule:
+        with np.load(Path(path).with_suffix(".npz"), allow_pickle=False) as z:
+            axes = {str(k): z[f"axis_{k}"] for k in z["axis_names"]}
+            return cls(axes=axes, K=z["K"], N=z["N"], x0=z["x0"], u0=z["u0"], gamma=z["gamma"],
+                       state_names=tuple(str(s) for s in z["state_names"]))
 
 
 def gain_schedule(plant, reference: ReferenceModel, *, outputs: Sequence[str], airspeeds_m_s: Sequence[float],
@@ -116,6 +133,18 @@ class VertexBlend:
     def gains(self, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         beta = np.asarray(beta, dtype=float)
         return np.tensordot(beta, np.stack(self.K), axes=1), np.tensordot(beta, np.stack(self.N), axes=1)
+
+    def save(self, path: str | Path) -> Path:
+        """``<path>.npz``: the vertex gains and their γ."""
+        path = Path(path).with_suffix(".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, kind="vertex blend", K=np.stack(self.K), N=np.stack(self.N), gamma=np.asarray(self.gamma))
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> VertexBlend:
+        with np.load(Path(path).with_suffix(".npz"), allow_pickle=False) as z:
+            return cls(list(z["K"]), list(z["N"]), [float(g) for g in z["gamma"]])
 
 
 def vertex_blend(ts_model, reference: ReferenceModel, *, outputs: Sequence[str], effort_weight: float = 0.1,
