@@ -442,3 +442,82 @@ def test_reference_feasibility_flags_a_deceleration_below_idle_thrust():
     # the same demand computed by hand: level flight at 130 m/s decelerating at 1 m/s^2
     tr = plant.trim(airspeed_m_s=130.0, altitude_m=3800.0, flight_path_angle_rad=math.asin(-1.0 / G0_M_S2))
     assert tr.u[0] < limits[0][0]
+
+
+# -- actuator lags in the design model ----------------------------------------------------
+
+def _lagged_design(tau=0.1, effort=0.3):
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((2, 2)) - np.eye(2)
+    plant = LinearPlant(A, np.eye(2), tau=tau)
+    ts = TSModel.from_lti(A, np.eye(2), state_names=plant.state_names, input_names=plant.input_names)
+    from tsdesign.polytope import with_actuator_lags
+
+    ts_lag = with_actuator_lags(ts, {"u1": tau, "u2": tau})
+    aug = model_reference(ts_lag, REF, outputs=["x1", "x2"], effort_weight=effort)
+    return plant, A, ts_lag, aug, synthesize(aug, condition="lti")
+
+
+def _lagged_loop(A, K, N, tau, effort):
+    """s = [x, delta, x_m, e_i] under u_c = K s + N r, written from the plant and the lag directly."""
+    n = 2
+    Am, Bm, Cm = REF.A_m, REF.B_m, REF.C_m
+    M = np.zeros((8, 8))
+    M[:2, :2], M[:2, 2:4] = A, np.eye(n)
+    M[2:4, 2:4] = -np.eye(n) / tau
+    M[4:6, 4:6] = Am
+    M[6:8, :2], M[6:8, 4:6] = np.eye(n), -Cm
+    M[2:4] += K / tau
+    G = np.zeros((8, 2))
+    G[2:4], G[4:6] = N / tau, Bm
+    Cz = np.vstack([np.hstack([np.zeros((2, 6)), np.eye(2)]), effort * K])
+    Dz = np.vstack([np.zeros((2, 2)), effort * N])
+    return M, G, Cz, Dz
+
+
+def test_a_design_with_actuator_lags_certifies_the_lagged_loop():
+    from tsdesign.lmi.analysis import hinf_norm
+
+    tau, effort = 0.1, 0.3
+    plant, A, ts_lag, aug, d = _lagged_design(tau, effort)
+    assert ts_lag.state_names == ("x1", "x2", "u1_position", "u2_position") and d.ok
+    M, G, Cz, Dz = _lagged_loop(A, d.K[0], d.N[0], tau, effort)
+    assert np.max(np.linalg.eigvals(M).real) < 0
+    assert hinf_norm(M, G, Cz, Dz, tol=1e-9) <= d.gamma * (1 + 1e-6)
+
+
+def test_the_runtime_feeds_back_the_actuator_positions_of_a_lagged_design():
+    tau, effort = 0.1, 0.3
+    plant, A, ts_lag, aug, d = _lagged_design(tau, effort)
+    law = PDCLaw(d, ts_lag, offset=(np.zeros(4), np.zeros(2)))
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0), Command(0.0, 1, -0.5)])
+    res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=5.0,
+                      dt=0.005, anti_windup=False)
+    M, G, _, _ = _lagged_loop(A, d.K[0], d.N[0], tau, effort)
+    sol = solve_ivp(lambda t, s: M @ s + G @ np.array([1.0, -0.5]), (0, 5.0), np.zeros(8), t_eval=res.t,
+                    rtol=1e-11, atol=1e-12)
+    assert res.status == "flown"
+    np.testing.assert_allclose(res.x, sol.y[:2].T, atol=1e-6 * max(1.0, np.abs(sol.y).max()))
+
+
+@pytest.mark.slow
+def test_f16_recipe_with_the_elevator_lag_in_the_design_model(tmp_path):
+    """[lmi] actuator_lags = true: the TS model gains the elevator position (throttle is lag-free),
+    T1-Q verifies on it, and the saved controller flies again through `tsdesign simulate`."""
+    import json
+
+    from tsdesign.cli import main
+    from tsdesign.recipe import load_recipe
+
+    text = load_recipe("f16_mrc_hinf").path.read_text()
+    text = text.replace("effort_weight = 10.0", "effort_weight = 10.0\nactuator_lags = true")
+    text = text.replace('mu = "auto"', "mu = 0.1637")  # skip the search: the test is about the model
+    recipe = tmp_path / "f16_lag.toml"
+    recipe.write_text(text)
+    out = tmp_path / "lag"
+    assert main(["design", str(recipe), "--out", str(out), "--time-scale", "0.1"]) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert res["design"]["status"] == "verified"
+    ts = json.loads((out / "ts_model.json").read_text())
+    assert ts["state_names"][-1] == "elevator_position" and len(ts["state_names"]) == 6
+    assert main(["simulate", str(recipe), str(out), "--time-scale", "0.05"]) == 0

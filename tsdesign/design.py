@@ -29,7 +29,9 @@ from .polytope import (
     nearest_trim,
     sector_nonlinearity,
     tp_transform,
+    with_actuator_lags,
 )
+from .polytope.actuators import POSITION_SUFFIX
 from .recipe import Recipe, load_recipe
 
 __all__ = ["PolytopeStep", "build_plant", "build_polytope", "write_polytope_outputs", "DesignRun", "run_design",
@@ -189,10 +191,16 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
 def _offsets(mode: str, step: PolytopeStep, plant, trim):
     from .sim.laws import TrimOffsets
 
-    if mode == "fixed":
-        return (trim.x, trim.u)
+    ts = step.ts_model
+    if mode == "fixed":  # the initial trim, in the TS model's state order (actuators rest at their trim input)
+        values = dict(zip(plant.state_names, trim.x, strict=True))
+        values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
+        return (np.array([values[s] for s in ts.state_names]), trim.u)
     if mode == "model":
         return None
+    if ts.n_states != len(plant.state_names):
+        raise ModelDefinitionError("controller.offsets = 'reference-trim' is not available with lmi.actuator_lags "
+                                   "(the trim family has no actuator states); use 'fixed'")
     fam = step.trim_family
     if fam is None:
         raise ModelDefinitionError("controller.offsets = 'reference-trim' needs a trim family (a TP polytope)")
@@ -236,6 +244,13 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
                                                progress=progress)
             runs[man.name][name].info["reference_feasibility"] = warnings
     return runs
+
+
+def _lags(plant: NonlinearModel) -> dict[str, float]:
+    """The time constants of the plant's actuators (s; 0 for lag-free channels)."""
+    if plant.actuators is None:
+        raise ModelDefinitionError("lmi.actuator_lags needs a plant with actuator models")
+    return {spec.name: spec.time_constant_s for spec in plant.actuators.specs}
 
 
 def _check_time_scale(scale: float) -> None:
@@ -291,7 +306,8 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     offset = _offsets(cs.offsets, step, plant, trim)
     name = law if law is not None else f"PDC {design.condition}"
     if isinstance(saved, GainSchedule):
-        flown = GainScheduledLaw.from_schedule(saved, offset=offset, name=name)
+        gs_offset = (trim.x, trim.u) if cs.offsets == "fixed" else offset  # GS works on the plant's states
+        flown = GainScheduledLaw.from_schedule(saved, offset=gs_offset, name=name)
     else:
         flown = PDCLaw(saved if isinstance(saved, VertexBlend) else design, ts, offset=offset, name=name)
     return fly_recipe(recipe, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m), {name: flown}, trim=trim,
@@ -333,6 +349,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     bs = baseline_spec(recipe)
     title = report_title(recipe)
     step = build_polytope(recipe, progress=progress)
+    if ls.actuator_lags:  # the design model carries the actuators' first-order lags (polytope/actuators.py)
+        step.ts_model = with_actuator_lags(step.ts_model, _lags(step.plant))
     timings["polytope"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
@@ -359,7 +377,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         if bs.gs_airspeeds_m_s is not None:
             gs = gain_schedule(plant, ref, outputs=list(rs.outputs), airspeeds_m_s=bs.gs_airspeeds_m_s,
                                altitudes_m=bs.gs_altitudes_m, effort_weight=ls.effort_weight, progress=progress)
-            laws["gain scheduling"] = GainScheduledLaw.from_schedule(gs, offset=offset, name="gain scheduling")
+            gs_offset = (trim.x, trim.u) if cs.offsets == "fixed" else offset  # GS works on the plant's states
+            laws["gain scheduling"] = GainScheduledLaw.from_schedule(gs, offset=gs_offset, name="gain scheduling")
             extra_designs["gain scheduling"] = gs
             baselines["gain scheduling"] = gs.as_dict()
             comparison["gain scheduling"] = {

@@ -242,6 +242,7 @@ class LMISpec:
     margin: float | None
     relaxation: str
     pole_region: Any = None  # tsdesign.lmi.PoleRegion or None
+    actuator_lags: bool = False  # design on the TS model with the actuators' first-order lags
 
 
 @dataclass(frozen=True)
@@ -332,8 +333,9 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
     if rel not in ("tanaka-wang", "tuan"):
         raise ModelDefinitionError(f"{t.source}: field 'lmi.relaxation' must be 'tanaka-wang' or 'tuan'")
     region = pole_region_spec(t.table("pole_region"), cond) if t.has("pole_region") else None
+    lags = t.boolean("actuator_lags") if t.has("actuator_lags") else False
     t.finish()
-    return LMISpec(cond, mu, phi, w, solver, margin, rel, region)
+    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags)
 
 
 def pole_region_spec(t: TableReader, condition: str):

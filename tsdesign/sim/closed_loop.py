@@ -60,6 +60,7 @@ import numpy as np
 
 from ..aircraft.base import NonlinearModel, Trim
 from ..errors import OutOfValidityDomain
+from ..polytope.actuators import POSITION_SUFFIX
 from ..progress import progress_bar
 from .closed_loop_result import ClosedLoopResult, RunStatus
 from .integrators import RK4_REAL_STABILITY, rk4_step
@@ -119,11 +120,14 @@ class _Loop:
     def __init__(self, plant, law, reference_model, outputs, trim, reference, anti_windup, wind,
                  tracking_time_s=1.0):
         names = plant.state_names
+        # the law may also read the actuator positions (a design model with actuator lags)
+        law_names = tuple(names) + tuple(u + POSITION_SUFFIX for u in plant.input_names)
         try:
             self.yi = [names.index(s) for s in outputs]
-            self.ti = [names.index(s) for s in law.state_names]
+            self.ti = [law_names.index(s) for s in law.state_names]
         except ValueError as exc:
-            raise ValueError(f"outputs/law states must be plant states {names}: {exc}") from None
+            raise ValueError(f"outputs must be plant states {names} and law states plant states or actuator "
+                             f"positions {law_names[len(names):]}: {exc}") from None
         self.act = plant.actuators
         if self.act is None:
             raise ValueError("the plant has no actuator models (plant.actuators is None)")
@@ -154,9 +158,9 @@ class _Loop:
 
     def command(self, z, t):
         n, m, nm = self.n, self.m, self.nm
-        x, xm, ei = z[:n], z[n + m:n + m + nm], z[n + m + nm:]
-        sch = self.law.schedule(x[self.ti], xm)
-        xi = np.concatenate([x[self.ti] - sch.x0, xm - self.xm0, ei])
+        xs, xm, ei = z[:n + m][self.ti], z[n + m:n + m + nm], z[n + m + nm:]  # z[:n+m] = [x, actuator states]
+        sch = self.law.schedule(xs, xm)
+        xi = np.concatenate([xs - sch.x0, xm - self.xm0, ei])
         r = self.reference(t)
         return sch.u0 + sch.K @ xi + sch.N @ (r - self.y0), sch
 
