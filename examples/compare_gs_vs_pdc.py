@@ -1,5 +1,5 @@
 """Gain scheduling vs PDC on the nonlinear F-16, same reference model,
-weights, actuators and manoeuvre (theorem1.md Section 5).
+weights, actuators and manoeuvre (README, "Closing the loop").
 
     python examples/compare_gs_vs_pdc.py
 

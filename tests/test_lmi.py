@@ -1,4 +1,4 @@
-"""LMI synthesis: the tests of theorem1.md §2.7 (r = 1 recipe, assembly
+"""LMI synthesis: the tests of docs/theorem1.md (r = 1 recipe, assembly
 identity and mutations, the counterexample), orderings implied by the
 conditions' nesting, and failure reporting."""
 
@@ -43,7 +43,7 @@ def random_ts_aug(seed, spread=0.1, n=2, m=1, premise_states=("x1",)):
     return model_reference(ts, ref, outputs=["x1"])
 
 
-# -- the r = 1 recipe (theorem1.md §2.7) ------------------------------------------------
+# -- the r = 1 recipe (docs/theorem1.md §2) ------------------------------------------------
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3, 4, 5])
 def test_r1_theorem1_bounds_true_norm_and_approaches_brl(seed):
@@ -68,7 +68,7 @@ def test_brl_gamma_is_the_true_norm_of_its_gains():
     assert h <= d.gamma * (1 + 1e-4)
 
 
-# -- assembly identity (theorem1.md §2.1) -------------------------------------------------
+# -- assembly identity (docs/theorem1.md §2) -------------------------------------------------
 
 def _finsler_vs_theta(aug, mutate=None, seed=0):
     """T (Q + He(X L)) T' (descriptor/Finsler form) against the Schur complement
@@ -141,7 +141,7 @@ def test_assembly_identity_catches_mutations(mutation):
     assert err > 1e-6 * scale  # the correct assembly agrees to < 1e-10 * scale
 
 
-# -- the counterexample (theorem1.md §2.4) ------------------------------------------------
+# -- the counterexample (docs/theorem1.md §3) ------------------------------------------------
 
 def _switched_aug(k=10.0):
     S1 = np.array([[-0.1, -1.0], [2.0, -0.1]])

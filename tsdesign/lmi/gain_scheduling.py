@@ -1,4 +1,4 @@
-"""Baselines for "gain scheduling vs PDC" (theorem1.md §5).
+"""Baselines for "gain scheduling vs PDC" (README, "Closing the loop").
 
 * :func:`gain_schedule`: the classical design — a grid on the slow variables
   (V, h), a trim and its Jacobian at each point, the LTI H∞ design (the

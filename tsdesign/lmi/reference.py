@@ -11,14 +11,14 @@ input w_a = [r; w], and the law u = K_j ξ + N_j r ([C] eq. 2, its sign).
     \\bar B_{ui} = \\begin{bmatrix} B_{ui} \\\\ 0 \\\\ D_u \\end{bmatrix},\\quad
     \\bar B_{w,ij} = \\begin{bmatrix} B_{ui}N_j & B_{wi} \\\\ B_m & 0 \\\\ D_u N_j - D_m & D_w \\end{bmatrix}
 
-Corrections to the printed eq. (1) (theorem1.md §1): B̄_w depends on (i, j)
+Corrections to the printed eq. (1) (docs/theorem1.md §1): B̄_w depends on (i, j)
 through B_ui N_j, and its third block row is D_u N_j − D_m (the paper prints
 −D_m; equal when D_u = 0, as in the F-16).
 
 Performance output z = [e_i; W_u u] with W_u = ``effort_weight``·I, so
 z = (C_z + D_zu K_j) ξ + D_zu N_j E_r w_a.  The paper's z = e_i (effort 0)
 makes the H∞ problem ill-posed (cheap control: γ → 0 with unbounded gains,
-theorem1.md §2.7), so the effort channel is on by default with weight 0.1.
+docs/theorem1.md §1), so the effort channel is on by default with weight 0.1.
 """
 
 from __future__ import annotations

@@ -66,7 +66,7 @@ class ClosedLoopResult:
         return ""
 
     def metrics(self, *, settle_band: float = 0.02) -> dict[str, Any]:
-        """Tracking, effort and validity figures (theorem1.md §5).
+        """Tracking, effort and validity figures (IAE, ISE, ITAE and the rest as usual in tracking design).
 
         Per output channel: IAE, ISE, ITAE of e = y − y_m; peak |e|; the
         overshoot of y past its final reference, relative to the commanded

@@ -4,9 +4,9 @@ cvxpy expressions (synthesis) and numpy arrays (independent verification).
 Each builder returns the **lower** blocks of a symmetric block matrix;
 :func:`symmetric` fills the upper part with exact transposes, so a
 transposition slip cannot be averaged away by cvxpy's symmetric-part rule
-(cvxpy issue #674, theorem1.md §2.8).
+(cvxpy issue #674; docs/theorem1.md §2).
 
-Theorem 1 ([C] eq. 6, corrected as theorem1.md eq. Θ):
+Theorem 1 ([C] eq. 6, corrected as in docs/theorem1.md §2):
 
 .. math::
 
@@ -73,7 +73,7 @@ def upsilon_blocks(aug, i: int, j: int, X_j, F_j, N_j, delta, Xphi, backend: str
      [*, −I, D_zw,ijᵀ], [*, *, −γ² I]]
 
     (non-PDC with rule-dependent X_j; quadratic PDC and the LTI bounded-real
-    lemma with X_j = X, X_φ = 0).  theorem1.md §3–4.
+    lemma with X_j = X, X_φ = 0).  docs/theorem1.md §3.
     """
     nwa, nz = aug.n_wa, aug.n_z
     AX = aug.A[i] @ X_j + aug.Bu[i] @ F_j
