@@ -1,5 +1,5 @@
 """F-16 longitudinal model against the published Stevens & Lewis values
-(shared/references/f16_stevens_lewis.md) and independent computations."""
+(Stevens & Lewis, Aircraft Control and Simulation, 2nd ed., 2003) and independent computations."""
 
 from __future__ import annotations
 

@@ -4,8 +4,9 @@
 beside its equation number.)
 
 Equations only; every number comes from ``models/a310.toml`` through
-:class:`~tsdesign.aircraft.a310_data.A310Parameters`.  Corrections of
-``shared/references/a310_calc.md`` applied here:
+:class:`~tsdesign.aircraft.a310_data.A310Parameters`.  Corrections to the
+printed equations (where the benchmark's toolbox, Biannic & Boada-Bauxell
+2016, or a derivation shows the paper wrong) applied here:
 
 * the aerodynamic forces are rotated with alpha only (stability axes,
   ``aero_axes="stability"``, the benchmark's); the paper's wind axes
