@@ -439,9 +439,12 @@ def test_reference_feasibility_flags_a_deceleration_below_idle_thrust():
     (warning,) = found["speed and altitude across the box"]
     start, end = (float(v) for v in re.search(r"t = (\d+)-(\d+) s", warning).groups())
     assert 110.0 <= start <= 135.0 and 140.0 <= end <= 160.0 and "throttle" in warning
-    # the same demand computed by hand: level flight at 130 m/s decelerating at 1 m/s^2
-    tr = plant.trim(airspeed_m_s=130.0, altitude_m=3800.0, flight_path_angle_rad=math.asin(-1.0 / G0_M_S2))
-    assert tr.u[0] < limits[0][0]
+    # the same demand computed by hand: level flight at 130 m/s decelerating at 1 m/s^2 needs
+    # the trim of sin(gamma) = -1/g, which the F-16 refuses for a throttle below idle
+    from tsdesign.errors import TrimError
+
+    with pytest.raises(TrimError, match="needs throttle -"):
+        plant.trim(airspeed_m_s=130.0, altitude_m=3800.0, flight_path_angle_rad=math.asin(-1.0 / G0_M_S2))
 
 
 # -- actuator lags in the design model ----------------------------------------------------

@@ -44,7 +44,7 @@ def resolve_data_file(name_or_path: str | Path, kind: str) -> Path:
     folder = data_dir(kind)
     candidate = folder / f"{path.name}.toml"
     if not candidate.is_file():
-        known = sorted(p.stem for p in folder.glob("*.toml"))
+        known = sorted(p.stem for p in folder.glob("*.toml") if not p.stem.endswith("_tables"))  # data, not entries
         raise ModelDefinitionError(
             f"no {kind} entry named {str(name_or_path)!r}; known: {', '.join(known) or 'none'} "
             f"(in {folder}); or pass a path to a .toml file"

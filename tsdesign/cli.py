@@ -26,6 +26,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     check_destination(args.out)  # before the simulations
     aircraft = load_aircraft(args.aircraft)
+    if aircraft.plant != "a310":
+        raise ModelDefinitionError(f"the validation scenarios are the A310 fuzzy model's ([B24] Section 5); "
+                                   f"{args.aircraft!r} is a {aircraft.plant!r} plant, not 'a310'")
     scenarios = {"paper": [PAPER_SCENARIO], "glide": [GLIDE_SCENARIO], "all": [PAPER_SCENARIO, GLIDE_SCENARIO]}
     results = []
     for sc in scenarios[args.scenario]:
@@ -59,6 +62,7 @@ def _cmd_trim(args: argparse.Namespace) -> int:
         kw["gear_height_m"] = args.gear_height
     if args.gamma_deg:
         kw["flight_path_angle_rad"] = math.radians(args.gamma_deg)
+    _check_trim_options(model, args.aircraft, kw)
     tr = model.trim(**kw)
     width = max(len(k) for k in tr.as_dict())
     for k, v in tr.as_dict().items():
@@ -66,6 +70,29 @@ def _cmd_trim(args: argparse.Namespace) -> int:
         extra = f"   ({math.degrees(v):.4f} deg)" if angle else ""
         print(f"{k:>{width}} = {v:.10g}{extra}")
     return 0
+
+
+_TRIM_OPTIONS = {"airspeed_m_s": "--airspeed", "calibrated_airspeed_m_s": "--calibrated-airspeed",
+                 "altitude_m": "--altitude", "gear_height_m": "--gear-height",
+                 "flight_path_angle_rad": "--gamma-deg"}
+
+
+def _check_trim_options(model, aircraft: str, kw: dict) -> None:
+    """Name the missing or foreign options of this aircraft's trim (from its signature)."""
+    import inspect
+
+    params = inspect.signature(model.trim).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    foreign = [_TRIM_OPTIONS[k] for k in kw if k not in params]
+    if foreign:
+        takes = [_TRIM_OPTIONS[k] for k in params if k in _TRIM_OPTIONS]
+        raise ModelDefinitionError(f"{aircraft} trim: {', '.join(foreign)} does not apply "
+                                   f"(it takes {', '.join(takes)})")
+    missing = [_TRIM_OPTIONS.get(k, k) for k, p in params.items()
+               if p.kind is inspect.Parameter.KEYWORD_ONLY and p.default is inspect.Parameter.empty and k not in kw]
+    if missing:
+        raise ModelDefinitionError(f"{aircraft} trim: {', '.join(missing)} is required (SI units: m/s, m)")
 
 
 def _cmd_polytope(args: argparse.Namespace) -> int:

@@ -157,6 +157,12 @@ class F16Model(NonlinearModel):
         return cx, cz, cm
 
     # -- the equations -------------------------------------------------------
+    def _thrust_mach_max(self) -> float:
+        """The largest Mach number of the engine tables."""
+        t = self.params.tables
+        return float(min(np.max(tab.y_axis.breakpoints) for tab in (t.thrust_idle, t.thrust_military,
+                                                                      t.thrust_maximum)))
+
     def check_envelope(self, x: np.ndarray) -> None:
         """Raise :class:`OutOfValidityDomain` if a state (any batch row) is
         outside the envelope of ``models/f16.toml`` or not finite."""
@@ -383,6 +389,17 @@ class F16Model(NonlinearModel):
                 "the flight envelope"
             )
         f = {k: float(v) for k, v in self.forces(x, u).items()}
+        where = f"V = {airspeed_m_s} m/s, h = {altitude_m} m, gamma = {np.degrees(flight_path_angle_rad):.3g} deg"
+        lo, hi = self.actuators.limits(u)
+        for name, val, a, b in zip(self.input_names, u, lo, hi, strict=True):
+            if not a - 1e-12 <= val <= b + 1e-12:
+                shown = f"{np.degrees(val):.4g} deg" if name == "elevator" else f"{val:.4g}"
+                raise TrimError(f"F-16 trim at {where} needs {name} {shown}, beyond its position limits "
+                                f"({a:.4g}..{b:.4g} in SI): not a condition the aircraft can hold")
+        mach_hi = self._thrust_mach_max()
+        if f["mach"] > mach_hi + 1e-9:
+            raise TrimError(f"F-16 trim at {where} is at Mach {f['mach']:.3f}, beyond the thrust tables "
+                            f"(Mach 0..{mach_hi:g}, models/f16_tables.toml)")
         info = {
             "alpha_rad": float(x[1]),
             "flight_path_angle_rad": float(flight_path_angle_rad),
