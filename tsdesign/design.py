@@ -208,6 +208,12 @@ def _offsets(mode: str, step: PolytopeStep, plant, trim):
     return TrimOffsets(fam, plant.state_names, speed=tp.speed_state, altitude=tp.altitude_state)
 
 
+def _plant_offsets(mode: str, offset, trim):
+    """The offsets of a law on the plant's own states (gain scheduling): for "fixed" the initial
+    trim itself, whatever extra (actuator) states the TS model's offsets carry."""
+    return (trim.x, trim.u) if mode == "fixed" else offset
+
+
 def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *, trim=None,
                progress: bool | None = None, t_final_scale: float = 1.0) -> dict[str, dict[str, Any]]:
     """Every manoeuvre of the recipe with every law, on the nonlinear plant,
@@ -306,8 +312,7 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     offset = _offsets(cs.offsets, step, plant, trim)
     name = law if law is not None else f"PDC {design.condition}"
     if isinstance(saved, GainSchedule):
-        gs_offset = (trim.x, trim.u) if cs.offsets == "fixed" else offset  # GS works on the plant's states
-        flown = GainScheduledLaw.from_schedule(saved, offset=gs_offset, name=name)
+        flown = GainScheduledLaw.from_schedule(saved, offset=_plant_offsets(cs.offsets, offset, trim), name=name)
     else:
         flown = PDCLaw(saved if isinstance(saved, VertexBlend) else design, ts, offset=offset, name=name)
     return fly_recipe(recipe, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m), {name: flown}, trim=trim,
@@ -377,8 +382,9 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         if bs.gs_airspeeds_m_s is not None:
             gs = gain_schedule(plant, ref, outputs=list(rs.outputs), airspeeds_m_s=bs.gs_airspeeds_m_s,
                                altitudes_m=bs.gs_altitudes_m, effort_weight=ls.effort_weight, progress=progress)
-            gs_offset = (trim.x, trim.u) if cs.offsets == "fixed" else offset  # GS works on the plant's states
-            laws["gain scheduling"] = GainScheduledLaw.from_schedule(gs, offset=gs_offset, name="gain scheduling")
+            gs_law = GainScheduledLaw.from_schedule(gs, offset=_plant_offsets(cs.offsets, offset, trim),
+                                                    name="gain scheduling")
+            laws["gain scheduling"] = gs_law
             extra_designs["gain scheduling"] = gs
             baselines["gain scheduling"] = gs.as_dict()
             comparison["gain scheduling"] = {

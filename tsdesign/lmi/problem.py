@@ -23,10 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from .conditions.base import Condition
+from .conditions.base import LMI, Condition
 from .reference import AugmentedTS
 from .sdp import SOLVER_NAME
 from .sdp_cvxpy import TsdesignIPM
+from .verification import imposed_margin
 
 __all__ = ["Problem", "balance_vector", "balanced", "canonical_solver", "default_solver_options", "DIAG_BOX"]
 
@@ -118,6 +119,13 @@ def _values(V: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _holds(lmi: LMI, margin: Any) -> Any:
+    """The cvxpy constraint of ``lmi`` with ``margin`` (a number or an expression):
+    M ⪯ −margin·I for '<', M ⪰ margin·I otherwise."""
+    I = np.eye(lmi.matrix.shape[0])
+    return lmi.matrix << -margin * I if lmi.sense == "<" else lmi.matrix >> margin * I
+
+
 class Problem:
     """One compiled cvxpy problem of ``condition`` on ``aug`` (module docstring)."""
 
@@ -134,31 +142,21 @@ class Problem:
         lm = condition.lmis(aug, self.V, self.mu, "cvxpy")
         self.names = [(x.name, x.sense, int(x.matrix.shape[0])) for x in lm]
         cons = list(condition.equalities(aug, self.V))
-        if diagnose:
+        if diagnose or margin_delta is not None:
             self.t = cp.Variable(name="t")
-            for x in lm:
-                I = np.eye(x.matrix.shape[0])
-                cons.append(x.matrix << -self.t * I if x.sense == "<" else
-                            (x.matrix >> self.t * I if x.sense == ">" else x.matrix >> 0))
-            for v in self.problem_variables():
-                cons.append(cp.abs(v) <= DIAG_BOX)
-            cons.append(self.t <= 1.0)
+            # the common margin t on the strict LMIs; the non-strict ones at 0 (diagnosis) or as imposed (back-off)
+            nonstrict = 0.0 if diagnose else imposed_margin(">=", eps)
+            cons += [_holds(x, self.t if x.sense in ("<", ">") else nonstrict) for x in lm]
+            if diagnose:
+                cons += [cp.abs(v) <= DIAG_BOX for v in self.problem_variables()]
+            else:
+                self.delta_fixed = cp.Parameter(nonneg=True, value=margin_delta)
+                cons.append(self.V["delta"] == self.delta_fixed)
+            cons.append(self.t <= 1.0)  # the constraints in the order they always had
             objective = cp.Maximize(self.t)
-        elif margin_delta is None:
-            for x in lm:
-                I = np.eye(x.matrix.shape[0])
-                cons.append(x.matrix << -eps * I if x.sense == "<" else
-                            (x.matrix >> eps * I if x.sense == ">" else x.matrix >> 0.1 * eps * I))
-            objective = cp.Minimize(self.V["delta"])
         else:
-            self.t = cp.Variable(name="t")
-            self.delta_fixed = cp.Parameter(nonneg=True, value=margin_delta)
-            for x in lm:
-                I = np.eye(x.matrix.shape[0])
-                cons.append(x.matrix << -self.t * I if x.sense == "<" else
-                            (x.matrix >> self.t * I if x.sense == ">" else x.matrix >> 0.1 * eps * I))
-            cons += [self.V["delta"] == self.delta_fixed, self.t <= 1.0]
-            objective = cp.Maximize(self.t)
+            cons += [_holds(x, imposed_margin(x.sense, eps)) for x in lm]
+            objective = cp.Minimize(self.V["delta"])
         self.problem = cp.Problem(objective, cons)
 
     @property

@@ -102,6 +102,11 @@ class IntegrationSettings:
     max_refinements: int = 2
     max_substeps: int = 20000
 
+    def cadence(self, dt: float) -> tuple[int, float]:
+        """(output intervals between two evaluations of ρ, the largest step allowed) at output interval dt."""
+        every = max(1, int(round(self.jacobian_interval_s / dt))) if dt > 0 else 1
+        return every, self.max_step_s if self.max_step_s is not None else dt
+
     def __post_init__(self) -> None:
         if not 0 < self.safety <= 1:
             raise ValueError(f"IntegrationSettings.safety must be in (0, 1], got {self.safety}")
@@ -247,8 +252,7 @@ def _fly(loop: _Loop, times: np.ndarray, hold_steps: int, settings: IntegrationS
     rec = _Record(loop, times)
     z = loop.z0.copy()
     held = None
-    every = max(1, int(round(settings.jacobian_interval_s / dt))) if dt > 0 else 1
-    h_cap = settings.max_step_s if settings.max_step_s is not None else dt
+    every, h_cap = settings.cadence(dt)
     stop, how, k_done = "", "completed", 0
     for k in range(steps + 1):
         t = float(times[k])
@@ -318,9 +322,8 @@ def _fly_lsoda(loop: _Loop, times: np.ndarray, rtol: float, settings: Integratio
     rec = _Record(loop, times)
     z = loop.z0.copy()
     atol = rtol * 1e-2 * np.maximum(1.0, np.abs(z))
-    h_cap = settings.max_step_s if settings.max_step_s is not None else dt
+    every, h_cap = settings.cadence(dt)
     hold = max(1, int(round(settings.rk4_hold_s / dt))) if dt > 0 else 1
-    every = max(1, int(round(settings.jacobian_interval_s / dt))) if dt > 0 else 1
     sub = 1
 
     def fun(t, zz):
@@ -474,9 +477,8 @@ def closed_loop(
     schedule: list[int] = []
     method = settings.method
     if method == "auto":
-        h_cap = settings.max_step_s if settings.max_step_s is not None else dt
         schedule.append(_substeps(loop, 0.0, loop.z0, loop.command(loop.z0, 0.0) if hold_steps else None, dt,
-                                  h_cap, settings))
+                                  settings.cadence(dt)[1], settings))
         method = "lsoda" if not hold_steps and schedule[0] > settings.stiff_substeps else "rk4"
     if method == "lsoda" and hold_steps:
         raise ValueError("IntegrationSettings.method 'lsoda' is for continuous laws; a ZOH law (sample_time) "
