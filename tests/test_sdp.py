@@ -92,6 +92,22 @@ def test_ipm_reports_infeasible():
     assert prob.status == "infeasible"
 
 
+def test_ipm_iteration_limit_hands_cvxpy_its_last_iterate():
+    """cvxpy treats "user_limit" as a status with a point (SOLUTION_PRESENT): the
+    adapter must return the iterate, not a failure record (which crashed cvxpy's
+    inversion), and synthesize reports the iteration limit."""
+    rng = np.random.default_rng(0)
+    G = rng.standard_normal((4, 4))
+    P = cp.Variable((4, 4), symmetric=True)
+    prob = cp.Problem(cp.Minimize(cp.trace(G @ G.T @ P)), [P >> np.eye(4), P << 1e3 * np.eye(4)])
+    with pytest.warns(UserWarning, match="inaccurate"):
+        prob.solve(solver=TsdesignIPM(), max_iter=1)
+    assert prob.status == "user_limit" and P.value is not None
+    d = synthesize(random_ts_aug(4), condition="quadratic", solver="TSDESIGN-IPM",
+                   solver_options={"max_iter": 1}, throw=False)
+    assert d.status is DesignStatus.ITERATION_LIMIT
+
+
 @pytest.mark.parametrize("condition", ["T1-Q", "quadratic"])
 def test_synthesize_with_ipm_agrees_with_clarabel(condition):
     aug = random_ts_aug(4)

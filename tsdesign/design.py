@@ -183,9 +183,37 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
         raise ModelDefinitionError(f"{recipe.path.name}: reference.outputs {missing} are not states of the TS "
                                    f"model {step.ts_model.state_names}")
     aug = model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight)
+    bounds = input_bounds_for(ls.input_bounds, step.ts_model, ref.n_states, rs.outputs, step.plant, recipe.path.name)
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
-                        relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region)
+                        relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
+                        input_bounds=bounds)
     return ref, aug, design
+
+
+def input_bounds_for(spec, ts_model, n_m: int, outputs, plant, source: str):
+    """The :class:`~tsdesign.lmi.InputBounds` of a recipe's ``input_bounds`` table,
+    its names and unit suffixes checked against the design model (``ts_model``
+    with a reference model of ``n_m`` states tracking ``outputs``; None: no table)."""
+    from .lmi.input_bounds import augmented_state_names
+
+    if spec is None:
+        return None
+    units = {n: plant.state_layout.unit(n) for n in plant.state_names}
+    units.update({n: plant.input_layout.unit(n) for n in plant.input_names})
+    units.update({n + POSITION_SUFFIX: plant.input_layout.unit(n) for n in plant.input_names})
+    inputs = tuple(ts_model.input_names)
+    states = augmented_state_names(states=ts_model.state_names, n_m=n_m, outputs=outputs)
+    for name, field_ in spec.fields.items():
+        allowed = inputs if name in spec.bounds.limits else states
+        if name not in allowed:
+            what = "an input of the design model" if allowed is inputs else "an augmented state"
+            raise ModelDefinitionError(f"{source}: field {field_!r}: {name!r} is not {what}; allowed: "
+                                       f"{list(allowed)} (with a unit suffix)")
+        si = units.get(name)
+        if si and si != spec.units[name] and not (si == "-" and spec.units[name] == "%"):
+            raise ModelDefinitionError(f"{source}: field {field_!r}: {name!r} is in {si}, the suffix says "
+                                       f"{spec.units[name]}")
+    return spec.bounds
 
 
 def _offsets(mode: str, step: PolytopeStep, plant, trim):
@@ -357,6 +385,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     if ls.actuator_lags:  # the design model carries the actuators' first-order lags (polytope/actuators.py)
         step.ts_model = with_actuator_lags(step.ts_model, _lags(step.plant))
     timings["polytope"] = time.perf_counter() - t0
+    variant_bounds = {v.name: input_bounds_for(v.input_bounds, step.ts_model, len(rs.A_m), rs.outputs, step.plant,
+                                               recipe.path.name) for v in bs.variants}  # checked before any LMI
     t1 = time.perf_counter()
     ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
     timings["lmi"] = time.perf_counter() - t1
@@ -398,13 +428,17 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
             baselines["vertex blend"] = {"gamma": vb.gamma, "wall_time_s": vb.wall_time_s}
             comparison["vertex blend"] = {"what": "independent LTI designs on the TS vertices, same weights",
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
-        extra = [(c, c, None) for c in bs.conditions] + [(v.name, v.condition, v.pole_region) for v in bs.variants]
-        for name, cond, region in extra:
+        extra = [(c, c, None, None) for c in bs.conditions] + [
+            (v.name, v.condition, v.pole_region, variant_bounds[v.name]) for v in bs.variants]
+        for name, cond, region, bounds in extra:
             d2 = synthesize(aug, condition=cond, mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi,
                             solver=ls.solver, relaxation=ls.relaxation, throw=False, progress=progress,
-                            pole_region=region)
+                            pole_region=region, input_bounds=bounds)
             baselines[name] = d2.as_dict()
             what = d2.certifies + (f"; poles of every frozen loop in {region!r}" if region is not None else "")
+            if bounds is not None:
+                what += (f"; |u - u_trim| within {dict(bounds.limits)} (SI) from the initial box "
+                         f"{dict(bounds.initial_box)} (SI), reference held")
             comparison[name] = {"what": what, "cost": f"{d2.status.value}, gamma {d2.gamma:.4g}, "
                                                       f"{d2.solve_time_s:.1f} s"}
             if d2.ok:

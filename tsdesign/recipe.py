@@ -25,13 +25,19 @@ from .errors import ModelDefinitionError
 
 __all__ = ["Recipe", "PlantSpec", "PolytopeSpec", "load_recipe", "split_unit", "ReferenceSpec", "LMISpec",
            "ControllerSpec", "SimulationSpec", "ManoeuvreSpec", "BaselineSpec", "reference_spec", "lmi_spec",
-           "controller_spec", "simulation_spec", "baseline_spec", "OFFSET_MODES"]
+           "controller_spec", "simulation_spec", "baseline_spec", "OFFSET_MODES", "InputBoundsSpec",
+           "input_bounds_spec"]
 
 # longest first: "_rad_s" before "_s"-free "_rad"
 _UNITS: tuple[tuple[str, float], ...] = (
     ("_deg_s", math.pi / 180.0), ("_rad_s", 1.0), ("_m_s", 1.0), ("_ft_s", 0.3048),
     ("_deg", math.pi / 180.0), ("_rad", 1.0), ("_ft", 0.3048), ("_m", 1.0), ("_percent", 1.0), ("_1", 1.0),
 )
+
+
+# the SI unit each suffix converts to (checked against the model's layouts in design.py)
+SUFFIX_SI_UNIT = {"_deg_s": "rad/s", "_rad_s": "rad/s", "_m_s": "m/s", "_ft_s": "m/s", "_deg": "rad", "_rad": "rad",
+                  "_ft": "m", "_m": "m", "_percent": "%", "_1": "-"}
 
 
 def split_unit(key: str, *, where: str = "") -> tuple[str, float]:
@@ -243,6 +249,7 @@ class LMISpec:
     relaxation: str
     pole_region: Any = None  # tsdesign.lmi.PoleRegion or None
     actuator_lags: bool = False  # design on the TS model with the actuators' first-order lags
+    input_bounds: Any = None  # InputBoundsSpec or None
 
 
 @dataclass(frozen=True)
@@ -284,6 +291,47 @@ class VariantSpec:
     name: str
     condition: str
     pole_region: Any = None
+    input_bounds: Any = None  # InputBoundsSpec or None
+
+
+@dataclass(frozen=True)
+class InputBoundsSpec:
+    """``[lmi.input_bounds]``: ``limits`` and ``initial_box`` inline tables whose
+    keys are input / augmented-state names with a unit suffix
+    (``elevator_deg = 10``, ``throttle_1 = 0.2``, ``V_m_s = 5``; integrator
+    states ``int_<output>`` in SI with ``_1``), converted to SI here.
+    ``units`` maps each name to the SI unit its suffix claims and ``fields``
+    to the recipe key it came from (checked against the model in design.py)."""
+
+    bounds: Any  # tsdesign.lmi.InputBounds
+    units: dict[str, str]
+    fields: dict[str, str]
+
+
+def input_bounds_spec(t: TableReader) -> InputBoundsSpec:
+    from .lmi import InputBounds
+
+    vals: dict[str, dict[str, float]] = {}
+    units: dict[str, str] = {}
+    fields: dict[str, str] = {}
+    for part, low_open in (("limits", True), ("initial_box", False)):
+        sub = t.table(part)
+        vals[part] = {}
+        for key in sub.keys():
+            name, factor = split_unit(key, where=f"{sub.source}: {sub.prefix}")
+            value = sub.number(key, low=0.0, low_open=low_open)
+            if name in vals[part]:
+                raise ModelDefinitionError(f"{sub.source}: field '{sub.prefix}{key}': {name!r} is given twice")
+            vals[part][name] = value * factor
+            units[name] = SUFFIX_SI_UNIT[next(s for s, _ in _UNITS if key.endswith(s))]
+            fields[name] = f"{sub.prefix}{key}"
+        sub.finish()
+    t.finish()
+    try:
+        bounds = InputBounds(vals["limits"], vals["initial_box"])
+    except ValueError as exc:
+        raise ModelDefinitionError(f"{t.source}: field '{t.prefix.rstrip('.')}': {exc}") from None
+    return InputBoundsSpec(bounds, units, fields)
 
 
 def _matrix(t: TableReader, key: str, shape: tuple[int, int] | None = None) -> np.ndarray:
@@ -334,8 +382,9 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
         raise ModelDefinitionError(f"{t.source}: field 'lmi.relaxation' must be 'tanaka-wang' or 'tuan'")
     region = pole_region_spec(t.table("pole_region"), cond) if t.has("pole_region") else None
     lags = t.boolean("actuator_lags") if t.has("actuator_lags") else False
+    bounds = input_bounds_spec(t.table("input_bounds")) if t.has("input_bounds") else None
     t.finish()
-    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags)
+    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds)
 
 
 def pole_region_spec(t: TableReader, condition: str):
@@ -430,7 +479,8 @@ def baseline_spec(recipe: Recipe) -> BaselineSpec:
             raise ModelDefinitionError(f"{t.source}: field 'baselines.variants[{k}].condition' must be one of "
                                        f"{tuple(REGISTRY)}, got {cond!r}")
         region = pole_region_spec(v.table("pole_region"), cond) if v.has("pole_region") else None
-        variants.append(VariantSpec(v.string("name"), cond, region))
+        bounds = input_bounds_spec(v.table("input_bounds")) if v.has("input_bounds") else None
+        variants.append(VariantSpec(v.string("name"), cond, region, bounds))
         v.finish()
     names = [v.name for v in variants]
     if len(set(names)) != len(names):

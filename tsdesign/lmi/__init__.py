@@ -8,6 +8,7 @@ from .analysis import frozen_hinf
 from .conditions import CERTIFIES, CONDITIONS, REGISTRY, Condition, make_condition
 from .design_record import Design, DesignStatus
 from .gain_scheduling import GainSchedule, VertexBlend, gain_schedule, vertex_blend
+from .input_bounds import InputBounds
 from .mu_search import MU_GRID
 from .reference import DEFAULT_EFFORT_WEIGHT, AugmentedTS, ReferenceModel, model_reference
 from .regions import PoleRegion
@@ -17,6 +18,7 @@ from .synthesis import synthesize
 
 __all__ = [
     "AugmentedTS", "CERTIFIES", "CONDITIONS", "Condition", "DEFAULT_EFFORT_WEIGHT", "Design", "DesignStatus",
-    "MU_GRID", "GainSchedule", "PoleRegion", "REGISTRY", "ReferenceModel", "SOLVER_NAME", "TsdesignIPM", "VertexBlend",
+    "MU_GRID", "GainSchedule", "InputBounds", "PoleRegion", "REGISTRY", "ReferenceModel", "SOLVER_NAME",
+    "TsdesignIPM", "VertexBlend",
     "frozen_hinf", "gain_schedule", "make_condition", "model_reference", "synthesize", "vertex_blend",
 ]

@@ -14,11 +14,14 @@ from collections.abc import Callable, Sequence
 
 from scipy.optimize import minimize_scalar
 
-__all__ = ["MU_GRID", "MU_LIMITS", "MU_REFINE", "search_mu", "n_search_steps"]
+__all__ = ["MU_GRID", "MU_LIMITS", "MU_REFINE", "search_mu", "search_log", "n_search_steps", "LEVEL_GRID",
+           "LEVEL_LIMITS"]
 
 MU_GRID = (0.01, 0.1, 1.0)     # first bracket of the automatic search
 MU_LIMITS = (1e-4, 1e3)         # the bracket is extended by decades up to these
 MU_REFINE = 3                   # bounded-Brent evaluations after the bracket
+LEVEL_GRID = (1.0, 1e2, 1e4)    # first bracket of the input-bound level search (tsdesign.lmi.input_bounds)
+LEVEL_LIMITS = (1e-3, 1e10)
 
 
 def n_search_steps(n_initial: int, search: bool) -> int:
@@ -30,6 +33,13 @@ def search_mu(evaluate: Callable[[float], float], initial: Sequence[float], *, s
     """Evaluate γ at every μ of ``initial`` and, if ``search``, extend and
     refine (module docstring).  ``evaluate(mu)`` returns the verified γ or
     ``inf``.  Returns {μ: γ} of every evaluation."""
+    return search_log(evaluate, initial, search=search, limits=MU_LIMITS)
+
+
+def search_log(evaluate: Callable[[float], float], initial: Sequence[float], *, search: bool = True,
+               limits: tuple[float, float] = MU_LIMITS) -> dict[float, float]:
+    """The search of the module docstring for any positive scalar (μ, or the
+    level of the input-bound ellipsoid), extended by decades within ``limits``."""
     done: dict[float, float] = {}
 
     def ev(m: float) -> float:
@@ -47,9 +57,9 @@ def search_mu(evaluate: Callable[[float], float], initial: Sequence[float], *, s
 
     while (b := best()) is not None:
         lo_m, hi_m = min(done), max(done)
-        if b == lo_m and lo_m / 10 >= MU_LIMITS[0]:
+        if b == lo_m and lo_m / 10 >= limits[0]:
             ev(lo_m / 10)
-        elif b == hi_m and hi_m * 10 <= MU_LIMITS[1]:
+        elif b == hi_m and hi_m * 10 <= limits[1]:
             ev(hi_m * 10)
         else:
             break

@@ -179,6 +179,11 @@ class Problem:
                         out.append(var)
         return out
 
+    def set_level(self, level: float) -> None:
+        """The input-bound level ρ of the next solves (:mod:`tsdesign.lmi.input_bounds`)."""
+        self.V["level"].value = float(level)
+        self.V["inv_level"].value = 1.0 / float(level)
+
     def solve(self, mu: float | None) -> dict[str, Any]:
         """Solve at μ; returns status, error, values (numpy), compile_s, solve_s, wall_s, iters."""
         import cvxpy as cp

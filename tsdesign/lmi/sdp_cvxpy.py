@@ -73,7 +73,9 @@ def _make_cvxpy_solver() -> Any:
         def invert(self, solution: IPMResult, inverse_data):
             status = _STATUS.get(solution.status, "solver_error")
             attr = {"solve_time": solution.solve_time, "num_iters": solution.iterations}
-            if status in ("optimal", "optimal_inaccurate"):
+            # cvxpy counts "user_limit" among the statuses that carry a point (its SOLUTION_PRESENT):
+            # the last iterate goes back (verification judges it) -- a failure_solution there crashes cvxpy
+            if status in ("optimal", "optimal_inaccurate", "user_limit") and solution.x is not None:
                 opt = solution.primal_objective + inverse_data["offset"]
                 return Solution(status, opt, {inverse_data[self.VAR_ID]: solution.x}, {}, attr)
             return failure_solution(status, attr)

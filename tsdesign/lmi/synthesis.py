@@ -25,7 +25,8 @@ from ..errors import InfeasibleDesign, SolverFailed
 from ..progress import progress_bar
 from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition
 from .design_record import Design, DesignStatus
-from .mu_search import MU_GRID, n_search_steps, search_mu
+from .input_bounds import InputBounds
+from .mu_search import LEVEL_GRID, LEVEL_LIMITS, MU_GRID, n_search_steps, search_log, search_mu
 from .problem import DIAG_BOX, Problem, balanced, canonical_solver, default_solver_options
 from .reference import AugmentedTS
 from .regions import PoleRegion
@@ -49,6 +50,7 @@ def synthesize(
     scaling: bool = True,
     progress: bool | None = None,
     pole_region: PoleRegion | None = None,
+    input_bounds: InputBounds | None = None,
 ) -> Design:
     """Synthesise and verify a model-reference H∞ controller.
 
@@ -95,6 +97,10 @@ def synthesize(
         Closed-loop poles of the feedback-movable modes in this region for
         every frozen weight vector (:mod:`tsdesign.lmi.regions`); recorded in
         ``Design.constraints``.
+    input_bounds : InputBounds, optional
+        |u_k − u_k,trim| ≤ ū_k on an invariant ellipsoid containing the
+        declared box of initial deviations (:mod:`tsdesign.lmi.input_bounds`);
+        recorded in ``Design.constraints``.
 
     Returns
     -------
@@ -107,6 +113,7 @@ def synthesize(
         raise ValueError(f"margin (the back-off fraction) must be > 0, got {margin}")
     r = aug.r
     cond.check(aug)
+    resolved = input_bounds.resolve(aug) if input_bounds is not None else None
     phi_arr = cond.phi_vector(r)
     if cond.uses_mu:
         if mu is None:
@@ -125,6 +132,8 @@ def synthesize(
     tvec = np.ones(aug.n_a)
     if scaling:
         aug, tvec = balanced(aug)
+    if resolved is not None:
+        cond = cond.with_input_bounds(resolved.scaled(tvec))
     t0 = time.perf_counter()
     prob = Problem(aug, cond, strictness, solver, opts)
     timing = {"compile": time.perf_counter() - t0, "solve": 0.0}
@@ -147,6 +156,8 @@ def synthesize(
         gamma = math.sqrt(vals["delta"]) if has else math.inf
         trials.append({"mu": m, "gamma": gamma if st is DesignStatus.VERIFIED else None, "status": st.value,
                        "solver_status": res["status"], "solve_s": res["solve_s"], "iterations": res["iters"]})
+        if "level" in prob.V:
+            trials[-1]["level"] = float(prob.V["level"].value)
         outcomes[m] = (st, gamma, vals, margins, diag, res)
         if bar is not None:
             bar.update(1)
@@ -155,7 +166,23 @@ def synthesize(
                 bar.set_postfix_str(f"mu {m:.3g}, best gamma {best_g:.4g}")
         return gamma if st is DesignStatus.VERIFIED else math.inf
 
-    bar = progress_bar(n_search_steps(len(mus), search), progress, unit="solve", desc=f"{cond.name} mu")
+    search_level = resolved is not None and input_bounds.level is None
+    n_steps = n_search_steps(len(mus), search) + (n_search_steps(len(LEVEL_GRID), True) if search_level else 0)
+    bar = progress_bar(n_steps, progress, unit="solve", desc=f"{cond.name} mu")
+    level = None
+    if search_level:  # the level of the input-bound set first, at one μ (input_bounds.py)
+        mu0 = mus[len(mus) // 2]
+
+        def at_level(lv: float) -> float:
+            prob.set_level(lv)
+            return attempt(mu0)
+
+        found = search_log(at_level, LEVEL_GRID, limits=LEVEL_LIMITS)
+        ok_levels = [lv for lv, g in found.items() if math.isfinite(g)]
+        level = min(ok_levels, key=lambda lv: found[lv]) if ok_levels else LEVEL_GRID[0]
+        prob.set_level(level)
+    elif resolved is not None:
+        level = resolved.level
     if cond.uses_mu:
         done = search_mu(attempt, mus, search=search)
     else:
@@ -167,10 +194,10 @@ def synthesize(
                   citations=cond.citations(), n_lmis=prob.n_lmis, lmi_size=prob.lmi_size,
                   relaxation=cond.relaxation_used, mu_search=trials, partition_sizes=(aug.n, aug.n_m, aug.n_y),
                   strictness=strictness, solver_options=dict(opts),
-                  constraints={"pole_region": cond.region.as_dict()} if cond.region is not None else {})
+                  constraints=_constraints(cond, input_bounds, level))
     if not verified:
         last_check = outcomes[trials[-1]["mu"]][4]
-        design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check)
+        design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check, level)
         if throw:
             if design.status in (DesignStatus.SOLVER_FAILED, DesignStatus.ITERATION_LIMIT):
                 raise SolverFailed(design.diagnostics)
@@ -183,6 +210,8 @@ def synthesize(
     if margin is not None:
         t1 = time.perf_counter()
         mprob = Problem(aug, cond, strictness, solver, opts, margin_delta=(1.0 + margin) * gamma**2)
+        if level is not None:
+            mprob.set_level(level)
         timing["compile"] += time.perf_counter() - t1
         mres = mprob.solve(chosen_mu)
         account(mres)
@@ -204,7 +233,17 @@ def synthesize(
                   state_scaling=tvec.tolist() if scaling else None, **common)
 
 
-def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check: str) -> Design:
+def _constraints(cond: Condition, bounds: InputBounds | None, level: float | None) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if cond.region is not None:
+        out["pole_region"] = cond.region.as_dict()
+    if bounds is not None:
+        out["input_bounds"] = bounds.as_dict(level)
+    return out
+
+
+def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check: str,
+             level: float | None) -> Design:
     """The Design of a search without a verified point, with the diagnosis
     of the bounded phase-1 problem at the last μ tried."""
     last = trials[-1]
@@ -216,6 +255,8 @@ def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, l
     diag_mu = mus[-1]
     t1 = time.perf_counter()
     dprob = Problem(aug, cond, strictness, solver, opts, diagnose=True)
+    if level is not None:
+        dprob.set_level(level)
     dres = dprob.solve(diag_mu)
     timing["compile"] += time.perf_counter() - t1 - dres["solve_s"]
     timing["solve"] += dres["solve_s"]

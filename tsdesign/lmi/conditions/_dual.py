@@ -48,7 +48,11 @@ class DualCondition(Condition):
             mats = [c * symmetric(upsilon_blocks(aug, i, j, Xs[j], Fs[j], N[j], delta, Xphi, backend), backend)
                     for i, j, c in terms]
             out.append(LMI(f"{self.lmi_label}{name}", "<", sum(mats[1:], mats[0])))
-        return out + self.positivity(aug, V) + self.region_lmis(aug, V, mu, backend)
+        return out + self.positivity(aug, V) + self.region_lmis(aug, V, mu, backend) + self.input_bound_lmis(V, backend)
+
+    def bound_matrices(self, V):
+        """X_j, F_j: V = ξᵀX(β)⁻¹ξ, u = F(β)X(β)⁻¹ξ (:mod:`tsdesign.lmi.input_bounds`)."""
+        return V["Xs"], V["Fs"], None
 
     def region_lmis(self, aug, V, mu, backend) -> list[LMI]:
         """Chilali & Gahinet's region LMIs with the H∞ matrices X_j, F_j (:mod:`tsdesign.lmi.regions`)."""

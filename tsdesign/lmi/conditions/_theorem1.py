@@ -62,7 +62,11 @@ class Theorem1(Condition):
             mats = [c * symmetric(theta_blocks(aug, i, j, R, S[j], N[j], P[i], delta, mu, Delta, backend), backend)
                     for i, j, c in terms]
             out.append(LMI(f"Theta{name}", "<", sum(mats[1:], mats[0])))
-        return out + self.positivity(aug, V) + self.region_lmis(aug, V, mu, backend)
+        return out + self.positivity(aug, V) + self.region_lmis(aug, V, mu, backend) + self.input_bound_lmis(V, backend)
+
+    def bound_matrices(self, V):
+        """P̃_j, S_j and R: V = ηᵀP̃(β)η, u = S(β)η with η = R⁻¹ξ (:mod:`tsdesign.lmi.input_bounds`)."""
+        return V["P"], V["S"], V["R"]
 
     def region_lmis(self, aug, V, mu, backend) -> list[LMI]:
         """Decay rate and disk in Theorem 1's variables (R, S_j): :mod:`tsdesign.lmi.regions`."""

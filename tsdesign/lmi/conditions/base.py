@@ -110,10 +110,12 @@ class Condition(ABC):
         self._phi = phi
 
     region: Any = None  # a PoleRegion set by with_region (None: no pole constraint)
+    bounds: Any = None  # a ResolvedInputBounds set by with_input_bounds (None: no amplitude bound)
     supports_sector: ClassVar[bool] = False
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(relaxation={self.relaxation!r}, phi={self._phi!r}, region={self.region!r})"
+        return (f"{type(self).__name__}(relaxation={self.relaxation!r}, phi={self._phi!r}, region={self.region!r}, "
+                f"bounds={'set' if self.bounds is not None else None})")
 
     def with_region(self, region: Any) -> Condition:
         """A copy of this condition with the pole-region LMIs of
@@ -134,6 +136,29 @@ class Condition(ABC):
         if self.region is None:
             return []
         raise ValueError(f"condition {self.name!r} does not implement pole-region constraints")
+
+    def with_input_bounds(self, bounds: Any) -> Condition:
+        """A copy with the input-amplitude LMIs of :mod:`tsdesign.lmi.input_bounds`
+        (``bounds``: a ResolvedInputBounds in the coordinates the problem is solved in)."""
+        import copy
+
+        if bounds is None:
+            return self
+        out = copy.copy(self)
+        out.bounds = bounds
+        return out
+
+    def bound_matrices(self, V: dict[str, Any]) -> tuple[list[Any], list[Any], Any]:
+        """(Lyapunov matrices, gain numerators, R or None) the amplitude LMIs are written in."""
+        raise ValueError(f"condition {self.name!r} does not implement input-amplitude bounds")
+
+    def input_bound_lmis(self, V: dict[str, Any], backend: Backend) -> list[LMI]:
+        """Containment of the initial box and |u_k| ≤ ū_k on {V ≤ 1} (none without bounds)."""
+        if self.bounds is None:
+            return []
+        lyap, gain, R = self.bound_matrices(V)
+        return [LMI(name, ">", M) for name, M in self.bounds.lmis(lyap, gain, backend, theorem1_R=R,
+                                                                 level=V.get("level"), inv_level=V.get("inv_level"))]
 
     # -- set-up --------------------------------------------------------------------
     def phi_vector(self, r: int) -> np.ndarray | None:
@@ -179,12 +204,16 @@ class Condition(ABC):
         """The control law's gains from a solution's values."""
 
     # -- shared helpers ------------------------------------------------------------
-    @staticmethod
-    def _common_variables(aug: AugmentedTS) -> dict[str, Any]:
+    def _common_variables(self, aug: AugmentedTS) -> dict[str, Any]:
+        """δ, N_j and, with input bounds, the level ρ and 1/ρ as cvxpy Parameters."""
         import cvxpy as cp
 
-        return {"delta": cp.Variable(nonneg=True, name="delta"),
-                "N": [cp.Variable((aug.m, aug.n_r), name=f"N{j}") for j in range(aug.r)]}
+        V = {"delta": cp.Variable(nonneg=True, name="delta"),
+             "N": [cp.Variable((aug.m, aug.n_r), name=f"N{j}") for j in range(aug.r)]}
+        if self.bounds is not None:
+            V["level"] = cp.Parameter(pos=True, name="level", value=self.bounds.level)
+            V["inv_level"] = cp.Parameter(pos=True, name="inv_level", value=1.0 / self.bounds.level)
+        return V
 
     @staticmethod
     def _phi_term(phi: np.ndarray, P: Sequence[Any], X: Any) -> Any:

@@ -1,0 +1,193 @@
+"""Input-amplitude bounds on an invariant ellipsoid (Boyd, El Ghaoui, Feron &
+Balakrishnan 1994, §7.2.3; Tanaka & Wang 2001, §3.3).
+
+``InputBounds(limits, initial_box)``: |u_k − u_k,trim| ≤ ū_k for every
+trajectory that starts in the box |ξ_l| ≤ d_l of augmented-state deviations
+(plant states from their trim, reference-model states ``xm1``…, integrator
+states ``int_<output>``), with the exogenous input held at zero (w_a = 0:
+the reference at the trim value, no disturbance).
+
+**Why it holds.** Every condition's H∞ LMI implies that its Lyapunov
+function V decreases when w_a = 0, so the sub-level set {V ≤ 1} is
+invariant.  Two LMI families, per vertex j (affine in the rule matrices, so
+they hold for every weight vector β):
+
+* **containment** of each box vertex ξ₀ in {V ≤ 1};
+* **the input bound** on {V ≤ 1}: max |e_kᵀ u| over the ellipsoid ≤ ū_k.
+
+Dual conditions (V = ξᵀX(β)⁻¹ξ, u = F(β)X(β)⁻¹ξ; X(β) = X for quadratic/lti):
+
+.. math::
+
+    \\begin{bmatrix} 1 & \\xi_0^T \\\\ \\xi_0 & X_j \\end{bmatrix} \\succeq 0, \\qquad
+    \\begin{bmatrix} X_j & F_j^T e_k \\\\ e_k^T F_j & \\bar u_k^2 \\end{bmatrix} \\succeq 0
+
+(Schur complements of ξ₀ᵀX⁻¹ξ₀ ≤ 1 and e_kᵀF X⁻¹Fᵀe_k ≤ ū_k²: exact).
+
+Theorem 1 (V = ξᵀ𝒫(β)ξ with P̃ = Rᵀ𝒫R, u = S(β)R⁻¹ξ): with η = R⁻¹ξ,
+V = ηᵀP̃η and u = Sη, so the bound is exactly
+[[P̃_j, S_jᵀe_k], [e_kᵀS_j, ū_k²]] ⪰ 0.  Containment, ξ₀ᵀR⁻ᵀP̃R⁻¹ξ₀ ≤ 1, is
+[[1, ξ₀ᵀ], [ξ₀, R P̃⁻¹ Rᵀ]] ⪰ 0 (Schur, then the congruence diag(1, R)); Θ's
+(2,2) block μHe(R) ≺ 0 makes R negative definite and, for small μ, close
+to −P̃, so we use the bound R P̃⁻¹ Rᵀ ⪰ −(R + Rᵀ) − P̃ (expand
+(Rᵀ + P̃)ᵀP̃⁻¹(Rᵀ + P̃) ⪰ 0) and impose
+[[1, ξ₀ᵀ], [ξ₀, −(R + Rᵀ) − P̃_j]] ⪰ 0: sufficient, exact when R = −P̃.
+
+**What is certified.** The storage function's unit level set is used:
+the H∞ LMI gives V̇ + γ⁻²|z|² < 0 when w_a = 0, so containment also
+certifies ∫|z|²dt ≤ γ² from every point of the box — the box is tied to
+the H∞ normalisation, and even a limit that never binds costs γ (the
+double integrator of ``tests/test_input_bounds.py``: γ 0.52 → 2.40 with
+the box pos ±1, vel ±0.5).  For conditions certifying time-varying weights
+(T1-Q, quadratic, T1-phi and nonPDC-phi while |β̇_k| ≤ φ_k) the bound holds
+along the scheduled trajectories; for T1-printed and lti, on each frozen
+loop.  It says nothing about reference commands (w_a ≠ 0): a ramp in the
+reference moves the equilibrium and the feed-forward N r; those are covered
+by :func:`tsdesign.sim.feasibility.reference_feasibility` and the runtime's
+anti-windup.  Units: SI, deviations from the trim.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["InputBounds", "ResolvedInputBounds", "augmented_state_names", "MAX_BOX_DIMENSIONS"]
+
+MAX_BOX_DIMENSIONS = 8  # 2^8 = 256 containment LMIs per Lyapunov matrix
+
+
+def augmented_state_names(aug=None, *, states=(), n_m: int = 0, outputs=()) -> tuple[str, ...]:
+    """Names of ξ = [x; x_m; e_i]: the plant's state names, ``xm1``…, ``int_<output>``
+    (of ``aug``, or of the given plant states, reference-model size and outputs)."""
+    if aug is not None:
+        states, n_m, outputs = aug.ts_model.state_names, aug.n_m, aug.output_names
+    return tuple(states) + tuple(f"xm{k + 1}" for k in range(n_m)) + tuple(f"int_{o}" for o in outputs)
+
+
+@dataclass(frozen=True)
+class InputBounds:
+    """|u_k − u_k,trim| ≤ ū_k from the initial box (module docstring).
+
+    Parameters
+    ----------
+    limits : mapping input name → ū_k > 0 (SI: rad for surfaces, the
+        throttle's own fraction)
+        The inputs not named are not bounded.
+    initial_box : mapping augmented-state name → d_l ≥ 0 (SI)
+        Half-widths of the box of initial deviations; at most
+        :data:`MAX_BOX_DIMENSIONS` nonzero entries (the box's 2^k vertices
+        are imposed).
+    level : float, optional
+        ρ of the invariant set {V ≤ ρ}; None (default): searched for the
+        smallest γ (:func:`tsdesign.lmi.mu_search.search_log`, a cvxpy
+        parameter, so each value re-solves without recompiling).
+    """
+
+    limits: Mapping[str, float]
+    initial_box: Mapping[str, float] = field(default_factory=dict)
+    level: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.level is not None and not (isinstance(self.level, (int, float)) and math.isfinite(self.level)
+                                           and self.level > 0):
+            raise ValueError(f"InputBounds.level must be a number > 0 or None (searched), got {self.level!r}")
+        for k, v in self.limits.items():
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"InputBounds.limits[{k!r}] must be a number > 0 (SI), got {v!r}")
+        if not self.limits:
+            raise ValueError("InputBounds.limits must name at least one input")
+        for k, v in self.initial_box.items():
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"InputBounds.initial_box[{k!r}] must be a number >= 0 (SI), got {v!r}")
+        nz = sum(1 for v in self.initial_box.values() if v > 0)
+        if nz == 0:
+            raise ValueError("InputBounds.initial_box must give at least one nonzero half-width "
+                             "(the deviations the bound is certified from)")
+        if nz > MAX_BOX_DIMENSIONS:
+            raise ValueError(f"InputBounds.initial_box has {nz} nonzero entries; at most {MAX_BOX_DIMENSIONS} "
+                             "(each doubles the containment LMIs)")
+
+    def resolve(self, aug) -> ResolvedInputBounds:
+        """Indices and the box vertices in the coordinates of ``aug``."""
+        inputs = tuple(aug.ts_model.input_names)
+        states = augmented_state_names(aug)
+        for k in self.limits:
+            if k not in inputs:
+                raise ValueError(f"InputBounds.limits: {k!r} is not an input of the design model {list(inputs)}")
+        for k in self.initial_box:
+            if k not in states:
+                raise ValueError(f"InputBounds.initial_box: {k!r} is not an augmented state {list(states)}")
+        idx = [states.index(k) for k, v in self.initial_box.items() if v > 0]
+        half = np.array([v for v in self.initial_box.values() if v > 0], dtype=float)
+        verts = []
+        for signs in itertools.product((1.0, -1.0), repeat=len(idx)):
+            if signs[0] < 0:  # ±ξ₀ give the same LMI: keep one of each pair
+                continue
+            v = np.zeros(aug.n_a)
+            v[idx] = np.asarray(signs) * half
+            verts.append(v)
+        return ResolvedInputBounds(inputs=tuple(inputs.index(k) for k in self.limits),
+                                   ubar=np.array(list(self.limits.values()), dtype=float),
+                                   vertices=np.array(verts), names=tuple(self.limits),
+                                   level=1.0 if self.level is None else float(self.level))
+
+    def as_dict(self, level: float | None = None) -> dict[str, Any]:
+        """The record saved in the Design (``level``: the one used, when searched)."""
+        return {"limits_SI": dict(self.limits), "initial_box_SI": dict(self.initial_box),
+                "level": self.level if level is None else float(level), "level_searched": self.level is None,
+                "certifies": "|u_k - u_k,trim| <= limit and the output energy int |z|^2 dt <= level * gamma^2 "
+                             "from every initial deviation in the box, reference held (w_a = 0): the invariant "
+                             "set {V <= level}"}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> InputBounds:
+        searched = d.get("level_searched", False)
+        return cls(dict(d["limits_SI"]), dict(d.get("initial_box_SI") or {}),
+                   None if searched else d.get("level"))
+
+
+@dataclass(frozen=True)
+class ResolvedInputBounds:
+    """:class:`InputBounds` on one augmented system: input indices, ū, the
+    box vertices (one of each ± pair), rows ξ₀ in that system's coordinates."""
+
+    inputs: tuple[int, ...]
+    ubar: np.ndarray
+    vertices: np.ndarray
+    names: tuple[str, ...]
+    level: float = 1.0
+
+    def scaled(self, t: np.ndarray) -> ResolvedInputBounds:
+        """The same bounds for ξ = T ξ_s (T = diag(t)): vertices ξ₀/t."""
+        return ResolvedInputBounds(self.inputs, self.ubar, self.vertices / np.asarray(t)[None, :], self.names,
+                                   self.level)
+
+    def lmis(self, lyap: list[Any], gain: list[Any], backend: str, *, theorem1_R: Any = None, level: Any = None,
+             inv_level: Any = None):
+        """(name, matrix) of the containment and bound LMIs (all ⪰ 0).
+
+        ``lyap[j]``, ``gain[j]``: X_j, F_j (dual) or P̃_j, S_j (Theorem 1,
+        with ``theorem1_R`` = R for the containment)."""
+        from .conditions.blocks import symmetric
+
+        rho = self.level if level is None else level          # ρ (a cvxpy Parameter in synthesis)
+        inv = 1.0 / self.level if inv_level is None else inv_level  # 1/ρ, its own Parameter (DPP)
+        out, seen = [], []
+        for j, (L, G) in enumerate(zip(lyap, gain, strict=True)):
+            if not any(L is M or (isinstance(L, np.ndarray) and np.array_equal(L, M)) for M in seen):
+                seen.append(L)  # one containment per distinct Lyapunov matrix (the same in both back-ends)
+                Q = L if theorem1_R is None else -(theorem1_R + theorem1_R.T) - L
+                for v, x0 in enumerate(self.vertices):
+                    col = x0.reshape(-1, 1)
+                    out.append((f"contain{v + 1}[{j + 1}]", symmetric([[rho * np.ones((1, 1))], [col, Q]], backend)))
+            for k, ub in zip(self.inputs, self.ubar, strict=True):
+                row = G[k:k + 1, :]
+                out.append((f"ubound[{self.names[self.inputs.index(k)]},{j + 1}]",
+                            symmetric([[L], [row, (ub**2 * inv) * np.ones((1, 1))]], backend)))
+        return out
