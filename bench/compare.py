@@ -14,6 +14,7 @@ import sys
 import tempfile
 import time
 
+from tsdesign._parallel import default_workers
 from tsdesign.design import run_design
 
 
@@ -22,14 +23,14 @@ def main() -> None:
     load0 = os.getloadavg()
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        run = run_design("f16_gs_vs_pdc", out or tmp, compare=True, progress=False)
+        run = run_design("f16_gs_vs_pdc", out or tmp, compare=True, progress=False, workers=default_workers())
     wall = time.perf_counter() - t0
     laws = {man: {law: {"status": r.status, "method": r.integration["method"].split(",")[0],
                         "converged": r.integration["converged"],
                         "peak_error": {k: round(v["peak_error"], 3) for k, v in r.metrics()["channels"].items()}}
                   for law, r in per.items()} for man, per in run.runs.items()}
     print(json.dumps({"target_wall_s": 300.0, "wall_s": round(wall, 1), "load_before": load0,
-                      "load_after": os.getloadavg(), "cpu_count": os.cpu_count(),
+                      "load_after": os.getloadavg(), "cpu_count": os.cpu_count(), "workers": default_workers(),
                       "stages_s": {k: round(v, 1) for k, v in run.timings.items()}, "runs": laws}, indent=1))
 
 

@@ -1,7 +1,9 @@
-"""LMI synthesis scaling: compile and solve time against the number of rules.
+"""LMI synthesis scaling: build and solve time against the number of rules.
 
-Prints JSON.  The plants are F-16 TP models of the paper's box ([C] §3.2)
-with the reference model of §3.3 (A_m = −0.2 I, B_m = 0.2 I, outputs V, h):
+Prints JSON with the machine load (``os.getloadavg()``) before and after;
+the machine is shared, so compare figures as ratios within one run.  The
+plants are F-16 TP models of the paper's box ([C] §3.2) with the reference
+model of §3.3 (A_m = −0.2 I, B_m = 0.2 I, outputs V, h):
 
   r = 1   the trim linearisation at the box centre (TSModel.from_lti)
   r = 4   TP over (V, h) only, one singular value per mode
@@ -9,18 +11,27 @@ with the reference model of §3.3 (A_m = −0.2 I, B_m = 0.2 I, outputs V, h):
   r = 64  TP over (V, α, θ, h), keep (3, 3, 1, 1)
 
 for "T1-Q" and "T1-phi" (φ = 0.5 1/s; r ≤ 16) at μ = 0.1, with the block-SDP
-interior-point solver (TSDESIGN_IPM) and, for r ≤ 4, Clarabel beside it;
-then the F-16 16-rule "T1-Q" design with the automatic μ search.
-Compile = cvxpy canonicalisation (first solve), solve = the solver.
-Targets (2 cores): one μ for r = 16 ≤ 15 s, the μ search ≤ 60 s.
+interior-point solver (TSDESIGN_IPM) and, for r ≤ 4, Clarabel beside it.
+Build = cvxpy canonicalisation (first solve), solve = the solver.
 
-Usage: python bench/lmi_scaling.py [--quick | --search-only]
-(--quick: r ≤ 16, no search; --search-only: the F-16 mu search only)
+Modes:
+  (default)   the scaling table, then the r = 16 T1-Q automatic μ search
+  --quick     r ≤ 16, no search
+  --threads   r = 16 T1-Q one μ with 1 and with 2 BLAS threads (the measurement
+              behind tsdesign.lmi.sdp.BLAS_THREADS)
+  --loaded    r = 16 T1-Q one μ on the idle machine, then with one CPU-bound
+              process started here (a busy loop), and the ratio (issue target ≤ 2)
+
+Targets (issue 13, 2 cores): r = 16 one μ ≤ 5 s wall including the build; the
+μ search ≤ 25 s; r = 64 one μ ≤ 60 s and ≤ 4 GB.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import resource
+import subprocess
 import sys
 import time
 
@@ -33,6 +44,8 @@ from tsdesign.polytope import JacobianSampler, TSModel, nearest_trim, tp_transfo
 BOX = {"V": (100.0, 160.0), "alpha": (-np.pi / 18, np.pi / 12), "theta": (-np.pi / 18, np.pi / 12),
        "h": (2000.0, 4100.0)}
 REF = ReferenceModel(-0.2 * np.eye(2), 0.2 * np.eye(2), np.eye(2))
+TARGETS = {"r16_one_mu_wall_s": 5.0, "r16_mu_search_wall_s": 25.0, "r64_one_mu_wall_s": 60.0, "r64_peak_GB": 4.0,
+           "loaded_over_idle": 2.0}
 
 
 def plant(model, r: int) -> TSModel:
@@ -53,26 +66,50 @@ def plant(model, r: int) -> TSModel:
     return res.ts_model
 
 
-def one(aug, condition: str, solver: str, mu=0.1) -> dict:
+def one(aug, condition: str, solver: str, mu=0.1, **options) -> dict:
     t0 = time.perf_counter()
     d = synthesize(aug, condition=condition, mu=mu, phi=0.5 if condition == "T1-phi" else None, solver=solver,
-                   throw=False, progress=False)
+                   throw=False, progress=False, solver_options=options or None)
     return {"condition": condition, "solver": d.solver, "status": d.status.value,
             "gamma": None if not d.ok else round(d.gamma, 6), "mu": d.mu, "n_lmis": d.n_lmis,
-            "compile_s": round(d.compile_time_s, 2), "solve_s": round(d.solve_time_s, 2),
-            "iterations": d.iterations, "wall_s": round(time.perf_counter() - t0, 2)}
+            "build_s": round(d.compile_time_s, 2), "solve_s": round(d.solve_time_s, 2),
+            "iterations": d.iterations, "wall_s": round(time.perf_counter() - t0, 2),
+            "peak_rss_GB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, 2), **options}
+
+
+def _busy() -> subprocess.Popen:
+    """One CPU-bound process (a pure-Python busy loop), as another user's job would be."""
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
 
 
 def main() -> None:
-    quick = "--quick" in sys.argv
-    search_only = "--search-only" in sys.argv
+    args = set(sys.argv[1:])
     model = tsdesign.load_aircraft("f16").model()
-    out: dict = {"targets": {"r16_one_mu_s": 15.0, "r16_mu_search_s": 60.0}, "scaling": []}
-    for r in () if search_only else (1, 4, 16) if quick else (1, 4, 16, 64):
+    out: dict = {"targets": TARGETS, "load_before": os.getloadavg(), "cpu_count": os.cpu_count()}
+    if "--threads" in args or "--loaded" in args:
+        aug = model_reference(plant(model, 16), REF, outputs=["V", "h"])
+        one(aug, "T1-Q", "TSDESIGN_IPM")  # warm-up (imports, caches)
+        if "--threads" in args:
+            out["threads"] = [one(aug, "T1-Q", "TSDESIGN_IPM", threads=t) for t in (1, 2, 1, 2)]
+        if "--loaded" in args:
+            idle = one(aug, "T1-Q", "TSDESIGN_IPM")
+            p = _busy()
+            try:
+                time.sleep(1.0)
+                loaded = one(aug, "T1-Q", "TSDESIGN_IPM")
+            finally:
+                p.kill()
+            out["loaded"] = {"idle": idle, "with_one_busy_process": loaded,
+                             "ratio_wall": round(loaded["wall_s"] / idle["wall_s"], 2)}
+        out["load_after"] = os.getloadavg()
+        print(json.dumps(out, indent=1))
+        return
+    quick = "--quick" in args
+    out["scaling"] = []
+    for r in (1, 4, 16) if quick else (1, 4, 16, 64):
         aug = model_reference(plant(model, r), REF, outputs=["V", "h"])
         for cond in ("T1-Q", "T1-phi") if r < 64 else ("T1-Q",):  # T1-phi at r = 64: 64 P_k, ~3700 variables
-            solvers = ["TSDESIGN_IPM"] + (["CLARABEL"] if r <= 4 else [])
-            for solver in solvers:
+            for solver in ["TSDESIGN_IPM"] + (["CLARABEL"] if r <= 4 else []):
                 rec = one(aug, cond, solver)
                 rec["r"] = r
                 out["scaling"].append(rec)
@@ -83,9 +120,10 @@ def main() -> None:
         d = synthesize(aug, condition="T1-Q", mu=None, solver="TSDESIGN_IPM", throw=False, progress=False)
         out["f16_r16_T1-Q_mu_search"] = {
             "wall_s": round(time.perf_counter() - t0, 2), "status": d.status.value, "gamma": d.gamma,
-            "mu": d.mu, "compile_s": round(d.compile_time_s, 2), "solve_s": round(d.solve_time_s, 2),
+            "mu": d.mu, "build_s": round(d.compile_time_s, 2), "solve_s": round(d.solve_time_s, 2),
             "points": [{k: v for k, v in t.items() if k in ("mu", "gamma", "status", "solve_s", "iterations")}
                        for t in d.mu_search]}
+    out["load_after"] = os.getloadavg()
     print(json.dumps(out, indent=1))
 
 

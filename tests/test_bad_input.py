@@ -19,6 +19,28 @@ CASES = [
     (["simulate", "f16_gs_vs_pdc", "{tmp}"], "missing ['controller.npz'"),
     (["polytope", "f16_mrc_hinf", "--out", "{tmp}/file"], "is an existing file"),
     (["table", "{tmp}"], "no such results file"),
+    (["design", "f16_mrc_hinf", "--workers", "0", "--out", "{tmp}/d"], "--workers must be an integer >= 1"),
+    (["simulate", "f16_gs_vs_pdc", "{tmp}", "--time-scale", "nan"], "--time-scale"),
+    (["simulate", "f16_gs_vs_pdc", "{tmp}", "--time-scale", "-1"], "--time-scale"),
+]
+
+# recipes changed from synthesis/f16_mrc_hinf.toml: (old text, new text, expected fragment); each must fail
+# in about a second, before the polytope and the LMIs
+RECIPE_CASES = [
+    ('outputs = ["V", "h"]', 'outputs = ["V", "zz"]', "field 'reference.outputs': ['zz'] are not states"),
+    ('solver = "TSDESIGN-IPM"', 'solver = "NOPE"', "field 'lmi.solver': solver 'NOPE' is not an SDP solver"),
+    ("initial = { V_m_s = 130.0", "initial = { V_m_s = 5.0", "field 'simulation.initial' (V 5.0 m/s"),
+    ("initial = { V_m_s = 130.0", "initial = { V_m_s = 200.0", "outside the polytope domain"),
+    ("A_m = [[-0.2, 0.0], [0.0, -0.2]]", "A_m = [[0.2, 0.0], [0.0, -0.2]]", "field 'reference.A_m' must be Hurwitz"),
+    ('options = { engine = "static" }', 'options = { enigne = "static" }', "unknown model option(s) ['enigne']"),
+    ("effort_weight = 10.0", "effort_weight = 10.0\ninput_bounds = { limits = { rudder_deg = 10 }, "
+     "initial_box = { V_m_s = 5 } }", "'rudder' is not an input of the design model"),
+    ("effort_weight = 10.0", "effort_weight = 10.0\ninput_bounds = { limits = { elevator_deg = 10 }, "
+     "initial_box = { alpha_m = 5 } }", "'alpha' is in rad, the suffix says m"),
+    ("effort_weight = 10.0", "effort_weight = 10.0\ninput_bounds = { limits = { elevator = 10 }, "
+     "initial_box = { V_m_s = 5 } }", "field 'lmi.input_bounds.limits.elevator' must end in a unit"),
+    ("effort_weight = 10.0", "effort_weight = 10.0\ninput_bounds = { limits = { elevator_deg = 0 }, "
+     "initial_box = { V_m_s = 5 } }", "lmi.input_bounds.limits.elevator_deg"),
 ]
 
 
@@ -31,3 +53,81 @@ def test_bad_input_is_one_line_and_exit_2(argv, fragment, tmp_path, capsys):
     assert fragment in cap.err, cap.err
     assert cap.err.count("\n") == 1 and "Traceback" not in cap.err
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+@pytest.mark.parametrize("old, new, fragment", RECIPE_CASES, ids=[c[2][:40] for c in RECIPE_CASES])
+def test_bad_recipes_fail_early_with_one_line(old, new, fragment, tmp_path, capsys):
+    import time
+
+    from tsdesign._paths import resolve_data_file
+
+    text = resolve_data_file("f16_mrc_hinf", "synthesis").read_text()
+    assert old in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace(old, new))
+    t0 = time.perf_counter()
+    assert main(["design", str(bad), "--out", str(tmp_path / "out")]) == 2
+    assert time.perf_counter() - t0 < 20.0  # before the polytope and the LMI solve
+    cap = capsys.readouterr()
+    assert fragment in cap.err, cap.err
+    assert cap.err.count("\n") == 1 and "Traceback" not in cap.err
+    assert not (tmp_path / "out").exists()
+
+
+def _tiny_controller_folder(folder):
+    """A valid controller folder of a 2-state toy design (not an F-16 one)."""
+    from test_lmi import random_lti_aug
+
+    from tsdesign.lmi import synthesize
+
+    aug = random_lti_aug(0, n=2, m=2)
+    synthesize(aug, condition="lti").save(folder / "controller")
+    aug.ts_model.save(folder / "ts_model")
+    return folder
+
+
+def _damage(folder, what):
+    import numpy as np
+
+    if what == "truncated npz":
+        p = folder / "controller.npz"
+        p.write_bytes(p.read_bytes()[:100])
+    elif what == "random npz":
+        (folder / "controller.npz").write_bytes(bytes(range(256)) * 4)
+    elif what == "pickled npz":
+        np.savez(folder / "controller.npz", K=np.array([{"a": 1}], dtype=object))
+    elif what == "truncated json":
+        p = folder / "controller.json"
+        p.write_text(p.read_text()[:200])
+    elif what == "json without gamma":
+        import json
+
+        p = folder / "controller.json"
+        meta = json.loads(p.read_text())
+        del meta["gamma"]
+        p.write_text(json.dumps(meta))
+    elif what == "truncated ts_model":
+        p = folder / "ts_model.npz"
+        p.write_bytes(p.read_bytes()[:50])
+    elif what != "another plant":
+        raise AssertionError(what)
+
+
+DAMAGED = [("truncated npz", "controller.npz: damaged or truncated"), ("random npz", "controller.npz: damaged"),
+           ("pickled npz", "holds Python objects, which are never loaded"),
+           ("truncated json", "controller.json: damaged or not JSON"),
+           ("json without gamma", "controller.json: field 'gamma' is missing"),
+           ("truncated ts_model", "ts_model.npz: damaged or truncated"),
+           ("another plant", "is not a model of the recipe's plant 'f16'")]
+
+
+@pytest.mark.parametrize("what, fragment", DAMAGED, ids=[d[0] for d in DAMAGED])
+def test_damaged_controller_folders_name_the_file(what, fragment, tmp_path, capsys):
+    folder = _tiny_controller_folder(tmp_path)
+    _damage(folder, what)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert main(["simulate", "f16_gs_vs_pdc", str(folder)]) == 2
+    cap = capsys.readouterr()
+    assert fragment in cap.err, cap.err
+    assert cap.err.count("\n") == 1 and "Traceback" not in cap.err and "allow_pickle" not in cap.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before

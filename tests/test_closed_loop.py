@@ -320,6 +320,11 @@ def test_a310_recipe_designs_and_flies(tmp_path):
             m = res.metrics()
             assert m["channels"]["u"]["peak_error"] < 2.0 and m["channels"]["h"]["peak_error"] < 10.0
     assert (tmp_path / "a310" / "report.html").is_file()
+    # the flights on two worker processes: the same numbers
+    par = run_design("a310_longitudinal", tmp_path / "a310_par", t_final_scale=0.2, workers=2)
+    for man, laws in run.runs.items():
+        for law, res in laws.items():
+            assert par.runs[man][law].metrics() == res.metrics()
 
 
 def test_gust_and_wind_step_shapes():

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import ModelDefinitionError
+from .errors import InvalidInput, ModelDefinitionError
 
 __all__ = ["data_dir", "resolve_data_file"]
 
@@ -20,7 +20,7 @@ _PACKAGE = Path(__file__).resolve().parent
 def data_dir(kind: str) -> Path:
     """Return the folder of data files of ``kind`` ("models" or "synthesis")."""
     if kind not in ("models", "synthesis"):
-        raise ValueError(f"kind must be 'models' or 'synthesis', got {kind!r}")
+        raise InvalidInput(f"kind must be 'models' or 'synthesis', got {kind!r}")
     for candidate in (_PACKAGE / "_data" / kind, _PACKAGE.parent / kind):
         if candidate.is_dir():
             return candidate

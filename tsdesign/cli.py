@@ -118,7 +118,8 @@ def _cmd_design(args: argparse.Namespace, compare: bool = False) -> int:
 
     rec = load_recipe(args.recipe)
     out = Path(args.out) if args.out else Path("reports") / rec.path.stem / ("compare" if compare else "design")
-    run = run_design(args.recipe, out, compare=compare, t_final_scale=args.time_scale)
+    run = run_design(args.recipe, out, compare=compare, t_final_scale=args.time_scale,
+                     workers=_workers(args.workers))
     d = run.design
     print(d.summary())
     for man, laws in run.runs.items():
@@ -131,6 +132,18 @@ def _cmd_design(args: argparse.Namespace, compare: bool = False) -> int:
     print(f"report: {run.paths['report']}")
     print(f"results: {run.paths['results']}; controller: {run.paths['controller']} (+ .json, controller.mat)")
     return _exit_code(run.runs)
+
+
+def _workers(value: int | None) -> int:
+    """``--workers``: an integer >= 1 (default: the cores available, at most 4)."""
+    from ._parallel import default_workers
+
+    if value is None:
+        return default_workers()
+    if value < 1:
+        raise ModelDefinitionError(f"--workers must be an integer >= 1 (processes for the designs and flights), "
+                                   f"got {value}")
+    return value
 
 
 EXIT_NOT_FLOWN = 3  # a manoeuvre did not end "flown" (left the envelope, not converged, numerically unstable)
@@ -215,11 +228,13 @@ def _parser() -> argparse.ArgumentParser:
     de.add_argument("recipe", help="recipe name (synthesis/<name>.toml) or path")
     de.add_argument("--out", help="output folder (default: reports/<recipe>/design)")
     de.add_argument("--time-scale", type=float, default=1.0, help="scale the manoeuvre durations (smoke runs)")
+    de.add_argument("--workers", type=int, help="processes for the flights (default: the cores, at most 4)")
     de.set_defaults(func=_cmd_design)
     co = sub.add_parser("compare", help="design plus the recipe's baselines (gain scheduling, vertex blend, ...)")
     co.add_argument("recipe")
     co.add_argument("--out", help="output folder (default: reports/<recipe>/compare)")
     co.add_argument("--time-scale", type=float, default=1.0)
+    co.add_argument("--workers", type=int, help="processes for the designs and flights (default: the cores, at most 4)")
     co.set_defaults(func=lambda a: _cmd_design(a, compare=True))
     si = sub.add_parser("simulate", help="fly a saved controller folder on a recipe's manoeuvres")
     si.add_argument("recipe")
@@ -238,7 +253,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return args.func(args)
-    except (TsdesignError, ValueError, TypeError) as exc:
+    except TsdesignError as exc:  # the project's own errors only: anything else is a bug and shows its traceback
         print(f"tsdesign {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

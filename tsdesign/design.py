@@ -20,7 +20,7 @@ from .aircraft import load_aircraft
 from .aircraft.a310_longitudinal import A310Longitudinal
 from .aircraft.base import NonlinearModel
 from .aircraft.trim import TrimFamily, TrimmablePlant
-from .errors import ModelDefinitionError
+from .errors import InvalidInput, ModelDefinitionError, TsdesignError
 from .polytope import (
     JacobianSampler,
     TPResult,
@@ -44,7 +44,7 @@ def build_plant(recipe: Recipe) -> NonlinearModel:
     aircraft = load_aircraft(spec.aircraft, overrides=spec.overrides or None)
     try:
         model = aircraft.model(**spec.options)
-    except TypeError as exc:
+    except (TypeError, ModelDefinitionError) as exc:
         raise ModelDefinitionError(f"{recipe.path.name}: field 'plant.options': {exc}") from None
     if spec.channel == "longitudinal":
         model = A310Longitudinal(model)
@@ -243,11 +243,14 @@ def _plant_offsets(mode: str, offset, trim):
 
 
 def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *, trim=None,
-               progress: bool | None = None, t_final_scale: float = 1.0) -> dict[str, dict[str, Any]]:
+               progress: bool | None = None, t_final_scale: float = 1.0,
+               workers: int = 1) -> dict[str, dict[str, Any]]:
     """Every manoeuvre of the recipe with every law, on the nonlinear plant,
-    from ``trim`` (default: the recipe's [simulation] initial trim)."""
+    from ``trim`` (default: the recipe's [simulation] initial trim); the
+    flights are independent and run on ``workers`` processes
+    (:mod:`tsdesign._parallel`)."""
+    from ._parallel import map_tasks
     from .recipe import controller_spec, reference_spec, simulation_spec
-    from .sim.closed_loop import closed_loop
     from .sim.feasibility import reference_feasibility
     from .sim.references import RampSequence
 
@@ -258,26 +261,47 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
     if trim is None:
         trim = _initial_trim(plant, ss)
     y0 = [trim.x[plant.state_names.index(o)] for o in rs.outputs]
-    runs: dict[str, dict[str, Any]] = {}
     limits = plant.actuators.limits(trim.u)
     tp = _trimmable(plant, "the reference-feasibility check")
+    tasks, keys, names, warned = [], [], [], {}
     for man in ss.manoeuvres:
         r = RampSequence(y0, [(t, rs.outputs.index(o), tgt, rate) for t, o, tgt, rate in man.commands],
                          channel_names=rs.outputs)
-        warnings = []
+        warned[man.name] = []
         if {tp.speed_state, tp.altitude_state} == set(rs.outputs):
-            warnings = reference_feasibility(tp, r, man.t_final_s * t_final_scale, limits,
-                                             speed_index=rs.outputs.index(tp.speed_state),
-                                             altitude_index=rs.outputs.index(tp.altitude_state))
-        runs[man.name] = {}
+            warned[man.name] = reference_feasibility(tp, r, man.t_final_s * t_final_scale, limits,
+                                                     speed_index=rs.outputs.index(tp.speed_state),
+                                                     altitude_index=rs.outputs.index(tp.altitude_state))
         for name, law in laws.items():
-            runs[man.name][name] = closed_loop(plant, law, ref, outputs=list(rs.outputs), trim=trim, reference=r,
-                                               t_final=man.t_final_s * t_final_scale, dt=ss.dt_s,
-                                               sample_time=cs.sample_time_s, anti_windup=cs.anti_windup,
-                                               tracking_time_s=cs.tracking_time_s,
-                                               progress=progress)
-            runs[man.name][name].info["reference_feasibility"] = warnings
+            one_bar = progress if workers == 1 and len(laws) * len(ss.manoeuvres) == 1 else False
+            tasks.append((plant, law, ref, tuple(rs.outputs), trim, r, man.t_final_s * t_final_scale, ss.dt_s,
+                          cs.sample_time_s, cs.anti_windup, cs.tracking_time_s, one_bar))
+            keys.append((man.name, name))
+            names.append(f"{name} / {man.name}")
+    flown = map_tasks(fly_one, tasks, workers=workers, progress=progress if len(tasks) > 1 else False,
+                      desc="flying", names=names)
+    runs: dict[str, dict[str, Any]] = {man.name: {} for man in ss.manoeuvres}
+    for (man_name, name), res in zip(keys, flown, strict=True):
+        res.info["reference_feasibility"] = warned[man_name]
+        runs[man_name][name] = res
     return runs
+
+
+def fly_one(plant, law, ref, outputs, trim, reference, t_final, dt, sample_time, anti_windup, tracking_time_s,
+            progress=False):
+    """One closed-loop flight (a module-level function: it runs on worker processes)."""
+    from .sim.closed_loop import closed_loop
+
+    return closed_loop(plant, law, ref, outputs=list(outputs), trim=trim, reference=reference, t_final=t_final,
+                       dt=dt, sample_time=sample_time, anti_windup=anti_windup, tracking_time_s=tracking_time_s,
+                       progress=progress)
+
+
+def design_one(aug, condition: str, kwargs: dict[str, Any]):
+    """One extra LMI design of a comparison (module-level: it runs on worker processes)."""
+    from .lmi import synthesize
+
+    return synthesize(aug, condition=condition, throw=False, progress=False, **kwargs)
 
 
 def _lags(plant: NonlinearModel) -> dict[str, float]:
@@ -294,6 +318,37 @@ def _check_time_scale(scale: float) -> None:
     if not (isinstance(scale, int | float) and math.isfinite(scale) and scale > 0):
         raise ModelDefinitionError(f"--time-scale (t_final_scale) must be a positive number that scales the "
                                    f"manoeuvre durations, got {scale!r}")
+
+
+def check_before_work(recipe: Recipe, rs):
+    """What can be checked before the polytope and the LMIs, in the order a
+    reader fixes it: the plant builds, the tracked outputs are its states,
+    the manoeuvres, the initial state trims and lies in the polytope's box.
+    Returns (plant, SimulationSpec, initial trim)."""
+    from .recipe import simulation_spec
+
+    plant = build_plant(recipe)
+    missing = [o for o in rs.outputs if o not in plant.state_names]
+    if missing:
+        raise ModelDefinitionError(f"{recipe.path.name}: field 'reference.outputs': {missing} are not states of the "
+                                   f"plant; its states are {list(plant.state_names)}")
+    ss = simulation_spec(recipe, rs.outputs)
+    try:
+        trim = _initial_trim(plant, ss)
+    except TsdesignError as exc:
+        raise ModelDefinitionError(f"{recipe.path.name}: field 'simulation.initial' "
+                                   f"(V {ss.initial_airspeed_m_s} m/s, h {ss.initial_altitude_m} m) does not trim: "
+                                   f"{exc}") from None
+    poly = recipe.polytope
+    if poly is not None and poly.method == "tp":
+        for name, (lo, hi) in zip(poly.params, poly.domain, strict=False):
+            if name in plant.state_names:
+                v = float(trim.x[plant.state_names.index(name)])
+                if not lo <= v <= hi:
+                    raise ModelDefinitionError(
+                        f"{recipe.path.name}: field 'simulation.initial': the initial trim has {name} = {v:.6g} "
+                        f"(SI), outside the polytope domain [{lo:.6g}, {hi:.6g}] of 'polytope.domain'")
+    return plant, ss, trim
 
 
 def _initial_trim(plant: NonlinearModel, ss):
@@ -315,7 +370,7 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     missing = [f for f in ("controller.npz", "controller.json", "ts_model.npz", "ts_model.json")
                if not (folder / f).is_file()]
     if missing:
-        raise ValueError(f"controller folder {folder}: missing {missing} (written by `tsdesign design --out`)")
+        raise InvalidInput(f"controller folder {folder}: missing {missing} (written by `tsdesign design --out`)")
     recipe = load_recipe(recipe_path)
     rs = reference_spec(recipe)
     cs = controller_spec(recipe)
@@ -332,6 +387,16 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
     design = saved if isinstance(saved, Design) else Design.load(folder / "controller")
     ts = TSModel.load(folder / "ts_model")
     plant = build_plant(recipe)
+    known = set(plant.state_names) | {u + POSITION_SUFFIX for u in plant.input_names}
+    if not set(ts.state_names) <= known or tuple(ts.input_names) != tuple(plant.input_names):
+        raise ModelDefinitionError(f"controller folder {folder}: its TS model (states {list(ts.state_names)}, inputs "
+                                   f"{list(ts.input_names)}) is not a model of the recipe's plant "
+                                   f"{recipe.plant.aircraft!r} (states {list(plant.state_names)}, inputs "
+                                   f"{list(plant.input_names)}); fly it with the recipe it was designed from")
+    n_a = ts.n_states + len(rs.A_m) + len(rs.outputs)
+    if design.K and np.shape(design.K[0]) != (ts.n_inputs, n_a):
+        raise ModelDefinitionError(f"controller folder {folder}: controller gains are {np.shape(design.K[0])}, the "
+                                   f"recipe's augmented system needs {(ts.n_inputs, n_a)} (another reference model?)")
     fam = None
     if cs.offsets == "reference-trim":
         fam = _trim_family(plant, recipe.polytope, f"{recipe.path.name}: polytope")
@@ -355,18 +420,20 @@ def _slug(name: str) -> str:
 
 
 def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = False, progress: bool | None = None,
-               t_final_scale: float = 1.0) -> DesignRun:
+               t_final_scale: float = 1.0, workers: int = 1) -> DesignRun:
     """plant → polytope → LMI → closed loop → report, writing into ``out``:
     ``report.html``, ``results.json``, ``controller.npz/.json``,
     ``controller.mat``, ``ts_model.npz/.json``, ``weights.png``.
 
     ``compare`` adds the recipe's [baselines] (gain scheduling, vertex
-    blend, other conditions) flown on the same manoeuvres."""
+    blend, other conditions) flown on the same manoeuvres.  ``workers``
+    processes run the extra designs and the flights (independent tasks;
+    the results do not depend on it)."""
 
     from scipy.io import savemat
 
     from .lmi import frozen_hinf
-    from .recipe import baseline_spec, controller_spec, lmi_spec, reference_spec, report_title, simulation_spec
+    from .recipe import baseline_spec, controller_spec, lmi_spec, reference_spec, report_title
     from .report.closed_loop import design_report
     from .sim.laws import GainScheduledLaw, PDCLaw
 
@@ -376,9 +443,9 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     t0 = time.perf_counter()
     recipe = load_recipe(recipe_path)
     rs = reference_spec(recipe)
+    _, ss, _ = check_before_work(recipe, rs)
     ls = lmi_spec(recipe)
     cs = controller_spec(recipe)
-    ss = simulation_spec(recipe, rs.outputs)
     bs = baseline_spec(recipe)
     title = report_title(recipe)
     step = build_polytope(recipe, progress=progress)
@@ -405,7 +472,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     comparison: dict[str, Any] = {f"PDC {design.condition}": {
         "what": design.certifies, "cost": f"{design.n_lmis} LMIs, {design.solve_time_s:.1f} s solve"}}
     if compare:
-        from .lmi import REGISTRY, synthesize
+        from ._parallel import map_tasks
+        from .lmi import REGISTRY
         from .lmi.gain_scheduling import gain_schedule, vertex_blend
 
         t1 = time.perf_counter()
@@ -430,10 +498,12 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
         extra = [(c, c, None, None) for c in bs.conditions] + [
             (v.name, v.condition, v.pole_region, variant_bounds[v.name]) for v in bs.variants]
-        for name, cond, region, bounds in extra:
-            d2 = synthesize(aug, condition=cond, mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi,
-                            solver=ls.solver, relaxation=ls.relaxation, throw=False, progress=progress,
-                            pole_region=region, input_bounds=bounds)
+        jobs = [(aug, cond, dict(mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi, solver=ls.solver,
+                                 relaxation=ls.relaxation, pole_region=region, input_bounds=bounds))
+                for _, cond, region, bounds in extra]
+        extra_done = map_tasks(design_one, jobs, workers=workers, progress=progress, desc="designing",
+                               names=[e[0] for e in extra])
+        for (name, _, region, bounds), d2 in zip(extra, extra_done, strict=True):
             baselines[name] = d2.as_dict()
             what = d2.certifies + (f"; poles of every frozen loop in {region!r}" if region is not None else "")
             if bounds is not None:
@@ -446,7 +516,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                 extra_designs[name] = d2
         timings["baselines"] = time.perf_counter() - t1
     t1 = time.perf_counter()
-    runs = fly_recipe(recipe, step, ref, laws, trim=trim, progress=progress, t_final_scale=t_final_scale)
+    runs = fly_recipe(recipe, step, ref, laws, trim=trim, progress=progress, t_final_scale=t_final_scale,
+                      workers=workers)
     timings["closed_loop"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     run = DesignRun(recipe, step, aug, design, runs, timings, baselines=baselines)

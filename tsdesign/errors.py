@@ -17,6 +17,9 @@ __all__ = [
     "SimulationError",
     "InfeasibleDesign",
     "SolverFailed",
+    "SavedFileError",
+    "InvalidInput",
+    "InvalidType",
 ]
 
 
@@ -71,3 +74,17 @@ class InfeasibleDesign(TsdesignError, RuntimeError):
 
 class SolverFailed(TsdesignError, RuntimeError):
     """The numerical solver failed (error, inaccurate, iteration limit)."""
+
+
+class SavedFileError(TsdesignError, ValueError):
+    """A saved controller, TS model or schedule file is missing, damaged,
+    truncated or not what tsdesign wrote (the message names the file)."""
+
+
+class InvalidInput(TsdesignError, ValueError):
+    """An argument of a tsdesign function is outside what it accepts (the
+    message names it, the value and what is allowed)."""
+
+
+class InvalidType(TsdesignError, TypeError):
+    """An argument of a tsdesign function has the wrong kind."""

@@ -7,6 +7,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from math import pi
 
+from .errors import InvalidInput
+
 __all__ = ["Layout", "display_unit"]
 
 _DISPLAY = {"rad": ("deg", 180.0 / pi), "rad/s": ("deg/s", 180.0 / pi)}
@@ -34,9 +36,9 @@ class Layout:
 
     def __post_init__(self) -> None:
         if len(set(self.names)) != len(self.names):
-            raise ValueError(f"layout names must be unique, got {self.names}")
+            raise InvalidInput(f"layout names must be unique, got {self.names}")
         if self.units is not None and len(self.units) != len(self.names):
-            raise ValueError(f"layout units {self.units} do not match the names {self.names}")
+            raise InvalidInput(f"layout units {self.units} do not match the names {self.names}")
 
     def unit(self, name: str) -> str:
         """The SI unit of ``name`` ("" when the layout has none)."""
@@ -59,5 +61,5 @@ class Layout:
 
     def as_dict(self, values: Sequence[float]) -> dict[str, float]:
         if len(values) != len(self.names):
-            raise ValueError(f"expected {len(self.names)} values for {self.names}, got {len(values)}")
+            raise InvalidInput(f"expected {len(self.names)} values for {self.names}, got {len(values)}")
         return {n: float(v) for n, v in zip(self.names, values, strict=True)}

@@ -204,6 +204,13 @@ def validate_recipe(recipe: Recipe) -> None:
     outputs: tuple[str, ...] = ()
     if recipe.section("reference") is not None:
         outputs = reference_spec(recipe).outputs
+        from .design import build_plant  # cheap: the plant's tables, no trim
+
+        states = build_plant(recipe).state_names
+        missing = [o for o in outputs if o not in states]
+        if missing:
+            raise ModelDefinitionError(f"{recipe.path.name}: field 'reference.outputs': {missing} are not states of "
+                                       f"the plant; its states are {list(states)}")
     if recipe.section("lmi") is not None:
         lmi_spec(recipe)
     if recipe.section("controller") is not None:
@@ -318,7 +325,12 @@ def input_bounds_spec(t: TableReader) -> InputBoundsSpec:
         sub = t.table(part)
         vals[part] = {}
         for key in sub.keys():
-            name, factor = split_unit(key, where=f"{sub.source}: {sub.prefix}")
+            try:
+                name, factor = split_unit(key)
+            except ModelDefinitionError:
+                units = ", ".join(u for u, _ in _UNITS)
+                raise ModelDefinitionError(f"{sub.source}: field '{sub.prefix}{key}' must end in a unit ({units}), "
+                                           "e.g. elevator_deg or throttle_1") from None
             value = sub.number(key, low=0.0, low_open=low_open)
             if name in vals[part]:
                 raise ModelDefinitionError(f"{sub.source}: field '{sub.prefix}{key}': {name!r} is given twice")
@@ -352,6 +364,10 @@ def reference_spec(recipe: Recipe) -> ReferenceSpec:
     nm = A.shape[0]
     if A.shape != (nm, nm):
         raise ModelDefinitionError(f"{t.source}: field 'reference.A_m' must be square, got {A.shape}")
+    eig = np.linalg.eigvals(A)
+    if np.max(eig.real) >= 0:
+        raise ModelDefinitionError(f"{t.source}: field 'reference.A_m' must be Hurwitz (a stable reference model), "
+                                   f"its eigenvalues are {np.round(eig, 6).tolist()}")
     B = _matrix(t, "B_m", (nm, ny))
     C = _matrix(t, "C_m", (ny, nm))
     t.finish()
@@ -376,6 +392,12 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
                                    "|d beta_k/dt| <= phi, 1/s)")
     w = t.number("effort_weight", low=0.0, default=0.1)
     solver = t.string("solver") if t.has("solver") else "CLARABEL"
+    from .lmi.problem import check_solver
+
+    try:
+        check_solver(solver)
+    except ValueError as exc:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.solver': {exc}") from None
     margin = t.optional_number("margin", low=0.0, low_open=True)
     rel = t.string("relaxation") if t.has("relaxation") else "tanaka-wang"
     if rel not in ("tanaka-wang", "tuan"):

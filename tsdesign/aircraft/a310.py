@@ -33,7 +33,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..errors import OutOfValidityDomain, TrimError
+from ..errors import InvalidInput, OutOfValidityDomain, TrimError
 from ..layout import Layout
 from .a310_data import A310Aero, A310Parameters
 from .base import NonlinearModel, Trim, finite_difference_jacobian
@@ -154,9 +154,9 @@ class A310Model(NonlinearModel):
         terms: AeroTerms | None = None,
     ):
         if attitude not in ("quaternion", "euler"):
-            raise ValueError(f"attitude must be 'quaternion' or 'euler', got {attitude!r}")
+            raise InvalidInput(f"attitude must be 'quaternion' or 'euler', got {attitude!r}")
         if aero_axes not in ("stability", "wind"):
-            raise ValueError(f"aero_axes must be 'stability' or 'wind', got {aero_axes!r}")
+            raise InvalidInput(f"aero_axes must be 'stability' or 'wind', got {aero_axes!r}")
         self.params = params
         self.attitude = attitude
         self.aero_axes = aero_axes
@@ -394,29 +394,30 @@ class A310Model(NonlinearModel):
         """
         P = self.params
         if calibrated_airspeed_m_s is not None and airspeed_m_s is not None:
-            raise ValueError("give calibrated_airspeed_m_s or airspeed_m_s, not both")
+            raise InvalidInput("give calibrated_airspeed_m_s or airspeed_m_s, not both")
         if gear_height_m is not None and altitude_m is not None:
-            raise ValueError("give gear_height_m or altitude_m, not both")
+            raise InvalidInput("give gear_height_m or altitude_m, not both")
         if airspeed_m_s is None:
             vc = P.approach_calibrated_airspeed_m_s if calibrated_airspeed_m_s is None else calibrated_airspeed_m_s
             if not (vc > 0):
-                raise ValueError(f"calibrated_airspeed_m_s must be > 0, got {vc}")
+                raise InvalidInput(f"calibrated_airspeed_m_s must be > 0, got {vc}")
             va = self.calibrated_to_true(vc)
         else:
             va = float(airspeed_m_s)
         if not (0.0 < va <= 500.0):
-            raise ValueError(f"airspeed must be in (0, 500] m/s, got {va}")
+            raise InvalidInput(f"airspeed must be in (0, 500] m/s, got {va}")
         gamma = float(flight_path_angle_rad)
         if abs(gamma) >= math.radians(30.0):
-            raise ValueError(f"flight_path_angle_rad must be within +-30 deg (+-0.5236 rad), got {gamma}")
+            raise InvalidInput(f"flight_path_angle_rad must be within +-30 deg (+-0.5236 rad), got {gamma}")
         height_kind, height = ("gear", 500.0) if gear_height_m is None and altitude_m is None else (
             ("gear", float(gear_height_m)) if gear_height_m is not None else ("cg", float(altitude_m))
         )
         if height < 0.0:
-            raise ValueError(f"{'gear_height_m' if height_kind == 'gear' else 'altitude_m'} must be >= 0, got {height}")
+            which = "gear_height_m" if height_kind == "gear" else "altitude_m"
+            raise InvalidInput(f"{which} must be >= 0, got {height}")
         wind = np.asarray(wind_ned_m_s, dtype=float)
         if wind.shape != (3,) or not np.all(np.isfinite(wind)):
-            raise ValueError(f"wind_ned_m_s must be three finite numbers (N, E, D m/s), got {wind_ned_m_s!r}")
+            raise InvalidInput(f"wind_ned_m_s must be three finite numbers (N, E, D m/s), got {wind_ned_m_s!r}")
 
         def state_input(z):
             """z = (alpha, epr, de) -> (x, u), batched over leading axes."""

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInput
 from ..layout import Layout
 
 __all__ = ["NonlinearModel", "Trim", "finite_difference_jacobian"]
@@ -51,7 +52,7 @@ def finite_difference_jacobian(fun, z: np.ndarray, side: str = "central") -> np.
         f2 = f[N + k * N:].reshape(k, N, -1)
         J = (-3.0 * f0[None] + 4.0 * f1 - f2) / (2.0 * hs.T[:, :, None])
     else:
-        raise ValueError(f"side must be 'central', 'right' or 'left', got {side!r}")
+        raise InvalidInput(f"side must be 'central', 'right' or 'left', got {side!r}")
     J = np.moveaxis(J, 0, -1)  # (N, n, k)
     return J[0] if single else J
 
@@ -151,7 +152,7 @@ class NonlinearModel(ABC):
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         if x.ndim != u.ndim or x.shape[-1] != self.n_states or u.shape[-1] != self.n_inputs:
-            raise ValueError(
+            raise InvalidInput(
                 f"linearize needs x (..., {self.n_states}) and u (..., {self.n_inputs}) with the same batch shape, "
                 f"got {x.shape} and {u.shape}"
             )

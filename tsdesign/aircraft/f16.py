@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 
-from ..errors import OutOfValidityDomain, TrimError
+from ..errors import InvalidInput, OutOfValidityDomain, TrimError
 from ..layout import Layout
 from .actuators import ActuatorSet
 from .base import NonlinearModel, Trim, finite_difference_jacobian
@@ -79,9 +79,9 @@ class F16Model(NonlinearModel):
 
     def __init__(self, params: F16Parameters, *, engine: str = "static", equations: str = "wind"):
         if engine not in ("static", "lag"):
-            raise ValueError(f"engine must be 'static' or 'lag', got {engine!r}")
+            raise InvalidInput(f"engine must be 'static' or 'lag', got {engine!r}")
         if equations not in ("wind", "body"):
-            raise ValueError(f"equations must be 'wind' or 'body', got {equations!r}")
+            raise InvalidInput(f"equations must be 'wind' or 'body', got {equations!r}")
         self.params = params
         self.engine = engine
         self.equations = equations
@@ -185,14 +185,14 @@ class F16Model(NonlinearModel):
             A state outside ``[envelope]`` (V, α, h) or non-finite.
         """
         if wind is not None:
-            raise ValueError("the F-16 longitudinal model takes no wind (wind must be None)")
+            raise InvalidInput("the F-16 longitudinal model takes no wind (wind must be None)")
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         if x.ndim == 1 and u.ndim == 1:
             return np.array(self._derivatives_scalar(x.tolist(), u.tolist()))
         self.check_envelope(x)
         if not np.all(np.isfinite(u)):
-            raise ValueError("F-16 inputs (throttle, elevator) must be finite")
+            raise InvalidInput("F-16 inputs (throttle, elevator) must be finite")
         V, alpha, q, theta, h = x[..., 0], x[..., 1], x[..., 2], x[..., 3], x[..., 4]
         throttle, elevator = u[..., 0], u[..., 1]
         p = self.params
@@ -234,7 +234,7 @@ class F16Model(NonlinearModel):
             if not lo <= v <= hi:
                 raise OutOfValidityDomain(name, v, (lo, hi), "F-16 table envelope, models/f16.toml [envelope]")
         if not (math.isfinite(q) and math.isfinite(theta) and all(math.isfinite(c) for c in u)):
-            raise ValueError(f"F-16 state and inputs must be finite, got x = {x}, u = {u}")
+            raise InvalidInput(f"F-16 state and inputs must be finite, got x = {x}, u = {u}")
         throttle, elevator = u[0], u[1]
         tfac = 1.0 - p.lapse_per_m * h
         T_air = p.T_trop_K if h >= p.tropopause_m else p.T0_K * tfac

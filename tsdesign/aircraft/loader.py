@@ -65,8 +65,18 @@ class Aircraft:
 
     def model(self, **options: Any) -> NonlinearModel:
         """The nonlinear model; options depend on the plant (A310: ``attitude``,
-        ``aero_axes``; F-16: ``engine``, ``equations``)."""
-        return _PLANTS[self.plant].build(self.params, **options)
+        ``aero_axes``; F-16: ``engine``, ``equations``).  An option the plant
+        does not have is refused naming the ones it has."""
+        import inspect
+
+        build = _PLANTS[self.plant].build
+        sig = inspect.signature(build)
+        known = [n for n, p in list(sig.parameters.items())[1:] if p.kind is not p.VAR_KEYWORD]
+        unknown = sorted(set(options) - set(known))
+        if unknown and not any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
+            raise ModelDefinitionError(f"{self.name}: unknown model option(s) {unknown}; the {self.plant} plant has "
+                                       f"{known}")
+        return build(self.params, **options)
 
     def __repr__(self) -> str:
         return f"Aircraft({self.name!r}, plant={self.plant!r}, source={str(self.source)!r})"

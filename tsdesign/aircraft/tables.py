@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["Axis", "Table1D", "Table2D"]
 
 
@@ -34,10 +36,10 @@ class Axis:
     def __post_init__(self) -> None:
         bp = np.asarray(self.breakpoints, dtype=float)
         if bp.ndim != 1 or bp.size < 2 or not np.all(np.diff(bp) > 0):
-            raise ValueError(f"breakpoints must be >= 2 strictly increasing numbers, got {bp}")
+            raise InvalidInput(f"breakpoints must be >= 2 strictly increasing numbers, got {bp}")
         for side in (self.below, self.above):
             if side not in ("linear", "clamp"):
-                raise ValueError(f"extrapolation must be 'linear' or 'clamp', got {side!r}")
+                raise InvalidInput(f"extrapolation must be 'linear' or 'clamp', got {side!r}")
         object.__setattr__(self, "breakpoints", bp)
         step = np.diff(bp)
         # uniform grids (all S&L tables) take the index by arithmetic, not a search
@@ -91,7 +93,7 @@ class Table1D:
     def __post_init__(self) -> None:
         v = np.asarray(self.values, dtype=float)
         if v.shape != self.axis.breakpoints.shape:
-            raise ValueError(f"table has {v.shape} values for {self.axis.breakpoints.size} breakpoints")
+            raise InvalidInput(f"table has {v.shape} values for {self.axis.breakpoints.size} breakpoints")
         object.__setattr__(self, "values", v)
         object.__setattr__(self, "_list", v.tolist())
 
@@ -121,7 +123,7 @@ class Table2D:
         v = np.asarray(self.values, dtype=float)
         shape = (self.x_axis.breakpoints.size, self.y_axis.breakpoints.size)
         if v.shape != shape:
-            raise ValueError(f"table has shape {v.shape}, the breakpoints need {shape}")
+            raise InvalidInput(f"table has shape {v.shape}, the breakpoints need {shape}")
         object.__setattr__(self, "values", v)
         object.__setattr__(self, "_list", v.tolist())
 

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..aircraft.a310 import A310Model, AeroTerms
 from ..aircraft.a310_data import A310Parameters
-from ..errors import OutOfValidityDomain
+from ..errors import InvalidType, OutOfValidityDomain
 from .memberships import TypeI, TypeII, TypeIII, TypeIV, TypeV, TypeVI, TypeVII
 from .rules import FuzzyQuantity, Premise
 
@@ -301,7 +301,7 @@ def fuzzy_model(aircraft, **options: Any) -> FuzzyAircraftModel:
         ``aero_axes``, ``ground_effect_sector``.
     """
     if not isinstance(aircraft.params, A310Parameters):
-        raise TypeError(
+        raise InvalidType(
             f"the fuzzy aircraft model of [B24] needs a fixed-wing 6-DOF plant of type 'a310', "
             f"got plant {aircraft.plant!r}"
         )

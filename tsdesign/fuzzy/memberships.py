@@ -32,6 +32,8 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = [
     "SectorMembership",
     "TypeI",
@@ -62,7 +64,7 @@ class SectorMembership(ABC):
     def __init__(self, lower: float, upper: float):
         lower, upper = float(lower), float(upper)
         if not lower < upper:
-            raise ValueError(f"{type(self).__name__} needs lower < upper, got [{lower}, {upper}]")
+            raise InvalidInput(f"{type(self).__name__} needs lower < upper, got [{lower}, {upper}]")
         self.lower, self.upper = lower, upper
 
     @property
@@ -159,7 +161,7 @@ class TypeIII(SectorMembership):
 
     def __init__(self, lower: float, upper: float):
         if lower < 0:
-            raise ValueError(f"TypeIII bounds are on sqrt(x) and must be >= 0, got lower={lower}")
+            raise InvalidInput(f"TypeIII bounds are on sqrt(x) and must be >= 0, got lower={lower}")
         super().__init__(lower, upper)
 
     @property
@@ -220,9 +222,9 @@ class TypeV(SectorMembership):
 
     def __init__(self, lower: float, upper: float, form: Literal["constant", "tangent-chord"] = "constant"):
         if lower < 0:
-            raise ValueError(f"TypeV is the ground-effect exponential: x >= 0, got lower={lower}")
+            raise InvalidInput(f"TypeV is the ground-effect exponential: x >= 0, got lower={lower}")
         if form not in ("constant", "tangent-chord"):
-            raise ValueError(f"TypeV form must be 'constant' or 'tangent-chord', got {form!r}")
+            raise InvalidInput(f"TypeV form must be 'constant' or 'tangent-chord', got {form!r}")
         super().__init__(lower, upper)
         self.form = form
         self._y0 = math.exp(-lower)

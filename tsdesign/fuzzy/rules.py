@@ -15,6 +15,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..errors import InvalidInput
 from .memberships import SectorMembership
 
 __all__ = ["Premise", "FuzzyQuantity"]
@@ -57,7 +58,7 @@ class FuzzyQuantity:
         exact: Callable[..., Any],
     ):
         if not 1 <= len(premises) <= 2:
-            raise ValueError("a fuzzy quantity of [B24] has one or two premises")
+            raise InvalidInput("a fuzzy quantity of [B24] has one or two premises")
         self.name = name
         self.table = table
         self.function = function

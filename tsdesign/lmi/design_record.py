@@ -3,7 +3,6 @@ persistence (``controller.npz`` + ``controller.json``)."""
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -142,10 +141,16 @@ class Design:
     def load(cls, path: str | Path) -> Design:
         """Read what :meth:`save` wrote (also the files of earlier versions,
         which lack ``strictness`` and ``solver_options``)."""
+        from .._files import fields, read_json, read_npz
+
         path = Path(path)
-        meta = json.loads(path.with_suffix(".json").read_text())
-        with np.load(path.with_suffix(".npz"), allow_pickle=False) as z:
-            arr = {k: z[k] for k in z.files}
+        meta = read_json(path.with_suffix(".json"))
+        arr = read_npz(path.with_suffix(".npz"))
+        with fields(path.with_suffix(".json")):
+            return cls._from_saved(meta, arr)
+
+    @classmethod
+    def _from_saved(cls, meta: dict[str, Any], arr: dict[str, np.ndarray]) -> Design:
         return cls(
             condition=meta["condition"], certifies=meta["certifies"], status=DesignStatus(meta["status"]),
             gamma=_number(meta["gamma"], math.inf), K=list(arr["K"]), N=list(arr["N"]), mu=meta["mu"],

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInput
 from ..progress import progress_bar
 from .design_record import Design
 from .reference import ReferenceModel, model_reference
@@ -76,7 +77,11 @@ class GainSchedule:
 
     @classmethod
     def load(cls, path: str | Path) -> GainSchedule:
-        with np.load(Path(path).with_suffix(".npz"), allow_pickle=False) as z:
+        from .._files import fields, read_npz
+
+        file = Path(path).with_suffix(".npz")
+        z = read_npz(file)
+        with fields(file):
             axes = {str(k): z[f"axis_{k}"] for k in z["axis_names"]}
             return cls(axes=axes, K=z["K"], N=z["N"], x0=z["x0"], u0=z["u0"], gamma=z["gamma"],
                        state_names=tuple(str(s) for s in z["state_names"]))
@@ -95,7 +100,7 @@ def gain_schedule(plant, reference: ReferenceModel, *, outputs: Sequence[str], a
     hs = np.asarray(altitudes_m, dtype=float)
     if Vs.ndim != 1 or hs.ndim != 1 or Vs.size < 2 or hs.size < 2 or np.any(np.diff(Vs) <= 0) or np.any(
             np.diff(hs) <= 0):
-        raise ValueError("airspeeds_m_s and altitudes_m must be increasing grids of at least 2 points")
+        raise InvalidInput("airspeeds_m_s and altitudes_m must be increasing grids of at least 2 points")
     Ks, Ns, X0, U0, G, designs = [], [], [], [], [], []
     bar = progress_bar(Vs.size * hs.size, progress, unit="design", desc="gain schedule")
     for V in Vs:
@@ -143,7 +148,11 @@ class VertexBlend:
 
     @classmethod
     def load(cls, path: str | Path) -> VertexBlend:
-        with np.load(Path(path).with_suffix(".npz"), allow_pickle=False) as z:
+        from .._files import fields, read_npz
+
+        file = Path(path).with_suffix(".npz")
+        z = read_npz(file)
+        with fields(file):
             return cls(list(z["K"]), list(z["N"]), [float(g) for g in z["gamma"]])
 
 

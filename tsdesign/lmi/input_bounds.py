@@ -57,6 +57,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["InputBounds", "ResolvedInputBounds", "augmented_state_names", "MAX_BOX_DIMENSIONS"]
 
 MAX_BOX_DIMENSIONS = 8  # 2^8 = 256 containment LMIs per Lyapunov matrix
@@ -96,21 +98,21 @@ class InputBounds:
     def __post_init__(self) -> None:
         if self.level is not None and not (isinstance(self.level, (int, float)) and math.isfinite(self.level)
                                            and self.level > 0):
-            raise ValueError(f"InputBounds.level must be a number > 0 or None (searched), got {self.level!r}")
+            raise InvalidInput(f"InputBounds.level must be a number > 0 or None (searched), got {self.level!r}")
         for k, v in self.limits.items():
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"InputBounds.limits[{k!r}] must be a number > 0 (SI), got {v!r}")
+                raise InvalidInput(f"InputBounds.limits[{k!r}] must be a number > 0 (SI), got {v!r}")
         if not self.limits:
-            raise ValueError("InputBounds.limits must name at least one input")
+            raise InvalidInput("InputBounds.limits must name at least one input")
         for k, v in self.initial_box.items():
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"InputBounds.initial_box[{k!r}] must be a number >= 0 (SI), got {v!r}")
+                raise InvalidInput(f"InputBounds.initial_box[{k!r}] must be a number >= 0 (SI), got {v!r}")
         nz = sum(1 for v in self.initial_box.values() if v > 0)
         if nz == 0:
-            raise ValueError("InputBounds.initial_box must give at least one nonzero half-width "
+            raise InvalidInput("InputBounds.initial_box must give at least one nonzero half-width "
                              "(the deviations the bound is certified from)")
         if nz > MAX_BOX_DIMENSIONS:
-            raise ValueError(f"InputBounds.initial_box has {nz} nonzero entries; at most {MAX_BOX_DIMENSIONS} "
+            raise InvalidInput(f"InputBounds.initial_box has {nz} nonzero entries; at most {MAX_BOX_DIMENSIONS} "
                              "(each doubles the containment LMIs)")
 
     def resolve(self, aug) -> ResolvedInputBounds:
@@ -119,10 +121,10 @@ class InputBounds:
         states = augmented_state_names(aug)
         for k in self.limits:
             if k not in inputs:
-                raise ValueError(f"InputBounds.limits: {k!r} is not an input of the design model {list(inputs)}")
+                raise InvalidInput(f"InputBounds.limits: {k!r} is not an input of the design model {list(inputs)}")
         for k in self.initial_box:
             if k not in states:
-                raise ValueError(f"InputBounds.initial_box: {k!r} is not an augmented state {list(states)}")
+                raise InvalidInput(f"InputBounds.initial_box: {k!r} is not an augmented state {list(states)}")
         idx = [states.index(k) for k, v in self.initial_box.items() if v > 0]
         half = np.array([v for v in self.initial_box.values() if v > 0], dtype=float)
         verts = []

@@ -39,6 +39,20 @@ def canonical_solver(name: str) -> str:
     return SOLVER_NAME if name.upper().replace("-", "_") == SOLVER_NAME else name
 
 
+def check_solver(name: str) -> str:
+    """The canonical name of an SDP solver that is available here, or InvalidInput naming the choices."""
+    import cvxpy as cp
+
+    from ..errors import InvalidInput
+
+    canon = canonical_solver(str(name))
+    sdp_capable = {"CLARABEL", "SCS", "MOSEK", "CVXOPT", "COPT", "SDPA"}
+    available = [SOLVER_NAME.replace("_", "-")] + [s for s in cp.installed_solvers() if s in sdp_capable]
+    if canon != SOLVER_NAME and canon.upper() not in available:
+        raise InvalidInput(f"solver {name!r} is not an SDP solver installed here; choose from {available}")
+    return canon if canon == SOLVER_NAME else canon.upper()
+
+
 def default_solver_options(solver: str) -> dict[str, Any]:
     """Clarabel: tolerances 1e-7 (ε = 1e-6 is ten times that); the IPM: relative gap 1e-5."""
     return {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7, "max_iter": 100},

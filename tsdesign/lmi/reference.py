@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InvalidInput
 from ..polytope.ts_model import TSModel
 
 __all__ = ["ReferenceModel", "AugmentedTS", "model_reference", "DEFAULT_EFFORT_WEIGHT"]
@@ -48,16 +49,16 @@ class ReferenceModel:
         A = np.atleast_2d(np.asarray(self.A_m, dtype=float))
         n = A.shape[0]
         if A.shape != (n, n):
-            raise ValueError(f"A_m must be square, got {A.shape}")
+            raise InvalidInput(f"A_m must be square, got {A.shape}")
         B = np.asarray(self.B_m, dtype=float).reshape(n, -1)
         C = np.atleast_2d(np.asarray(self.C_m, dtype=float))
         if C.shape[1] != n:
-            raise ValueError(f"C_m must have {n} columns (the reference-model states), got {C.shape}")
+            raise InvalidInput(f"C_m must have {n} columns (the reference-model states), got {C.shape}")
         D = np.asarray(self.D_m, dtype=float)
         D = np.zeros((C.shape[0], B.shape[1])) if D.ndim == 0 and D == 0 else np.broadcast_to(
             D, (C.shape[0], B.shape[1])).copy()
         if np.max(np.linalg.eigvals(A).real) >= 0:
-            raise ValueError(f"A_m must be Hurwitz (a stable reference model), eigenvalues {np.linalg.eigvals(A)}")
+            raise InvalidInput(f"A_m must be Hurwitz (a stable reference model), eigenvalues {np.linalg.eigvals(A)}")
         object.__setattr__(self, "A_m", A)
         object.__setattr__(self, "B_m", B)
         object.__setattr__(self, "C_m", C)
@@ -181,17 +182,17 @@ def model_reference(
         names = tuple(outputs)
         unknown = [s for s in names if s not in ts_model.state_names]
         if unknown:
-            raise ValueError(f"outputs {unknown} are not states of the TS model {ts_model.state_names}")
+            raise InvalidInput(f"outputs {unknown} are not states of the TS model {ts_model.state_names}")
         C = np.zeros((len(names), n))
         for k, s in enumerate(names):
             C[k, ts_model.state_names.index(s)] = 1.0
     if C.shape[1] != n:
-        raise ValueError(f"outputs: C must have {n} columns, got {C.shape}")
+        raise InvalidInput(f"outputs: C must have {n} columns, got {C.shape}")
     ny = C.shape[0]
     if reference.n_outputs != ny:
-        raise ValueError(f"the reference model has {reference.n_outputs} outputs, the plant {ny} tracked outputs")
+        raise InvalidInput(f"the reference model has {reference.n_outputs} outputs, the plant {ny} tracked outputs")
     if not (np.isfinite(effort_weight) and effort_weight >= 0):
-        raise ValueError(f"effort_weight must be >= 0, got {effort_weight}")
+        raise InvalidInput(f"effort_weight must be >= 0, got {effort_weight}")
     nm, nr = reference.n_states, reference.n_references
     Bw_p = np.zeros((n, 0)) if disturbance is None else np.asarray(disturbance, dtype=float).reshape(n, -1)
     nw = Bw_p.shape[1]

@@ -39,6 +39,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["PoleRegion"]
 
 
@@ -62,12 +64,12 @@ class PoleRegion:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.min_decay) and self.min_decay >= 0):
-            raise ValueError(f"PoleRegion.min_decay must be >= 0 rad/s, got {self.min_decay}")
+            raise InvalidInput(f"PoleRegion.min_decay must be >= 0 rad/s, got {self.min_decay}")
         if self.max_radius is not None and not (math.isfinite(self.max_radius) and self.max_radius > self.min_decay):
-            raise ValueError(f"PoleRegion.max_radius must be a number of rad/s above min_decay "
+            raise InvalidInput(f"PoleRegion.max_radius must be a number of rad/s above min_decay "
                              f"({self.min_decay}), got {self.max_radius}")
         if self.max_angle_deg is not None and not 0 < self.max_angle_deg < 90:
-            raise ValueError(f"PoleRegion.max_angle_deg must be in (0, 90) degrees, got {self.max_angle_deg}")
+            raise InvalidInput(f"PoleRegion.max_angle_deg must be in (0, 90) degrees, got {self.max_angle_deg}")
 
     @property
     def active(self) -> bool:

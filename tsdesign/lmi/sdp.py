@@ -46,6 +46,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from ..errors import InvalidInput
+
 __all__ = ["BlockSDP", "IPMResult", "solve_block_sdp", "SOLVER_NAME"]
 
 SOLVER_NAME = "TSDESIGN_IPM"
@@ -131,7 +133,7 @@ class BlockSDP:
             blocks.setdefault(s, []).append((_smat(b[row:row + ns][None, :], s)[0], active, _smat(cols, s)))
             row += ns
         if row != A.shape[0]:
-            raise ValueError(f"cone dimensions cover {row} rows, the data has {A.shape[0]}")
+            raise InvalidInput(f"cone dimensions cover {row} rows, the data has {A.shape[0]}")
         groups = []
         for s, items in sorted(blocks.items()):
             k = max(1, max(len(it[1]) for it in items))
@@ -258,10 +260,29 @@ class _Newton:
         return dx, dnu, dX, dS
 
 
-def solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 1e-8, max_iter: int = 100,
-                    step_fraction: float = 0.0, x0_scale: float = 1e-2,
-                    stall_iterations: int = 6, loose_factor: float = 1e3,
-                    feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False) -> IPMResult:
+BLAS_THREADS = 1  # measured: bench/lmi_scaling.py --threads (README, "LMI at scale")
+
+
+def solve_block_sdp(prob: BlockSDP, *, threads: int | None = BLAS_THREADS, **options: Any) -> IPMResult:
+    """Solve a :class:`BlockSDP` (:func:`_solve_block_sdp` has the options)
+    with the BLAS limited to ``threads`` threads for the duration of the
+    solve (threadpoolctl; None leaves the process setting alone).  The
+    Schur-complement GEMMs are small and many: on 2 cores one thread is
+    faster, and far faster when another process shares the machine."""
+    if threads is None:
+        return _solve_block_sdp(prob, **options)
+    from threadpoolctl import threadpool_limits
+
+    if not (isinstance(threads, int) and threads >= 1):
+        raise InvalidInput(f"{SOLVER_NAME} option 'threads' must be an integer >= 1 or None, got {threads!r}")
+    with threadpool_limits(limits=threads, user_api="blas"):
+        return _solve_block_sdp(prob, **options)
+
+
+def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 1e-8, max_iter: int = 100,
+                     step_fraction: float = 0.0, x0_scale: float = 1e-2,
+                     stall_iterations: int = 6, loose_factor: float = 1e3,
+                     feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
 
     Stops ("Solved") when the relative gap |c'x − dual| / (1 + |c'x| + |dual|)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..errors import InvalidInput
 from .sdp import SOLVER_NAME, BlockSDP, IPMResult, solve_block_sdp
 
 __all__ = ["TsdesignIPM", "SUPPORTED_CVXPY", "cvxpy_version_supported"]
@@ -66,7 +67,7 @@ def _make_cvxpy_solver() -> Any:
         def solve_via_data(self, data, warm_start, verbose, solver_opts, solver_cache=None):
             dims = data[ConicSolver.DIMS]
             if dims.soc or dims.exp or dims.p3d or dims.pnd:
-                raise ValueError(f"{SOLVER_NAME} handles zero, nonnegative and PSD cones only")
+                raise InvalidInput(f"{SOLVER_NAME} handles zero, nonnegative and PSD cones only")
             prob = BlockSDP.from_conic(data["c"], data["A"], data["b"], dims.zero, dims.nonneg, list(dims.psd))
             return solve_block_sdp(prob, verbose=verbose, **dict(solver_opts))
 

@@ -21,13 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InfeasibleDesign, SolverFailed
+from ..errors import InfeasibleDesign, InvalidInput, SolverFailed
 from ..progress import progress_bar
 from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition
 from .design_record import Design, DesignStatus
 from .input_bounds import InputBounds
 from .mu_search import LEVEL_GRID, LEVEL_LIMITS, MU_GRID, n_search_steps, search_log, search_mu
-from .problem import DIAG_BOX, Problem, balanced, canonical_solver, default_solver_options
+from .problem import DIAG_BOX, Problem, balanced, check_solver, default_solver_options
 from .reference import AugmentedTS
 from .regions import PoleRegion
 from .verification import status_of, verify
@@ -108,9 +108,9 @@ def synthesize(
     """
     cond = make_condition(condition, phi=phi, relaxation=relaxation).with_region(pole_region)
     if not strictness > 0:
-        raise ValueError(f"strictness (epsilon of the strict LMIs) must be > 0, got {strictness}")
+        raise InvalidInput(f"strictness (epsilon of the strict LMIs) must be > 0, got {strictness}")
     if margin is not None and not margin > 0:
-        raise ValueError(f"margin (the back-off fraction) must be > 0, got {margin}")
+        raise InvalidInput(f"margin (the back-off fraction) must be > 0, got {margin}")
     r = aug.r
     cond.check(aug)
     resolved = input_bounds.resolve(aug) if input_bounds is not None else None
@@ -122,10 +122,10 @@ def synthesize(
             mus = [float(v) for v in np.atleast_1d(np.asarray(mu, dtype=float))]
             search = False
             if any(not v > 0 for v in mus):
-                raise ValueError(f"mu must be > 0 (mu <= 0 makes mu He(R) < 0 infeasible), got {mus}")
+                raise InvalidInput(f"mu must be > 0 (mu <= 0 makes mu He(R) < 0 infeasible), got {mus}")
     else:
         mus, search = [None], False
-    solver = canonical_solver(solver)
+    solver = check_solver(solver)
     opts = default_solver_options(solver)
     opts.update(solver_options or {})
 

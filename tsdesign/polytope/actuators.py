@@ -19,6 +19,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..errors import InvalidInput
 from .ts_model import TPFunction, TSModel
 
 __all__ = ["POSITION_SUFFIX", "with_actuator_lags"]
@@ -33,10 +34,10 @@ def with_actuator_lags(ts: TSModel, time_constants_s: Mapping[str, float]) -> TS
     Raises ValueError naming an unknown input or a negative time constant."""
     unknown = [k for k in time_constants_s if k not in ts.input_names]
     if unknown:
-        raise ValueError(f"actuator lags for {unknown}: not inputs of the TS model {ts.input_names}")
+        raise InvalidInput(f"actuator lags for {unknown}: not inputs of the TS model {ts.input_names}")
     bad = {k: v for k, v in time_constants_s.items() if not (np.isfinite(v) and v >= 0)}
     if bad:
-        raise ValueError(f"actuator time constants must be finite and >= 0 s, got {bad}")
+        raise InvalidInput(f"actuator time constants must be finite and >= 0 s, got {bad}")
     lag = [j for j, u in enumerate(ts.input_names) if time_constants_s.get(u, 0.0) > 0]
     if not lag:
         return ts

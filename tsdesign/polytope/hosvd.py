@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["ModeSVD", "hosvd_modes", "mode_product", "truncation_ranks"]
 
 
@@ -53,10 +55,10 @@ def truncation_ranks(
     if keep is not None:
         ks = [int(keep)] * P if np.isscalar(keep) else [int(k) for k in keep]
         if len(ks) != P:
-            raise ValueError(f"keep must be an int or {P} ints (one per parameter), got {keep!r}")
+            raise InvalidInput(f"keep must be an int or {P} ints (one per parameter), got {keep!r}")
         for k, (r, m) in enumerate(zip(ks, modes, strict=True)):
             if not 1 <= r <= m.singular_values.size:
-                raise ValueError(f"keep[{k}] = {r} must be in [1, {m.singular_values.size}]")
+                raise InvalidInput(f"keep[{k}] = {r} must be in [1, {m.singular_values.size}]")
         return ks
     out = []
     for m in modes:

@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
+from ..errors import InvalidInput
+
 __all__ = ["HULLS", "sn", "snnn", "ino", "rno_ino", "cno", "close", "hull_weights"]
 
 HULLS = ("snnn", "rno-ino", "ino", "cno", "close")
@@ -78,7 +80,7 @@ def _minmax2(W: np.ndarray) -> np.ndarray:
     u = W[:, 0]
     span = u.max() - u.min()
     if span <= 0:
-        raise ValueError("a constant weighting function cannot be normalised")
+        raise InvalidInput("a constant weighting function cannot be normalised")
     w1 = (u - u.min()) / span
     return np.column_stack([w1, 1.0 - w1])
 
@@ -251,4 +253,4 @@ def hull_weights(U: np.ndarray, hull: str, *, seed: int = 0) -> np.ndarray:
         return cno(U, seed=seed)
     if hull == "close":
         return close(U)
-    raise ValueError(f"hull must be one of {HULLS}, got {hull!r}")
+    raise InvalidInput(f"hull must be one of {HULLS}, got {hull!r}")

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..aircraft.base import NonlinearModel
+from ..errors import InvalidInput
 from .ts_model import GridWeights, TSModel
 
 __all__ = ["QLPV", "sector_nonlinearity", "difference_quotient_qlpv"]
@@ -86,18 +87,18 @@ def sector_nonlinearity(
     if isinstance(bounds, dict):
         missing = [n for n in names if n not in bounds]
         if missing:
-            raise ValueError(f"bounds: missing premise(s) {missing}; expected one (min, max) per {names}")
+            raise InvalidInput(f"bounds: missing premise(s) {missing}; expected one (min, max) per {names}")
         bnds = [tuple(map(float, bounds[n])) for n in names]
     else:
         bnds = [tuple(map(float, b)) for b in bounds]
     if len(bnds) != p:
-        raise ValueError(f"bounds: expected {p} (min, max) pairs for premises {names}, got {len(bnds)}")
+        raise InvalidInput(f"bounds: expected {p} (min, max) pairs for premises {names}, got {len(bnds)}")
     for n, (lo, hi) in zip(names, bnds, strict=True):
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-            raise ValueError(f"bounds[{n!r}] must be finite with min < max, got ({lo}, {hi})")
+            raise InvalidInput(f"bounds[{n!r}] must be finite with min < max, got ({lo}, {hi})")
     R = 2**p
     if R > max_vertices:
-        raise ValueError(f"sector nonlinearity with {p} premises gives 2^{p} = {R} vertices > max_vertices = "
+        raise InvalidInput(f"sector nonlinearity with {p} premises gives 2^{p} = {R} vertices > max_vertices = "
                          f"{max_vertices}; reduce the premises or use tp_transform")
     lo = np.array([b[0] for b in bnds])
     hi = np.array([b[1] for b in bnds])
@@ -161,7 +162,7 @@ def difference_quotient_qlpv(
     n, m = x_eq.size, u_eq.size
     box = np.asarray(deviation_box, dtype=float)
     if box.shape != (n + m, 2) or not np.all(box[:, 0] < box[:, 1]):
-        raise ValueError(f"deviation_box must be {n + m} (low, high) pairs with low < high over "
+        raise InvalidInput(f"deviation_box must be {n + m} (low, high) pairs with low < high over "
                          f"{tuple(model.state_names) + tuple(model.input_names)}")
     ref = np.concatenate([x_eq, u_eq])
     f_ref = model.derivatives(0.0, x_eq, u_eq)

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..aircraft.base import NonlinearModel
+from ..errors import InvalidInput, InvalidType
 from ..progress import progress_bar
 from .hosvd import hosvd_modes, mode_product, truncation_ranks
 from .hulls import HULLS, hull_weights
@@ -203,10 +204,10 @@ def _domain(domain, names_hint: Sequence[str] | None):
         bounds = [tuple(map(float, b)) for b in domain]
         names = tuple(names_hint) if names_hint is not None else tuple(f"p{k + 1}" for k in range(len(bounds)))
     if names_hint is not None and tuple(names_hint) != names:
-        raise ValueError(f"domain names {names} must match the sampler's params {tuple(names_hint)}")
+        raise InvalidInput(f"domain names {names} must match the sampler's params {tuple(names_hint)}")
     for n, (lo, hi) in zip(names, bounds, strict=True):
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-            raise ValueError(f"domain[{n!r}] must be finite with low < high, got ({lo}, {hi})")
+            raise InvalidInput(f"domain[{n!r}] must be finite with low < high, got ({lo}, {hi})")
     return names, bounds
 
 
@@ -257,14 +258,14 @@ def tp_transform(
     timings: dict[str, float] = {}
     sampler = source if isinstance(source, JacobianSampler) else None
     if isinstance(source, NonlinearModel):
-        raise TypeError("tp_transform needs a qLPV callable or a JacobianSampler(model, params, equilibria)")
+        raise InvalidType("tp_transform needs a qLPV callable or a JacobianSampler(model, params, equilibria)")
     if hull not in HULLS:
-        raise ValueError(f"hull must be one of {HULLS}, got {hull!r}")
+        raise InvalidInput(f"hull must be one of {HULLS}, got {hull!r}")
     names, bounds = _domain(domain, sampler.params if sampler is not None else None)
     P_dim = len(bounds)
     Ns = [int(grid)] * P_dim if np.isscalar(grid) else [int(g) for g in grid]
     if len(Ns) != P_dim or any(g < 2 for g in Ns):
-        raise ValueError(f"grid must give >= 2 points for each of the {P_dim} parameters, got {grid!r}")
+        raise InvalidInput(f"grid must give >= 2 points for each of the {P_dim} parameters, got {grid!r}")
     axes = [np.linspace(lo, hi, N) for (lo, hi), N in zip(bounds, Ns, strict=True)]
     mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, P_dim)
 
@@ -280,13 +281,13 @@ def tp_transform(
         A, B = source(mesh)
         A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
         if A.ndim != 3 or A.shape[0] != mesh.shape[0] or B.shape[:2] != A.shape[:2]:
-            raise ValueError(f"lpv(P) must return A (N, n, n) and B (N, n, m) for N = {mesh.shape[0]} points, "
+            raise InvalidInput(f"lpv(P) must return A (N, n, n) and B (N, n, m) for N = {mesh.shape[0]} points, "
                              f"got {A.shape} and {B.shape}")
         n_, m_ = A.shape[1], B.shape[2]
         sn_ = tuple(state_names) if state_names is not None else tuple(f"x{i + 1}" for i in range(n_))
         in_ = tuple(input_names) if input_names is not None else tuple(f"u{i + 1}" for i in range(m_))
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
-        raise ValueError("the sampled system matrices contain non-finite values")
+        raise InvalidInput("the sampled system matrices contain non-finite values")
     n, m = A.shape[1], B.shape[2]
     timings["sampling"] = time.perf_counter() - t0
 
@@ -295,7 +296,7 @@ def tp_transform(
         xs = np.asarray(scale[0], dtype=float)
         us = np.asarray(scale[1], dtype=float)
         if xs.shape != (n,) or us.shape != (m,) or np.any(xs <= 0) or np.any(us <= 0):
-            raise ValueError(f"scale must be (x_scale ({n} positive), u_scale ({m} positive))")
+            raise InvalidInput(f"scale must be (x_scale ({n} positive), u_scale ({m} positive))")
     else:
         xs, us = np.ones(n), np.ones(m)
     As = A * xs[None, None, :] / xs[None, :, None]

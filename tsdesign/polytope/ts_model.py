@@ -15,7 +15,6 @@ Jacobian-based TP models ([C] eqs. 13–14).
 
 from __future__ import annotations
 
-import json
 from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -25,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._json import dumps
-from ..errors import OutOfValidityDomain
+from ..errors import InvalidInput, OutOfValidityDomain
 
 __all__ = ["GridWeights", "TPFunction", "TSModel"]
 
@@ -55,9 +54,9 @@ class GridWeights:
         g = np.asarray(self.grid, dtype=float)
         v = np.asarray(self.values, dtype=float)
         if g.ndim != 1 or g.size < 2 or not np.all(np.diff(g) > 0):
-            raise ValueError(f"GridWeights {self.name!r}: grid must be >= 2 increasing points")
+            raise InvalidInput(f"GridWeights {self.name!r}: grid must be >= 2 increasing points")
         if v.ndim != 2 or v.shape[0] != g.size:
-            raise ValueError(f"GridWeights {self.name!r}: values must be ({g.size}, r), got {v.shape}")
+            raise InvalidInput(f"GridWeights {self.name!r}: values must be ({g.size}, r), got {v.shape}")
         object.__setattr__(self, "grid", g)
         object.__setattr__(self, "values", v)
         object.__setattr__(self, "_grid_list", g.tolist())  # the scalar path (closed loops) bisects a list
@@ -158,9 +157,9 @@ class TSModel:
         R = int(np.prod([m.n_functions for m in self.modes])) if self.modes else 1
         n, m = len(self.state_names), len(self.input_names)
         if self.A.shape != (R, n, n):
-            raise ValueError(f"A must have shape ({R}, {n}, {n}) for these modes and states, got {self.A.shape}")
+            raise InvalidInput(f"A must have shape ({R}, {n}, {n}) for these modes and states, got {self.A.shape}")
         if self.B.shape != (R, n, m):
-            raise ValueError(f"B must have shape ({R}, {n}, {m}), got {self.B.shape}")
+            raise InvalidInput(f"B must have shape ({R}, {n}, {m}), got {self.B.shape}")
         for name in ("Bw", "C", "D"):
             val = getattr(self, name)
             if val is not None:
@@ -168,7 +167,7 @@ class TSModel:
                 if val.ndim == 2:
                     val = np.repeat(val[None], R, axis=0)
                 if val.shape[0] != R:
-                    raise ValueError(f"{name} must have {R} vertices, got shape {val.shape}")
+                    raise InvalidInput(f"{name} must have {R} vertices, got shape {val.shape}")
                 setattr(self, name, val)
 
     # -- structure -----------------------------------------------------------
@@ -219,7 +218,7 @@ class TSModel:
         if self.premise_states is not None:
             idx = [self.state_names.index(s) for s in self.premise_states]
             return x[..., idx]
-        raise ValueError("this TSModel has no premise map; pass premise values p directly")
+        raise InvalidInput("this TSModel has no premise map; pass premise values p directly")
 
     def outside(self, p: np.ndarray) -> np.ndarray:
         """Boolean (..., P): which premises lie outside the validity box."""
@@ -247,9 +246,9 @@ class TSModel:
             w = np.ones((P.shape[0], 1))
             return w[0] if single else w
         if P.shape[-1] != len(self.modes):
-            raise ValueError(f"p must have {len(self.modes)} premises {self.premise_names}, got shape {p.shape}")
+            raise InvalidInput(f"p must have {len(self.modes)} premises {self.premise_names}, got shape {p.shape}")
         if outside not in ("raise", "clamp"):
-            raise ValueError(f"outside must be 'raise' or 'clamp', got {outside!r}")
+            raise InvalidInput(f"outside must be 'raise' or 'clamp', got {outside!r}")
         if outside == "raise":
             bad = self.outside(P)
             if np.any(bad):
@@ -335,11 +334,18 @@ class TSModel:
         callable premise map, which is not stored)."""
         path = Path(path)
         stem = path.with_suffix("") if path.suffix in (".npz", ".json") else path
-        meta = json.loads(stem.with_suffix(".json").read_text())
+        from .._files import fields, read_json, read_npz
+        from ..errors import SavedFileError
+
+        meta = read_json(stem.with_suffix(".json"))
         if meta.get("format") != "tsdesign.TSModel/1":
-            raise ValueError(f"{stem.with_suffix('.json')}: not a tsdesign TSModel file")
-        with np.load(stem.with_suffix(".npz")) as z:
-            arr = {k: z[k] for k in z.files}
+            raise SavedFileError(f"{stem.with_suffix('.json')}: not a tsdesign TSModel file")
+        arr = read_npz(stem.with_suffix(".npz"))
+        with fields(stem.with_suffix(".npz")):
+            return cls._from_saved(meta, arr, premise)
+
+    @classmethod
+    def _from_saved(cls, meta, arr, premise) -> TSModel:
         modes = [GridWeights(name, arr[f"mode{k}_grid"], arr[f"mode{k}_values"])
                  for k, name in enumerate(meta["premise_names"])]
         offsets = None

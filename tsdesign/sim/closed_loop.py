@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 
 from ..aircraft.base import NonlinearModel, Trim
-from ..errors import OutOfValidityDomain
+from ..errors import InvalidInput, OutOfValidityDomain
 from ..polytope.actuators import POSITION_SUFFIX
 from ..progress import progress_bar
 from .closed_loop_result import ClosedLoopResult, RunStatus
@@ -109,13 +109,13 @@ class IntegrationSettings:
 
     def __post_init__(self) -> None:
         if not 0 < self.safety <= 1:
-            raise ValueError(f"IntegrationSettings.safety must be in (0, 1], got {self.safety}")
+            raise InvalidInput(f"IntegrationSettings.safety must be in (0, 1], got {self.safety}")
         if not self.rtol > 0:
-            raise ValueError(f"IntegrationSettings.rtol must be > 0, got {self.rtol}")
+            raise InvalidInput(f"IntegrationSettings.rtol must be > 0, got {self.rtol}")
         if self.method not in ("auto", "rk4", "lsoda"):
-            raise ValueError(f"IntegrationSettings.method must be 'auto', 'rk4' or 'lsoda', got {self.method!r}")
+            raise InvalidInput(f"IntegrationSettings.method must be 'auto', 'rk4' or 'lsoda', got {self.method!r}")
         if self.max_refinements < 1:
-            raise ValueError(f"IntegrationSettings.max_refinements must be >= 1, got {self.max_refinements}")
+            raise InvalidInput(f"IntegrationSettings.max_refinements must be >= 1, got {self.max_refinements}")
 
 
 class _Loop:
@@ -131,11 +131,11 @@ class _Loop:
             self.yi = [names.index(s) for s in outputs]
             self.ti = [law_names.index(s) for s in law.state_names]
         except ValueError as exc:
-            raise ValueError(f"outputs must be plant states {names} and law states plant states or actuator "
+            raise InvalidInput(f"outputs must be plant states {names} and law states plant states or actuator "
                              f"positions {law_names[len(names):]}: {exc}") from None
         self.act = plant.actuators
         if self.act is None:
-            raise ValueError("the plant has no actuator models (plant.actuators is None)")
+            raise InvalidInput("the plant has no actuator models (plant.actuators is None)")
         self.plant, self.law, self.reference, self.wind = plant, law, reference, wind
         self.lo, self.hi = self.act.limits(trim.u)
         self.Am, self.Bm, self.Cm, self.Dm = (np.asarray(reference_model.A_m, float),
@@ -145,7 +145,7 @@ class _Loop:
         self.n, self.m = len(names), len(plant.input_names)
         self.nm, self.ny = self.Am.shape[0], len(self.yi)
         if self.Cm.shape[0] != self.ny:
-            raise ValueError(f"the reference model has {self.Cm.shape[0]} outputs, outputs lists {self.ny}")
+            raise InvalidInput(f"the reference model has {self.Cm.shape[0]} outputs, outputs lists {self.ny}")
         x_init = np.asarray(trim.x, float)
         self.y0 = x_init[self.yi].copy()
         # x_m0 = y0 ([C] §3.3 with C_m = I); general C_m: least squares
@@ -153,10 +153,10 @@ class _Loop:
         self.nts = len(self.ti)
         self.anti_windup = {True: "clamp", False: "none"}.get(anti_windup, anti_windup)
         if self.anti_windup not in ANTI_WINDUP:
-            raise ValueError(f"anti_windup must be one of {ANTI_WINDUP} (or True = 'clamp', False = 'none'), "
+            raise InvalidInput(f"anti_windup must be one of {ANTI_WINDUP} (or True = 'clamp', False = 'none'), "
                              f"got {anti_windup!r}")
         if not (tracking_time_s > 0 and math.isfinite(tracking_time_s)):
-            raise ValueError(f"tracking_time_s (back-calculation) must be a positive number of seconds, "
+            raise InvalidInput(f"tracking_time_s (back-calculation) must be a positive number of seconds, "
                              f"got {tracking_time_s}")
         self.tracking_time_s = float(tracking_time_s)
         self.z0 = np.concatenate([x_init, np.asarray(trim.u, float), self.xm0, np.zeros(self.ny)])
@@ -461,14 +461,14 @@ def closed_loop(
     """
     settings = integration or IntegrationSettings()
     if not (dt > 0 and math.isfinite(dt)):
-        raise ValueError(f"dt (the output interval) must be a positive number of seconds, got {dt}")
+        raise InvalidInput(f"dt (the output interval) must be a positive number of seconds, got {dt}")
     if not (t_final > 0 and math.isfinite(t_final)):
-        raise ValueError(f"t_final must be a positive number of seconds, got {t_final}")
+        raise InvalidInput(f"t_final must be a positive number of seconds, got {t_final}")
     loop = _Loop(plant, law, reference_model, outputs, trim, reference, anti_windup, wind, tracking_time_s)
     if sample_time is not None:
         ratio = sample_time / dt
         if sample_time <= 0 or abs(ratio - round(ratio)) > 1e-9:
-            raise ValueError(f"sample_time must be a positive multiple of dt={dt}, got {sample_time}")
+            raise InvalidInput(f"sample_time must be a positive multiple of dt={dt}, got {sample_time}")
         hold_steps = int(round(ratio))
     else:
         hold_steps = 0
@@ -481,7 +481,7 @@ def closed_loop(
                                   settings.cadence(dt)[1], settings))
         method = "lsoda" if not hold_steps and schedule[0] > settings.stiff_substeps else "rk4"
     if method == "lsoda" and hold_steps:
-        raise ValueError("IntegrationSettings.method 'lsoda' is for continuous laws; a ZOH law (sample_time) "
+        raise InvalidInput("IntegrationSettings.method 'lsoda' is for continuous laws; a ZOH law (sample_time) "
                          "is integrated with RK4 between its samples")
     bar = progress_bar(steps * 3, progress, unit="step", desc=f"closed loop ({law.name})")
     checks: list[dict[str, Any]] = []

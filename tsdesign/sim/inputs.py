@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["Signal", "Constant", "Table", "Pulses", "as_signal"]
 
 
@@ -54,12 +56,12 @@ class Table(Signal):
         if values.ndim == 1:
             values = values[:, None]
         if t.ndim != 1 or t.size < 1 or values.shape[0] != t.size:
-            raise ValueError(
+            raise InvalidInput(
                 f"{name} table needs times of shape (k,) and values of shape (k, m), "
                 f"got {t.shape} and {values.shape}"
             )
         if np.any(np.diff(t) < 0) or not np.all(np.isfinite(t)) or not np.all(np.isfinite(values)):
-            raise ValueError(f"{name} table times must be finite and non-decreasing, values finite")
+            raise InvalidInput(f"{name} table times must be finite and non-decreasing, values finite")
         self.t, self.values = t, values
         self.size = values.shape[1]
         self.breakpoints = tuple(float(v) for v in t)
@@ -104,12 +106,12 @@ class Pulses(Signal):
         for k, (ch, t_on, t_off, amp) in enumerate(pulses):
             if isinstance(ch, str):
                 if names is None or ch not in names:
-                    raise ValueError(f"pulse {k}: unknown channel {ch!r} (known: {list(names or [])})")
+                    raise InvalidInput(f"pulse {k}: unknown channel {ch!r} (known: {list(names or [])})")
                 ch = list(names).index(ch)
             if not 0 <= int(ch) < self.size:
-                raise ValueError(f"pulse {k}: channel index {ch} outside [0, {self.size - 1}]")
+                raise InvalidInput(f"pulse {k}: channel index {ch} outside [0, {self.size - 1}]")
             if not float(t_off) > float(t_on):
-                raise ValueError(f"pulse {k}: t_off must be > t_on, got [{t_on}, {t_off})")
+                raise InvalidInput(f"pulse {k}: t_off must be > t_on, got [{t_on}, {t_off})")
             parsed.append(_Pulse(int(ch), float(t_on), float(t_off), float(amp)))
         self.pulses = tuple(parsed)
         self.breakpoints = tuple(sorted({p.t_on for p in parsed} | {p.t_off for p in parsed}))
@@ -136,14 +138,14 @@ def as_signal(value, size: int, name: str) -> Signal:
     else:
         arr = np.asarray(value, dtype=float)
         if arr.shape != (size,):
-            raise ValueError(
+            raise InvalidInput(
                 f"{name} must be a callable of t, a table (t, U), or a constant of shape ({size},); "
                 f"got an array of shape {arr.shape}"
             )
         sig = Constant(arr)
     probe = np.asarray(sig(0.0), dtype=float)
     if probe.shape != (size,):
-        raise ValueError(f"{name}(t) must return shape ({size},), got {probe.shape}")
+        raise InvalidInput(f"{name}(t) must return shape ({size},), got {probe.shape}")
     if not np.all(np.isfinite(probe)):
-        raise ValueError(f"{name}(0) is not finite: {probe}")
+        raise InvalidInput(f"{name}(0) is not finite: {probe}")
     return sig

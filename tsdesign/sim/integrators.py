@@ -20,6 +20,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["FIXED_STEP_METHODS", "ORDER", "RK4_REAL_STABILITY", "fixed_step", "rk4_step"]
 
 RK4_REAL_STABILITY = 2.785  # |h λ| bound of classical RK4's stability region on the negative real axis
@@ -68,6 +70,6 @@ def fixed_step(method: str) -> Callable[[Rhs, float, np.ndarray, float], np.ndar
     try:
         return FIXED_STEP_METHODS[method]
     except KeyError:
-        raise ValueError(
+        raise InvalidInput(
             f"method must be one of {sorted(FIXED_STEP_METHODS)} or 'adaptive', got {method!r}"
         ) from None

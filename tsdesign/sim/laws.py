@@ -19,6 +19,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["GainBlend", "Schedule", "ScheduledLaw", "PDCLaw", "TrimOffsets", "GainScheduledLaw"]
 
 
@@ -121,7 +123,7 @@ class TrimOffsets:
         names = tuple(state_names)
         self._iv, self._ih = names.index(speed), names.index(altitude)
         if source not in ("reference", "state"):
-            raise ValueError(f"source must be 'reference' or 'state', got {source!r}")
+            raise InvalidInput(f"source must be 'reference' or 'state', got {source!r}")
         self.source = source
         self._ref_idx = reference_index
 
@@ -156,7 +158,7 @@ class GainScheduledLaw:
         self.axes = {k: np.asarray(v, dtype=float) for k, v in axes.items()}
         missing = [k for k in self.axes if k not in self.state_names]
         if missing:
-            raise ValueError(f"scheduling variables {missing} are not states {self.state_names}")
+            raise InvalidInput(f"scheduling variables {missing} are not states {self.state_names}")
         self._idx = [self.state_names.index(k) for k in self.axes]
         grid = tuple(self.axes.values())
         gshape = tuple(a.size for a in grid)
@@ -165,7 +167,7 @@ class GainScheduledLaw:
         self._interp = {}
         for key, tab in self.tables.items():
             if tab.shape[:len(gshape)] != gshape:
-                raise ValueError(f"{key} has shape {tab.shape}; its leading axes must be the grid {gshape}")
+                raise InvalidInput(f"{key} has shape {tab.shape}; its leading axes must be the grid {gshape}")
             self._interp[key] = (RegularGridInterpolator(grid, tab.reshape(gshape + (-1,)), method="linear"),
                                  tab.shape[len(gshape):])
         self._lo = np.array([a[0] for a in grid])

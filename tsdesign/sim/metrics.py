@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["vaf"]
 
 
@@ -18,7 +20,7 @@ def vaf(reference, estimate) -> np.ndarray:
     y = np.asarray(reference, dtype=float)
     yh = np.asarray(estimate, dtype=float)
     if y.shape != yh.shape:
-        raise ValueError(f"reference and estimate must have the same shape, got {y.shape} and {yh.shape}")
+        raise InvalidInput(f"reference and estimate must have the same shape, got {y.shape} and {yh.shape}")
     if y.ndim == 1:
         y, yh = y[:, None], yh[:, None]
     var_y = np.var(y, axis=0)

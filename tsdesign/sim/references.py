@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = ["Command", "RampSequence", "one_minus_cosine_gust", "wind_step"]
 
 
@@ -37,11 +39,11 @@ class RampSequence:
         cmds = [c if isinstance(c, Command) else Command(*c) for c in commands]
         for k, c in enumerate(cmds):
             if not 0 <= c.channel < n:
-                raise ValueError(f"command {k}: channel must be in [0, {n - 1}], got {c.channel}")
+                raise InvalidInput(f"command {k}: channel must be in [0, {n - 1}], got {c.channel}")
             if not (c.rate > 0):
-                raise ValueError(f"command {k}: rate must be > 0 (inf for a step), got {c.rate}")
+                raise InvalidInput(f"command {k}: rate must be > 0 (inf for a step), got {c.rate}")
             if not (math.isfinite(c.t_s) and c.t_s >= 0):
-                raise ValueError(f"command {k}: t_s must be finite and >= 0, got {c.t_s}")
+                raise InvalidInput(f"command {k}: t_s must be finite and >= 0, got {c.t_s}")
         self.commands = sorted(cmds, key=lambda c: c.t_s)
         self.channel_names = tuple(channel_names) if channel_names is not None else None
         # breakpoints per channel: (t_start, v_start, t_end, v_end)
@@ -84,7 +86,7 @@ def one_minus_cosine_gust(t_start_s: float, duration_s: float, amplitude: Sequen
     (m/s)."""
     A = np.asarray(amplitude, dtype=float)
     if not duration_s > 0:
-        raise ValueError(f"duration_s must be > 0, got {duration_s}")
+        raise InvalidInput(f"duration_s must be > 0, got {duration_s}")
 
     def wind(t: float) -> np.ndarray:
         s = (t - t_start_s) / duration_s

@@ -29,7 +29,7 @@ from scipy.integrate import solve_ivp
 
 from ..aircraft.actuators import ActuatorSet
 from ..aircraft.base import NonlinearModel
-from ..errors import OutOfValidityDomain, SimulationError
+from ..errors import InvalidInput, InvalidType, OutOfValidityDomain, SimulationError
 from ..progress import progress_bar
 from .inputs import Signal, as_signal
 from .integrators import fixed_step
@@ -90,13 +90,13 @@ def simulate(
         Progress bar (default: only when stderr is a terminal).
     """
     if not (isinstance(t_final, int | float) and math.isfinite(t_final) and t_final > 0):
-        raise ValueError(f"t_final must be a finite number > 0 s, got {t_final!r}")
+        raise InvalidInput(f"t_final must be a finite number > 0 s, got {t_final!r}")
     if not (isinstance(dt, int | float) and math.isfinite(dt) and 0 < dt <= t_final):
-        raise ValueError(f"dt must be in (0, t_final = {t_final}] s, got {dt!r}")
+        raise InvalidInput(f"dt must be in (0, t_final = {t_final}] s, got {dt!r}")
     x0 = np.asarray(x0, dtype=float)
     n, m = model.n_states, model.n_inputs
     if x0.shape != (n,) or not np.all(np.isfinite(x0)):
-        raise ValueError(f"x0 must be {n} finite numbers ({', '.join(model.state_names)}), got shape {x0.shape}")
+        raise InvalidInput(f"x0 must be {n} finite numbers ({', '.join(model.state_names)}), got shape {x0.shape}")
     u_sig: Signal = as_signal(inputs, m, "inputs")
     w_sig: Signal | None = None if wind is None else as_signal(wind, 3, "wind")
 
@@ -104,16 +104,16 @@ def simulate(
     if actuators is True:
         act = model.actuators
         if act is None:
-            raise ValueError(f"actuators=True, but {type(model).__name__} defines no actuators; pass an ActuatorSet")
+            raise InvalidInput(f"actuators=True, but {type(model).__name__} defines no actuators; pass an ActuatorSet")
     elif actuators is False:
         act = None
     elif isinstance(actuators, ActuatorSet):
         act = actuators
     else:
-        raise TypeError(f"actuators must be True, False or an ActuatorSet, got {actuators!r}")
+        raise InvalidType(f"actuators must be True, False or an ActuatorSet, got {actuators!r}")
     if act is not None:
         if len(act.specs) != m:
-            raise ValueError(f"the ActuatorSet has {len(act.specs)} actuators, the model {m} inputs")
+            raise InvalidInput(f"the ActuatorSet has {len(act.specs)} actuators, the model {m} inputs")
         lo, hi = act.limits(u_sig(0.0))
         delta0 = np.clip(u_sig(0.0), lo, hi)
         z0 = np.concatenate([x0, delta0])

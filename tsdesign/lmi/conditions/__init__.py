@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from ...errors import InvalidInput
 from .base import CITATIONS, LMI, Condition, Gains, relaxation_pairs
 from .blocks import symmetric, theta_blocks, upsilon_blocks
 from .lti import LTI
@@ -57,6 +58,6 @@ def make_condition(condition: str | Condition, *, phi: float | Sequence[float] |
     try:
         cls = REGISTRY[condition]
     except (KeyError, TypeError):
-        raise ValueError(f"condition must be one of {tuple(REGISTRY)} or a Condition object, "
+        raise InvalidInput(f"condition must be one of {tuple(REGISTRY)} or a Condition object, "
                          f"got {condition!r}") from None
     return cls(relaxation=relaxation, phi=phi if cls.needs_phi else None)

@@ -19,6 +19,7 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from ...errors import InvalidInput
 from ..reference import AugmentedTS
 
 __all__ = ["Condition", "Gains", "LMI", "PhiBound", "Sense", "Backend", "CITATIONS", "relaxation_pairs"]
@@ -77,7 +78,7 @@ def relaxation_pairs(r: int, relaxation: str) -> list[tuple[str, list[tuple[int,
         out += [(f"tuan[{i + 1},{j + 1}]", [(i, i, c), (i, j, 1.0), (j, i, 1.0)])
                 for i in range(r) for j in range(r) if i != j]
     else:
-        raise ValueError(f"relaxation must be one of {RELAXATIONS}, got {relaxation!r}")
+        raise InvalidInput(f"relaxation must be one of {RELAXATIONS}, got {relaxation!r}")
     return out
 
 
@@ -103,10 +104,10 @@ class Condition(ABC):
 
     def __init__(self, *, relaxation: str = "tanaka-wang", phi: float | Sequence[float] | None = None):
         if relaxation not in RELAXATIONS:
-            raise ValueError(f"relaxation must be one of {RELAXATIONS}, got {relaxation!r}")
+            raise InvalidInput(f"relaxation must be one of {RELAXATIONS}, got {relaxation!r}")
         self.relaxation = relaxation
         if self.needs_phi and phi is None:
-            raise ValueError(f"condition {self.name!r} needs phi, the bounds |d beta_k/dt| <= phi_k (1/s)")
+            raise InvalidInput(f"condition {self.name!r} needs phi, the bounds |d beta_k/dt| <= phi_k (1/s)")
         self._phi = phi
 
     region: Any = None  # a PoleRegion set by with_region (None: no pole constraint)
@@ -125,7 +126,7 @@ class Condition(ABC):
         if region is None or not region.active:
             return self
         if region.max_angle_deg is not None and not self.supports_sector:
-            raise ValueError(f"condition {self.name!r}: the damping sector (max_angle_deg) is available with the "
+            raise InvalidInput(f"condition {self.name!r}: the damping sector (max_angle_deg) is available with the "
                              "dual conditions (quadratic, nonPDC-phi, lti); use min_decay / max_radius here")
         out = copy.copy(self)
         out.region = region
@@ -135,7 +136,7 @@ class Condition(ABC):
         """The pole-region LMIs (none without a region)."""
         if self.region is None:
             return []
-        raise ValueError(f"condition {self.name!r} does not implement pole-region constraints")
+        raise InvalidInput(f"condition {self.name!r} does not implement pole-region constraints")
 
     def with_input_bounds(self, bounds: Any) -> Condition:
         """A copy with the input-amplitude LMIs of :mod:`tsdesign.lmi.input_bounds`
@@ -150,7 +151,7 @@ class Condition(ABC):
 
     def bound_matrices(self, V: dict[str, Any]) -> tuple[list[Any], list[Any], Any]:
         """(Lyapunov matrices, gain numerators, R or None) the amplitude LMIs are written in."""
-        raise ValueError(f"condition {self.name!r} does not implement input-amplitude bounds")
+        raise InvalidInput(f"condition {self.name!r} does not implement input-amplitude bounds")
 
     def input_bound_lmis(self, V: dict[str, Any], backend: Backend) -> list[LMI]:
         """Containment of the initial box and |u_k| ≤ ū_k on {V ≤ 1} (none without bounds)."""
@@ -167,7 +168,7 @@ class Condition(ABC):
             return None
         phi = np.broadcast_to(np.asarray(self._phi, dtype=float), (r,)).copy()
         if np.any(phi < 0) or not np.all(np.isfinite(phi)):
-            raise ValueError(f"phi must be finite and >= 0, got {phi}")
+            raise InvalidInput(f"phi must be finite and >= 0, got {phi}")
         return phi
 
     def check(self, aug: AugmentedTS) -> None:  # noqa: B027 - optional hook

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import final
 
+from ...errors import InvalidInput
 from ._dual import DualCondition
 from .base import CITATIONS
 
@@ -21,7 +22,7 @@ class LTI(DualCondition):
 
     def check(self, aug) -> None:
         if aug.r != 1:
-            raise ValueError(f"condition 'lti' needs a one-vertex model (r = 1), got r = {aug.r}; "
+            raise InvalidInput(f"condition 'lti' needs a one-vertex model (r = 1), got r = {aug.r}; "
                              "use TSModel.from_lti on a vertex or a trim linearisation")
 
     @property

@@ -8,6 +8,7 @@ from typing import Any, final
 
 import numpy as np
 
+from ...errors import InvalidInput
 from ..reference import AugmentedTS
 from ._theorem1 import Theorem1
 from .base import CITATIONS
@@ -24,15 +25,15 @@ def line_integral_ties(aug: AugmentedTS) -> list[list[int | None]]:
     (docs/theorem1.md, the line-integral conditions 1 and 3)."""
     ts = aug.ts_model
     if ts.offsets is not None:
-        raise ValueError(
+        raise InvalidInput(
             "T1-LI is not valid for this model: the certified state is x - x0(p) while the premises are p "
             "themselves (offset model of [C] eq. 14), so V is not a line integral (docs/theorem1.md, "
             "line-integral condition 3)")
     if ts.premise_states is None or not ts.modes:
-        raise ValueError("T1-LI needs premises that are state components (TSModel.premise_states), "
+        raise InvalidInput("T1-LI needs premises that are state components (TSModel.premise_states), "
                          "line-integral condition 1 of docs/theorem1.md")
     if len(set(ts.premise_states)) != len(ts.premise_states):
-        raise ValueError("T1-LI needs each premise to be a different state component")
+        raise InvalidInput("T1-LI needs each premise to be a different state component")
     multi = np.array(np.unravel_index(np.arange(ts.n_vertices), ts.shape)).T  # (r, P)
     out = []
     for i in range(aug.r):
