@@ -41,15 +41,19 @@ def main() -> None:
     for name, bounds in (("T1-Q", None), ("T1-Q, input bounds", BOUNDS)):
         t0 = time.perf_counter()
         d = synthesize(aug, condition="T1-Q", mu=ls.mu, solver=ls.solver, input_bounds=bounds, progress=False)
-        out["designs"][name] = {"gamma": d.gamma, "status": d.status.value, "wall_s": round(time.perf_counter() - t0, 1),
+        out["designs"][name] = {"gamma": d.gamma, "status": d.status.value,
+                                "wall_s": round(time.perf_counter() - t0, 1),
                                 "level": (d.constraints.get("input_bounds") or {}).get("level"),
                                 "solves": len(d.mu_search)}
         laws[name] = PDCLaw(d, step.ts_model, offset=offset, name=name)
     runs = fly_recipe(rec, step, ref, laws, trim=trim, progress=False, workers=default_workers())
-    out["flights"] = {man: {law: {"status": r.status, "converged": r.integration["converged"],
-                                  "peak_error": {k: round(v["peak_error"], 3) for k, v in r.metrics()["channels"].items()},
-                                  "saturated_fraction": round(r.metrics()["saturated_fraction"], 3)}
-                            for law, r in per.items()} for man, per in runs.items()}
+    def verdict(r) -> dict:
+        m = r.metrics()
+        return {"status": r.status, "converged": r.integration["converged"],
+                "peak_error": {k: round(v["peak_error"], 3) for k, v in m["channels"].items()},
+                "saturated_fraction": round(m["saturated_fraction"], 3)}
+
+    out["flights"] = {man: {law: verdict(r) for law, r in per.items()} for man, per in runs.items()}
     out["load_after"] = os.getloadavg()
     print(json.dumps(out, indent=1))
 

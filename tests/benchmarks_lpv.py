@@ -1,4 +1,4 @@
-"""qLPV benchmarks with known TP structure (tp_model_transformation.md §8)."""
+"""qLPV benchmarks with known TP structure (docs/tp_model_transformation.md §3)."""
 
 import numpy as np
 

@@ -102,7 +102,7 @@ def test_gravity_thrust_and_newton_euler_equations(quat_model, euler_model, rng)
         d = quat_model.forces_and_moments(xq, u[k])
         R_bv = Rotation.from_euler("ZYX", xe[k, 8:5:-1]).as_matrix()
         np.testing.assert_allclose(d["F_gravity"], R_bv.T @ [0, 0, P.mass_kg * P.gravity_m_s2], rtol=1e-12, atol=1e-6)
-        thrust = 876000.0 * u[k, 0] - 852000.0  # a310_calc.md
+        thrust = 876000.0 * u[k, 0] - 852000.0  # docs/a310_benchmark.md
         assert d["thrust_N"] == pytest.approx(thrust, rel=1e-14)
         np.testing.assert_allclose(d["M_engine"], np.cross([0, 0, P.engine_offset_z_m], [thrust, 0, 0]), atol=1e-6)
         f = d["xdot"]

@@ -71,7 +71,7 @@ def test_mass_override_moves_the_inertia_and_the_approach_speed():
     # Vc = 2.572 + 0.5144 max(119 sqrt(120/140), 118) = 2.572 + 0.5144 * 118
     assert a.params.approach_calibrated_airspeed_m_s == pytest.approx(2.572 + 0.5144 * 118.0)
     b = tsdesign.load_aircraft("a310")
-    assert b.params.approach_calibrated_airspeed_m_s == pytest.approx(65.934, abs=5e-4)  # a310_calc.md
+    assert b.params.approach_calibrated_airspeed_m_s == pytest.approx(65.934, abs=5e-4)  # docs/a310_benchmark.md
 
 
 @pytest.mark.parametrize(

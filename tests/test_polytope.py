@@ -1,5 +1,5 @@
 """TS polytopes: TSModel, sector nonlinearity, TP model transformation
-(benchmarks of tp_model_transformation.md §8 and the F-16 case of §7.7)."""
+(benchmarks of docs/tp_model_transformation.md §3 and the F-16 case of §2)."""
 
 from __future__ import annotations
 
@@ -278,7 +278,7 @@ def test_tp_input_errors():
 # -- the F-16 case ------------------------------------------------------------------
 
 def test_f16_singular_values_match_the_reference_run(f16_tp16):
-    """tp_model_transformation.md §7.7: same set-up (11^4 grid, q = 0 from the
+    """docs/tp_model_transformation.md §2: same set-up (11^4 grid, q = 0 from the
     nearest level trim, SI, delta_e in rad, minimum-norm offsets)."""
     s = f16_tp16.singular_values
     np.testing.assert_allclose([s[0][0], s[1][0], s[2][0], s[3][0]], [184.46, 182.96, 184.46, 184.49], atol=0.01)

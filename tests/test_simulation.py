@@ -158,7 +158,7 @@ def test_ground_contact_stops_the_run(euler_model):
     assert [e.kind for e in r.events] == ["ground_contact"]
     h = euler_model.gear_height_m(r.x)
     assert h[-1] <= 0.0 < h[-2] and np.all(h[:-1] > 0)
-    assert 40.0 < r.events[0].t < 48.0 and r.t[-2] <= r.events[0].t <= r.t[-1]  # a310_calc.md: near 45 s
+    assert 40.0 < r.events[0].t < 48.0 and r.t[-2] <= r.events[0].t <= r.t[-1]  # docs/a310_benchmark.md: near 45 s
     assert r.stopped_early
 
 

@@ -1,4 +1,4 @@
-"""Trim as CALC defines it (a310_calc.md)."""
+"""Trim as CALC defines it (docs/a310_benchmark.md)."""
 
 import math
 

@@ -33,7 +33,7 @@ def test_fuzzy_model_reproduces_the_nonlinear_flight(a310, scenario):
     assert np.all(res.vaf["exact"] >= EXACT_VAF)
     assert res.derivative_max_rel_error <= 1e-10
     if scenario.name == "paper":
-        # the spiral dive of a310_calc.md: all three models touch down near 44 s
+        # the spiral dive of docs/a310_benchmark.md: all three models touch down near 44 s
         for run in res.runs.values():
             assert [e.kind for e in run.events] == ["ground_contact"]
             assert 40.0 < run.events[0].t < 48.0

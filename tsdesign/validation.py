@@ -1,6 +1,6 @@
 """Validation of the exact fuzzy model against the nonlinear A310 ([B24] Section 5).
 
-Two scenarios (a310_calc.md): the paper's Figure 12 pulses from a level trim
+Two scenarios (docs/a310_benchmark.md): the paper's Figure 12 pulses from a level trim
 at H_LG = 500 m (the open-loop aircraft spirals into the ground near 44 s, so
 the runs stop at ground contact), and the toolbox's 60 s demo on a 3 deg glide
 that stays airborne.  Each is flown by three models with the Table 15

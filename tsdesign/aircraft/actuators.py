@@ -7,7 +7,7 @@ The position limit clips the command, so an actuator that starts inside its
 limits stays inside them.  A channel with ``time_constant_s = 0`` has no lag
 (e.g. the F-16 throttle, whose dynamics is the engine): the plant sees the
 clipped command and the channel's state is unused.  CALC applies the surface limits to the deviation
-from trim and the EPR limits to the absolute value (a310_calc.md); the trim
+from trim and the EPR limits to the absolute value (docs/a310_benchmark.md); the trim
 reference is an argument of :meth:`ActuatorSet.limits`.
 """
 

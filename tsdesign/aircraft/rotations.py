@@ -45,7 +45,7 @@ def euler_to_dcm(phi, theta, psi):
     """R_{b->v} = Rz(psi) Ry(theta) Rx(phi) from roll-pitch-yaw angles.
 
     Element (1,2) is s(phi)s(theta)c(psi) - c(phi)s(psi): the textbook matrix,
-    not the published implementation with a sign typo (a310_calc.md).
+    not the published implementation with a sign typo (docs/a310_benchmark.md).
     """
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
@@ -115,7 +115,7 @@ def wind_to_body(alpha, beta):
 
 def stability_to_body(alpha):
     """R_{s->b}(alpha): the rotation with alpha only that CALC applies to the
-    aerodynamic forces (a310_calc.md), i.e. eq. (5) at beta = 0."""
+    aerodynamic forces (docs/a310_benchmark.md), i.e. eq. (5) at beta = 0."""
     ca, sa = np.cos(alpha), np.sin(alpha)
     zero = 0.0 * alpha
     one = zero + 1.0

@@ -5,7 +5,7 @@ data alpha, beta, V_a (Tables 1-3) and the coefficient sub-terms of eq. (32)
 (Tables 4-13).  The rigid-body equations (8)-(13), (16) are those of
 :class:`~tsdesign.aircraft.a310.A310Model`, with quaternion attitude.
 
-Corrections to the printed tables (a310_calc.md and derivations here):
+Corrections to the printed tables (docs/a310_benchmark.md and derivations here):
 
 * Type V (Tables 5, 10) uses a true sector, see :class:`TypeV`.
 * beta uses its own rules (Table 2: Type II and IV on V_ay/V_a).

@@ -151,7 +151,7 @@ class TypeIII(SectorMembership):
 
     F1 = sqrt(x)/z_max, F2 = (z_max - sqrt(x))/z_max, consequents z_max and 0.
     The bound is on the root: [B24] Table 16 gives V_a in [1, 500] m/s (its
-    unit m^2/s^2 is a misprint, a310_calc.md), so the membership is built with
+    unit m^2/s^2 is a misprint, docs/a310_benchmark.md), so the membership is built with
     z_max = 500 m/s.  ``lower``/``upper`` are the bounds of sqrt(x).
     """
 
@@ -204,7 +204,7 @@ class TypeV(SectorMembership):
 
     As printed, eq. (31) G1 = exp(-x)/(1 - x) is >= 1 for x > 0 (since
     exp(-x) >= 1 - x) and singular at x = 1, and G2 <= 0: not a membership
-    (a310_calc.md).  Two true sectors are offered:
+    (docs/a310_benchmark.md).  Two true sectors are offered:
 
     ``form="constant"`` (default, zero order)
         exp(-x) between exp(-x_max) and exp(-x_min):

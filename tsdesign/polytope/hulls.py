@@ -1,5 +1,5 @@
 """Convex hulls of TP weighting functions (TPtool ``genhull``; the reference
-note ``tp_model_transformation.md`` §7.3).
+note ``docs/tp_model_transformation.md`` §1.3).
 
 Every function takes the discretised singular functions U (N × r, columns
 orthonormal, from the HOSVD) and returns weights W (N × q) that are

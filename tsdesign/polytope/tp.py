@@ -10,7 +10,7 @@ Two kinds of source:
   eqs. (10)–(13) on a :class:`NonlinearModel`, which also gives the offset
   tensor S_d0 = [x₀; u₀] (HOSVD only, functions interpolated, [C] §2.3).
 
-Decisions the paper leaves open (tp_model_transformation.md §0), as taken here:
+Decisions the paper leaves open (docs/tp_model_transformation.md §0), as taken here:
 
 * ``grid`` counts points per axis, endpoints included (11 → 11 points).
 * "Nearest equilibrium" is the caller's ``equilibria`` map; for aircraft
