@@ -204,5 +204,5 @@ def test_unknown_options_are_rejected(a310):
         a310.model(attitude="rodrigues")
     with pytest.raises(ValueError, match="aero_axes must be"):
         a310.model(aero_axes="body")
-    with pytest.raises(TypeError):
+    with pytest.raises(ValueError, match=r"unknown model option\(s\) \['engine'\]; the a310 plant has"):
         a310.model(engine="lag")

@@ -4,9 +4,11 @@
 order.  With ``workers`` > 1 the tasks run in that many *spawned* processes
 (not forked: the parent may hold BLAS and tqdm threads, which a fork copies
 in an undefined state); ``fn`` must be a module-level function and the
-tasks picklable.  The interior-point solver limits its BLAS to one thread
-per solve (:data:`tsdesign.lmi.sdp.BLAS_THREADS`), so two workers on two
-cores do not oversubscribe them.  A progress bar names the work on a
+tasks picklable, and a *script* that asks for workers must keep its work
+under ``if __name__ == "__main__":`` (each spawned worker imports it).
+The interior-point solver limits its BLAS to one thread per solve
+(:data:`tsdesign.lmi.sdp.BLAS_THREADS`), so two workers on two cores do not
+oversubscribe them.  A progress bar names the work on a
 terminal, nothing otherwise.
 """
 
@@ -49,12 +51,21 @@ def map_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], *, workers: int = 
             return out
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        from .errors import TsdesignError
 
         with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=mp.get_context("spawn")) as ex:
             futures = {ex.submit(fn, *t): k for k, t in enumerate(tasks)}
             for f in as_completed(futures):
                 k = futures[f]
-                out[k] = f.result()
+                try:
+                    out[k] = f.result()
+                except BrokenProcessPool:
+                    raise TsdesignError(
+                        f"{desc}: the worker processes could not start. A script that asks for workers > 1 must "
+                        "run its work under `if __name__ == \"__main__\":` (each spawned worker imports the "
+                        "script); or pass workers=1") from None
                 if bar is not None:
                     if names is not None:
                         bar.set_postfix_str(f"done: {names[k]}")

@@ -134,7 +134,8 @@ def write_polytope_outputs(step: PolytopeStep, out: str | Path) -> dict[str, Pat
     out.mkdir(parents=True, exist_ok=True)
     paths = {"model": step.ts_model.save(out / "ts_model")}
     if len(step.ts_model.modes) <= 8:
-        step.ts_model.plot_weights(out / "weights.png")
+        units = {n: step.plant.state_layout.unit(n) for n in step.plant.state_names}
+        step.ts_model.plot_weights(out / "weights.png", units=units)
         paths["weights"] = out / "weights.png"
     (out / "polytope.json").write_text(dumps(step.report, indent=2))
     paths["report"] = out / "polytope.json"
@@ -412,6 +413,40 @@ def simulate_saved(recipe_path: str | Path, folder: str | Path, *, progress: boo
                       progress=progress, t_final_scale=t_final_scale)
 
 
+def _setup_tables(recipe: Recipe, rs, plant, trim) -> dict[str, tuple[list[str], list[list[object]]]]:
+    """(header, rows) of what the report lists about the set-up: the reference
+    model, the polytope's box and the actuators (display units)."""
+    from .layout import display_unit
+
+    out: dict[str, tuple[list[str], list[list[object]]]] = {}
+    out["Reference model (x_m' = A_m x_m + B_m r, y_m = C_m x_m)"] = (
+        ["output", "A_m row", "B_m row", "C_m row"],
+        [[o, str(np.asarray(rs.A_m)[k].tolist()) if k < len(rs.A_m) else "-",
+          str(np.asarray(rs.B_m)[k].tolist()) if k < len(rs.B_m) else "-", str(np.asarray(rs.C_m)[k].tolist())]
+         for k, o in enumerate(rs.outputs)])
+    poly = recipe.polytope
+    if poly is not None and poly.method == "tp":
+        rows = []
+        for name, (lo, hi) in zip(poly.params, poly.domain, strict=False):
+            unit = plant.state_layout.unit(name) if name in plant.state_names else ""
+            shown, f = display_unit(unit)
+            rows.append([name, f"{lo * f:.6g} .. {hi * f:.6g}", shown or "-"])
+        out["Polytope box (premises)"] = (["premise", "range", "unit"], rows)
+    if plant.actuators is not None:
+        lo, hi = plant.actuators.limits(trim.u)
+        rows = []
+        for k, spec in enumerate(plant.actuators.specs):
+            shown, f = display_unit(plant.input_layout.unit(spec.name))
+            rate, rf = display_unit(plant.input_layout.unit(spec.name) + "/s" if plant.input_layout.unit(spec.name)
+                                    not in ("", "-") else "1/s")
+            rows.append([spec.name, spec.time_constant_s, f"{lo[k] * f:.4g} .. {hi[k] * f:.4g} {shown}",
+                         f"{spec.rate_limit * rf:.4g} {rate}", "deviation from trim" if
+                         spec.limits_relative_to_trim else "absolute"])
+        out["Actuators (at the initial trim)"] = (["input", "lag s", "position limits", "rate limit", "limits on"],
+                                                 rows)
+    return out
+
+
 def _slug(name: str) -> str:
     """A file name for a law name ("T1-Q, 10 rad/s" -> "T1-Q_10_rad_s")."""
     import re
@@ -428,7 +463,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     ``compare`` adds the recipe's [baselines] (gain scheduling, vertex
     blend, other conditions) flown on the same manoeuvres.  ``workers``
     processes run the extra designs and the flights (independent tasks;
-    the results do not depend on it)."""
+    the results do not depend on it; a script using workers > 1 keeps its
+    work under ``if __name__ == "__main__":``, see :mod:`tsdesign._parallel`)."""
 
     from scipy.io import savemat
 
@@ -536,12 +572,14 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                    "effort weight": ls.effort_weight, "offsets (eq. 14)": cs.offsets,
                    "initial trim": f"V = {ss.initial_airspeed_m_s} m/s, h = {ss.initial_altitude_m} m",
                    "manoeuvres": ", ".join(runs)}
+        setup = _setup_tables(recipe, rs, step.plant, trim)
         weights_png = (out / "weights.png").read_bytes() if (out / "weights.png").exists() else None
         timings["report"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
         paths["report"] = design_report(out / "report.html", title=title, summary=summary, design=design,
                                         polytope_summary=step.summary(), weights_png=weights_png, runs=runs,
-                                        frozen=frozen, timings=timings, comparison=comparison if compare else None)
+                                        frozen=frozen, timings=timings, comparison=comparison if compare else None,
+                                        setup=setup)
         res = run.results()
         res["frozen_hinf"] = frozen
         (out / "results.json").write_text(dumps(res))

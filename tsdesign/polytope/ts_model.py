@@ -360,10 +360,16 @@ class TSModel:
                    premise=premise, offsets=offsets, info=meta["info"])
 
     # -- plots -------------------------------------------------------------------
-    def plot_weights(self, path: str | Path | None = None, *, dense: int = 201):
+    def plot_weights(self, path: str | Path | None = None, *, dense: int = 201,
+                     units: dict[str, str] | None = None):
         """Figure of the weighting functions, one panel per premise (like [C]
-        Figure 1).  Returns the matplotlib figure; writes it when ``path``."""
+        Figure 1), each weight labelled by its index in that mode.  ``units``
+        maps a premise name to its SI unit; the axis is then labelled with
+        it (angles shown in degrees).  Returns the matplotlib figure; writes
+        it when ``path``."""
         from matplotlib.figure import Figure
+
+        from ..layout import display_unit
 
         P = max(1, len(self.modes))
         cols = min(P, 2)
@@ -374,10 +380,12 @@ class TSModel:
             ax = axes[k // cols][k % cols]
             pp = np.linspace(mode.grid[0], mode.grid[-1], dense)
             w = mode(pp)
+            shown, f = display_unit((units or {}).get(mode.name, ""))
             for j in range(w.shape[1]):
-                ax.plot(pp, w[:, j], label=f"w{j + 1}")
-            ax.plot(mode.grid, mode.values, "k.", ms=3)
-            ax.set_xlabel(mode.name)
+                ax.plot(pp * f, w[:, j], label=f"{mode.name} weight {j + 1}")
+            ax.plot(mode.grid * f, mode.values, "k.", ms=3)
+            ax.set_xlabel(f"{mode.name} [{shown}]" if shown and shown != "-" else mode.name)
+            ax.set_ylabel("weight")
             ax.set_ylim(-0.05, 1.05)
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7, loc="best")

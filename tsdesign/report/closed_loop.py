@@ -64,18 +64,51 @@ def weights_figure(res):
     fig = Figure(figsize=(9, 4.5))
     ax = fig.subplots(2, 1, sharex=True)
     if res.beta is not None:
-        ax[0].plot(res.t, res.beta, lw=0.8)
+        lines = ax[0].plot(res.t, res.beta, lw=0.8)
+        for j, line in enumerate(lines):
+            line.set_label(f"β{j + 1}")
+        ax[0].legend(fontsize=6, ncol=min(8, len(lines)), loc="upper right", title="vertex", title_fontsize=6)
     ax[0].set_ylabel("β_j(p(t))")
     if res.p is not None:
         span = np.ptp(res.p, axis=0)
         span[span == 0] = 1.0
-        ax[1].plot(res.t, (res.p - res.p.min(axis=0)) / span, lw=0.8)
+        names = res.info.get("premise_names") or [f"premise {k + 1}" for k in range(res.p.shape[1])]
+        for k in range(res.p.shape[1]):
+            shown, f = display_unit(res.unit_of(names[k]) if k < len(names) else "")
+            lo, hi = res.p[:, k].min() * f, res.p[:, k].max() * f
+            ax[1].plot(res.t, (res.p[:, k] - res.p[:, k].min()) / span[k], lw=0.8,
+                       label=f"{names[k]}: {lo:.4g} .. {hi:.4g} {shown if shown != '-' else ''}")
     ax[1].fill_between(res.t, 0, 1, where=res.outside, color="r", alpha=0.2, label="outside the TS box")
     ax[1].set_ylabel("premises (normalised)")
     ax[1].set_xlabel("t [s]")
     ax[1].legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+def _flight_summary(runs: dict[str, dict[str, Any]]) -> list[list[object]]:
+    """One summary row per manoeuvre: how many laws flew it, and the others with their verdicts."""
+    rows = []
+    for man, laws in runs.items():
+        bad = [f"{law}: {r.status}" for law, r in laws.items() if r.status != "flown"]
+        text = f"{len(laws) - len(bad)} of {len(laws)} flown (converged)"
+        rows.append([f"manoeuvre '{man}'", text + (f"; not flown: {'; '.join(bad)}" if bad else "")])
+    return rows
+
+
+def _constraint_text(kind: str, params: dict[str, Any]) -> str:
+    """What a design constraint is and what it certifies, in one sentence."""
+    if kind == "pole_region":
+        parts = ", ".join(f"{k} = {v}" for k, v in params.items() if v is not None)
+        return (f"Constraint pole region: {parts}; holds for every frozen weight vector, on the modes feedback can "
+                "move (the reference model's own poles excluded).")
+    if kind == "input_bounds":
+        lim = ", ".join(f"{k} {v:.4g}" for k, v in params.get("limits_SI", {}).items())
+        box = ", ".join(f"{k} ±{v:.4g}" for k, v in params.get("initial_box_SI", {}).items())
+        return (f"Constraint input bounds (SI): |u - u_trim| within {lim} from every initial deviation {box}, "
+                f"with the reference held; invariant level {params.get('level')}"
+                f"{' (searched)' if params.get('level_searched') else ''}. {params.get('certifies', '')}.")
+    return f"Constraint {kind}: " + ", ".join(f"{k} = {v}" for k, v in params.items() if v is not None)
 
 
 def _metric_rows(metrics: dict[str, dict[str, Any]]) -> list[list[object]]:
@@ -91,7 +124,8 @@ def _metric_rows(metrics: dict[str, dict[str, Any]]) -> list[list[object]]:
 
 def design_report(path: str | Path, *, title: str, summary: dict[str, Any], design, polytope_summary: str,
                   weights_png: bytes | None, runs: dict[str, dict[str, Any]], frozen: dict[str, Any] | None,
-                  timings: dict[str, float], comparison: dict[str, Any] | None = None) -> Path:
+                  timings: dict[str, float], comparison: dict[str, Any] | None = None,
+                  setup: dict[str, tuple[list[str], list[list[object]]]] | None = None) -> Path:
     """Write the self-contained HTML report.
 
     ``runs`` maps manoeuvre name -> {law name -> ClosedLoopResult}.
@@ -103,7 +137,10 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
 
     rep = HtmlReport(title)
     rep.heading("Summary")
-    rep.table(["item", "value"], [[k, v] for k, v in summary.items()])
+    rep.table(["item", "value"], [[k, v] for k, v in summary.items()] + _flight_summary(runs))
+    for caption, (header, rows) in (setup or {}).items():
+        rep.paragraph(caption)
+        rep.table(header, rows)
     rep.heading("Certificate")
     rep.paragraph(f"Condition {design.condition}: {design.certifies}.")
     rep.table(["gamma (verified)", "mu", "min LMI margin", "cond(R)", "LMIs", "solver", "solver status",
@@ -111,9 +148,13 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
               [[design.gamma, design.mu if design.mu is not None else "-", design.min_margin,
                 design.cond_R if design.cond_R is not None else "-", f"{design.n_lmis} x {design.lmi_size}",
                 design.solver, design.solver_status, design.iterations if design.iterations else "-"]])
+    if str(design.solver_status).endswith("inaccurate") or design.solver_status == "user_limit":
+        rep.paragraph(f"Solver status '{design.solver_status}' is the solver's own word: it stopped at a looser "
+                      "tolerance than asked. The design is reported as verified only because every LMI, rebuilt "
+                      "with numpy from the returned variables, holds with at least a tenth of its imposed margin "
+                      "(the 'min LMI margin' above).", cls="note")
     for kind, params in (design.constraints or {}).items():
-        rep.paragraph(f"Constraint {kind}: " + ", ".join(f"{k} = {v}" for k, v in params.items() if v is not None)
-                      + " (for every frozen weight vector; the reference model's own poles excluded).")
+        rep.paragraph(_constraint_text(kind, params))
     rep.paragraph("The certificate covers the TS polytope (the model), not the nonlinear aircraft: the TP "
                   "approximation error, the offsets of eq. (14), actuator lag and saturation are outside it. "
                   "Every LMI was rebuilt with numpy from the returned variables and its eigenvalues checked.",
@@ -166,11 +207,16 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
     metrics = {f"{man} / {k}": v.metrics() for man, laws in runs.items() for k, v in laws.items()}
     rep.table(["run", "channel", "IAE", "ISE", "ITAE", "peak |e|", "overshoot %", "settling s", "ss error",
                "saturated frac.", "L2 gain e/r", "verdict"], _metric_rows(metrics))
-    extra = [[key, m["effort_integral"], str({a: round(b, 4) for a, b in m["max_input_rate"].items()}),
-              m["integrator_frozen_fraction"], m["outside_box_fraction"], m.get("max_abs_beta_rate", "-")]
+    inputs = list(next(iter(metrics.values()))["max_input_rate"]) if metrics else []
+    rate_units = [display_unit(first_run.unit_of(n) + "/s" if first_run.unit_of(n) not in ("", "-") else "1/s")
+                  for n in inputs] if first_run is not None else []
+    extra = [[key, m["effort_integral"]] + [m["max_input_rate"][n] * f for n, (_, f) in zip(inputs, rate_units,
+                                                                                          strict=True)]
+             + [m["integrator_frozen_fraction"], m["outside_box_fraction"], m.get("max_abs_beta_rate", "-")]
              for key, m in metrics.items()]
-    rep.table(["run", "effort ∫|u-u_trim|²", "max |du/dt|", "integrator frozen frac.", "outside box frac.",
-               "max |dβ/dt| (1/s)"], extra)
+    rep.table(["run", "effort ∫|u-u_trim|²"] + [f"max |d{n}/dt| [{u}]" for n, (u, _) in zip(inputs, rate_units,
+                                                                                          strict=True)]
+              + ["integrator frozen frac.", "outside box frac.", "max |dβ/dt| [1/s]"], extra)
     rep.heading("Comparison")
     if comparison:
         rep.table(["law", "what it is", "design cost"], [[k, v["what"], v["cost"]] for k, v in comparison.items()])

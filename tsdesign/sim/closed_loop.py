@@ -545,5 +545,6 @@ def closed_loop(
         state_units=_units(plant.state_layout if isinstance(plant, NonlinearModel) else None, plant.state_names),
         input_units=_units(plant.input_layout if isinstance(plant, NonlinearModel) else None, plant.input_names),
         info={"dt": dt, "sample_time": sample_time, "anti_windup": loop.anti_windup,
-              "tracking_time_s": loop.tracking_time_s, "wind": wind is not None},
+              "tracking_time_s": loop.tracking_time_s, "wind": wind is not None,
+              "premise_names": list(law.premise_names)},
     )

@@ -49,6 +49,7 @@ class ScheduledLaw(Protocol):
 
     name: str
     state_names: Sequence[str]
+    premise_names: Sequence[str]  # the scheduling variables recorded as p (plots, reports)
 
     def schedule(self, x_ts: np.ndarray, x_m: np.ndarray | None = None) -> Schedule: ...
 
@@ -77,6 +78,7 @@ class PDCLaw:
         self._gains: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] = gains if callable(gains) else gains.gains
         self.ts = ts_model
         self.state_names = ts_model.state_names
+        self.premise_names = tuple(ts_model.premise_names)
         self._offset = offset
 
     def schedule(self, x_ts: np.ndarray, x_m: np.ndarray | None = None) -> Schedule:
@@ -156,6 +158,7 @@ class GainScheduledLaw:
         self._offset = offset
         self.state_names = tuple(state_names)
         self.axes = {k: np.asarray(v, dtype=float) for k, v in axes.items()}
+        self.premise_names = tuple(self.axes)
         missing = [k for k in self.axes if k not in self.state_names]
         if missing:
             raise InvalidInput(f"scheduling variables {missing} are not states {self.state_names}")
