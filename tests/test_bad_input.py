@@ -131,3 +131,24 @@ def test_damaged_controller_folders_name_the_file(what, fragment, tmp_path, caps
     assert fragment in cap.err, cap.err
     assert cap.err.count("\n") == 1 and "Traceback" not in cap.err and "allow_pickle" not in cap.err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize("what, fragment", [("zero quaternion", "quaternion norm = 0"),
+                                            ("u = 1e6 m/s", "airspeed |(u, v, w)|")])
+def test_simulate_refuses_initial_states_the_model_cannot_start_from(what, fragment):
+    """From Python: a zero quaternion (it simulated to NaN, reported as 'ground
+    contact (clearance nan m)') and an airspeed of 1e6 m/s are refused up front."""
+    import math
+
+    import tsdesign
+    from tsdesign.errors import OutOfValidityDomain
+
+    plant = tsdesign.load_aircraft("a310").model(attitude="quaternion")
+    trim = plant.trim(flight_path_angle_rad=math.radians(-3.0), gear_height_m=500.0)
+    x0 = trim.x.copy()
+    if what == "zero quaternion":
+        x0[6:10] = 0.0
+    else:
+        x0[0] = 1e6
+    with pytest.raises(OutOfValidityDomain, match=fragment.replace("|", r"\|").replace("(", r"\(")):
+        tsdesign.simulate(plant, x0, 1.0, dt=0.05, inputs=trim.u)

@@ -190,6 +190,19 @@ class A310Model(NonlinearModel):
     def ground_clearance_m(self, x: np.ndarray) -> np.ndarray:
         return self.gear_height_m(x)
 
+    def check_state(self, x: np.ndarray) -> None:
+        """A normalisable attitude quaternion and an airspeed in (1, 500] m/s
+        (the fuzzy model's V_a bounds, docs/a310_benchmark.md §3)."""
+        x = np.asarray(x, dtype=float)
+        if self.attitude == "quaternion":
+            qn = float(np.linalg.norm(x[6:10]))
+            if not qn > 1e-6:
+                raise OutOfValidityDomain("quaternion norm", qn, (1e-6, np.inf),
+                                          "A310 attitude (q0..q3 must be normalisable; they are normalised)")
+        va = float(np.linalg.norm(x[0:3]))
+        if not 1.0 < va <= 500.0:
+            raise OutOfValidityDomain("airspeed |(u, v, w)| (m/s, still air)", va, (1.0, 500.0), "A310 model")
+
     def project(self, x: np.ndarray) -> np.ndarray:
         """Normalise the quaternion (fixed-step integration policy)."""
         if self.attitude != "quaternion":

@@ -127,6 +127,11 @@ class NonlinearModel(ABC):
         """The plant's :class:`~tsdesign.aircraft.actuators.ActuatorSet`, or None."""
         return None
 
+    def check_state(self, x: np.ndarray) -> None:  # noqa: B027 - optional hook
+        """Raise (naming the quantity, its value and the allowed range) when a
+        single state ``x`` cannot start a simulation of this model; the
+        default accepts any finite state."""
+
     def project(self, x: np.ndarray) -> np.ndarray:
         """Map a state back onto the model's manifold after a fixed step
         (the identity, except for quaternion attitude)."""

@@ -163,6 +163,10 @@ class F16Model(NonlinearModel):
         return float(min(np.max(tab.y_axis.breakpoints) for tab in (t.thrust_idle, t.thrust_military,
                                                                       t.thrust_maximum)))
 
+    def check_state(self, x: np.ndarray) -> None:
+        """Inside the table envelope (:meth:`check_envelope`)."""
+        self.check_envelope(np.asarray(x, dtype=float))
+
     def check_envelope(self, x: np.ndarray) -> None:
         """Raise :class:`OutOfValidityDomain` if a state (any batch row) is
         outside the envelope of ``models/f16.toml`` or not finite."""

@@ -97,6 +97,8 @@ def simulate(
     n, m = model.n_states, model.n_inputs
     if x0.shape != (n,) or not np.all(np.isfinite(x0)):
         raise InvalidInput(f"x0 must be {n} finite numbers ({', '.join(model.state_names)}), got shape {x0.shape}")
+    if isinstance(model, NonlinearModel):
+        model.check_state(x0)
     u_sig: Signal = as_signal(inputs, m, "inputs")
     w_sig: Signal | None = None if wind is None else as_signal(wind, 3, "wind")
 
