@@ -150,5 +150,7 @@ def test_simulate_refuses_initial_states_the_model_cannot_start_from(what, fragm
         x0[6:10] = 0.0
     else:
         x0[0] = 1e6
-    with pytest.raises(OutOfValidityDomain, match=fragment.replace("|", r"\|").replace("(", r"\(")):
+    import re
+
+    with pytest.raises(OutOfValidityDomain, match=re.escape(fragment)):
         tsdesign.simulate(plant, x0, 1.0, dt=0.05, inputs=trim.u)
