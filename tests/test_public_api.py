@@ -78,8 +78,8 @@ def test_errors_subclass_the_builtins():
 
 # aircraft -> fuzzy/polytope -> lmi -> sim -> report -> (validation, design) -> cli
 LAYER = {"errors": 0, "_json": 0, "_files": 0, "_parallel": 0, "layout": 0, "_paths": 0, "progress": 0,
-         "aircraft": 1, "fuzzy": 2, "polytope": 2,
-         "lmi": 3, "sim": 4, "report": 5, "validation": 6, "design": 6, "recipe": 6, "cli": 7}
+         "aircraft": 1, "fuzzy": 2, "polytope": 2, "lmi": 3, "sim": 4, "landing": 5, "report": 5,
+         "validation": 6, "design": 6, "autoland": 6, "recipe": 6, "cli": 7}
 
 
 def _imports(path: Path):

@@ -134,6 +134,25 @@ def _cmd_design(args: argparse.Namespace, compare: bool = False) -> int:
     return _exit_code(run.runs)
 
 
+def _cmd_landing(args: argparse.Namespace) -> int:
+    from .autoland import run_landing
+    from .recipe import load_recipe
+
+    rec = load_recipe(args.recipe)
+    out = Path(args.out) if args.out else Path("reports") / rec.path.stem / "landing"
+    res = run_landing(args.recipe, out, runs=args.runs, seed=args.seed, workers=args.workers,
+                      scheduler=args.scheduler, batch_size=args.batch_size)
+    for r in res["nominal"]:
+        print(f"{r['case']}: {r['status'][:120]}")
+    for v in res["violations"]:
+        est = "not evaluated" if v["probability"] is None else (
+            f"{v['violations']}/{v['evaluated']} = {v['probability']:.3g}, 95 % CI "
+            f"[{v['interval'][0]:.3g}, {v['interval'][1]:.3g}]")
+        print(f"{v['requirement']}: {est}")
+    print(f"report: {out / 'report.html'}; results: {out / 'results.json'}; runs: {out / 'runs.csv'}")
+    return 0 if all(r["status"] == "touched down" for r in res["nominal"]) else EXIT_NOT_FLOWN
+
+
 def _workers(value: int | None) -> int:
     """``--workers``: an integer >= 1 (default: the cores available, at most 4)."""
     from ._parallel import default_workers
@@ -243,6 +262,15 @@ def _parser() -> argparse.ArgumentParser:
     si.add_argument("--law", help="one of a comparison's other TS laws (controllers/<law>.npz), by name")
     si.add_argument("--out", help="write the metrics JSON to this file instead of standard output")
     si.set_defaults(func=_cmd_simulate)
+    la = sub.add_parser("landing", help="design an autoland recipe and fly a Monte Carlo landing campaign")
+    la.add_argument("recipe", help="an autoland recipe (synthesis/a310_autoland.toml)")
+    la.add_argument("--runs", type=int, default=100, help="landings in the campaign (default 100)")
+    la.add_argument("--seed", type=int, default=0, help="campaign seed: run i draws from the stream (seed, i)")
+    la.add_argument("--out", help="output folder (default: reports/<recipe>/landing)")
+    la.add_argument("--workers", type=int, default=1, help="Dask worker processes (default 1: no Dask)")
+    la.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:port)")
+    la.add_argument("--batch-size", type=int, default=8, help="landings per Dask task (default 8)")
+    la.set_defaults(func=_cmd_landing)
     ta = sub.add_parser("table", help="print the Markdown comparison table of a results.json")
     ta.add_argument("results", help="results.json, or the folder `tsdesign compare --out` wrote")
     ta.set_defaults(func=_cmd_table)

@@ -81,7 +81,8 @@ def _trimmable(plant: NonlinearModel, where: str) -> TrimmablePlant:
 
 
 def _trim_family(plant: NonlinearModel, spec, where: str) -> TrimFamily:
-    """The level-trim family over the TP domain's (speed, altitude) ranges, ``spec.trim_family`` points."""
+    """The trim family over the TP domain's (speed, altitude) ranges, ``spec.trim_family`` points, at the
+    recipe's flight-path angle (level by default)."""
     tp = _trimmable(plant, f"{where}: method 'tp'")
     dom = dict(zip(spec.params, spec.domain, strict=True))
     sp, al = tp.speed_state, tp.altitude_state
@@ -89,7 +90,8 @@ def _trim_family(plant: NonlinearModel, spec, where: str) -> TrimFamily:
         if need not in dom:
             raise ModelDefinitionError(f"{where}.domain must include {need} (the trim family is over {sp}, {al})")
     nv, nh = spec.trim_family
-    return tp.trim_family(np.linspace(*dom[sp], nv), np.linspace(*dom[al], nh))
+    return tp.trim_family(np.linspace(*dom[sp], nv), np.linspace(*dom[al], nh),
+                          flight_path_angle_rad=spec.trim_flight_path_rad)
 
 
 def build_polytope(recipe: Recipe, plant: NonlinearModel | None = None, *, progress: bool | None = None

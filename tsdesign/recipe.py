@@ -25,7 +25,7 @@ from .errors import ModelDefinitionError
 
 __all__ = ["Recipe", "PlantSpec", "PolytopeSpec", "load_recipe", "split_unit", "ReferenceSpec", "LMISpec",
            "ControllerSpec", "SimulationSpec", "ManoeuvreSpec", "BaselineSpec", "reference_spec", "lmi_spec",
-           "controller_spec", "simulation_spec", "baseline_spec", "OFFSET_MODES", "InputBoundsSpec",
+           "controller_spec", "simulation_spec", "baseline_spec", "landing_spec", "OFFSET_MODES", "InputBoundsSpec",
            "input_bounds_spec"]
 
 # longest first: "_rad_s" before "_s"-free "_rad"
@@ -71,6 +71,7 @@ class PolytopeSpec:
     tol: float | None = None
     hull: str = "rno-ino"
     trim_family: tuple[int, int] = (11, 11)
+    trim_flight_path_rad: float = 0.0  # the trim family's flight-path angle (0: level trims)
     jacobian_side: str = "central"
     scale: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     seed: int = 0
@@ -95,7 +96,7 @@ class Recipe:
 
 
 KNOWN_SECTIONS = ("recipe", "plant", "polytope", "reference", "lmi", "controller", "simulation", "manoeuvres",
-                  "baselines", "report")
+                  "baselines", "report", "landing")
 
 
 def _plant(t: TableReader) -> PlantSpec:
@@ -159,9 +160,11 @@ def _polytope(t: TableReader) -> PolytopeSpec:
     if hull not in HULLS:
         raise ModelDefinitionError(f"{t.source}: field 'polytope.hull' must be one of {HULLS}, got {hull!r}")
     fam = (11, 11)
+    fam_gamma = 0.0
     if t.has("trim_family"):
         tf = t.table("trim_family")
         fam = (int(tf.number("airspeeds", low=1)), int(tf.number("altitudes", low=1)))
+        fam_gamma = math.radians(tf.number("flight_path_deg", low=-10.0, high=10.0, default=0.0))
     side = t.string("jacobian_side") if t.has("jacobian_side") else "central"
     if side not in ("central", "right", "left"):
         raise ModelDefinitionError(f"{t.source}: field 'polytope.jacobian_side' must be central, right or left")
@@ -170,7 +173,8 @@ def _polytope(t: TableReader) -> PolytopeSpec:
         st = t.table("scale")
         scale = (tuple(float(v) for v in st.array("states")), tuple(float(v) for v in st.array("inputs")))
     return PolytopeSpec(method="tp", params=names, domain=domain, grid=grid, keep=keep, tol=tol, hull=hull,
-                        trim_family=fam, jacobian_side=side, scale=scale, seed=int(t.number("seed", default=0)))
+                        trim_family=fam, jacobian_side=side, scale=scale, seed=int(t.number("seed", default=0)),
+                        trim_flight_path_rad=fam_gamma)
 
 
 def load_recipe(name_or_path: str | Path) -> Recipe:
@@ -219,8 +223,23 @@ def validate_recipe(recipe: Recipe) -> None:
         simulation_spec(recipe, outputs)
     if recipe.section("baselines") is not None:
         baseline_spec(recipe)
+    if recipe.section("landing") is not None:
+        landing_spec(recipe)
     report_title(recipe)
     recipe.root.finish()
+
+
+def landing_spec(recipe: Recipe):
+    """``[landing]``: the approach of ``tsdesign landing`` (:class:`tsdesign.landing.LandingSettings`)."""
+    from .landing.flight import LandingSettings
+
+    t = _need(recipe, "landing")
+    d = LandingSettings()
+    kw = {k: t.number(k, low=0.0, low_open=True, default=getattr(d, k))
+          for k in ("start_gear_height_m", "aim_point_m", "flare_height_m", "touchdown_sink_m_s", "dt_s",
+                    "extra_time_s")}
+    t.finish()
+    return LandingSettings(**kw)
 
 
 def report_title(recipe: Recipe) -> str:

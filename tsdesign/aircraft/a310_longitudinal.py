@@ -17,10 +17,11 @@ from ..layout import Layout
 from .a310 import A310Model
 from .base import NonlinearModel, Trim
 
-__all__ = ["A310Longitudinal", "A310_LONG_STATES", "A310_LONG_INPUTS"]
+__all__ = ["A310Longitudinal", "A310Approach", "A310_LONG_STATES", "A310_LONG_INPUTS", "A310_APPROACH_STATES"]
 
 A310_LONG_STATES = Layout(("u", "w", "q", "theta", "h"), ("m/s", "m/s", "rad/s", "rad", "m"))
 A310_LONG_INPUTS = Layout(("epr", "de"), ("-", "rad"))
+A310_APPROACH_STATES = Layout(("u", "w", "q", "theta", "h", "x"), ("m/s", "m/s", "rad/s", "rad", "m", "m"))
 
 
 class A310Longitudinal(NonlinearModel):
@@ -100,3 +101,34 @@ class A310Longitudinal(NonlinearModel):
         u = np.array([tr.u[0], tr.u[2]])
         return Trim(x=x, u=u, residual=tr.residual, state_names=self.state_names, input_names=self.input_names,
                     info=tr.info)
+
+
+class A310Approach(A310Longitudinal):
+    """The longitudinal channel with the along-track position x [m] added:
+    (u, w, q, θ, h, x), heading north along the runway axis, x = 0 at the
+    threshold (negative on the approach).  x does not feed back into the
+    dynamics; a glide path needs it (:mod:`tsdesign.landing`).  h is the
+    c.g. height above the runway."""
+
+    state_layout = A310_APPROACH_STATES
+
+    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        X, U = self.embed(x[..., :5], u)
+        W = None
+        if wind is not None:
+            w = np.asarray(wind, dtype=float)
+            W = np.zeros(w.shape[:-1] + (3,))
+            W[..., 0], W[..., 2] = w[..., 0], w[..., -1]
+        d = self.full.derivatives(t, X, U, W)
+        return np.stack([d[..., 0], d[..., 2], d[..., 4], d[..., 7], -d[..., 11], d[..., 9]], axis=-1)
+
+    def ground_clearance_m(self, x: np.ndarray) -> np.ndarray:
+        return super().ground_clearance_m(np.asarray(x, dtype=float)[..., :5])
+
+    def trim(self, **conditions: Any) -> Trim:
+        """The longitudinal trim at x = ``x_m`` (default 0; the other keywords as the full model's)."""
+        x_pos = float(conditions.pop("x_m", 0.0))
+        tr = super().trim(**conditions)
+        return Trim(x=np.append(tr.x, x_pos), u=tr.u, residual=tr.residual, state_names=self.state_names,
+                    input_names=self.input_names, info=tr.info)

@@ -5,10 +5,11 @@ from .closed_loop_result import ClosedLoopResult, RunStatus
 from .inputs import Constant, Pulses, Signal, Table
 from .integrators import FIXED_STEP_METHODS
 from .laws import GainScheduledLaw, PDCLaw, Schedule, ScheduledLaw, TrimOffsets
-from .references import Command, RampSequence, one_minus_cosine_gust, wind_step
+from .references import Command, RampSequence, StateReference, one_minus_cosine_gust, wind_step
 from .result import SimEvent, SimResult
 from .simulate import simulate
 
 __all__ = ["ClosedLoopResult", "Command", "Constant", "FIXED_STEP_METHODS", "GainScheduledLaw", "IntegrationSettings",
-           "PDCLaw", "Pulses", "RampSequence", "RunStatus", "Schedule", "ScheduledLaw", "Signal", "SimEvent",
-           "SimResult", "Table", "TrimOffsets", "closed_loop", "one_minus_cosine_gust", "simulate", "wind_step"]
+           "PDCLaw", "Pulses", "RampSequence", "RunStatus", "StateReference", "Schedule", "ScheduledLaw", "Signal",
+           "SimEvent", "SimResult", "Table", "TrimOffsets", "closed_loop", "one_minus_cosine_gust", "simulate",
+           "wind_step"]

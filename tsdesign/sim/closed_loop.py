@@ -65,6 +65,7 @@ from ..progress import progress_bar
 from .closed_loop_result import ClosedLoopResult, RunStatus
 from .integrators import RK4_REAL_STABILITY, rk4_step
 from .laws import ScheduledLaw
+from .references import StateReference
 
 __all__ = ["ANTI_WINDUP", "ClosedLoopResult", "IntegrationSettings", "RunStatus", "closed_loop"]
 
@@ -137,6 +138,9 @@ class _Loop:
         if self.act is None:
             raise InvalidInput("the plant has no actuator models (plant.actuators is None)")
         self.plant, self.law, self.reference, self.wind = plant, law, reference, wind
+        # a guidance reference reads the plant state too
+        self.state_reference = isinstance(reference, StateReference)
+        self.end: Callable[[float, np.ndarray], str | None] | None = None
         self.lo, self.hi = self.act.limits(trim.u)
         self.Am, self.Bm, self.Cm, self.Dm = (np.asarray(reference_model.A_m, float),
                                               np.asarray(reference_model.B_m, float),
@@ -161,12 +165,16 @@ class _Loop:
         self.tracking_time_s = float(tracking_time_s)
         self.z0 = np.concatenate([x_init, np.asarray(trim.u, float), self.xm0, np.zeros(self.ny)])
 
+    def r(self, t: float, z: np.ndarray) -> np.ndarray:
+        """The reference at (t, z): r(t), or r(t, x) for a guidance reference."""
+        return self.reference(t, z[:self.n]) if self.state_reference else self.reference(t)
+
     def command(self, z, t):
         n, m, nm = self.n, self.m, self.nm
         xs, xm, ei = z[:n + m][self.ti], z[n + m:n + m + nm], z[n + m + nm:]  # z[:n+m] = [x, actuator states]
         sch = self.law.schedule(xs, xm)
         xi = np.concatenate([xs - sch.x0, xm - self.xm0, ei])
-        r = self.reference(t)
+        r = self.r(t, z)
         return sch.u0 + sch.K @ xi + sch.N @ (r - self.y0), sch
 
     def rhs(self, t, z, held=None, limits=None):
@@ -175,7 +183,7 @@ class _Loop:
         lo, hi = (self.lo, self.hi) if limits is None else limits
         x, d, xm = z[:n], z[n:n + m], z[n + m:n + m + nm]
         u_cmd, sch = self.command(z, t) if held is None else held
-        r = self.reference(t)
+        r = self.r(t, z)
         u = self.act.output(d, u_cmd, lo, hi)
         dx = self.plant.derivatives(t, x, u) if self.wind is None else self.plant.derivatives(t, x, u, self.wind(t))
         dd = self.act.rates(d, u_cmd, lo, hi)
@@ -229,7 +237,7 @@ class _Record:
     def put(self, k: int, z: np.ndarray, u_cmd: np.ndarray, sch) -> None:
         loop, n, m = self.loop, self.loop.n, self.loop.m
         t = float(self.times[k])
-        self.Z[k], self.U_cmd[k], self.R[k] = z, u_cmd, loop.reference(t)
+        self.Z[k], self.U_cmd[k], self.R[k] = z, u_cmd, loop.r(t, z)
         self.U[k] = loop.act.output(z[n:n + m], u_cmd, loop.lo, loop.hi)
         self.P.append(sch.p if sch.p is not None else np.zeros(0))
         self.B.append(sch.beta if sch.beta is not None else np.zeros(0))
@@ -291,6 +299,11 @@ def _fly(loop: _Loop, times: np.ndarray, hold_steps: int, settings: IntegrationS
             break
         if not np.all(np.isfinite(z)):
             stop, how = f"stopped at t = {t:.3f} s: non-finite state", "non-finite"
+            break
+        if loop.end is not None and (why := loop.end(float(times[k + 1]), z[:loop.n])):
+            u_end, s_end = loop.command(z, float(times[k + 1]))
+            rec.put(k + 1, z, u_end, s_end)
+            k_done, stop, how = k + 1, f"ended at t = {float(times[k + 1]):.3f} s: {why}", "ended"
             break
         if bar is not None:
             bar.update(1)
@@ -369,6 +382,9 @@ def _fly_lsoda(loop: _Loop, times: np.ndarray, rtol: float, settings: Integratio
                 raise FloatingPointError("non-finite state")
             k += 1
             record(k, z)
+            if loop.end is not None and (why := loop.end(float(times[k]), z[:loop.n])):
+                stop, how = f"ended at t = {float(times[k]):.3f} s: {why}", "ended"
+                break
             if bar is not None:
                 bar.update(1)
     except OutOfValidityDomain as exc:
@@ -417,6 +433,7 @@ def closed_loop(
     wind: Callable[[float], np.ndarray] | None = None,
     progress: bool | None = None,
     integration: IntegrationSettings | None = None,
+    end: Callable[[float, np.ndarray], str | None] | None = None,
 ) -> ClosedLoopResult:
     """Fly the nonlinear plant under a scheduled model-reference law.
 
@@ -430,7 +447,9 @@ def closed_loop(
     outputs : state names of the tracked outputs y (the reference model's order)
     trim : Trim
         The initial condition (x, u); y0 = x_m0 = y(trim).
-    reference : callable t -> r (e.g. :class:`~tsdesign.sim.references.RampSequence`)
+    reference : callable t -> r (e.g. :class:`~tsdesign.sim.references.RampSequence`), or a
+        :class:`~tsdesign.sim.references.StateReference` r(t, x) (guidance: the
+        reference depends on where the aircraft is)
     t_final : float
         Duration (s).
     dt : float
@@ -452,6 +471,11 @@ def closed_loop(
         Passed to ``plant.derivatives``; the F-16 model takes none and refuses it.
     integration : IntegrationSettings, optional
         Step selection and the convergence check.
+    end : callable (t, x) -> str or None, optional
+        Checked after every output interval; a non-empty string ends the run
+        there with status ``"ended"`` and that reason (e.g. touchdown).  The
+        convergence check then also requires the end time to agree within two
+        output intervals.
 
     Returns
     -------
@@ -465,6 +489,7 @@ def closed_loop(
     if not (t_final > 0 and math.isfinite(t_final)):
         raise InvalidInput(f"t_final must be a positive number of seconds, got {t_final}")
     loop = _Loop(plant, law, reference_model, outputs, trim, reference, anti_windup, wind, tracking_time_s)
+    loop.end = end
     if sample_time is not None:
         ratio = sample_time / dt
         if sample_time <= 0 or abs(ratio - round(ratio)) > 1e-9:
@@ -523,6 +548,8 @@ def closed_loop(
         status, message = RunStatus.FLOWN, ""
     elif fine["how"] == "left envelope":
         status, message = RunStatus.LEFT_ENVELOPE, fine["message"]
+    elif fine["how"] == "ended":
+        status, message = RunStatus.ENDED, fine["message"]
     else:
         status, message = RunStatus.NUMERICALLY_UNSTABLE, f"numerically unstable: {fine['message']}"
     n, m, nm = loop.n, loop.m, loop.nm
@@ -541,7 +568,7 @@ def closed_loop(
         e_i=Zs[:, n + m + nm:], r=Rs, beta=beta, p=pp, outside=fine["OUT"], saturated=fine["SAT"],
         frozen=fine["FRZ"], state_names=tuple(plant.state_names), input_names=tuple(plant.input_names),
         output_names=tuple(outputs), y0=loop.y0, u_trim=np.asarray(trim.u, float), limits=(loop.lo, loop.hi),
-        completed=status == RunStatus.FLOWN, message=message, status=status, integration=integ,
+        completed=status in (RunStatus.FLOWN, RunStatus.ENDED), message=message, status=status, integration=integ,
         state_units=_units(plant.state_layout if isinstance(plant, NonlinearModel) else None, plant.state_names),
         input_units=_units(plant.input_layout if isinstance(plant, NonlinearModel) else None, plant.input_names),
         info={"dt": dt, "sample_time": sample_time, "anti_windup": loop.anti_windup,

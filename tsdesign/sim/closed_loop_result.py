@@ -23,6 +23,7 @@ class RunStatus:
     LEFT_ENVELOPE = "left the envelope"    # converged: the aircraft leaves the validity domain
     NUMERICALLY_UNSTABLE = "numerically unstable"  # the integration itself diverged at the finest step
     NOT_CONVERGED = "not converged"        # step halving changed the answer at the finest level tried
+    ENDED = "ended"                        # converged: the run's end condition (e.g. touchdown) was met
 
 
 @dataclass

@@ -11,6 +11,7 @@ descent-rate limits (a ramp on h at the limiting rate).
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -18,7 +19,17 @@ import numpy as np
 
 from ..errors import InvalidInput
 
-__all__ = ["Command", "RampSequence", "one_minus_cosine_gust", "wind_step"]
+__all__ = ["Command", "RampSequence", "StateReference", "one_minus_cosine_gust", "wind_step"]
+
+
+class StateReference(ABC):
+    """A reference that depends on the plant state as well as on time
+    (guidance: a glide path is an altitude as a function of the distance to
+    the runway).  ``closed_loop`` calls ``r(t, x)`` with the plant state x."""
+
+    @abstractmethod
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The reference (SI units of the tracked outputs) at time t and plant state x."""
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,134 @@
+"""The landing task (tsdesign.landing): Clopper–Pearson intervals against
+scipy's exact binomial test, per-run random streams independent of batching,
+the dispersions' laws, the glide path and flare guidance, the touchdown
+interpolation, and — slow — a nominal landing and a campaign whose results
+are identical serially and on Dask workers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import binomtest
+
+from tsdesign.landing import GlidePath, draw_runs, nominal
+from tsdesign.landing.benchmark import KT_M_S, REQUIREMENTS
+from tsdesign.landing.risk import clopper_pearson, violation_table
+
+
+@pytest.mark.parametrize("k, n", [(0, 10), (1, 10), (5, 10), (10, 10), (3, 1000), (0, 1000), (17, 250)])
+def test_clopper_pearson_matches_scipys_exact_interval(k, n):
+    ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="exact")
+    lo, hi = clopper_pearson(k, n)
+    assert lo == pytest.approx(ci.low, abs=1e-12) and hi == pytest.approx(ci.high, abs=1e-12)
+
+
+def test_clopper_pearson_refuses_impossible_counts():
+    from tsdesign.errors import InvalidInput
+
+    for k, n in ((-1, 10), (11, 10), (0, 0)):
+        with pytest.raises(InvalidInput):
+            clopper_pearson(k, n)
+
+
+def test_each_run_has_its_own_stream_whatever_the_batching():
+    whole = draw_runs(12, seed=7)
+    pieces = draw_runs(5, seed=7) + draw_runs(7, seed=7, start=5)
+    assert whole == pieces
+    assert draw_runs(1, seed=7, start=9) == [whole[9]]
+    assert draw_runs(3, seed=8) != draw_runs(3, seed=7)
+
+
+def test_dispersions_follow_their_laws():
+    runs = draw_runs(4000, seed=1)
+    mass = np.array([r["mass_kg"] for r in runs])
+    wind = np.array([r["headwind_m_s"] for r in runs]) / KT_M_S
+    gs = np.array([r["glide_slope_deg"] for r in runs])
+    assert mass.min() >= 120e3 and mass.max() <= 180e3
+    assert abs(mass.mean() - 150e3) < 4 * 60e3 / math.sqrt(12 * 4000)
+    assert abs(wind.mean() - 7.5) < 4 * 7.5 / math.sqrt(4000) and abs(wind.std() - 7.5) < 0.5
+    assert abs(gs.mean() + 3.0) < 4 * 0.075 / math.sqrt(4000)
+
+
+def test_glide_path_lies_on_the_beam_and_the_flare_enters_continuously():
+    g = GlidePath(u_approach_m_s=66.0, glide_slope_rad=math.radians(-3.0), aim_point_m=300.0,
+                  touchdown_cg_height_m=5.8, lead_s=5.0, flare_height_m=12.0, touchdown_sink_m_s=0.6)
+    x_on = 300.0 - 100.0 / math.tan(math.radians(3.0))  # 100 m above the touchdown height
+    assert g.path_height(x_on) == pytest.approx(105.8)
+    state = np.array([66.0, 0.0, 0.0, 0.0, 105.8, x_on])
+    late = g(1e3, state)  # the lead faded in: r = h_gs - tau_m * V_g tan(gamma)
+    assert late[1] == pytest.approx(105.8 - 5.0 * 66.0 * math.tan(math.radians(3.0)))
+    assert g(0.0, state)[1] == pytest.approx(105.8)  # no step in r at the start
+    vg = 66.0
+    tau = g.flare_time_constant(vg)
+    entry_rate = -(12.0 + tau * 0.6) / tau
+    assert entry_rate == pytest.approx(-vg * math.tan(math.radians(3.0)))  # continuous sink rate at entry
+    assert -(0.0 + tau * 0.6) / tau == pytest.approx(-0.6)                  # the target at touchdown
+
+
+def test_touchdown_is_interpolated_to_zero_gear_height():
+    from types import SimpleNamespace
+
+    from tsdesign.landing.flight import touchdown
+
+    class Flat:  # gear height = c.g. height - 5 m
+        def ground_clearance_m(self, x):
+            return np.asarray(x)[..., 4] - 5.0
+
+    # descending at 2 m/s (w = 2, theta = 0) at 60 m/s: gear from 0.1 m to -0.1 m between t = 10 and 10.1
+    x = np.array([[60.0, 2.0, 0.0, 0.0, 5.1, 400.0], [60.0, 2.0, 0.0, 0.0, 4.9, 406.0]])
+    td = touchdown(SimpleNamespace(x=x, t=np.array([10.0, 10.1])), Flat())
+    assert td["touchdown_x_m"] == pytest.approx(403.0) and td["touchdown_t_s"] == pytest.approx(10.05)
+    assert td["sink_rate_m_s"] == pytest.approx(2.0) and math.isnan(td["bank_rad"])
+
+
+def test_violation_table_counts_failed_runs_against_every_evaluated_requirement():
+    ok = {r.name: (None if r.lateral else True) for r in REQUIREMENTS}
+    bad = {r.name: (None if r.lateral else False) for r in REQUIREMENTS}
+    table = violation_table([{"verdicts": ok}] * 3 + [{"verdicts": bad}])
+    first = table[0]
+    assert first["evaluated"] == 4 and first["violations"] == 1 and first["probability"] == 0.25
+    assert first["interval"] == clopper_pearson(1, 4)
+    assert table[-1]["evaluated"] == 0 and "not evaluated" in table[-1]["note"]
+    with pytest.raises(ValueError, match="unknown parameter"):
+        nominal(wind=3.0)
+
+
+@pytest.fixture(scope="module")
+def short_bundle():
+    """The autoland recipe's design, flown from 40 m (short runs for the tests)."""
+    import dataclasses
+
+    from tsdesign.autoland import design_autoland
+
+    bundle, _ = design_autoland("a310_autoland", progress=False)
+    return dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=40.0,
+                                                                    extra_time_s=20.0))
+
+
+@pytest.mark.slow
+def test_the_nominal_landing_meets_the_longitudinal_requirements(short_bundle):
+    from tsdesign.landing import fly_landing
+
+    r = fly_landing(short_bundle, nominal())
+    assert r["status"] == "touched down" and r["converged"]
+    assert r["verdicts"][REQUIREMENTS[0].name] and r["verdicts"][REQUIREMENTS[1].name]
+    assert 0.0 < r["touchdown_x_m"] < 915.0 and 0.0 < r["sink_rate_m_s"] < 12 * 0.3048
+    assert r["verdicts"][REQUIREMENTS[2].name] is None  # lateral: not evaluated
+
+
+@pytest.mark.slow
+def test_campaign_results_do_not_depend_on_batches_or_workers(short_bundle):
+    from tsdesign.landing.campaign import run_campaign
+
+    import json
+
+    def strip(c):  # NaN-aware: NaN (lateral values) compares equal to NaN in its JSON text
+        return json.dumps([{k: v for k, v in r.items() if k != "wall_s"} for r in c["runs"]], sort_keys=True)
+
+    serial = run_campaign(short_bundle, 4, seed=3, batch_size=1)
+    batched = run_campaign(short_bundle, 4, seed=3, batch_size=3)
+    dask = run_campaign(short_bundle, 4, seed=3, workers=2, batch_size=2)
+    assert strip(serial) == strip(batched) == strip(dask)
+    assert [r["run"] for r in dask["runs"]] == [0, 1, 2, 3]

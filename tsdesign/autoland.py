@@ -1,0 +1,105 @@
+"""``tsdesign landing``: design the recipe's law, fly its nominal landings and
+a Monte Carlo campaign over the CALC dispersions, write the report.
+
+Writes into ``out`` (complete or not at all): ``report.html``,
+``results.json`` (the campaign, the violation table, the design),
+``runs.csv`` (one row per run: parameters, outcome, touchdown values) and
+``controller.npz/.json`` + ``ts_model.npz/.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from ._json import dumps
+from ._outputs import check_destination, output_folder
+from .design import _lags, build_polytope, synthesize_recipe
+from .errors import ModelDefinitionError
+from .landing.benchmark import KT_M_S, REQUIREMENTS, nominal
+from .landing.campaign import run_campaign
+from .landing.flight import AutolandDesign, fly_landing
+from .landing.risk import violation_table
+from .polytope import with_actuator_lags
+from .recipe import controller_spec, landing_spec, lmi_spec, load_recipe, reference_spec, report_title
+from .report.landing import landing_report
+
+__all__ = ["design_autoland", "run_landing"]
+
+CSV_FIELDS = ("run", "mass_kg", "xcg_percent_mac", "headwind_m_s", "crosswind_m_s", "runway_temperature_degC",
+              "runway_slope", "glide_slope_deg", "beam_offset_m", "status", "converged", "touchdown_x_m",
+              "sink_rate_m_s", "pitch_rad", "wall_s")
+
+
+def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) -> tuple[AutolandDesign, Any]:
+    """(the picklable landing bundle, the recipe) of an autoland recipe."""
+    recipe = load_recipe(recipe_path)
+    if recipe.section("landing") is None:
+        raise ModelDefinitionError(f"{recipe.path.name}: section [landing] is missing (the approach to fly)")
+    if recipe.plant.aircraft != "a310" or recipe.plant.channel != "longitudinal":
+        raise ModelDefinitionError(f"{recipe.path.name}: field 'plant': tsdesign landing flies the A310's "
+                                   "longitudinal channel (aircraft = 'a310', channel = 'longitudinal')")
+    rs = reference_spec(recipe)
+    if tuple(rs.outputs) != ("u", "h"):
+        raise ModelDefinitionError(f"{recipe.path.name}: field 'reference.outputs' must be ['u', 'h'] for the "
+                                   f"glide-path guidance, got {list(rs.outputs)}")
+    settings = landing_spec(recipe)
+    ls, cs = lmi_spec(recipe), controller_spec(recipe)
+    step = build_polytope(recipe, progress=progress)
+    if ls.actuator_lags:
+        step.ts_model = with_actuator_lags(step.ts_model, _lags(step.plant))
+    ref, _, design = synthesize_recipe(recipe, step, progress=progress)
+    bundle = AutolandDesign(design, step.ts_model, ref, recipe.plant.aircraft, settings, cs.anti_windup,
+                            cs.tracking_time_s)
+    return bundle, recipe
+
+
+def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, seed: int = 0, workers: int = 1,
+                scheduler: str | None = None, batch_size: int = 8, progress: bool | None = None) -> dict[str, Any]:
+    """Design, fly the nominal landings (no wind; 15 kt of headwind) and the
+    campaign, write the outputs (module docstring); returns results.json's content."""
+    if not (isinstance(runs, int) and runs >= 1):
+        raise ModelDefinitionError(f"--runs must be an integer >= 1, got {runs!r}")
+    if not (isinstance(seed, int) and seed >= 0):
+        raise ModelDefinitionError(f"--seed must be an integer >= 0, got {seed!r}")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ModelDefinitionError(f"--workers must be an integer >= 1, got {workers!r}")
+    final = check_destination(out)
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    bundle, recipe = design_autoland(recipe_path, progress=progress)
+    timings["design"] = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    nom = []
+    for case, p in (("nominal (150 t, 21 %, no wind)", nominal()),
+                    ("15 kt headwind", nominal(headwind_m_s=15.0 * KT_M_S))):
+        r = fly_landing(bundle, p)
+        r["case"] = case
+        nom.append(r)
+    timings["nominal"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    camp = run_campaign(bundle, runs, seed, workers=workers, scheduler=scheduler, batch_size=batch_size,
+                        progress=progress)
+    timings["campaign"] = time.perf_counter() - t1
+    results = {"recipe": recipe.name, "seed": seed, "runs": runs, "design": bundle.design.as_dict(),
+               "nominal": nom, "violations": violation_table(camp["runs"]), "campaign": camp["runs"],
+               "requirements": [r.__dict__ for r in REQUIREMENTS], "timings_s": timings,
+               "workers": workers, "scheduler": scheduler}
+    with output_folder(final) as tmp:
+        bundle.design.save(tmp / "controller")
+        bundle.ts_model.save(tmp / "ts_model")
+        with (tmp / "runs.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+            w.writeheader()
+            for r in camp["runs"]:
+                w.writerow({k: ("" if isinstance(r.get(k), float) and not math.isfinite(r[k]) else r.get(k))
+                            for k in CSV_FIELDS})
+        timings["total"] = time.perf_counter() - t0
+        landing_report(tmp / "report.html", title=report_title(recipe), campaign=camp, nominal=nom,
+                       design=bundle.design, timings=timings, seed=seed)
+        (tmp / "results.json").write_text(dumps(results))
+    return results
+

@@ -1,0 +1,102 @@
+"""The CALC landing task as data: dispersions and touchdown requirements
+(docs/a310_benchmark.md §4; Biannic & Boada-Bauxell 2016, Tables 5 and 6).
+
+Each run's parameters come from its own random stream, seeded by
+``(seed, run index)`` (``numpy.random.SeedSequence``), so a campaign's
+results for a seed do not depend on how the runs are batched or on how many
+workers fly them.  SI units inside; the benchmark's knots and feet are
+converted here and say so in the names.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["KT_M_S", "FT_M", "Requirement", "REQUIREMENTS", "DISPERSIONS", "NOT_FLOWN", "draw_runs", "nominal"]
+
+KT_M_S = 1852.0 / 3600.0  # one knot in m/s
+FT_M = 0.3048             # one foot in m
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """A touchdown requirement of [CALC] Table 6: ``low <= value <= high`` (SI).
+
+    ``lateral``: the requirement concerns the lateral axis, which a
+    longitudinal (plane-of-symmetry) plant cannot evaluate."""
+
+    name: str
+    quantity: str
+    low: float
+    high: float
+    unit: str
+    lateral: bool = False
+
+    def met(self, value: float) -> bool:
+        return bool(math.isfinite(value) and self.low <= value <= self.high)
+
+
+REQUIREMENTS = (
+    Requirement("touchdown point 0-915 m past the threshold", "touchdown_x_m", 0.0, 915.0, "m"),
+    Requirement("sink rate at touchdown below 12 ft/s", "sink_rate_m_s", -math.inf, 12.0 * FT_M, "m/s"),
+    Requirement("lateral deviation |Y| < 15 m", "lateral_deviation_m", -15.0, 15.0, "m", lateral=True),
+    Requirement("bank |phi| < 12 deg", "bank_rad", -math.radians(12.0), math.radians(12.0), "rad", lateral=True),
+    Requirement("sideslip |beta| < 14 deg", "sideslip_rad", -math.radians(14.0), math.radians(14.0), "rad",
+                lateral=True),
+)
+MEAN_SINK_RATE_LIMIT_M_S = 10.0 * FT_M  # [CALC] Table 6: below 10 ft/s on average (a campaign figure)
+
+NOT_FLOWN = ("crosswind_m_s", "runway_slope")  # drawn and recorded, not applied by a longitudinal plant
+
+
+def _draw(rng: np.random.Generator) -> dict[str, float]:
+    """One run's parameters ([CALC] Table 5 where it gives a distribution)."""
+    return {
+        "mass_kg": float(rng.uniform(120e3, 180e3)),
+        "xcg_percent_mac": float(rng.uniform(15.0, 41.0)),
+        # mean wind at 33 ft along the runway, positive from ahead: N(7.5 kt, 7.5 kt)
+        "headwind_m_s": float(rng.normal(7.5, 7.5) * KT_M_S),
+        "crosswind_m_s": float(rng.normal(0.0, 7.0) * KT_M_S),
+        # ISA -69 ... +40 degC about 15 degC at the runway
+        "runway_temperature_degC": float(rng.uniform(15.0 - 69.0, 15.0 + 40.0)),
+        "runway_slope": float(rng.normal(0.0, 0.004)),
+        "glide_slope_deg": float(rng.normal(-3.0, 0.075)),
+        # initial vertical offset from the beam: uniform over the trim range +-30 m (Table 5's law not public)
+        "beam_offset_m": float(rng.uniform(-30.0, 30.0)),
+    }
+
+
+DISPERSIONS = {
+    "mass_kg": "U[120 000, 180 000] kg", "xcg_percent_mac": "U[15, 41] % MAC",
+    "headwind_m_s": "N(7.5 kt, 7.5 kt) along the runway", "crosswind_m_s": "N(0, 7 kt) (not flown: longitudinal)",
+    "runway_temperature_degC": "U[ISA-69, ISA+40] degC", "runway_slope": "N(0, 0.4 %) (not flown: flat runway)",
+    "glide_slope_deg": "N(-3 deg, 0.075 deg)", "beam_offset_m": "U[-30, 30] m (assumed law over the trim range)",
+}
+
+
+def nominal(**changes: float) -> dict[str, float]:
+    """The nominal landing: 150 t, 21 % c.g., no wind, 15 degC, -3 deg, on the beam (``changes`` replace entries)."""
+    out = {"mass_kg": 150e3, "xcg_percent_mac": 21.0, "headwind_m_s": 0.0, "crosswind_m_s": 0.0,
+           "runway_temperature_degC": 15.0, "runway_slope": 0.0, "glide_slope_deg": -3.0, "beam_offset_m": 0.0}
+    unknown = set(changes) - set(out)
+    if unknown:
+        from ..errors import InvalidInput
+
+        raise InvalidInput(f"nominal(): unknown parameter(s) {sorted(unknown)}; known: {sorted(out)}")
+    out.update({k: float(v) for k, v in changes.items()})
+    return out
+
+
+def draw_runs(n: int, seed: int, *, start: int = 0) -> list[dict[str, Any]]:
+    """Parameters of runs ``start .. start + n - 1`` of the campaign with ``seed``
+    (each from its own stream; module docstring)."""
+    from ..errors import InvalidInput
+
+    if not (isinstance(n, int) and n >= 0) or not (isinstance(seed, int) and seed >= 0):
+        raise InvalidInput(f"runs and seed must be integers >= 0, got runs={n!r}, seed={seed!r}")
+    return [{"run": i, **_draw(np.random.default_rng(np.random.SeedSequence([seed, i])))}
+            for i in range(start, start + n)]

@@ -1,0 +1,146 @@
+"""One landing: the aircraft of a run's parameters, trimmed on the glide
+path, flown by the TS/LMI law under glide-path and flare guidance to
+touchdown on the nonlinear model (converged integration, benchmark
+actuators), and the touchdown evaluated.
+
+The plant is the A310's plane of symmetry with the along-track position
+(:class:`~tsdesign.aircraft.a310_longitudinal.A310Approach`): the lateral
+requirements are reported as not evaluated and the crosswind and runway
+slope of a run are recorded but not flown.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..aircraft import load_aircraft
+from ..aircraft.a310_longitudinal import A310Approach
+from ..errors import InvalidInput, TsdesignError
+from ..polytope.actuators import POSITION_SUFFIX
+from ..sim.closed_loop import closed_loop
+from ..sim.closed_loop_result import RunStatus
+from ..sim.laws import PDCLaw
+from .benchmark import REQUIREMENTS
+from .guidance import GlidePath
+
+__all__ = ["AutolandDesign", "LandingSettings", "fly_landing", "touchdown"]
+
+
+@dataclass(frozen=True)
+class LandingSettings:
+    """The approach flown (recipe ``[landing]``; SI)."""
+
+    start_gear_height_m: float = 300.0
+    aim_point_m: float = 300.0
+    flare_height_m: float = 12.0
+    touchdown_sink_m_s: float = 0.6
+    dt_s: float = 0.05
+    extra_time_s: float = 40.0  # flown beyond the nominal time to the aiming point before giving up
+
+    def __post_init__(self) -> None:
+        for k in ("start_gear_height_m", "flare_height_m", "touchdown_sink_m_s", "dt_s", "extra_time_s"):
+            v = getattr(self, k)
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidInput(f"landing.{k} must be a number > 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class AutolandDesign:
+    """What a worker needs to fly landings: the law's design and TS model, the
+    reference model, the aircraft and the approach (picklable)."""
+
+    design: Any
+    ts_model: Any
+    reference: Any
+    aircraft: str
+    settings: LandingSettings
+    anti_windup: str = "back-calculation"
+    tracking_time_s: float = 1.0
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def _plant(aircraft: str, p: dict[str, float]) -> A310Approach:
+    over = {"mass.mass_kg": p["mass_kg"], "mass.xcg_percent_mac": p["xcg_percent_mac"],
+            "atmosphere.runway_temperature_degC": p["runway_temperature_degC"]}
+    return A310Approach(load_aircraft(aircraft, overrides=over).model(attitude="euler"))
+
+
+def touchdown(res, plant: A310Approach) -> dict[str, float]:
+    """Touchdown values interpolated to zero gear height between the last two
+    output samples: x [m], sink rate [m/s, positive down], pitch [rad],
+    airspeed-free ground speed [m/s], time [s]."""
+    X = res.x
+    clear = plant.ground_clearance_m(X[-2:])
+    c0, c1 = float(clear[0]), float(clear[1])
+    a = c0 / (c0 - c1) if c0 != c1 else 1.0
+    xk = X[-2] + a * (X[-1] - X[-2])
+    u, w, theta = xk[0], xk[1], xk[3]
+    return {"touchdown_x_m": float(xk[5]), "sink_rate_m_s": float(-(u * math.sin(theta) - w * math.cos(theta))),
+            "pitch_rad": float(theta), "ground_speed_m_s": float(u * math.cos(theta) + w * math.sin(theta)),
+            "touchdown_t_s": float(res.t[-2] + a * (res.t[-1] - res.t[-2])),
+            "lateral_deviation_m": math.nan, "bank_rad": math.nan, "sideslip_rad": math.nan}
+
+
+def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajectory: bool = False) -> dict[str, Any]:
+    """Fly one landing with ``params`` (a run of :func:`~.benchmark.draw_runs`
+    or :func:`~.benchmark.nominal`); returns the parameters, the outcome
+    (``status``: "touched down" or why not), the touchdown values, each
+    requirement's verdict (None where not evaluated), the integration record
+    and, with ``keep_trajectory``, the ClosedLoopResult."""
+    t0 = time.perf_counter()
+    s = bundle.settings
+    out: dict[str, Any] = {**params}
+    try:
+        plant = _plant(bundle.aircraft, params)
+        gamma = math.radians(params["glide_slope_deg"])
+        wind = np.array([-params["headwind_m_s"], 0.0])  # (north, down): a headwind blows from the north
+        probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m,
+                           wind_ned_m_s=(-params["headwind_m_s"], 0.0, 0.0))
+        h_td = float(probe.x[4] - plant.ground_clearance_m(probe.x))  # c.g. height with the gear on the runway
+        h0 = float(probe.x[4]) + params["beam_offset_m"]
+        x0 = s.aim_point_m - (float(probe.x[4]) - h_td) / math.tan(-gamma)  # on the beam at the probe height
+        trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0,
+                          wind_ned_m_s=(-params["headwind_m_s"], 0.0, 0.0), x_m=x0)
+        lead = float(-1.0 / bundle.reference.A_m[1, 1])
+        guide = GlidePath(u_approach_m_s=float(trim.x[0]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
+                          touchdown_cg_height_m=h_td, lead_s=lead, flare_height_m=s.flare_height_m,
+                          touchdown_sink_m_s=s.touchdown_sink_m_s)
+        values = dict(zip(plant.state_names, trim.x, strict=True))
+        values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
+        offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
+        law = PDCLaw(bundle.design, bundle.ts_model, offset=offset, name="autoland")
+        vg = float(trim.x[0] * math.cos(trim.x[3]) + trim.x[1] * math.sin(trim.x[3]))
+        t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
+
+        def on_ground(t: float, x: np.ndarray) -> str | None:
+            return "main gear on the runway" if float(plant.ground_clearance_m(x)) <= 0.0 else None
+
+        res = closed_loop(plant, law, bundle.reference, outputs=["u", "h"], trim=trim, reference=guide,
+                          t_final=t_final, dt=s.dt_s, anti_windup=bundle.anti_windup,
+                          tracking_time_s=bundle.tracking_time_s, wind=lambda t: wind, end=on_ground,
+                          progress=False)
+    except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
+        out.update(status=f"not flown: {exc}", converged=False, wall_s=time.perf_counter() - t0)
+        out.update({r.quantity: math.nan for r in REQUIREMENTS})
+        out["verdicts"] = {r.name: (None if r.lateral else False) for r in REQUIREMENTS}
+        return out
+    out["converged"] = bool(res.integration.get("converged"))
+    out["integration"] = res.integration.get("method", "").split(",")[0]
+    if res.status == RunStatus.ENDED:
+        out["status"] = "touched down"
+        out.update(touchdown(res, plant))
+    else:
+        out["status"] = f"{res.status}: {res.message}" if res.message else str(res.status)
+        out.update({r.quantity: math.nan for r in REQUIREMENTS})
+    out["max_saturated_fraction"] = float(np.mean(np.any(res.saturated, axis=1))) if res.saturated.size else 0.0
+    out["verdicts"] = {r.name: (None if r.lateral else (out["status"] == "touched down" and r.met(out[r.quantity])))
+                       for r in REQUIREMENTS}
+    out["wall_s"] = time.perf_counter() - t0
+    if keep_trajectory:
+        out["trajectory"] = res
+    return out

@@ -1,0 +1,77 @@
+"""Glide-path and flare guidance for the model-reference law (references (u, h)).
+
+The law tracks the reference model's outputs y_m (first order, time
+constant τ_m per channel: ẏ_m = (r − y_m)/τ_m).  The guidance feeds it
+
+* speed: the approach speed u_app held (the trim's u);
+* altitude, on the glide path: r_h = h_gs(x) + τ_m·ḣ_gs, with
+  h_gs(x) = h_td + (x_aim − x)·tan|γ_gs| the c.g. path through the aiming
+  point x_aim (h_td: the c.g. height with the main gear on the runway) and
+  ḣ_gs = −V_g tan|γ_gs| its rate at the ground speed V_g; the lead τ_m·ḣ_gs
+  cancels the reference model's lag on a ramp, so y_m lies on the path; it
+  is faded in as 1 − e^{−t/τ_m} so that r(0) = y(0) (a step in r would
+  kick the law's feed-forward N r: measured, it put the EPR at idle);
+* altitude, in the flare (below h_flare above h_td): the exponential flare
+  ḣ_c = −(h − h_td + h_off)/τ_f with h_off = τ_f·ḣ_td (touchdown sink rate
+  ḣ_td) and τ_f chosen so that ḣ_c meets the glide path's rate at h_flare
+  (continuous entry); r_h = h + τ_m·ḣ_c.
+
+Positions: x along the runway axis (north), 0 at the threshold, negative on
+the approach; heights above the runway (SI).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidInput
+from ..sim.references import StateReference
+
+__all__ = ["GlidePath"]
+
+
+@dataclass
+class GlidePath(StateReference):
+    """r(t, x) = (u_ref, h_ref) for the plant state x = (u, w, q, θ, h, x) (module docstring)."""
+
+    u_approach_m_s: float
+    glide_slope_rad: float          # negative: descending
+    aim_point_m: float              # x of the glide path's runway intercept (GPIP), past the threshold
+    touchdown_cg_height_m: float    # c.g. height with the main gear on the runway
+    lead_s: float                   # the reference model's time constant on h
+    flare_height_m: float = 12.0    # c.g. height above h_td where the flare starts
+    touchdown_sink_m_s: float = 0.6
+    speed_lead_s: float = 0.0
+
+    uses_state = True
+
+    def __post_init__(self) -> None:
+        if not -math.radians(10.0) < self.glide_slope_rad < 0.0:
+            raise InvalidInput(f"glide_slope_rad must be in (-10 deg, 0), got {math.degrees(self.glide_slope_rad)} deg")
+        if not self.flare_height_m > 0 or not self.touchdown_sink_m_s > 0:
+            raise InvalidInput("flare_height_m and touchdown_sink_m_s must be > 0")
+
+    def path_height(self, x_m: float) -> float:
+        """h_gs(x): the c.g. glide path."""
+        return self.touchdown_cg_height_m + (self.aim_point_m - x_m) * math.tan(-self.glide_slope_rad)
+
+    def flare_time_constant(self, ground_speed_m_s: float) -> float:
+        """τ_f: the flare's sink rate meets the glide path's at the flare height."""
+        path_rate = ground_speed_m_s * math.tan(-self.glide_slope_rad)
+        return self.flare_height_m / max(path_rate - self.touchdown_sink_m_s, 0.1)
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        u, w, theta, h, xpos = float(x[0]), float(x[1]), float(x[3]), float(x[4]), float(x[5])
+        vg = u * math.cos(theta) + w * math.sin(theta)  # ground speed along the runway (wings level)
+        above = h - self.touchdown_cg_height_m
+        fade = 1.0 - math.exp(-t / self.lead_s) if self.lead_s > 0 else 1.0
+        if above > self.flare_height_m:
+            h_ref = self.path_height(xpos) - fade * self.lead_s * vg * math.tan(-self.glide_slope_rad)
+        else:
+            tau = self.flare_time_constant(vg)
+            rate = -(above + tau * self.touchdown_sink_m_s) / tau
+            h_ref = h + self.lead_s * rate
+        return np.array([self.u_approach_m_s, h_ref])
