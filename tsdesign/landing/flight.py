@@ -22,7 +22,7 @@ from ..aircraft import load_aircraft
 from ..aircraft.a310_longitudinal import A310Approach
 from ..errors import InvalidInput, TsdesignError
 from ..polytope.actuators import POSITION_SUFFIX
-from ..sim.closed_loop import closed_loop
+from ..sim.closed_loop import IntegrationSettings, closed_loop
 from ..sim.closed_loop_result import RunStatus
 from ..sim.laws import PDCLaw
 from .benchmark import REQUIREMENTS
@@ -41,9 +41,15 @@ class LandingSettings:
     touchdown_sink_m_s: float = 0.6
     dt_s: float = 0.05
     extra_time_s: float = 40.0  # flown beyond the nominal time to the aiming point before giving up
+    # The convergence check of a landing: step-halved runs agree to 2 % of the peak tracking error, up to
+    # three halvings.  Measured on a dispersed run with the EPR on its idle limit: RK4 converges at first
+    # order through the actuator limits (differences 0.024, 0.018 of the tracking error at 2x, 4x), so the
+    # comparison's 1 % is out of reach there at any affordable step; 2 % is reached at 8x.
+    check_rtol: float = 0.02
+    max_refinements: int = 3
 
     def __post_init__(self) -> None:
-        for k in ("start_gear_height_m", "flare_height_m", "touchdown_sink_m_s", "dt_s", "extra_time_s"):
+        for k in ("start_gear_height_m", "flare_height_m", "touchdown_sink_m_s", "dt_s", "extra_time_s", "check_rtol"):
             v = getattr(self, k)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidInput(f"landing.{k} must be a number > 0, got {v!r}")
@@ -123,7 +129,8 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
         res = closed_loop(plant, law, bundle.reference, outputs=["u", "h"], trim=trim, reference=guide,
                           t_final=t_final, dt=s.dt_s, anti_windup=bundle.anti_windup,
                           tracking_time_s=bundle.tracking_time_s, wind=lambda t: wind, end=on_ground,
-                          progress=False)
+                          progress=False, integration=IntegrationSettings(rtol=s.check_rtol,
+                                                                          max_refinements=s.max_refinements))
     except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
         out.update(status=f"not flown: {exc}", converged=False, wall_s=time.perf_counter() - t0)
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
@@ -131,6 +138,7 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
         return out
     out["converged"] = bool(res.integration.get("converged"))
     out["integration"] = res.integration.get("method", "").split(",")[0]
+    out["integration_check"] = f"step halving up to {s.max_refinements}x, rtol {s.check_rtol} of the tracking error"
     if res.status == RunStatus.ENDED:
         out["status"] = "touched down"
         out.update(touchdown(res, plant))
