@@ -292,3 +292,19 @@ def test_lifted_phi_term_is_the_same_problem(condition, monkeypatch):
     plain = synthesize(aug, **kw)
     assert lifted.ok and plain.ok
     assert lifted.gamma == pytest.approx(plain.gamma, rel=2e-4)
+
+
+
+def test_output_weights_scale_the_integrated_errors_in_z():
+    """z = [W_e e_i; W_u u]: W_e = diag(w) scales exactly the e_i rows of C_z, the
+    certified gamma bounds the weighted loop's norm (python-control), and bad
+    weights are refused."""
+    aug = random_lti_aug(1)
+    wa = model_reference(aug.ts_model, REF2, outputs=["x1", "x2"], output_weights=[2.0, 0.5])
+    assert np.allclose(wa.Cz[:2], np.diag([2.0, 0.5]) @ aug.Cz[:2]) and np.allclose(wa.Cz[2:], aug.Cz[2:])
+    d = synthesize(wa, condition="lti")
+    h = hinf_norm(*wa.closed_loop(0, d.K[0], d.N[0]), tol=1e-9)
+    assert h <= d.gamma * (1 + 1e-4)
+    for bad in ([1.0], [1.0, 0.0], [1.0, float("nan")]):
+        with pytest.raises(ValueError, match="output_weights"):
+            model_reference(aug.ts_model, REF2, outputs=["x1", "x2"], output_weights=bad)

@@ -185,12 +185,24 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
     if missing:
         raise ModelDefinitionError(f"{recipe.path.name}: reference.outputs {missing} are not states of the TS "
                                    f"model {step.ts_model.state_names}")
-    aug = model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight)
+    aug = model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
+                          output_weights=_output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi"))
     bounds = input_bounds_for(ls.input_bounds, step.ts_model, ref.n_states, rs.outputs, step.plant, recipe.path.name)
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
                         relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
                         input_bounds=bounds)
     return ref, aug, design
+
+
+def _output_weights(weights: dict[str, float] | None, outputs, source: str, where: str) -> list[float] | None:
+    """The recipe's output weights in the order of ``outputs`` (missing outputs weigh 1)."""
+    if weights is None:
+        return None
+    unknown = [k for k in weights if k not in outputs]
+    if unknown:
+        raise ModelDefinitionError(f"{source}: field '{where}.output_weights': {unknown} are not tracked outputs "
+                                   f"{list(outputs)}")
+    return [float(weights.get(o, 1.0)) for o in outputs]
 
 
 def input_bounds_for(spec, ts_model, n_m: int, outputs, plant, source: str):
@@ -492,6 +504,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     timings["polytope"] = time.perf_counter() - t0
     variant_bounds = {v.name: input_bounds_for(v.input_bounds, step.ts_model, len(rs.A_m), rs.outputs, step.plant,
                                                recipe.path.name) for v in bs.variants}  # checked before any LMI
+    for v in bs.variants:
+        _output_weights(v.output_weights, rs.outputs, recipe.path.name, "baselines.variants")
     t1 = time.perf_counter()
     ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
     timings["lmi"] = time.perf_counter() - t1
@@ -536,14 +550,23 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
         extra = [(c, c, None, None) for c in bs.conditions] + [
             (v.name, v.condition, v.pole_region, variant_bounds[v.name]) for v in bs.variants]
-        jobs = [(aug, cond, dict(mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi, solver=ls.solver,
-                                 relaxation=ls.relaxation, pole_region=region, input_bounds=bounds))
-                for _, cond, region, bounds in extra]
+        from .lmi import model_reference
+
+        weights = {v.name: _output_weights(v.output_weights, rs.outputs, recipe.path.name, "baselines.variants")
+                   for v in bs.variants}
+        augs = [aug if weights.get(name) is None else
+                model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
+                                output_weights=weights[name]) for name, *_ in extra]
+        jobs = [(a, cond, dict(mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi, solver=ls.solver,
+                               relaxation=ls.relaxation, pole_region=region, input_bounds=bounds))
+                for a, (_, cond, region, bounds) in zip(augs, extra, strict=True)]
         extra_done = map_tasks(design_one, jobs, workers=workers, progress=progress, desc="designing",
                                names=[e[0] for e in extra])
         for (name, _, region, bounds), d2 in zip(extra, extra_done, strict=True):
             baselines[name] = d2.as_dict()
             what = d2.certifies + (f"; poles of every frozen loop in {region!r}" if region is not None else "")
+            if weights.get(name) is not None:
+                what += f"; output weights {dict(zip(rs.outputs, weights[name], strict=True))}"
             if bounds is not None:
                 what += (f"; |u - u_trim| within {dict(bounds.limits)} (SI) from the initial box "
                          f"{dict(bounds.initial_box)} (SI), reference held")

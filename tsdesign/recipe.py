@@ -276,6 +276,7 @@ class LMISpec:
     pole_region: Any = None  # tsdesign.lmi.PoleRegion or None
     actuator_lags: bool = False  # design on the TS model with the actuators' first-order lags
     input_bounds: Any = None  # InputBoundsSpec or None
+    output_weights: dict[str, float] | None = None  # W_e of z = [W_e e_i; W_u u], by output name
 
 
 @dataclass(frozen=True)
@@ -318,6 +319,17 @@ class VariantSpec:
     condition: str
     pole_region: Any = None
     input_bounds: Any = None  # InputBoundsSpec or None
+    output_weights: dict[str, float] | None = None
+
+
+def output_weights_spec(t: TableReader, key: str = "output_weights") -> dict[str, float]:
+    """``output_weights = { V = 1.5, h = 1.0 }``: a positive weight per tracked output (dimensionless)."""
+    sub = t.table(key)
+    out = {k: sub.number(k, low=0.0, low_open=True) for k in sub.keys()}
+    sub.finish()
+    if not out:
+        raise ModelDefinitionError(f"{t.source}: table '{t.prefix}{key}' is empty (one weight per output)")
+    return out
 
 
 @dataclass(frozen=True)
@@ -424,8 +436,9 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
     region = pole_region_spec(t.table("pole_region"), cond) if t.has("pole_region") else None
     lags = t.boolean("actuator_lags") if t.has("actuator_lags") else False
     bounds = input_bounds_spec(t.table("input_bounds")) if t.has("input_bounds") else None
+    weights = output_weights_spec(t) if t.has("output_weights") else None
     t.finish()
-    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds)
+    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights)
 
 
 def pole_region_spec(t: TableReader, condition: str):
@@ -521,7 +534,8 @@ def baseline_spec(recipe: Recipe) -> BaselineSpec:
                                        f"{tuple(REGISTRY)}, got {cond!r}")
         region = pole_region_spec(v.table("pole_region"), cond) if v.has("pole_region") else None
         bounds = input_bounds_spec(v.table("input_bounds")) if v.has("input_bounds") else None
-        variants.append(VariantSpec(v.string("name"), cond, region, bounds))
+        weights = output_weights_spec(v) if v.has("output_weights") else None
+        variants.append(VariantSpec(v.string("name"), cond, region, bounds, weights))
         v.finish()
     names = [v.name for v in variants]
     if len(set(names)) != len(names):

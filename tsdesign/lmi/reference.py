@@ -159,6 +159,7 @@ def model_reference(
     outputs: Sequence[str] | np.ndarray,
     effort_weight: float = DEFAULT_EFFORT_WEIGHT,
     disturbance: np.ndarray | None = None,
+    output_weights: Sequence[float] | None = None,
 ) -> AugmentedTS:
     """Build the augmented system of [C] eq. (1) for every vertex of ``ts_model``.
 
@@ -173,6 +174,9 @@ def model_reference(
         z = e_i (ill-posed, see the module docstring).  Default 0.1.
     disturbance : (n, n_w) array, optional
         B_w of the plant (the same for every rule); w_a = [r; w].
+    output_weights : sequence of n_y positive numbers, optional
+        W_e in z = [W_e e_i; W_u u] (default: the identity): the relative
+        price of each tracked output's integrated error.
     """
     n, m, r = ts_model.n_states, ts_model.n_inputs, ts_model.n_vertices
     if isinstance(outputs, np.ndarray) and outputs.dtype.kind == "f":
@@ -211,11 +215,18 @@ def model_reference(
     Bw0[:, n:n + nm, :nr] = reference.B_m
     Bw0[:, n + nm:, :nr] = -reference.D_m
     Er = np.hstack([np.eye(nr), np.zeros((nr, nw))])
+    We = np.eye(ny)
+    if output_weights is not None:
+        w = np.asarray(output_weights, dtype=float)
+        if w.shape != (ny,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+            raise InvalidInput(f"output_weights must be {ny} numbers > 0 (one per output {list(names)}), "
+                               f"got {list(np.atleast_1d(w))}")
+        We = np.diag(w)
     if effort_weight > 0:
-        Cz = np.vstack([np.hstack([np.zeros((ny, n + nm)), np.eye(ny)]), np.zeros((m, na))])
+        Cz = np.vstack([np.hstack([np.zeros((ny, n + nm)), We]), np.zeros((m, na))])
         Dzu = np.vstack([np.zeros((ny, m)), effort_weight * np.eye(m)])
     else:
-        Cz = np.hstack([np.zeros((ny, n + nm)), np.eye(ny)])
+        Cz = np.hstack([np.zeros((ny, n + nm)), We])
         Dzu = np.zeros((ny, m))
     return AugmentedTS(A=A, Bu=Bu, Bw0=Bw0, Cz=Cz, Dzu=Dzu, Er=Er, C=C, Du=Du, n=n, n_m=nm, n_y=ny,
                        ts_model=ts_model, reference=reference, effort_weight=float(effort_weight),
