@@ -154,3 +154,15 @@ def test_simulate_refuses_initial_states_the_model_cannot_start_from(what, fragm
 
     with pytest.raises(OutOfValidityDomain, match=re.escape(fragment)):
         tsdesign.simulate(plant, x0, 1.0, dt=0.05, inputs=trim.u)
+
+
+def test_every_cli_argument_has_help():
+    from tsdesign.cli import _parser
+
+    parser = _parser()
+    subs = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    missing = [f"{name} {a.dest}" for name, sub in subs.choices.items() for a in sub._actions
+               if a.dest != "help" and not a.help]
+    missing += [a.dest for a in parser._actions if a.dest not in ("help", "command") and not a.help
+                and a is not subs]
+    assert missing == []

@@ -120,9 +120,9 @@ def test_the_nominal_landing_meets_the_longitudinal_requirements(short_bundle):
 
 @pytest.mark.slow
 def test_campaign_results_do_not_depend_on_batches_or_workers(short_bundle):
-    from tsdesign.landing.campaign import run_campaign
-
     import json
+
+    from tsdesign.landing.campaign import run_campaign
 
     def strip(c):  # NaN-aware: NaN (lateral values) compares equal to NaN in its JSON text
         return json.dumps([{k: v for k, v in r.items() if k != "wall_s"} for r in c["runs"]], sort_keys=True)

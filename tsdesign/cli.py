@@ -221,17 +221,18 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tsdesign", description="TS fuzzy modelling and LMI flight-control design",
                                 epilog="exit codes: 0 done (every manoeuvre flown), 2 bad input, "
                                        f"{EXIT_NOT_FLOWN} a manoeuvre was not flown (see its verdict)")
-    p.add_argument("--version", action="version", version=f"tsdesign {__version__}")
+    p.add_argument("--version", action="version", version=f"tsdesign {__version__}", help="print the version")
     sub = p.add_subparsers(dest="command", required=True)
 
     v = sub.add_parser("validate", help="fuzzy vs nonlinear validation report ([B24] Section 5)")
     v.add_argument("aircraft", help="aircraft name (models/<name>.toml) or path")
     v.add_argument("--out", default="reports/validation", help="output folder (default: reports/validation)")
-    v.add_argument("--scenario", choices=("paper", "glide", "all"), default="all")
+    v.add_argument("--scenario", choices=("paper", "glide", "all"), default="all",
+                   help="the paper's Figure 12 pulses, the toolbox's glide demonstration, or both (default)")
     v.set_defaults(func=_cmd_validate)
 
     t = sub.add_parser("trim", help="print a trim point")
-    t.add_argument("aircraft")
+    t.add_argument("aircraft", help="aircraft name (models/<name>.toml) or path")
     t.add_argument("--airspeed", type=float, help="true airspeed, m/s")
     t.add_argument("--calibrated-airspeed", type=float, help="calibrated airspeed, m/s")
     t.add_argument("--altitude", type=float, help="altitude, m")
@@ -250,13 +251,13 @@ def _parser() -> argparse.ArgumentParser:
     de.add_argument("--workers", type=int, help="processes for the flights (default: the cores, at most 4)")
     de.set_defaults(func=_cmd_design)
     co = sub.add_parser("compare", help="design plus the recipe's baselines (gain scheduling, vertex blend, ...)")
-    co.add_argument("recipe")
+    co.add_argument("recipe", help="recipe name (synthesis/<name>.toml) or path, with a [baselines] section")
     co.add_argument("--out", help="output folder (default: reports/<recipe>/compare)")
-    co.add_argument("--time-scale", type=float, default=1.0)
+    co.add_argument("--time-scale", type=float, default=1.0, help="scale the manoeuvre durations (smoke runs)")
     co.add_argument("--workers", type=int, help="processes for the designs and flights (default: the cores, at most 4)")
     co.set_defaults(func=lambda a: _cmd_design(a, compare=True))
     si = sub.add_parser("simulate", help="fly a saved controller folder on a recipe's manoeuvres")
-    si.add_argument("recipe")
+    si.add_argument("recipe", help="the recipe the controller was designed from (its manoeuvres are flown)")
     si.add_argument("controller", help="folder with controller.npz/.json and ts_model.npz/.json")
     si.add_argument("--time-scale", type=float, default=1.0, help="scale the manoeuvre durations (smoke runs)")
     si.add_argument("--law", help="one of a comparison's other TS laws (controllers/<law>.npz), by name")
