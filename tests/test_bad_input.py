@@ -22,6 +22,9 @@ CASES = [
     (["design", "f16_mrc_hinf", "--workers", "0", "--out", "{tmp}/d"], "--workers must be an integer >= 1"),
     (["simulate", "f16_gs_vs_pdc", "{tmp}", "--time-scale", "nan"], "--time-scale"),
     (["simulate", "f16_gs_vs_pdc", "{tmp}", "--time-scale", "-1"], "--time-scale"),
+    (["landing", "f16_mrc_hinf", "--out", "{tmp}/l"], "section [landing] is missing"),
+    (["landing", "a310_autoland", "--runs", "0", "--out", "{tmp}/l"], "--runs must be an integer >= 1"),
+    (["landing", "a310_autoland", "--workers", "0", "--out", "{tmp}/l"], "--workers must be an integer >= 1"),
 ]
 
 # recipes changed from synthesis/f16_mrc_hinf.toml: (old text, new text, expected fragment); each must fail
