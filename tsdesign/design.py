@@ -504,8 +504,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     timings["polytope"] = time.perf_counter() - t0
     variant_bounds = {v.name: input_bounds_for(v.input_bounds, step.ts_model, len(rs.A_m), rs.outputs, step.plant,
                                                recipe.path.name) for v in bs.variants}  # checked before any LMI
-    for v in bs.variants:
-        _output_weights(v.output_weights, rs.outputs, recipe.path.name, "baselines.variants")
+    variant_weights = {v.name: _output_weights(v.output_weights, rs.outputs, recipe.path.name, "baselines.variants")
+                       for v in bs.variants}
     t1 = time.perf_counter()
     ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
     timings["lmi"] = time.perf_counter() - t1
@@ -552,11 +552,9 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
             (v.name, v.condition, v.pole_region, variant_bounds[v.name]) for v in bs.variants]
         from .lmi import model_reference
 
-        weights = {v.name: _output_weights(v.output_weights, rs.outputs, recipe.path.name, "baselines.variants")
-                   for v in bs.variants}
-        augs = [aug if weights.get(name) is None else
+        augs = [aug if variant_weights.get(name) is None else
                 model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
-                                output_weights=weights[name]) for name, *_ in extra]
+                                output_weights=variant_weights[name]) for name, *_ in extra]
         jobs = [(a, cond, dict(mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi, solver=ls.solver,
                                relaxation=ls.relaxation, pole_region=region, input_bounds=bounds))
                 for a, (_, cond, region, bounds) in zip(augs, extra, strict=True)]
@@ -565,8 +563,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         for (name, _, region, bounds), d2 in zip(extra, extra_done, strict=True):
             baselines[name] = d2.as_dict()
             what = d2.certifies + (f"; poles of every frozen loop in {region!r}" if region is not None else "")
-            if weights.get(name) is not None:
-                what += f"; output weights {dict(zip(rs.outputs, weights[name], strict=True))}"
+            if variant_weights.get(name) is not None:
+                what += f"; output weights {dict(zip(rs.outputs, variant_weights[name], strict=True))}"
             if bounds is not None:
                 what += (f"; |u - u_trim| within {dict(bounds.limits)} (SI) from the initial box "
                          f"{dict(bounds.initial_box)} (SI), reference held")

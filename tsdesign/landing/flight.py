@@ -145,7 +145,7 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
     else:
         out["status"] = f"{res.status}: {res.message}" if res.message else str(res.status)
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
-    out["max_saturated_fraction"] = float(np.mean(np.any(res.saturated, axis=1))) if res.saturated.size else 0.0
+    out["saturated_fraction"] = res.metrics()["saturated_fraction"]  # time with any input on a limit
     out["verdicts"] = {r.name: (None if r.lateral else (out["status"] == "touched down" and r.met(out[r.quantity])))
                        for r in REQUIREMENTS}
     out["wall_s"] = time.perf_counter() - t0

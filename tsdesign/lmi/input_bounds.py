@@ -188,8 +188,8 @@ class ResolvedInputBounds:
                 for v, x0 in enumerate(self.vertices):
                     col = x0.reshape(-1, 1)
                     out.append((f"contain{v + 1}[{j + 1}]", symmetric([[rho * np.ones((1, 1))], [col, Q]], backend)))
-            for k, ub in zip(self.inputs, self.ubar, strict=True):
+            for k, ub, name in zip(self.inputs, self.ubar, self.names, strict=True):
                 row = G[k:k + 1, :]
-                out.append((f"ubound[{self.names[self.inputs.index(k)]},{j + 1}]",
+                out.append((f"ubound[{name},{j + 1}]",
                             symmetric([[L], [row, (ub**2 * inv) * np.ones((1, 1))]], backend)))
         return out
