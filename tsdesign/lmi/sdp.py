@@ -48,7 +48,7 @@ import scipy.sparse as sp
 
 from ..errors import InvalidInput
 
-__all__ = ["BlockSDP", "IPMResult", "solve_block_sdp", "SOLVER_NAME"]
+__all__ = ["BlockSDP", "IPMResult", "independent_rows", "solve_block_sdp", "SOLVER_NAME"]
 
 SOLVER_NAME = "TSDESIGN_IPM"
 
@@ -75,16 +75,82 @@ def _smat(vecs: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
+def _svec_to_vec(n: int) -> sp.csr_array:
+    """The (n², n(n+1)/2) map from svec to the row-major vec of the symmetric
+    matrix (both triangles; off-diagonal entries divided by √2)."""
+    r, c, sc = _svec_index(n)
+    m = np.arange(r.size)
+    off = r != c
+    rows = np.concatenate([r * n + c, (c * n + r)[off]])
+    cols = np.concatenate([m, m[off]])
+    vals = np.concatenate([sc, sc[off]])
+    return sp.csr_array((vals, (rows, cols)), shape=(n * n, r.size))
+
+
+@dataclass
+class _Block:
+    """One LMI's data for the Schur complement: its active variables and the
+    A_{b,i} of those, stored sparse (one row per variable, row-major vec)."""
+
+    active: np.ndarray     # (k,) variable indices
+    flat: sp.csr_array     # (k, s*s): row i = vec(A_{b,active[i]})
+    stack: sp.csr_array    # (k*s, s): the same matrices stacked vertically
+
+
 @dataclass
 class _Group:
-    """Blocks of one size s, padded to a common number of active variables."""
+    """Blocks of one size s.  ``rows`` maps x to the row-major vec of every
+    block's Σ_i x_i A_{b,i} at once (one sparse product)."""
 
     size: int
-    B: np.ndarray      # (nb, s, s)
-    A: np.ndarray      # (nb, k, s, s), zero-padded
-    idx: np.ndarray    # (nb, k) variable indices, padding → n (a dummy slot)
-    Aflat: np.ndarray  # (nb, k, s*s)
-    work: Any = None   # Schur-complement buffers, allocated on first use
+    B: np.ndarray          # (nb, s, s)
+    rows: sp.csr_array     # (nb*s*s, n)
+    rows_t: sp.csr_array   # its transpose, for the adjoint
+    blocks: list[_Block]
+
+    def norms(self) -> list[np.ndarray]:
+        """‖A_{b,i}‖_F over each block's active variables."""
+        return [np.sqrt(np.asarray(b.flat.multiply(b.flat).sum(axis=1))).ravel() for b in self.blocks]
+
+
+def _group(size: int, items: list[tuple[np.ndarray, sp.csr_array]]) -> _Group:
+    blocks = []
+    for _B, vec in items:
+        csc = sp.csc_array(vec)
+        active = np.flatnonzero(np.diff(csc.indptr))
+        flat = sp.csr_array(csc[:, active].T)
+        blocks.append(_Block(active, flat, sp.csr_array(flat.reshape((active.size * size, size)))))
+    rows = sp.csr_array(sp.vstack([vec for _B, vec in items], format="csr"))
+    return _Group(size, np.stack([B for B, _vec in items]), rows, sp.csr_array(rows.T), blocks)
+
+
+def _group_dense(size: int, items: list[tuple[np.ndarray, np.ndarray, np.ndarray]], n: int) -> _Group:
+    """:func:`_group` from (B_b, variable indices, their A_{b,i} as a sparse (k, s²) array)
+    per block (the direct assembly of :mod:`tsdesign.lmi.direct`)."""
+    blocks, rr, cc, vv = [], [], [], []
+    for q, (_B, cols, A) in enumerate(items):
+        A = sp.csr_array(A)
+        A.eliminate_zeros()
+        used = np.flatnonzero(np.diff(A.indptr))
+        flat = sp.csr_array(A[used])
+        blocks.append(_Block(cols[used], flat, sp.csr_array(flat.reshape((used.size * size, size)))))
+        coo = flat.tocoo()
+        rr.append(q * size * size + coo.col)
+        cc.append(cols[used][coo.row])
+        vv.append(coo.data)
+    nb = len(items)
+    rows = sp.csr_array((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))), shape=(nb * size * size, n))
+    return _Group(size, np.stack([B for B, _c, _A in items]), rows, sp.csr_array(rows.T), blocks)
+
+
+def independent_rows(A_eq: np.ndarray, b_eq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A row basis of A_eq x = b_eq (pivoted QR): redundant equalities (e.g. both
+    triangles of a symmetric matrix equality) make the saddle system singular."""
+    _, R, piv = sla.qr(A_eq.T, mode="economic", pivoting=True)
+    d = np.abs(np.diag(R))
+    rank = int(np.sum(d > 1e-12 * max(1.0, d[0]))) if d.size else 0
+    keep = np.sort(piv[:rank])
+    return A_eq[keep], b_eq[keep]
 
 
 @dataclass
@@ -106,46 +172,25 @@ class BlockSDP:
                    psd: list[int]) -> BlockSDP:
         A = sp.csr_array(A)
         b = np.asarray(b, dtype=float)
-        n = int(np.asarray(c).size)
         A_eq = b_eq = None
         if zero:
-            A_eq = A[:zero].toarray()
-            b_eq = b[:zero].copy()
-            # keep a row basis: redundant equalities (e.g. both triangles of a symmetric matrix
-            # equality) make the saddle system singular
-            _, R, piv = sla.qr(A_eq.T, mode="economic", pivoting=True)
-            d = np.abs(np.diag(R))
-            rank = int(np.sum(d > 1e-12 * max(1.0, d[0]))) if d.size else 0
-            keep = np.sort(piv[:rank])
-            A_eq, b_eq = A_eq[keep], b_eq[keep]
-        blocks: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+            A_eq, b_eq = independent_rows(A[:zero].toarray(), b[:zero].copy())
+        items: dict[int, list[tuple[np.ndarray, sp.csr_array]]] = {}
         row = zero
         for _ in range(nonneg):
-            Ar = A[[row]].tocoo()
-            blocks.setdefault(1, []).append((np.array([[b[row]]]), Ar.col.astype(int),
-                                             Ar.data.reshape(-1, 1, 1)))
+            items.setdefault(1, []).append((np.array([[b[row]]]), sp.csr_array(A[[row]])))
             row += 1
+        expand: dict[int, sp.csr_array] = {}
         for s in psd:
             ns = s * (s + 1) // 2
-            Ab = A[row:row + ns].tocsc()
-            active = np.flatnonzero(np.diff(Ab.indptr))
-            cols = Ab[:, active].toarray().T  # (k, ns)
-            blocks.setdefault(s, []).append((_smat(b[row:row + ns][None, :], s)[0], active, _smat(cols, s)))
+            E = expand.setdefault(s, _svec_to_vec(s))
+            Bfull = (E @ b[row:row + ns]).reshape(s, s)
+            items.setdefault(s, []).append((Bfull, sp.csr_array(E @ A[row:row + ns])))
             row += ns
         if row != A.shape[0]:
             raise InvalidInput(f"cone dimensions cover {row} rows, the data has {A.shape[0]}")
-        groups = []
-        for s, items in sorted(blocks.items()):
-            k = max(1, max(len(it[1]) for it in items))
-            nb = len(items)
-            Bg = np.stack([it[0] for it in items])
-            Ag = np.zeros((nb, k, s, s))
-            idx = np.full((nb, k), n, dtype=int)
-            for q, (_B, act, mats) in enumerate(items):
-                Ag[q, :len(act)] = mats
-                idx[q, :len(act)] = act
-            groups.append(_Group(s, Bg, Ag, idx, Ag.reshape(nb, k, s * s)))
-        return cls(np.asarray(c, dtype=float).ravel(), groups, A_eq, b_eq, sum(len(v) for v in blocks.values()))
+        groups = [_group(s, its) for s, its in sorted(items.items())]
+        return cls(np.asarray(c, dtype=float).ravel(), groups, A_eq, b_eq, sum(len(v) for v in items.values()))
 
     # -- linear maps ------------------------------------------------------------
     def slack(self, x: np.ndarray) -> list[np.ndarray]:
@@ -154,40 +199,48 @@ class BlockSDP:
 
     def apply_group(self, g: _Group, x: np.ndarray) -> np.ndarray:
         """Σ_i x_i A_{b,i} for the blocks of group g."""
-        xp = np.append(x, 0.0)
-        nb, k = g.idx.shape
-        return np.matmul(xp[g.idx][:, None, :], g.Aflat).reshape(nb, g.size, g.size)
+        return (g.rows @ x).reshape(g.B.shape)
 
     def adjoint(self, W: list[np.ndarray]) -> np.ndarray:
         """A(W)_i = Σ_b ⟨A_{b,i}, W_b⟩."""
-        out = np.zeros(self.n + 1)
+        out = np.zeros(self.n)
         for g, Wg in zip(self.groups, W, strict=True):
-            vals = np.matmul(g.Aflat, Wg.reshape(Wg.shape[0], -1, 1))[:, :, 0]
-            np.add.at(out, g.idx.ravel(), vals.ravel())
-        return out[:-1]
+            out += g.rows_t @ Wg.ravel()
+        return out
 
-    def schur(self, X: list[np.ndarray], Sinv: list[np.ndarray]) -> np.ndarray:
-        """M_ij = Σ_b tr(A_{b,i} X_b A_{b,j} S_b⁻¹) (HKM), formed as the Gram
-        matrix ⟨Z_i, Z_j⟩ of Z_iᵀ = (A_i L_S)ᵀ L_X, X = L_X L_Xᵀ,
-        S⁻¹ = L_S L_Sᵀ (symmetric positive semidefinite by construction).
-        Both products are GEMMs over stacked blocks into reused buffers."""
+    def schur(self, X: list[np.ndarray], Sinv: list[np.ndarray], gram: bool = False) -> np.ndarray:
+        """M_ij = Σ_b tr(A_{b,i} X_b A_{b,j} S_b⁻¹) (HKM).
+
+        Per block: G_jᵀ = (A_j S⁻¹)ᵀ X for all active j in one GEMM (the
+        A_j S⁻¹ from the sparse stack), then M_ij = ⟨A_i, G_jᵀ⟩ as a sparse
+        (k × s²) by dense (s² × k) product.  The A_{b,i} of these LMIs are
+        sparse (≈ 2 % of entries: each touches a few rows and columns), so this
+        costs ≈ 2ks³ + 2·nnz·k flops per block instead of the k²s² of a dense
+        Gram matrix (SDPA's "F2" formula, Fujisawa, Kojima & Nakata 1997).
+        1 × 1 blocks (linear inequalities) go in one sparse product.
+
+        ``gram=True``: the Gram form M_ij = ⟨Z_i, Z_j⟩ with Z_iᵀ = (A_i L_S)ᵀ L_X,
+        X = L_X L_Xᵀ, S⁻¹ = L_S L_Sᵀ (≈ k²s² more flops per block), positive
+        semidefinite by construction: the solver switches to it when the fast
+        form's round-off breaks a step on an ill-conditioned problem."""
         n = self.n
-        M = np.zeros((n + 1, n + 1))
+        M = np.zeros((n, n))
         for g, Xg, Sg in zip(self.groups, X, Sinv, strict=True):
-            nb, k = g.idx.shape
             s = g.size
-            if g.work is None:
-                flat = (g.idx[:, :, None] * (n + 1) + g.idx[:, None, :]).ravel()
-                g.work = (np.empty((nb, k * s, s)), np.empty((nb, k, s, s)), np.empty((nb, k, k)), flat)
-            U, Z, Mb, flat = g.work
-            LX = np.linalg.cholesky(Xg)
-            LS = np.linalg.cholesky(Sg)
-            np.matmul(g.A.reshape(nb, k * s, s), LS, out=U)  # A_i L_S, stacked
-            np.matmul(U.reshape(nb, k, s, s).transpose(0, 1, 3, 2), LX[:, None], out=Z)  # (A_i L_S)ᵀ L_X
-            Zf = Z.reshape(nb, k, s * s)
-            np.matmul(Zf, Zf.transpose(0, 2, 1), out=Mb)
-            M += np.bincount(flat, weights=Mb.ravel(), minlength=(n + 1) ** 2).reshape(n + 1, n + 1)
-        return M[:n, :n]
+            if s == 1:
+                d = (Xg * Sg).ravel()
+                M += (g.rows_t @ (g.rows.multiply(d[:, None]))).toarray()
+                continue
+            if gram:
+                Xg, Sg = np.linalg.cholesky(Xg), np.linalg.cholesky(Sg)
+            for blk, Xb, Wb in zip(g.blocks, Xg, Sg, strict=True):
+                k = blk.active.size
+                if k == 0:
+                    continue
+                AW = (blk.stack @ Wb).reshape(k, s, s)  # A_j S⁻¹ (A_j L_S in the Gram form)
+                Gt = (AW.transpose(0, 2, 1).reshape(k * s, s) @ Xb).reshape(k, s * s)  # (A_j S⁻¹)ᵀ X
+                M[np.ix_(blk.active, blk.active)] += Gt @ Gt.T if gram else blk.flat @ Gt.T
+        return 0.5 * (M + M.T)
 
 
 @dataclass
@@ -260,6 +313,54 @@ class _Newton:
         return dx, dnu, dX, dS
 
 
+def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np.ndarray, nu: np.ndarray,
+                 Rp: list[np.ndarray], req: np.ndarray, mu: float, ntot: int, step_fraction: float, gram: bool):
+    """One predictor–corrector step from (x, X, ν, S): the new iterate, the step
+    lengths and σ.  Raises LinAlgError when the Schur matrix or a new iterate is
+    not positive definite (the caller decides what to do)."""
+    n, c, A_eq = prob.n, prob.c, prob.A_eq
+    neq = 0 if A_eq is None else A_eq.shape[0]
+    Sinv = [np.linalg.inv(sg) for sg in S]
+    Sinv = [0.5 * (m + m.transpose(0, 2, 1)) for m in Sinv]
+    M = prob.schur(X, Sinv, gram=gram)
+    diag = np.sqrt(np.maximum(np.diag(M), 1e-300))
+    Ms = M / diag[:, None] / diag[None, :]
+    Ms[np.abs(Ms) < 1e-200] = 0.0  # subnormal entries make LAPACK crawl (10-20x)
+    Ms[np.diag_indices(n)] += 1e-14
+    cho = sla.cho_factor(Ms, lower=True, check_finite=False)
+
+    def msolve(v, cho=cho, diag=diag):
+        return sla.cho_solve(cho, v / diag, check_finite=False) / diag
+
+    eq = None
+    if neq:
+        MiAt = np.column_stack([msolve(a) for a in A_eq])
+        eq = (A_eq, MiAt, np.linalg.pinv(A_eq @ MiAt, rcond=1e-13), req)
+    XRpSi = [np.matmul(np.matmul(xg, rg), sg) for xg, rg, sg in zip(X, Rp, Sinv, strict=True)]
+    base_h = -c - (A_eq.T @ nu if neq else 0.0)
+    step = _Newton(prob, X, Sinv, Rp, XRpSi, base_h, msolve, eq)
+    direction = step.direction
+
+    # predictor
+    dx_a, dnu_a, dX_a, dS_a = direction(0.0, None)
+    ap = min(1.0, _max_step(X, dX_a))
+    ad = min(1.0, _max_step(S, dS_a))
+    mu_aff = _inner([xg + ap * d for xg, d in zip(X, dX_a, strict=True)],
+                    [sg + ad * d for sg, d in zip(S, dS_a, strict=True)]) / ntot
+    sigma = min(1.0, max(0.0, (mu_aff / mu) ** 3)) if mu > 0 else 0.0
+    corr = [np.matmul(np.matmul(dxa, dsa), sg) for dxa, dsa, sg in zip(dX_a, dS_a, Sinv, strict=True)]
+    dx, dnu, dX, dS = direction(sigma * mu, corr)
+    frac = step_fraction if step_fraction > 0 else 0.9 + 0.09 * min(ap, ad)
+    ap = min(1.0, frac * _max_step(X, dX))
+    ad = min(1.0, frac * _max_step(S, dS))
+    X_new = [xg + ap * d for xg, d in zip(X, dX, strict=True)]
+    # the dual step: x, S together keep B − A*(x) − S on its linear path
+    S_new = [sg + ad * d for sg, d in zip(S, dS, strict=True)]
+    for Z in (*X_new, *S_new):
+        np.linalg.cholesky(Z)  # an iterate that round-off left indefinite is never accepted
+    return X_new, x + ad * dx, nu + ap * dnu if neq else nu, S_new, ap, ad, sigma
+
+
 BLAS_THREADS = 1  # measured: bench/lmi_scaling.py --threads (README, "LMI at scale")
 
 
@@ -308,11 +409,12 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
     X, S = [], []
     for g in groups:
         s = g.size
-        normA = np.sqrt(np.sum(g.Aflat**2, axis=2))  # (nb, k)
-        real = g.idx < n
-        cmax = np.max(np.where(real, (1.0 + np.abs(np.append(c, 0.0)[g.idx])) / (1.0 + normA), 0.0))
+        norms = g.norms()  # ‖A_{b,i}‖_F per block over its active variables
+        cmax = max([float(np.max((1.0 + np.abs(c[blk.active])) / (1.0 + nr)))
+                    for blk, nr in zip(g.blocks, norms, strict=True) if nr.size] or [0.0])
+        normA = max([float(np.max(nr)) for nr in norms if nr.size] or [0.0])
         xi = x0_scale * max(10.0, math.sqrt(s), s * float(cmax))
-        eta = max(10.0, math.sqrt(s), float(np.max(normA)), float(np.sqrt(np.max(np.sum(g.B**2, axis=(1, 2))))))
+        eta = max(10.0, math.sqrt(s), normA, float(np.sqrt(np.max(np.sum(g.B**2, axis=(1, 2))))))
         X.append(np.broadcast_to(xi * np.eye(s), g.B.shape).copy())
         S.append(np.broadcast_to(eta * np.eye(s), g.B.shape).copy())
     x = np.zeros(n)
@@ -326,9 +428,7 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
     feasible: dict[str, Any] | None = None
     pobj_hist: list[float] = []
     it = 0
-
-    def sym(Ms):
-        return [0.5 * (m + m.transpose(0, 2, 1)) for m in Ms]
+    gram = False  # the Schur formula: fast (F2) until it fails, then the Gram form
 
     for it in range(1, max_iter + 1):
         Sx = prob.slack(x)
@@ -385,50 +485,22 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
                 status = "Stalled"
                 break
         try:
-            Sinv = [np.linalg.inv(sg) for sg in S]
-            Sinv = sym(Sinv)
-            M = prob.schur(X, Sinv)
-            diag = np.sqrt(np.maximum(np.diag(M), 1e-300))
-            Ms = M / diag[:, None] / diag[None, :]
-            Ms[np.abs(Ms) < 1e-200] = 0.0  # subnormal entries make LAPACK crawl (10-20x)
-            Ms[np.diag_indices(n)] += 1e-14
-            cho = sla.cho_factor(Ms, lower=True, check_finite=False)
+            X, x, nu, S, ap, ad, sigma = _newton_step(prob, X, S, x, nu, Rp, req, mu, ntot, step_fraction, gram)
         except (np.linalg.LinAlgError, sla.LinAlgError):
-            status = "NumericalError"
-            break
-
-        def msolve(v, cho=cho, diag=diag):
-            return sla.cho_solve(cho, v / diag, check_finite=False) / diag
-
-        eq = None
-        if neq:
-            MiAt = np.column_stack([msolve(a) for a in A_eq])
-            eq = (A_eq, MiAt, np.linalg.pinv(A_eq @ MiAt, rcond=1e-13), req)
-        XRpSi = [np.matmul(np.matmul(xg, rg), sg) for xg, rg, sg in zip(X, Rp, Sinv, strict=True)]
-        base_h = -c - (A_eq.T @ nu if neq else 0.0)
-        step = _Newton(prob, X, Sinv, Rp, XRpSi, base_h, msolve, eq)
-        direction = step.direction
-
-        # predictor
-        dx_a, dnu_a, dX_a, dS_a = direction(0.0, None)
-        ap = min(1.0, _max_step(X, dX_a))
-        ad = min(1.0, _max_step(S, dS_a))
-        mu_aff = _inner([xg + ap * d for xg, d in zip(X, dX_a, strict=True)],
-                        [sg + ad * d for sg, d in zip(S, dS_a, strict=True)]) / ntot
-        sigma = min(1.0, max(0.0, (mu_aff / mu) ** 3)) if mu > 0 else 0.0
-        corr = [np.matmul(np.matmul(dxa, dsa), sg) for dxa, dsa, sg in zip(dX_a, dS_a, Sinv, strict=True)]
-        dx, dnu, dX, dS = direction(sigma * mu, corr)
-        frac = step_fraction if step_fraction > 0 else 0.9 + 0.09 * min(ap, ad)
-        ap = min(1.0, frac * _max_step(X, dX))
-        ad = min(1.0, frac * _max_step(S, dS))
-        history[-1].update(alpha_p=ap, alpha_d=ad, sigma=sigma)
+            if gram:
+                status = "NumericalError"
+                break
+            # the fast Schur formula lost accuracy (ill-conditioned X, S near the optimum):
+            # the rest of the solve uses the Gram form, which is PSD by construction
+            gram = True
+            try:
+                X, x, nu, S, ap, ad, sigma = _newton_step(prob, X, S, x, nu, Rp, req, mu, ntot, step_fraction, gram)
+            except (np.linalg.LinAlgError, sla.LinAlgError):
+                status = "NumericalError"
+                break
+        history[-1].update(alpha_p=ap, alpha_d=ad, sigma=sigma, gram=gram)
         if verbose:
-            print(f"      alpha_p {ap:.3f} alpha_d {ad:.3f} sigma {sigma:.3g}")
-        X = [xg + ap * d for xg, d in zip(X, dX, strict=True)]
-        # the dual step: x, S together keep B − A*(x) − S on its linear path
-        x = x + ad * dx
-        nu = nu + ap * dnu if neq else nu
-        S = [sg + ad * d for sg, d in zip(S, dS, strict=True)]
+            print(f"      alpha_p {ap:.3f} alpha_d {ad:.3f} sigma {sigma:.3g}{' (Gram Schur)' if gram else ''}")
         if not np.all(np.isfinite(x)):
             status = "NumericalError"
             break

@@ -25,6 +25,7 @@ from ..errors import InfeasibleDesign, InvalidInput, SolverFailed
 from ..progress import progress_bar
 from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition
 from .design_record import Design, DesignStatus
+from .direct import DirectProblem, direct_supported
 from .input_bounds import InputBounds
 from .mu_search import LEVEL_GRID, LEVEL_LIMITS, MU_GRID, n_search_steps, search_log, search_mu
 from .problem import DIAG_BOX, Problem, balanced, check_solver, default_solver_options
@@ -51,6 +52,7 @@ def synthesize(
     progress: bool | None = None,
     pole_region: PoleRegion | None = None,
     input_bounds: InputBounds | None = None,
+    assembly: str = "auto",
 ) -> Design:
     """Synthesise and verify a model-reference H∞ controller.
 
@@ -135,7 +137,7 @@ def synthesize(
     if resolved is not None:
         cond = cond.with_input_bounds(resolved.scaled(tvec))
     t0 = time.perf_counter()
-    prob = Problem(aug, cond, strictness, solver, opts)
+    prob = _problem(aug, cond, strictness, solver, opts, assembly)
     timing = {"compile": time.perf_counter() - t0, "solve": 0.0}
     trials: list[dict[str, Any]] = []
     outcomes: dict[Any, tuple] = {}
@@ -231,6 +233,22 @@ def synthesize(
                   solver_status=str(res["status"]), iterations=res["iters"], compile_time_s=timing["compile"],
                   solve_time_s=timing["solve"], F=g.F, X=X, backoff=backoff, diagnostics=diag,
                   state_scaling=tvec.tolist() if scaling else None, **common)
+
+
+ASSEMBLIES = ("auto", "direct", "cvxpy")
+
+
+def _problem(aug: AugmentedTS, cond: Condition, strictness: float, solver: str, opts: dict[str, Any],
+             assembly: str) -> Problem | DirectProblem:
+    """The design problem, assembled directly where that applies (``assembly``)."""
+    if assembly not in ASSEMBLIES:
+        raise InvalidInput(f"assembly must be one of {ASSEMBLIES}, got {assembly!r}")
+    if assembly == "direct" and not direct_supported(cond, solver):
+        raise InvalidInput(f"assembly 'direct' needs solver TSDESIGN-IPM and a built-in condition "
+                           f"(T1-Q, T1-phi, quadratic, nonPDC-phi, lti); got {cond.name!r} with {solver!r}")
+    if assembly != "cvxpy" and direct_supported(cond, solver):
+        return DirectProblem(aug, cond, strictness, solver, opts)
+    return Problem(aug, cond, strictness, solver, opts)
 
 
 def _constraints(cond: Condition, bounds: InputBounds | None, level: float | None) -> dict[str, Any]:

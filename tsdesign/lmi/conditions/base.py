@@ -26,7 +26,7 @@ __all__ = ["Condition", "Gains", "LMI", "PhiBound", "Sense", "Backend", "CITATIO
 
 Sense = Literal["<", ">", ">="]
 """``"<"``: imposed ⪯ −εI; ``">"``: ⪰ εI; ``">="``: ⪰ (ε/10)I (a sound tightening of ⪰ 0)."""
-Backend = Literal["cvxpy", "numpy"]
+Backend = Literal["cvxpy", "affine", "numpy"]
 
 CITATIONS = {
     "T1": "Campos et al., model-reference H-infinity fuzzy control of the F-16, Theorem 1, eqs. (1)-(7), "
@@ -113,6 +113,7 @@ class Condition(ABC):
     region: Any = None  # a PoleRegion set by with_region (None: no pole constraint)
     bounds: Any = None  # a ResolvedInputBounds set by with_input_bounds (None: no amplitude bound)
     supports_sector: ClassVar[bool] = False
+    direct_assembly: ClassVar[bool] = False  # lmis() works on Affine leaves (tsdesign.lmi.direct)
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}(relaxation={self.relaxation!r}, phi={self._phi!r}, region={self.region!r}, "
@@ -244,7 +245,7 @@ class PhiBound:
         return V
 
     def derivative_term(self, aug: AugmentedTS, V: dict[str, Any], backend: str) -> Any:
-        if backend == "cvxpy" and "Dphi" in V:
+        if backend != "numpy" and "Dphi" in V:
             return V["Dphi"]
         return self._phi_term(self.phi_vector(aug.r), V[self.rule_key], V[self.free_key])
 

@@ -1,5 +1,6 @@
-"""The LMI blocks of every design condition, written once for two back-ends:
-cvxpy expressions (synthesis) and numpy arrays (independent verification).
+"""The LMI blocks of every design condition, written once for three back-ends:
+cvxpy expressions (synthesis), :class:`~tsdesign.lmi.affine.Affine` (direct assembly for the
+built-in solver) and numpy arrays (independent verification).
 
 Each builder returns the **lower** blocks of a symmetric block matrix;
 :func:`symmetric` fills the upper part with exact transposes, so a
@@ -42,6 +43,11 @@ def symmetric(lower: list[list[Any]], backend: str):
         rows.append(row)
     if backend == "numpy":
         return np.block(rows)
+    if backend == "affine":
+        from ..affine import Affine, bmat
+
+        n = next(b.n for row in rows for b in row if isinstance(b, Affine))
+        return bmat(rows, n)
     import cvxpy as cp
 
     return cp.bmat(rows)

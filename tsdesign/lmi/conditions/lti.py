@@ -14,6 +14,7 @@ __all__ = ["LTI"]
 
 @final
 class LTI(DualCondition):
+    direct_assembly = True
     name = "lti"
     certifies = "H-infinity bound of the single LTI model (bounded-real lemma, exact for state feedback)"
 

@@ -16,6 +16,7 @@ __all__ = ["NonPDCPhi"]
 
 @final
 class NonPDCPhi(PhiBound, DualCondition):
+    direct_assembly = True
     name = "nonPDC-phi"
     certifies = ("stability and the H-infinity bound for |d beta_k/dt| <= phi_k (dual fuzzy Lyapunov "
                  "function, non-PDC law); local")

@@ -14,6 +14,7 @@ __all__ = ["T1Phi"]
 
 @final
 class T1Phi(PhiBound, Theorem1):
+    direct_assembly = True
     name = "T1-phi"
     certifies = ("stability and the H-infinity bound for weights with |d beta_k/dt| <= phi_k "
                  "(fuzzy Lyapunov function); local: phi must hold along the closed-loop trajectories")

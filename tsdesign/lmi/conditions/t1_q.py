@@ -11,6 +11,7 @@ __all__ = ["T1Q"]
 
 @final
 class T1Q(Theorem1):
+    direct_assembly = True
     name = "T1-Q"
     certifies = ("stability and ||z||_2 < gamma ||w_a||_2 for arbitrarily time-varying weights "
                  "(common quadratic Lyapunov function; Theorem 1 with one P)")

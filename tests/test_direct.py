@@ -1,0 +1,169 @@
+"""Direct assembly (tsdesign.lmi.affine, tsdesign.lmi.direct) and the sparse
+Schur complement of the block-SDP solver, against independent computations:
+numpy evaluation of the same expressions, the cvxpy-compiled problem (same
+optimum, same verification) and the Schur matrix written out entry by entry."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from test_input_bounds import BOX, double_integrator
+from test_lmi import random_ts_aug
+
+from tsdesign.errors import InvalidInput
+from tsdesign.lmi import InputBounds, PoleRegion, synthesize
+from tsdesign.lmi.affine import Affine, bmat
+from tsdesign.lmi.sdp import BlockSDP, _group_dense
+
+
+def _leaf(rng, shape, n_total, offset, symmetric=False):
+    """An Affine variable leaf and its numpy value from x."""
+    m, p = shape
+    if symmetric:
+        iu = np.triu_indices(m)
+        idx = np.zeros((m, m), dtype=int)
+        idx[iu] = offset + np.arange(iu[0].size)
+        idx[iu[1], iu[0]] = idx[iu]
+        used = iu[0].size
+    else:
+        idx = offset + np.arange(m * p).reshape(m, p)
+        used = m * p
+    return Affine.variable(idx, n_total), idx, offset + used
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_affine_expressions_evaluate_like_numpy(seed):
+    """Every operation the conditions use, on random data, equals the numpy
+    expression evaluated at a random x (with a parameter μ)."""
+    rng = np.random.default_rng(seed)
+    n = 4 * 4 + 10 + 2 * 4 + 1
+    P, iP, o = _leaf(rng, (4, 4), n, 0)
+    S, iS, o = _leaf(rng, (2, 4), n, o)
+    Q, iQ, o = _leaf(rng, (4, 4), n, o, symmetric=True)
+    d, idd, o = _leaf(rng, (1, 1), n, o)
+    d.scalar = True
+    assert o == n
+    mu = Affine.parameter(0, n)
+    A, B, C = rng.standard_normal((4, 4)), rng.standard_normal((4, 2)), rng.standard_normal((3, 4))
+    x = rng.standard_normal(n)
+    muv = float(rng.uniform(0.1, 2.0))
+    Pn, Sn, Qn, dn = x[iP], x[iS], x[iQ], float(x[idd][0, 0])
+    AR = A @ P + B @ S
+    expr = bmat([[-(AR + AR.T) + 0.5 * Q, (mu * AR).T, (C @ P).T],
+                 [mu * AR - Q, mu * (P + P.T), np.zeros((4, 3))],
+                 [C @ P, np.zeros((3, 4)), -d * np.eye(3)]], n)
+    ARn = A @ Pn + B @ Sn
+    ref = np.block([[-(ARn + ARn.T) + 0.5 * Qn, (muv * ARn).T, (C @ Pn).T],
+                    [muv * ARn - Qn, muv * (Pn + Pn.T), np.zeros((4, 3))],
+                    [C @ Pn, np.zeros((3, 4)), -dn * np.eye(3)]])
+    np.testing.assert_allclose(expr.evaluate(x, [muv]), ref, atol=1e-12)
+    # sums of block matrices (sparse terms), scalar multiples, slices and transposes
+    two = 0.5 * expr + expr.T - 2.0 * expr
+    np.testing.assert_allclose(two.evaluate(x, [muv]), 0.5 * ref + ref.T - 2 * ref, atol=1e-12)
+    np.testing.assert_allclose(S[1:2, :].evaluate(x, [muv]), Sn[1:2, :], atol=0)
+    assert not expr.is_symmetric() and (expr + expr.T).is_symmetric()
+    with pytest.raises(InvalidInput, match="not affine"):
+        P @ P  # noqa: B018 - a bilinear product is refused
+    with pytest.raises(InvalidInput, match="not affine"):
+        d * P
+
+
+def test_sparse_schur_complement_equals_its_definition():
+    """M_ij = Σ_b tr(A_bi X_b A_bj S_b⁻¹), written out, for random sparse
+    symmetric A_bi, random X_b ≻ 0, S_b ≻ 0 and 1×1 blocks."""
+    rng = np.random.default_rng(3)
+    n, s = 12, 5
+    items, mats = [], []
+    for _ in range(4):
+        cols = np.sort(rng.choice(n, size=7, replace=False))
+        As = []
+        for _j in cols:
+            Aj = np.zeros((s, s))
+            a, b = rng.integers(0, s, size=2)
+            Aj[a, b] += 1.0
+            Aj[b, a] += 1.0
+            As.append(Aj + np.diag(rng.standard_normal(s) * (rng.random(s) < 0.3)))
+        As = np.array(As)
+        items.append((np.eye(s), cols, sp.csr_array(As.reshape(len(cols), -1))))
+        mats.append((cols, As))
+    lin = [(np.zeros((1, 1)), np.array([j]), sp.csr_array(rng.standard_normal((1, 1)))) for j in range(n)]
+    prob = BlockSDP(np.zeros(n), [_group_dense(1, lin, n), _group_dense(s, items, n)], None, None, len(items) + n)
+
+    def spd(k):
+        G = rng.standard_normal((k, k))
+        return G @ G.T + k * np.eye(k)
+
+    X = [np.array([spd(1) for _ in lin]), np.array([spd(s) for _ in items])]
+    W = [np.array([spd(1) for _ in lin]), np.array([spd(s) for _ in items])]
+    M = prob.schur(X, W)
+    ref = np.zeros((n, n))
+    for (cols, As), Xb, Wb in zip(mats, X[1], W[1], strict=True):
+        for a, i in enumerate(cols):
+            for b, j in enumerate(cols):
+                ref[i, j] += np.trace(As[a] @ Xb @ As[b] @ Wb)
+    for (_B, (j,), A1), Xb, Wb in zip(lin, X[0], W[0], strict=True):
+        ref[j, j] += float(A1.toarray()[0, 0]) ** 2 * Xb[0, 0] * Wb[0, 0]
+    np.testing.assert_allclose(M, ref, rtol=1e-12, atol=1e-12)
+    # the Gram form the solver falls back to (its factors are of X and S⁻¹) gives the same matrix
+    np.testing.assert_allclose(prob.schur(X, W, gram=True), ref, rtol=1e-10, atol=1e-10)
+    assert np.linalg.eigvalsh(M).min() > -1e-9  # HKM: positive semidefinite
+
+
+CASES = [
+    ("T1-Q", {}),
+    ("T1-Q", {"pole_region": PoleRegion(min_decay=0.2, max_radius=20.0)}),
+    ("T1-phi", {"phi": 0.5}),
+    ("quadratic", {"pole_region": PoleRegion(min_decay=0.1, max_radius=30.0, max_angle_deg=60.0)}),
+    ("nonPDC-phi", {"phi": 0.5}),
+]
+
+
+@pytest.mark.parametrize("condition,extra", CASES)
+def test_direct_assembly_has_the_optimum_of_the_cvxpy_problem(condition, extra):
+    """Same solver, two routes to its data: the same γ (to the solver's
+    tolerance), both verified by the numpy check."""
+    aug = random_ts_aug(2)
+    kw = dict(condition=condition, mu=0.3, solver="TSDESIGN-IPM", **extra)
+    a = synthesize(aug, assembly="cvxpy", **kw)
+    b = synthesize(aug, assembly="direct", **kw)
+    assert a.ok and b.ok
+    assert b.gamma == pytest.approx(a.gamma, rel=2e-5)
+
+
+@pytest.mark.parametrize("condition,mu", [("lti", None), ("T1-Q", 0.1)])
+def test_direct_assembly_with_input_bounds_and_the_level_search(condition, mu):
+    aug = double_integrator()
+    kw = dict(condition=condition, mu=mu, solver="TSDESIGN-IPM", input_bounds=InputBounds({"u": 0.3}, BOX))
+    a = synthesize(aug, assembly="cvxpy", **kw)
+    b = synthesize(aug, assembly="direct", **kw)
+    assert a.ok and b.ok
+    assert b.constraints["input_bounds"]["level"] == pytest.approx(a.constraints["input_bounds"]["level"], rel=1e-6)
+    assert b.gamma == pytest.approx(a.gamma, rel=2e-5)
+
+
+def test_lifted_phi_term_equalities_are_assembled():
+    """r ≥ 4: T1-phi's Σφ_k(P_k + X) is its own variable tied by an equality."""
+    from tsdesign.lmi import ReferenceModel, model_reference
+    from tsdesign.polytope import GridWeights, TSModel
+
+    rng = np.random.default_rng(5)
+    A0, B0 = rng.standard_normal((2, 2)), rng.standard_normal((2, 1))
+    A = np.stack([A0 + 0.1 * rng.standard_normal((2, 2)) for _ in range(4)])
+    B = np.stack([B0 + 0.1 * rng.standard_normal((2, 1)) for _ in range(4)])
+    w = [GridWeights(s, np.array([-1.0, 1.0]), np.eye(2)) for s in ("x1", "x2")]
+    ts = TSModel(A, B, w, ("x1", "x2"), ("u",), premise_states=("x1", "x2"))
+    aug = model_reference(ts, ReferenceModel([[-0.5]], [[0.5]], [[1.0]]), outputs=["x1"])
+    assert aug.r == 4
+    kw = dict(condition="T1-phi", phi=0.3, mu=0.3, solver="TSDESIGN-IPM")
+    a = synthesize(aug, assembly="cvxpy", **kw)
+    b = synthesize(aug, assembly="direct", **kw)
+    assert a.ok and b.ok and b.gamma == pytest.approx(a.gamma, rel=2e-5)
+
+
+def test_assembly_choice_is_checked():
+    aug = random_ts_aug(0)
+    with pytest.raises(InvalidInput, match="assembly must be one of"):
+        synthesize(aug, condition="T1-Q", mu=0.3, solver="TSDESIGN-IPM", assembly="fast")
+    with pytest.raises(InvalidInput, match="needs solver TSDESIGN-IPM"):
+        synthesize(aug, condition="T1-Q", mu=0.3, solver="CLARABEL", assembly="direct")

@@ -1,0 +1,238 @@
+"""Direct assembly: a built-in condition's LMIs straight into the block-SDP
+solver's data, without cvxpy's canonicalisation.
+
+The condition declares its variables with cvxpy as always
+(:meth:`~tsdesign.lmi.conditions.base.Condition.variables`); here each
+variable becomes an :class:`~tsdesign.lmi.affine.Affine` leaf indexing the
+decision vector x (a symmetric n × n matrix: its n(n+1)/2 upper-triangle
+entries, like cvxpy), each Parameter (μ, ρ, 1/ρ) a parameter monomial, and
+the condition's own ``lmis(..., backend="affine")`` returns every LMI as
+sparse coefficient matrices.  Imposed as in :class:`~tsdesign.lmi.problem.Problem`:
+
+* ``"<"``: S = −F(x) − εI ⪰ 0, so B = −F₀ − εI and A_i = F_i;
+* ``">"``/``">="``: S = F(x) − mI ⪰ 0 (m = ε or ε/10), B = F₀ − mI, A_i = −F_i;
+* nonnegative variables (δ): 1 × 1 blocks; the objective is min δ.
+
+A new parameter value (the next μ of the search, a level ρ) only recombines
+the stored monomial terms.  The solution is read back into the same values
+dictionary the cvxpy path returns, and verification (numpy, eigenvalues) is
+the same independent check as for every other solve.  Used for the
+registered conditions with ``direct_assembly = True`` and the built-in IPM;
+:class:`~tsdesign.lmi.problem.Problem` (cvxpy) for everything else.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import InvalidInput
+from .affine import Affine, Equality, _csr
+from .conditions.base import Condition
+from .reference import AugmentedTS
+from .sdp import SOLVER_NAME, BlockSDP, _group_dense, independent_rows, solve_block_sdp
+from .sdp_cvxpy import _STATUS
+from .verification import imposed_margin
+
+__all__ = ["DirectProblem", "direct_supported"]
+
+_HAS_POINT = ("optimal", "optimal_inaccurate", "user_limit")
+
+
+def direct_supported(condition: Condition, solver: str) -> bool:
+    """Whether :class:`DirectProblem` builds this condition for this solver."""
+    return solver == SOLVER_NAME and bool(getattr(condition, "direct_assembly", False))
+
+
+class _Leaves:
+    """cvxpy Variables and Parameters of V → Affine leaves over one x."""
+
+    def __init__(self, V: dict[str, Any], mu: Any):
+        import cvxpy as cp
+
+        self.params: list[Any] = [mu]
+        self.vars: list[tuple[Any, np.ndarray]] = []  # (variable, index array)
+        self.nonneg: list[int] = []
+        seen: dict[int, Any] = {}
+        n = 0
+        for obj in self._objects(V):
+            if id(obj) in seen or isinstance(obj, cp.Parameter):
+                if isinstance(obj, cp.Parameter) and id(obj) not in seen:
+                    seen[id(obj)] = obj
+                    self.params.append(obj)
+                continue
+            if not isinstance(obj, cp.Variable):
+                raise InvalidInput(f"direct assembly needs cvxpy Variables in V, got {type(obj).__name__}")
+            seen[id(obj)] = obj
+            attrs = {k for k, v in obj.attributes.items() if v and k not in ("symmetric", "nonneg")}
+            if attrs or obj.ndim == 1 or obj.ndim > 2:
+                raise InvalidInput(f"direct assembly: variable {obj.name()} with {attrs or obj.shape} is not supported")
+            if obj.attributes.get("symmetric"):
+                m = obj.shape[0]
+                iu = np.triu_indices(m)  # row-major upper triangle
+                idx = np.zeros((m, m), dtype=int)
+                idx[iu] = n + np.arange(iu[0].size)
+                idx[iu[1], iu[0]] = idx[iu]
+                n += iu[0].size
+            else:
+                shape = obj.shape if obj.ndim == 2 else (1, 1)
+                idx = n + np.arange(int(np.prod(shape))).reshape(shape)
+                n += idx.size
+            if obj.attributes.get("nonneg"):
+                self.nonneg.extend(np.unique(idx).tolist())
+            self.vars.append((obj, idx))
+        self.n = n
+        self._affine = {id(v): Affine.variable(idx, n, scalar=v.ndim == 0) for v, idx in self.vars}
+        self._affine.update({id(p): Affine.parameter(k, n) for k, p in enumerate(self.params)})
+        self.mu = self._affine[id(mu)]
+
+    @staticmethod
+    def _objects(V: dict[str, Any]):
+        for v in V.values():
+            yield from (v if isinstance(v, list) else [v])
+
+    def translate(self, V: dict[str, Any]) -> dict[str, Any]:
+        return {k: [self._affine[id(x)] for x in v] if isinstance(v, list) else self._affine[id(v)]
+                for k, v in V.items()}
+
+    def param_values(self) -> list[float]:
+        vals = []
+        for p in self.params:
+            if p.value is None:
+                raise InvalidInput(f"parameter {p.name()} has no value")
+            vals.append(float(p.value))
+        return vals
+
+
+class DirectProblem:
+    """The design problem (min δ) of ``condition`` on ``aug``, assembled directly
+    (module docstring); the interface of :class:`~tsdesign.lmi.problem.Problem`."""
+
+    def __init__(self, aug: AugmentedTS, condition: Condition, eps: float, solver: str,
+                 solver_opts: dict[str, Any]):
+        import cvxpy as cp
+
+        if solver != SOLVER_NAME:
+            raise InvalidInput(f"direct assembly is for {SOLVER_NAME}, got solver {solver!r}")
+        self.aug, self.condition = aug, condition
+        self.solver, self.solver_opts = solver, dict(solver_opts)
+        self.mu = cp.Parameter(nonneg=True, name="mu", value=0.1)
+        self.V = condition.variables(aug)
+        self._leaves = leaves = _Leaves(self.V, self.mu)
+        n = leaves.n
+        VA = leaves.translate(self.V)
+        lm = condition.lmis(aug, VA, leaves.mu, "affine")
+        self.names = [(x.name, x.sense, int(x.matrix.shape[0])) for x in lm]
+        # per LMI: its columns, and per monomial (B_k as an s×s array, A_k as (k, s²) on those columns)
+        self._blocks: list[tuple[int, float, np.ndarray, dict]] = []
+        for x in lm:
+            F = x.matrix if isinstance(x.matrix, Affine) else Affine.constant(x.matrix, n)
+            s = F.shape[0]
+            if not F.is_symmetric():
+                raise InvalidInput(f"LMI {x.name}: the matrix is not symmetric")
+            sign = 1.0 if x.sense == "<" else -1.0  # A_i = F_i for '<', −F_i otherwise
+            cols = np.unique(np.concatenate([c for c, _D in F.terms.values()]))
+            var_cols = cols[cols < n]
+            terms = {}
+            for k, (c, D) in F.terms.items():
+                D = _csr(c, D, s * s)
+                is_const = c == n
+                Bk = np.zeros((s, s))
+                if is_const.any():
+                    Bk = -sign * D[[int(np.flatnonzero(is_const)[0])]].toarray().reshape(s, s)
+                coo = sp.coo_array(D[np.flatnonzero(~is_const)])
+                pos = np.searchsorted(var_cols, c[~is_const])
+                Ak = sp.csr_array((sign * coo.data, (pos[coo.row], coo.col)), shape=(var_cols.size, s * s))
+                terms[k] = (Bk, Ak)
+            self._blocks.append((s, imposed_margin(x.sense, eps), var_cols, terms))
+        self._eq = []
+        for e in condition.equalities(aug, VA):
+            if not isinstance(e, Equality):
+                raise InvalidInput("direct assembly: an equality that is not an affine '=='")
+            self._eq.append(e.expr)
+        self._delta = int(dict((id(v), i) for v, i in leaves.vars)[id(self.V["delta"])].ravel()[0])
+
+    @property
+    def n_lmis(self) -> int:
+        return len(self.names)
+
+    @property
+    def lmi_size(self) -> int:
+        return max(s for _, _, s in self.names)
+
+    def set_level(self, level: float) -> None:
+        """The input-bound level ρ of the next solves (:mod:`tsdesign.lmi.input_bounds`)."""
+        self.V["level"].value = float(level)
+        self.V["inv_level"].value = 1.0 / float(level)
+
+    def block_sdp(self) -> BlockSDP:
+        """The solver's data at the current parameter values."""
+        pv = self._leaves.param_values()
+        n = self._leaves.n
+
+        def coef(key: tuple[int, ...]) -> float:
+            return float(np.prod([pv[p] for p in key])) if key else 1.0
+
+        items: dict[int, list[tuple[np.ndarray, sp.csr_array]]] = {}
+        for j in self._leaves.nonneg:
+            items.setdefault(1, []).append((np.zeros((1, 1)), np.array([j]), sp.csr_array(-np.ones((1, 1)))))
+        for s, margin, var_cols, terms in self._blocks:
+            B = -margin * np.eye(s)
+            A = sp.csr_array((var_cols.size, s * s))
+            for key, (Bk, Ak) in terms.items():
+                c = coef(key)
+                B = B + c * Bk
+                A = A + c * Ak
+            items.setdefault(s, []).append((B, var_cols, A))
+        A_eq = b_eq = None
+        if self._eq:
+            Aeq = np.zeros((sum(e.size for e in self._eq), n + 1))
+            row = 0
+            for expr in self._eq:
+                for k, (cols, D) in expr.terms.items():
+                    Aeq[row:row + expr.size, cols] += coef(k) * D.reshape(cols.size, expr.size).T
+                row += expr.size
+            A_eq, b_eq = independent_rows(Aeq[:, :n], -Aeq[:, n])
+        c = np.zeros(n)
+        c[self._delta] = 1.0
+        groups = [_group_dense(s, its, n) for s, its in sorted(items.items())]
+        return BlockSDP(c, groups, A_eq, b_eq, sum(len(v) for v in items.values()))
+
+    def _values(self, x: np.ndarray) -> dict[str, Any]:
+        by_id = {id(v): idx for v, idx in self._leaves.vars}
+
+        def value(obj: Any) -> Any:
+            if id(obj) not in by_id:
+                return None if obj.value is None else np.asarray(obj.value, dtype=float)
+            idx = by_id[id(obj)]
+            return np.asarray(x[idx].reshape(obj.shape), dtype=float)
+
+        out: dict[str, Any] = {}
+        for k, v in self.V.items():
+            if isinstance(v, list):
+                out[k] = [value(o) for o in v]
+            elif k == "delta":
+                out[k] = float(x[self._delta])
+            else:
+                out[k] = value(v)
+        return out
+
+    def _no_values(self) -> dict[str, Any]:
+        return {k: [None] * len(v) if isinstance(v, list) else None for k, v in self.V.items()}
+
+    def solve(self, mu: float | None) -> dict[str, Any]:
+        """Solve at μ; returns what :meth:`Problem.solve` returns."""
+        if mu is not None:
+            self.mu.value = float(mu)
+        t0 = time.perf_counter()
+        prob = self.block_sdp()
+        t1 = time.perf_counter()
+        res = solve_block_sdp(prob, **self.solver_opts)
+        status = _STATUS.get(res.status, "solver_error")
+        values = self._values(res.x) if status in _HAS_POINT and res.x is not None else self._no_values()
+        return {"status": status, "error": "" if status != "solver_error" else f"{SOLVER_NAME}: {res.status}",
+                "values": values, "compile_s": t1 - t0, "solve_s": res.solve_time,
+                "wall_s": time.perf_counter() - t0, "iters": res.iterations}
