@@ -12,7 +12,8 @@ model of §3.3 (A_m = −0.2 I, B_m = 0.2 I, outputs V, h):
 
 for "T1-Q" and "T1-phi" (φ = 0.5 1/s; r ≤ 16) at μ = 0.1, with the block-SDP
 interior-point solver (TSDESIGN_IPM) and, for r ≤ 4, Clarabel beside it.
-Build = cvxpy canonicalisation (first solve), solve = the solver.
+Build = assembling the solver's data (direct assembly, tsdesign.lmi.direct, for
+the IPM; cvxpy canonicalisation for Clarabel and with --cvxpy), solve = the solver.
 
 Modes:
   (default)   the scaling table, then the r = 16 T1-Q automatic μ search
@@ -21,6 +22,10 @@ Modes:
               behind tsdesign.lmi.sdp.BLAS_THREADS)
   --loaded    r = 16 T1-Q one μ on the idle machine, then with one CPU-bound
               process started here (a busy loop), and the ratio (issue target ≤ 2)
+  --assembly  r = 16 T1-Q one μ with direct assembly and with cvxpy (same solver)
+  --r64       r = 64 T1-Q one μ only (TP build time reported separately)
+  --a310      an A310-size instance: a random 16-rule TS plant with 16 states and
+              4 inputs tracking 2 outputs (augmented state 20), T1-Q one μ
 
 Targets (issue 13, 2 cores): r = 16 one μ ≤ 5 s wall including the build; the
 μ search ≤ 25 s; r = 64 one μ ≤ 60 s and ≤ 4 GB.
@@ -66,11 +71,30 @@ def plant(model, r: int) -> TSModel:
     return res.ts_model
 
 
-def one(aug, condition: str, solver: str, mu=0.1, **options) -> dict:
+def a310_size(seed: int = 0):
+    """A random 16-rule TS plant of the A310 autoland's size: 16 states, 4 inputs,
+    2 tracked outputs (augmented state 16 + 2 reference + 2 integral = 20), rules
+    on a 4 × 4 grid of two premises, vertices within ±10 % of a stabilisable pair."""
+    from tsdesign.polytope import GridWeights
+
+    rng = np.random.default_rng(seed)
+    n, m = 16, 4
+    A0 = rng.standard_normal((n, n)) / np.sqrt(n)
+    A0 -= (np.max(np.linalg.eigvals(A0).real) + 0.1) * np.eye(n)
+    B0 = rng.standard_normal((n, m))
+    A = np.stack([A0 + 0.1 * rng.standard_normal((n, n)) / np.sqrt(n) for _ in range(16)])
+    B = np.stack([B0 + 0.1 * rng.standard_normal((n, m)) for _ in range(16)])
+    names = tuple(f"x{k}" for k in range(n))
+    w = [GridWeights(p, np.linspace(-1.0, 1.0, 4), np.eye(4)) for p in ("x0", "x1")]
+    ts = TSModel(A, B, w, names, tuple(f"u{k}" for k in range(m)), premise_states=("x0", "x1"))
+    return model_reference(ts, REF, outputs=["x2", "x3"])
+
+
+def one(aug, condition: str, solver: str, mu=0.1, assembly: str = "auto", **options) -> dict:
     t0 = time.perf_counter()
     d = synthesize(aug, condition=condition, mu=mu, phi=0.5 if condition == "T1-phi" else None, solver=solver,
-                   throw=False, progress=False, solver_options=options or None)
-    return {"condition": condition, "solver": d.solver, "status": d.status.value,
+                   throw=False, progress=False, solver_options=options or None, assembly=assembly)
+    return {"condition": condition, "solver": d.solver, "assembly": assembly, "status": d.status.value,
             "gamma": None if not d.ok else round(d.gamma, 6), "mu": d.mu, "n_lmis": d.n_lmis,
             "build_s": round(d.compile_time_s, 2), "solve_s": round(d.solve_time_s, 2),
             "iterations": d.iterations, "wall_s": round(time.perf_counter() - t0, 2),
@@ -86,6 +110,29 @@ def main() -> None:
     args = set(sys.argv[1:])
     model = tsdesign.load_aircraft("f16").model()
     out: dict = {"targets": TARGETS, "load_before": os.getloadavg(), "cpu_count": os.cpu_count()}
+    if "--r64" in args:
+        t0 = time.perf_counter()
+        aug = model_reference(plant(model, 64), REF, outputs=["V", "h"])
+        out["r64_tp_build_s"] = round(time.perf_counter() - t0, 1)
+        rec = one(aug, "T1-Q", "TSDESIGN_IPM")
+        rec["r"] = 64
+        out["r64"] = rec
+        out["load_after"] = os.getloadavg()
+        print(json.dumps(out, indent=1))
+        return
+    if "--assembly" in args or "--a310" in args:
+        if "--assembly" in args:
+            aug = model_reference(plant(model, 16), REF, outputs=["V", "h"])
+            one(aug, "T1-Q", "TSDESIGN_IPM")  # warm-up (imports, caches)
+            out["assembly"] = [one(aug, "T1-Q", "TSDESIGN_IPM", assembly=a) for a in ("direct", "cvxpy", "direct")]
+        if "--a310" in args:
+            aug = a310_size()
+            rec = one(aug, "T1-Q", "TSDESIGN_IPM")
+            rec.update(n_a=aug.n_a, r=aug.r)
+            out["a310_size"] = rec
+        out["load_after"] = os.getloadavg()
+        print(json.dumps(out, indent=1))
+        return
     if "--threads" in args or "--loaded" in args:
         aug = model_reference(plant(model, 16), REF, outputs=["V", "h"])
         one(aug, "T1-Q", "TSDESIGN_IPM")  # warm-up (imports, caches)

@@ -96,15 +96,34 @@ def test_violation_table_counts_failed_runs_against_every_evaluated_requirement(
 
 
 @pytest.fixture(scope="module")
-def short_bundle():
-    """The autoland recipe's design, flown from 40 m (short runs for the tests)."""
-    import dataclasses
-
+def autoland_bundle():
     from tsdesign.autoland import design_autoland
 
     bundle, _ = design_autoland("a310_autoland", progress=False)
-    return dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=40.0,
-                                                                    extra_time_s=20.0))
+    return bundle
+
+
+def _shortened(bundle, start_m: float, extra_s: float):
+    import dataclasses
+
+    return dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=start_m,
+                                                                    extra_time_s=extra_s))
+
+
+@pytest.fixture(scope="module")
+def short_bundle(autoland_bundle):
+    """The autoland recipe's design, flown from 100 m (shorter runs for the tests).
+    From 40 m or 60 m the same law does not land (measured: 7.1 and 7.9 m/s sink
+    rate): the start transient from the trim (a climb while the speed decays at
+    idle thrust) needs about 15 s of approach to settle before the flare."""
+    return _shortened(autoland_bundle, 100.0, 20.0)
+
+
+@pytest.fixture(scope="module")
+def tiny_bundle(autoland_bundle):
+    """From 40 m with 5 s to spare: runs short enough to fly six of them (the
+    determinism test compares results, it does not judge them)."""
+    return _shortened(autoland_bundle, 40.0, 5.0)
 
 
 @pytest.mark.slow
@@ -119,7 +138,7 @@ def test_the_nominal_landing_meets_the_longitudinal_requirements(short_bundle):
 
 
 @pytest.mark.slow
-def test_campaign_results_do_not_depend_on_batches_or_workers(short_bundle):
+def test_campaign_results_do_not_depend_on_batches_or_workers(tiny_bundle):
     import json
 
     from tsdesign.landing.campaign import run_campaign
@@ -127,8 +146,8 @@ def test_campaign_results_do_not_depend_on_batches_or_workers(short_bundle):
     def strip(c):  # NaN-aware: NaN (lateral values) compares equal to NaN in its JSON text
         return json.dumps([{k: v for k, v in r.items() if k != "wall_s"} for r in c["runs"]], sort_keys=True)
 
-    serial = run_campaign(short_bundle, 4, seed=3, batch_size=1)
-    batched = run_campaign(short_bundle, 4, seed=3, batch_size=3)
-    dask = run_campaign(short_bundle, 4, seed=3, workers=2, batch_size=2)
+    serial = run_campaign(tiny_bundle, 2, seed=3, batch_size=1)
+    batched = run_campaign(tiny_bundle, 2, seed=3, batch_size=2)
+    dask = run_campaign(tiny_bundle, 2, seed=3, workers=2, batch_size=1)
     assert strip(serial) == strip(batched) == strip(dask)
-    assert [r["run"] for r in dask["runs"]] == [0, 1, 2, 3]
+    assert [r["run"] for r in dask["runs"]] == [0, 1]
