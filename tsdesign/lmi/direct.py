@@ -32,6 +32,7 @@ import scipy.sparse as sp
 from ..errors import InvalidInput
 from .affine import Affine, Equality, _csr
 from .conditions.base import Condition
+from .problem import ProblemInfo
 from .reference import AugmentedTS
 from .sdp import SOLVER_NAME, BlockSDP, _group_dense, independent_rows, solve_block_sdp
 from .sdp_cvxpy import _STATUS
@@ -107,7 +108,7 @@ class _Leaves:
         return vals
 
 
-class DirectProblem:
+class DirectProblem(ProblemInfo):
     """The design problem (min δ) of ``condition`` on ``aug``, assembled directly
     (module docstring); the interface of :class:`~tsdesign.lmi.problem.Problem`."""
 
@@ -154,19 +155,6 @@ class DirectProblem:
                 raise InvalidInput("direct assembly: an equality that is not an affine '=='")
             self._eq.append(e.expr)
         self._delta = int(dict((id(v), i) for v, i in leaves.vars)[id(self.V["delta"])].ravel()[0])
-
-    @property
-    def n_lmis(self) -> int:
-        return len(self.names)
-
-    @property
-    def lmi_size(self) -> int:
-        return max(s for _, _, s in self.names)
-
-    def set_level(self, level: float) -> None:
-        """The input-bound level ρ of the next solves (:mod:`tsdesign.lmi.input_bounds`)."""
-        self.V["level"].value = float(level)
-        self.V["inv_level"].value = 1.0 / float(level)
 
     def block_sdp(self) -> BlockSDP:
         """The solver's data at the current parameter values."""

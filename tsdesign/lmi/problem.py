@@ -29,7 +29,8 @@ from .sdp import SOLVER_NAME
 from .sdp_cvxpy import TsdesignIPM
 from .verification import imposed_margin
 
-__all__ = ["Problem", "balance_vector", "balanced", "canonical_solver", "default_solver_options", "DIAG_BOX"]
+__all__ = ["Problem", "ProblemInfo", "balance_vector", "balanced", "canonical_solver", "default_solver_options",
+           "DIAG_BOX"]
 
 DIAG_BOX = 1e6  # |decision variables| bound of the infeasibility diagnosis
 
@@ -140,7 +141,28 @@ def _holds(lmi: LMI, margin: Any) -> Any:
     return lmi.matrix << -margin * I if lmi.sense == "<" else lmi.matrix >> margin * I
 
 
-class Problem:
+class ProblemInfo:
+    """What both problem routes (cvxpy, :class:`~tsdesign.lmi.direct.DirectProblem`)
+    report: the LMI names and sizes, and the input-bound level they share."""
+
+    names: list[tuple[str, str, int]]
+    V: dict[str, Any]
+
+    @property
+    def n_lmis(self) -> int:
+        return len(self.names)
+
+    @property
+    def lmi_size(self) -> int:
+        return max(s for _, _, s in self.names)
+
+    def set_level(self, level: float) -> None:
+        """The input-bound level ρ of the next solves (:mod:`tsdesign.lmi.input_bounds`)."""
+        self.V["level"].value = float(level)
+        self.V["inv_level"].value = 1.0 / float(level)
+
+
+class Problem(ProblemInfo):
     """One compiled cvxpy problem of ``condition`` on ``aug`` (module docstring)."""
 
     def __init__(self, aug: AugmentedTS, condition: Condition, eps: float, solver: str,
@@ -173,14 +195,6 @@ class Problem:
             objective = cp.Minimize(self.V["delta"])
         self.problem = cp.Problem(objective, cons)
 
-    @property
-    def n_lmis(self) -> int:
-        return len(self.names)
-
-    @property
-    def lmi_size(self) -> int:
-        return max(s for _, _, s in self.names)
-
     def problem_variables(self) -> list[Any]:
         import cvxpy as cp
 
@@ -192,11 +206,6 @@ class Problem:
                         seen.add(var.id)
                         out.append(var)
         return out
-
-    def set_level(self, level: float) -> None:
-        """The input-bound level ρ of the next solves (:mod:`tsdesign.lmi.input_bounds`)."""
-        self.V["level"].value = float(level)
-        self.V["inv_level"].value = 1.0 / float(level)
 
     def solve(self, mu: float | None) -> dict[str, Any]:
         """Solve at μ; returns status, error, values (numpy), compile_s, solve_s, wall_s, iters."""
