@@ -167,3 +167,31 @@ def test_assembly_choice_is_checked():
         synthesize(aug, condition="T1-Q", mu=0.3, solver="TSDESIGN-IPM", assembly="fast")
     with pytest.raises(InvalidInput, match="needs solver TSDESIGN-IPM"):
         synthesize(aug, condition="T1-Q", mu=0.3, solver="CLARABEL", assembly="direct")
+
+
+def test_direct_back_off_matches_the_cvxpy_back_off():
+    """The back-off problem (δ fixed at (1 + η)γ*², the common margin t maximised)."""
+    aug = random_ts_aug(1)
+    kw = dict(condition="T1-Q", mu=0.3, solver="TSDESIGN-IPM", margin=0.2)
+    a = synthesize(aug, assembly="cvxpy", **kw)
+    b = synthesize(aug, assembly="direct", **kw)
+    assert a.ok and b.ok and a.backoff == b.backoff == 0.2
+    assert b.gamma == pytest.approx(a.gamma, rel=2e-5)
+    assert b.min_margin == pytest.approx(a.min_margin, rel=1e-3)
+    assert b.min_margin > 10 * 1e-6  # backed off: well clear of the strictness ε
+
+
+def test_direct_diagnosis_matches_the_cvxpy_diagnosis():
+    """An infeasible design (quadratic PDC on two rules 5 standard deviations
+    apart): both routes find the same negative t* of the bounded phase-1 problem."""
+    import re
+
+    from tsdesign.lmi import DesignStatus
+
+    aug = random_ts_aug(4, spread=5.0)
+    kw = dict(condition="quadratic", solver="TSDESIGN-IPM", throw=False)
+    a = synthesize(aug, assembly="cvxpy", **kw)
+    b = synthesize(aug, assembly="direct", **kw)
+    assert a.status is DesignStatus.INFEASIBLE and b.status is DesignStatus.INFEASIBLE
+    ta, tb = (float(re.search(r"t\* = (-?[0-9.e+-]+)", d.diagnostics).group(1)) for d in (a, b))
+    assert ta < 0 and tb == pytest.approx(ta, rel=1e-2)

@@ -109,12 +109,20 @@ class _Leaves:
 
 
 class DirectProblem(ProblemInfo):
-    """The design problem (min δ) of ``condition`` on ``aug``, assembled directly
-    (module docstring); the interface of :class:`~tsdesign.lmi.problem.Problem`."""
+    """One of the three problems of :class:`~tsdesign.lmi.problem.Problem` (design:
+    min δ; back-off with ``margin_delta``; ``diagnose``) of ``condition`` on
+    ``aug``, assembled directly (module docstring), with the same interface.
+
+    Back-off and diagnosis maximise a common margin t on the strict LMIs
+    (S = ∓F − tI, t ≤ 1); the non-strict ones keep their imposed margin
+    (back-off, with δ fixed by an equality) or get 0 (diagnosis, with every
+    variable entry in the box |x_i| ≤ DIAG_BOX)."""
 
     def __init__(self, aug: AugmentedTS, condition: Condition, eps: float, solver: str,
-                 solver_opts: dict[str, Any]):
+                 solver_opts: dict[str, Any], *, margin_delta: float | None = None, diagnose: bool = False):
         import cvxpy as cp
+
+        from .problem import DIAG_BOX
 
         if solver != SOLVER_NAME:
             raise InvalidInput(f"direct assembly is for {SOLVER_NAME}, got solver {solver!r}")
@@ -122,8 +130,12 @@ class DirectProblem(ProblemInfo):
         self.solver, self.solver_opts = solver, dict(solver_opts)
         self.mu = cp.Parameter(nonneg=True, name="mu", value=0.1)
         self.V = condition.variables(aug)
-        self._leaves = leaves = _Leaves(self.V, self.mu)
+        self._margin_mode = diagnose or margin_delta is not None
+        self.t = cp.Variable(name="t") if self._margin_mode else None
+        self._leaves = leaves = _Leaves({**self.V, "__t": self.t} if self.t is not None else self.V, self.mu)
         n = leaves.n
+        index = {id(v): idx for v, idx in leaves.vars}
+        self._t = int(index[id(self.t)].ravel()[0]) if self.t is not None else None
         VA = leaves.translate(self.V)
         lm = condition.lmis(aug, VA, leaves.mu, "affine")
         self.names = [(x.name, x.sense, int(x.matrix.shape[0])) for x in lm]
@@ -148,25 +160,52 @@ class DirectProblem(ProblemInfo):
                 pos = np.searchsorted(var_cols, c[~is_const])
                 Ak = sp.csr_array((sign * coo.data, (pos[coo.row], coo.col)), shape=(var_cols.size, s * s))
                 terms[k] = (Bk, Ak)
-            self._blocks.append((s, imposed_margin(x.sense, eps), var_cols, terms))
+            strict = x.sense in ("<", ">")
+            if self._margin_mode and strict:  # margin t: S = ∓F − tI, so A_t = I
+                terms = dict(terms)
+                var_cols = np.append(var_cols, self._t)
+                terms = {k: (Bk, sp.csr_array(sp.vstack([Ak, sp.csr_array((1, s * s))])))
+                         for k, (Bk, Ak) in terms.items()}
+                eye = sp.csr_array((np.ones(s), ([var_cols.size - 1] * s, np.arange(s) * (s + 1))),
+                                   shape=(var_cols.size, s * s))
+                terms[("t",)] = (np.zeros((s, s)), eye)
+                margin = 0.0
+            elif diagnose:
+                margin = 0.0
+            else:
+                margin = imposed_margin(x.sense, eps)
+            self._blocks.append((s, margin, var_cols, terms))
         self._eq = []
         for e in condition.equalities(aug, VA):
             if not isinstance(e, Equality):
                 raise InvalidInput("direct assembly: an equality that is not an affine '=='")
             self._eq.append(e.expr)
-        self._delta = int(dict((id(v), i) for v, i in leaves.vars)[id(self.V["delta"])].ravel()[0])
+        self._delta = int(index[id(self.V["delta"])].ravel()[0])
+        # linear inequalities B − a·x ≥ 0 as (B, column, a): t ≤ 1 and the diagnosis box
+        self._linear: list[tuple[float, int, float]] = []
+        if self._t is not None:
+            self._linear.append((1.0, self._t, 1.0))
+        if diagnose:
+            for j in range(n):
+                if j != self._t:
+                    self._linear += [(DIAG_BOX, j, 1.0), (DIAG_BOX, j, -1.0)]
+        self.delta_fixed = cp.Parameter(nonneg=True, value=margin_delta) if margin_delta is not None else None
 
     def block_sdp(self) -> BlockSDP:
         """The solver's data at the current parameter values."""
         pv = self._leaves.param_values()
         n = self._leaves.n
 
-        def coef(key: tuple[int, ...]) -> float:
+        def coef(key: tuple[Any, ...]) -> float:
+            if key == ("t",):  # the margin column (not a parameter)
+                return 1.0
             return float(np.prod([pv[p] for p in key])) if key else 1.0
 
         items: dict[int, list[tuple[np.ndarray, sp.csr_array]]] = {}
         for j in self._leaves.nonneg:
             items.setdefault(1, []).append((np.zeros((1, 1)), np.array([j]), sp.csr_array(-np.ones((1, 1)))))
+        for Bl, j, a in self._linear:
+            items.setdefault(1, []).append((np.full((1, 1), Bl), np.array([j]), sp.csr_array(np.full((1, 1), a))))
         for s, margin, var_cols, terms in self._blocks:
             B = -margin * np.eye(s)
             A = sp.csr_array((var_cols.size, s * s))
@@ -183,9 +222,20 @@ class DirectProblem(ProblemInfo):
                 for k, (cols, D) in expr.terms.items():
                     Aeq[row:row + expr.size, cols] += coef(k) * D.reshape(cols.size, expr.size).T
                 row += expr.size
-            A_eq, b_eq = independent_rows(Aeq[:, :n], -Aeq[:, n])
+            A_eq, b_eq = Aeq[:, :n], -Aeq[:, n]
+        if self.delta_fixed is not None:  # δ = the fixed value (back-off)
+            row = np.zeros((1, n))
+            row[0, self._delta] = 1.0
+            fixed = np.array([float(self.delta_fixed.value)])
+            A_eq = row if A_eq is None else np.vstack([A_eq, row])
+            b_eq = fixed if b_eq is None else np.concatenate([b_eq, fixed])
+        if A_eq is not None:
+            A_eq, b_eq = independent_rows(A_eq, b_eq)
         c = np.zeros(n)
-        c[self._delta] = 1.0
+        if self._t is not None:
+            c[self._t] = -1.0  # max t
+        else:
+            c[self._delta] = 1.0
         groups = [_group_dense(s, its, n) for s, its in sorted(items.items())]
         return BlockSDP(c, groups, A_eq, b_eq, sum(len(v) for v in items.values()))
 
@@ -221,6 +271,8 @@ class DirectProblem(ProblemInfo):
         res = solve_block_sdp(prob, **self.solver_opts)
         status = _STATUS.get(res.status, "solver_error")
         values = self._values(res.x) if status in _HAS_POINT and res.x is not None else self._no_values()
+        if self.t is not None:
+            self.t.value = float(res.x[self._t]) if status in _HAS_POINT and res.x is not None else None
         return {"status": status, "error": "" if status != "solver_error" else f"{SOLVER_NAME}: {res.status}",
                 "values": values, "compile_s": t1 - t0, "solve_s": res.solve_time,
                 "wall_s": time.perf_counter() - t0, "iters": res.iterations}

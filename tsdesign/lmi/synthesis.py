@@ -199,7 +199,8 @@ def synthesize(
                   constraints=_constraints(cond, input_bounds, level))
     if not verified:
         last_check = outcomes[trials[-1]["mu"]][4]
-        design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check, level)
+        design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check, level,
+                          assembly)
         if throw:
             if design.status in (DesignStatus.SOLVER_FAILED, DesignStatus.ITERATION_LIMIT):
                 raise SolverFailed(design.diagnostics)
@@ -211,7 +212,7 @@ def synthesize(
     backoff = None
     if margin is not None:
         t1 = time.perf_counter()
-        mprob = Problem(aug, cond, strictness, solver, opts, margin_delta=(1.0 + margin) * gamma**2)
+        mprob = _problem(aug, cond, strictness, solver, opts, assembly, margin_delta=(1.0 + margin) * gamma**2)
         if level is not None:
             mprob.set_level(level)
         timing["compile"] += time.perf_counter() - t1
@@ -239,16 +240,17 @@ ASSEMBLIES = ("auto", "direct", "cvxpy")
 
 
 def _problem(aug: AugmentedTS, cond: Condition, strictness: float, solver: str, opts: dict[str, Any],
-             assembly: str) -> Problem | DirectProblem:
-    """The design problem, assembled directly where that applies (``assembly``)."""
+             assembly: str, **mode: Any) -> Problem | DirectProblem:
+    """The design (or back-off, diagnosis: ``mode``) problem, assembled directly
+    where that applies (``assembly``)."""
     if assembly not in ASSEMBLIES:
         raise InvalidInput(f"assembly must be one of {ASSEMBLIES}, got {assembly!r}")
     if assembly == "direct" and not direct_supported(cond, solver):
         raise InvalidInput(f"assembly 'direct' needs solver TSDESIGN-IPM and a built-in condition "
                            f"(T1-Q, T1-phi, quadratic, nonPDC-phi, lti); got {cond.name!r} with {solver!r}")
     if assembly != "cvxpy" and direct_supported(cond, solver):
-        return DirectProblem(aug, cond, strictness, solver, opts)
-    return Problem(aug, cond, strictness, solver, opts)
+        return DirectProblem(aug, cond, strictness, solver, opts, **mode)
+    return Problem(aug, cond, strictness, solver, opts, **mode)
 
 
 def _constraints(cond: Condition, bounds: InputBounds | None, level: float | None) -> dict[str, Any]:
@@ -261,7 +263,7 @@ def _constraints(cond: Condition, bounds: InputBounds | None, level: float | Non
 
 
 def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check: str,
-             level: float | None) -> Design:
+             level: float | None, assembly: str = "auto") -> Design:
     """The Design of a search without a verified point, with the diagnosis
     of the bounded phase-1 problem at the last μ tried."""
     last = trials[-1]
@@ -272,7 +274,7 @@ def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, l
         msg += f"; last verification: {last_check}"
     diag_mu = mus[-1]
     t1 = time.perf_counter()
-    dprob = Problem(aug, cond, strictness, solver, opts, diagnose=True)
+    dprob = _problem(aug, cond, strictness, solver, opts, assembly, diagnose=True)
     if level is not None:
         dprob.set_level(level)
     dres = dprob.solve(diag_mu)
