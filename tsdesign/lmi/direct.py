@@ -34,7 +34,7 @@ from .affine import Affine, Equality, _csr
 from .conditions.base import Condition
 from .problem import ProblemInfo
 from .reference import AugmentedTS
-from .sdp import SOLVER_NAME, BlockSDP, _group_dense, independent_rows, solve_block_sdp
+from .sdp import SOLVER_NAME, BlockSDP, _group, independent_rows, solve_block_sdp
 from .sdp_cvxpy import _STATUS
 from .verification import imposed_margin
 
@@ -162,7 +162,6 @@ class DirectProblem(ProblemInfo):
                 terms[k] = (Bk, Ak)
             strict = x.sense in ("<", ">")
             if self._margin_mode and strict:  # margin t: S = ∓F − tI, so A_t = I
-                terms = dict(terms)
                 var_cols = np.append(var_cols, self._t)
                 terms = {k: (Bk, sp.csr_array(sp.vstack([Ak, sp.csr_array((1, s * s))])))
                          for k, (Bk, Ak) in terms.items()}
@@ -236,7 +235,7 @@ class DirectProblem(ProblemInfo):
             c[self._t] = -1.0  # max t
         else:
             c[self._delta] = 1.0
-        groups = [_group_dense(s, its, n) for s, its in sorted(items.items())]
+        groups = [_group(s, its, n) for s, its in sorted(items.items())]
         return BlockSDP(c, groups, A_eq, b_eq, sum(len(v) for v in items.values()))
 
     def _values(self, x: np.ndarray) -> dict[str, Any]:

@@ -113,20 +113,9 @@ class _Group:
         return [np.sqrt(np.asarray(b.flat.multiply(b.flat).sum(axis=1))).ravel() for b in self.blocks]
 
 
-def _group(size: int, items: list[tuple[np.ndarray, sp.csr_array]]) -> _Group:
-    blocks = []
-    for _B, vec in items:
-        csc = sp.csc_array(vec)
-        active = np.flatnonzero(np.diff(csc.indptr))
-        flat = sp.csr_array(csc[:, active].T)
-        blocks.append(_Block(active, flat, sp.csr_array(flat.reshape((active.size * size, size)))))
-    rows = sp.csr_array(sp.vstack([vec for _B, vec in items], format="csr"))
-    return _Group(size, np.stack([B for B, _vec in items]), rows, sp.csr_array(rows.T), blocks)
-
-
-def _group_dense(size: int, items: list[tuple[np.ndarray, np.ndarray, np.ndarray]], n: int) -> _Group:
-    """:func:`_group` from (B_b, variable indices, their A_{b,i} as a sparse (k, s²) array)
-    per block (the direct assembly of :mod:`tsdesign.lmi.direct`)."""
+def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int) -> _Group:
+    """The group of blocks of size s from (B_b, variable indices, their A_{b,i} as a
+    (k, s²) array, sparse or dense) per block."""
     blocks, rr, cc, vv = [], [], [], []
     for q, (_B, cols, A) in enumerate(items):
         A = sp.csr_array(A)
@@ -189,7 +178,14 @@ class BlockSDP:
             row += ns
         if row != A.shape[0]:
             raise InvalidInput(f"cone dimensions cover {row} rows, the data has {A.shape[0]}")
-        groups = [_group(s, its) for s, its in sorted(items.items())]
+        groups = []
+        for s, its in sorted(items.items()):
+            per_block = []
+            for Bb, vec in its:
+                csc = sp.csc_array(vec)
+                active = np.flatnonzero(np.diff(csc.indptr))
+                per_block.append((Bb, active, sp.csr_array(csc[:, active].T)))
+            groups.append(_group(s, per_block, int(np.asarray(c).size)))
         return cls(np.asarray(c, dtype=float).ravel(), groups, A_eq, b_eq, sum(len(v) for v in items.values()))
 
     # -- linear maps ------------------------------------------------------------
