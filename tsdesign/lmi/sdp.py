@@ -6,8 +6,10 @@ system with the PSD cone scalings as dense 300 × 300 blocks (Clarabel's
 QDLDL) spends 6–8 s per iteration on it.  Here each LMI is small and
 touches few variables, so the classical dense Schur-complement method
 (the SDPT3/SeDuMi approach) is the right tool: the Schur matrix is
-479 × 479 and each block contributes a 24 × 24 matrix product per active
-variable.
+479 × 479, and each block contributes through its sparse A_{b,i}
+(:meth:`BlockSDP.schur`; docs/lmi_solver.md).  The data come from cvxpy
+(:mod:`.sdp_cvxpy`, :meth:`BlockSDP.from_conic`) or straight from the
+built-in conditions (:mod:`tsdesign.lmi.direct`).
 
 Problem (cvxpy's conic form, as it is handed to Clarabel)::
 
