@@ -17,7 +17,7 @@ from tsdesign.lmi.affine import Affine, bmat
 from tsdesign.lmi.sdp import BlockSDP, _group
 
 
-def _leaf(rng, shape, n_total, offset, symmetric=False):
+def _leaf(shape, n_total, offset, symmetric=False):
     """An Affine variable leaf and its numpy value from x."""
     m, p = shape
     if symmetric:
@@ -38,10 +38,10 @@ def test_affine_expressions_evaluate_like_numpy(seed):
     expression evaluated at a random x (with a parameter μ)."""
     rng = np.random.default_rng(seed)
     n = 4 * 4 + 10 + 2 * 4 + 1
-    P, iP, o = _leaf(rng, (4, 4), n, 0)
-    S, iS, o = _leaf(rng, (2, 4), n, o)
-    Q, iQ, o = _leaf(rng, (4, 4), n, o, symmetric=True)
-    d, idd, o = _leaf(rng, (1, 1), n, o)
+    P, iP, o = _leaf((4, 4), n, 0)
+    S, iS, o = _leaf((2, 4), n, o)
+    Q, iQ, o = _leaf((4, 4), n, o, symmetric=True)
+    d, idd, o = _leaf((1, 1), n, o)
     d.scalar = True
     assert o == n
     mu = Affine.parameter(0, n)

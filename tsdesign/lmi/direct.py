@@ -32,7 +32,7 @@ import scipy.sparse as sp
 from ..errors import InvalidInput
 from .affine import Affine, Equality, _csr
 from .conditions.base import Condition
-from .problem import ProblemInfo
+from .problem import ProblemInfo, values_of
 from .reference import AugmentedTS
 from .sdp import SOLVER_NAME, BlockSDP, _group, independent_rows, solve_block_sdp
 from .sdp_cvxpy import _STATUS
@@ -134,7 +134,7 @@ class DirectProblem(ProblemInfo):
         self.t = cp.Variable(name="t") if self._margin_mode else None
         self._leaves = leaves = _Leaves({**self.V, "__t": self.t} if self.t is not None else self.V, self.mu)
         n = leaves.n
-        index = {id(v): idx for v, idx in leaves.vars}
+        self._index = index = {id(v): idx for v, idx in leaves.vars}
         self._t = int(index[id(self.t)].ravel()[0]) if self.t is not None else None
         VA = leaves.translate(self.V)
         lm = condition.lmis(aug, VA, leaves.mu, "affine")
@@ -161,13 +161,14 @@ class DirectProblem(ProblemInfo):
                 Ak = sp.csr_array((sign * coo.data, (pos[coo.row], coo.col)), shape=(var_cols.size, s * s))
                 terms[k] = (Bk, Ak)
             strict = x.sense in ("<", ">")
-            if self._margin_mode and strict:  # margin t: S = ∓F − tI, so A_t = I
+            if self._margin_mode and strict:  # margin t: S = ∓F − tI, so A_t = I (parameter-free)
                 var_cols = np.append(var_cols, self._t)
                 terms = {k: (Bk, sp.csr_array(sp.vstack([Ak, sp.csr_array((1, s * s))])))
                          for k, (Bk, Ak) in terms.items()}
                 eye = sp.csr_array((np.ones(s), ([var_cols.size - 1] * s, np.arange(s) * (s + 1))),
                                    shape=(var_cols.size, s * s))
-                terms[("t",)] = (np.zeros((s, s)), eye)
+                B0, A0 = terms.get((), (np.zeros((s, s)), sp.csr_array((var_cols.size, s * s))))
+                terms[()] = (B0, sp.csr_array(A0 + eye))
                 margin = 0.0
             elif diagnose:
                 margin = 0.0
@@ -195,9 +196,7 @@ class DirectProblem(ProblemInfo):
         pv = self._leaves.param_values()
         n = self._leaves.n
 
-        def coef(key: tuple[Any, ...]) -> float:
-            if key == ("t",):  # the margin column (not a parameter)
-                return 1.0
+        def coef(key: tuple[int, ...]) -> float:
             return float(np.prod([pv[p] for p in key])) if key else 1.0
 
         items: dict[int, list[tuple[np.ndarray, sp.csr_array]]] = {}
@@ -238,27 +237,16 @@ class DirectProblem(ProblemInfo):
         groups = [_group(s, its, n) for s, its in sorted(items.items())]
         return BlockSDP(c, groups, A_eq, b_eq, sum(len(v) for v in items.values()))
 
-    def _values(self, x: np.ndarray) -> dict[str, Any]:
-        by_id = {id(v): idx for v, idx in self._leaves.vars}
+    def _values(self, x: np.ndarray | None) -> dict[str, Any]:
+        """The values dictionary of a solution x (None: no point; the parameters keep theirs)."""
 
         def value(obj: Any) -> Any:
-            if id(obj) not in by_id:
-                return None if obj.value is None else np.asarray(obj.value, dtype=float)
-            idx = by_id[id(obj)]
-            return np.asarray(x[idx].reshape(obj.shape), dtype=float)
+            idx = self._index.get(id(obj))
+            if idx is None:  # a parameter
+                return obj.value
+            return None if x is None else x[idx].reshape(obj.shape)
 
-        out: dict[str, Any] = {}
-        for k, v in self.V.items():
-            if isinstance(v, list):
-                out[k] = [value(o) for o in v]
-            elif k == "delta":
-                out[k] = float(x[self._delta])
-            else:
-                out[k] = value(v)
-        return out
-
-    def _no_values(self) -> dict[str, Any]:
-        return {k: [None] * len(v) if isinstance(v, list) else None for k, v in self.V.items()}
+        return values_of(self.V, value)
 
     def solve(self, mu: float | None) -> dict[str, Any]:
         """Solve at μ; returns what :meth:`Problem.solve` returns."""
@@ -269,9 +257,10 @@ class DirectProblem(ProblemInfo):
         t1 = time.perf_counter()
         res = solve_block_sdp(prob, **self.solver_opts)
         status = _STATUS.get(res.status, "solver_error")
-        values = self._values(res.x) if status in _HAS_POINT and res.x is not None else self._no_values()
+        x = res.x if status in _HAS_POINT and res.x is not None else None
+        values = self._values(x)
         if self.t is not None:
-            self.t.value = float(res.x[self._t]) if status in _HAS_POINT and res.x is not None else None
+            self.t.value = None if x is None else float(x[self._t])
         return {"status": status, "error": "" if status != "solver_error" else f"{SOLVER_NAME}: {res.status}",
                 "values": values, "compile_s": t1 - t0, "solve_s": res.solve_time,
                 "wall_s": time.perf_counter() - t0, "iters": res.iterations}

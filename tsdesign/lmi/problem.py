@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -122,16 +123,18 @@ def balanced(aug: AugmentedTS) -> tuple[AugmentedTS, np.ndarray]:
     return scaled, t
 
 
-def _values(V: dict[str, Any]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in V.items():
-        if isinstance(v, list):
-            out[k] = [np.asarray(x.value, dtype=float) if x.value is not None else None for x in v]
-        elif k == "delta":
-            out[k] = None if v.value is None else float(v.value)
-        else:
-            out[k] = None if v.value is None else np.asarray(v.value, dtype=float)
-    return out
+def values_of(V: dict[str, Any], value: Callable[[Any], Any] = lambda obj: obj.value) -> dict[str, Any]:
+    """The values of the problem's variables V as numpy arrays (δ a float, None
+    where ``value`` has none); ``value`` reads one variable or parameter (cvxpy's
+    ``.value`` by default; the direct route reads its solution vector)."""
+
+    def conv(obj: Any, scalar: bool = False) -> Any:
+        v = value(obj)
+        if v is None:
+            return None
+        return float(v) if scalar else np.asarray(v, dtype=float)
+
+    return {k: [conv(o) for o in v] if isinstance(v, list) else conv(v, scalar=k == "delta") for k, v in V.items()}
 
 
 def _holds(lmi: LMI, margin: Any) -> Any:
@@ -227,5 +230,5 @@ class Problem(ProblemInfo):
         comp = float(self.problem.compilation_time or 0.0)
         solve_t = float(stats.solve_time) if stats is not None and stats.solve_time is not None else wall - comp
         iters = int(stats.num_iters) if stats is not None and stats.num_iters is not None else None
-        return {"status": status, "error": error, "values": _values(self.V), "compile_s": comp,
+        return {"status": status, "error": error, "values": values_of(self.V), "compile_s": comp,
                 "solve_s": solve_t, "wall_s": wall, "iters": iters}
