@@ -142,8 +142,7 @@ def test_direct_assembly_with_input_bounds_and_the_level_search(condition, mu):
     assert b.gamma == pytest.approx(a.gamma, rel=2e-5)
 
 
-def test_lifted_phi_term_equalities_are_assembled():
-    """r ≥ 4: T1-phi's Σφ_k(P_k + X) is its own variable tied by an equality."""
+def _four_rule_aug():
     from tsdesign.lmi import ReferenceModel, model_reference
     from tsdesign.polytope import GridWeights, TSModel
 
@@ -153,7 +152,12 @@ def test_lifted_phi_term_equalities_are_assembled():
     B = np.stack([B0 + 0.1 * rng.standard_normal((2, 1)) for _ in range(4)])
     w = [GridWeights(s, np.array([-1.0, 1.0]), np.eye(2)) for s in ("x1", "x2")]
     ts = TSModel(A, B, w, ("x1", "x2"), ("u",), premise_states=("x1", "x2"))
-    aug = model_reference(ts, ReferenceModel([[-0.5]], [[0.5]], [[1.0]]), outputs=["x1"])
+    return model_reference(ts, ReferenceModel([[-0.5]], [[0.5]], [[1.0]]), outputs=["x1"])
+
+
+def test_lifted_phi_term_equalities_are_assembled():
+    """r ≥ 4: T1-phi's Σφ_k(P_k + X) is its own variable tied by an equality."""
+    aug = _four_rule_aug()
     assert aug.r == 4
     kw = dict(condition="T1-phi", phi=0.3, mu=0.3, solver="TSDESIGN-IPM")
     a = synthesize(aug, assembly="cvxpy", **kw)
@@ -195,3 +199,77 @@ def test_direct_diagnosis_matches_the_cvxpy_diagnosis():
     assert a.status is DesignStatus.INFEASIBLE and b.status is DesignStatus.INFEASIBLE
     ta, tb = (float(re.search(r"t\* = (-?[0-9.e+-]+)", d.diagnostics).group(1)) for d in (a, b))
     assert ta < 0 and tb == pytest.approx(ta, rel=1e-2)
+
+
+def _structured_vs_general(aug, cond, **mode):
+    """The structured Schur matrix (pieces, tsdesign.lmi.kron_schur) and the
+    general formula on the same direct problem, at random X ≻ 0, Z ≻ 0."""
+    from tsdesign.lmi.direct import DirectProblem
+
+    dp = DirectProblem(aug, cond, 1e-6, "TSDESIGN_IPM", {}, **mode)
+    assert dp._pieces is not None, "the condition left the factored form"
+    dp.mu.value = 0.3
+    fast = dp.block_sdp()
+    dp.structured = False
+    slow = dp.block_sdp()
+    rng = np.random.default_rng(11)
+    X, Z = [], []
+    for g in fast.groups:
+        nb, s, _ = g.B.shape
+        G = rng.standard_normal((2, nb, s, s))
+        X.append(G[0] @ G[0].transpose(0, 2, 1) + np.eye(s))
+        Z.append(G[1] @ G[1].transpose(0, 2, 1) + np.eye(s))
+    return fast, fast.schur(X, Z), slow.schur(X, Z)
+
+
+STRUCTURE_CASES = CASES + [
+    ("T1-Q", {"input_bounds": InputBounds({"u": 0.3}, BOX, level=2.0)}),
+    ("lti", {"input_bounds": InputBounds({"u": 0.3}, BOX, level=2.0)}),
+    ("nonPDC-phi", {"phi": 0.5, "pole_region": PoleRegion(min_decay=0.1, max_radius=30.0, max_angle_deg=60.0)}),
+    ("T1-phi", {"phi": 0.5, "r4": True}),  # the lifted membership-derivative term
+    ("T1-Q", {"r4": True}),
+]
+
+
+@pytest.mark.parametrize("condition,extra", STRUCTURE_CASES)
+@pytest.mark.parametrize("mode", [{}, {"diagnose": True}, {"margin_delta": 2.0}])
+def test_structured_schur_complement_equals_the_general_formula(condition, extra, mode):
+    """Every built-in condition and option, in the design, diagnosis and
+    back-off problems: the pieces reproduce the coefficient data exactly
+    (the Schur matrices agree to round-off), and the matrix variables of
+    every LMI block go through the structured path (only scalars remain)."""
+    from tsdesign.lmi.conditions import make_condition
+
+    extra = dict(extra)
+    aug = double_integrator() if "input_bounds" in extra else _four_rule_aug() if extra.pop("r4", False) else (
+        random_ts_aug(2))
+    cond = make_condition(condition, phi=extra.pop("phi", None)).with_region(extra.pop("pole_region", None))
+    if "input_bounds" in extra:
+        cond = cond.with_input_bounds(extra.pop("input_bounds").resolve(aug))
+    fast, M, ref = _structured_vs_general(aug, cond, **mode)
+    np.testing.assert_allclose(M, ref, rtol=1e-11, atol=1e-11 * np.abs(ref).max())
+    for g in fast.groups:
+        if g.size == 1:
+            continue
+        for blk in g.blocks:
+            assert blk.rest is not None
+            assert blk.rest.size <= 2  # δ and the margin t
+
+
+def test_half_pieces_reproduce_the_block_and_refuse_a_non_symmetric_one():
+    """N + Nᵀ = F at a random point for He(A Y B) + a symmetric variable; a
+    full variable without its transposed pieces is refused (general formula)."""
+    from tsdesign.lmi.factored import Factored, half_pieces
+
+    rng = np.random.default_rng(2)
+    A, B, C = rng.standard_normal((4, 3)), rng.standard_normal((2, 4)), rng.standard_normal((4, 3))
+    Y, P = Factored.variable(0, (3, 2)), Factored.variable(1, (3, 3))
+    F = A @ Y @ B + (A @ Y @ B).T + C @ P @ C.T
+    half, bad = half_pieces(F.pieces, lambda k: 1.0, symmetric={1})
+    assert not bad
+    Yv, Pv = rng.standard_normal((3, 2)), rng.standard_normal((3, 3))
+    Pv = Pv + Pv.T
+    N = sum(U @ (Yv if v == 0 else Pv) @ V.T for v, U, V in half)
+    np.testing.assert_allclose(N + N.T, A @ Yv @ B + (A @ Yv @ B).T + C @ Pv @ C.T, rtol=1e-12)
+    _half, bad = half_pieces((A @ Y @ B + (C @ Y @ B).T).pieces, lambda k: 1.0, symmetric=set())
+    assert bad == {0}

@@ -32,6 +32,8 @@ import scipy.sparse as sp
 from ..errors import InvalidInput
 from .affine import Affine, Equality, _csr
 from .conditions.base import Condition
+from .factored import Factored, NotFactored, half_pieces
+from .kron_schur import FullEntries
 from .problem import ProblemInfo, values_of
 from .reference import AugmentedTS
 from .sdp import SOLVER_NAME, BlockSDP, _group, independent_rows, solve_block_sdp
@@ -89,15 +91,21 @@ class _Leaves:
         self._affine = {id(v): Affine.variable(idx, n, scalar=v.ndim == 0) for v, idx in self.vars}
         self._affine.update({id(p): Affine.parameter(k, n) for k, p in enumerate(self.params)})
         self.mu = self._affine[id(mu)]
+        # the same leaves for the structure (variable id = position in self.vars)
+        self._factored = {id(v): Factored.variable(q, idx.shape, scalar=v.ndim == 0)
+                          for q, (v, idx) in enumerate(self.vars)}
+        self._factored.update({id(p): Factored.parameter(k) for k, p in enumerate(self.params)})
+        self.mu_factored = self._factored[id(mu)]
+        self.symmetric = {q for q, (v, _i) in enumerate(self.vars) if v.attributes.get("symmetric")}
 
     @staticmethod
     def _objects(V: dict[str, Any]):
         for v in V.values():
             yield from (v if isinstance(v, list) else [v])
 
-    def translate(self, V: dict[str, Any]) -> dict[str, Any]:
-        return {k: [self._affine[id(x)] for x in v] if isinstance(v, list) else self._affine[id(v)]
-                for k, v in V.items()}
+    def translate(self, V: dict[str, Any], factored: bool = False) -> dict[str, Any]:
+        leaf = self._factored if factored else self._affine
+        return {k: [leaf[id(x)] for x in v] if isinstance(v, list) else leaf[id(v)] for k, v in V.items()}
 
     def param_values(self) -> list[float]:
         vals = []
@@ -175,6 +183,7 @@ class DirectProblem(ProblemInfo):
             else:
                 margin = imposed_margin(x.sense, eps)
             self._blocks.append((s, margin, var_cols, terms))
+        self._pieces = self._factor(lm)
         self._eq = []
         for e in condition.equalities(aug, VA):
             if not isinstance(e, Equality):
@@ -190,6 +199,26 @@ class DirectProblem(ProblemInfo):
                 if j != self._t:
                     self._linear += [(DIAG_BOX, j, 1.0), (DIAG_BOX, j, -1.0)]
         self.delta_fixed = cp.Parameter(nonneg=True, value=margin_delta) if margin_delta is not None else None
+        self.structured = True  # the structured Schur complement where the pieces allow (False: general formula)
+
+    def _factor(self, lm: list) -> list[tuple[list, frozenset[int]]] | None:
+        """Per LMI: its matrix-variable pieces (signed like A_i) and the variables
+        outside them (:mod:`tsdesign.lmi.factored`); None when the condition's
+        code leaves the factored form (every block then uses the general Schur formula)."""
+        leaves = self._leaves
+        try:
+            VF = leaves.translate(self.V, factored=True)
+            lmf = self.condition.lmis(self.aug, VF, leaves.mu_factored, "factored")
+        except NotFactored:
+            return None
+        if [(x.name, tuple(np.shape(x.matrix))) for x in lmf] != [(x.name, tuple(x.matrix.shape)) for x in lm]:
+            return None
+        out = []
+        for x in lmf:
+            F = x.matrix if isinstance(x.matrix, Factored) else Factored.constant(x.matrix)
+            sign = 1.0 if x.sense == "<" else -1.0
+            out.append(([(k, v, sign * U, V, t) for k, v, U, V, t in F.pieces], F.rest))
+        return out
 
     def block_sdp(self) -> BlockSDP:
         """The solver's data at the current parameter values."""
@@ -200,11 +229,13 @@ class DirectProblem(ProblemInfo):
             return float(np.prod([pv[p] for p in key])) if key else 1.0
 
         items: dict[int, list[tuple[np.ndarray, sp.csr_array]]] = {}
+        structs: dict[int, list[Any]] = {}
         for j in self._leaves.nonneg:
             items.setdefault(1, []).append((np.zeros((1, 1)), np.array([j]), sp.csr_array(-np.ones((1, 1)))))
         for Bl, j, a in self._linear:
             items.setdefault(1, []).append((np.full((1, 1), Bl), np.array([j]), sp.csr_array(np.full((1, 1), a))))
-        for s, margin, var_cols, terms in self._blocks:
+        vidx = [idx for _v, idx in self._leaves.vars]
+        for q, (s, margin, var_cols, terms) in enumerate(self._blocks):
             B = -margin * np.eye(s)
             A = sp.csr_array((var_cols.size, s * s))
             for key, (Bk, Ak) in terms.items():
@@ -212,6 +243,12 @@ class DirectProblem(ProblemInfo):
                 B = B + c * Bk
                 A = A + c * Ak
             items.setdefault(s, []).append((B, var_cols, A))
+            st = None
+            if self._pieces is not None and self.structured:
+                pieces, rest = self._pieces[q]
+                half, _bad = half_pieces([p for p in pieces if p[1] not in rest], coef, self._leaves.symmetric)
+                st = (half, {p[0]: vidx[p[0]] for p in half})
+            structs.setdefault(s, []).append(st)
         A_eq = b_eq = None
         if self._eq:
             Aeq = np.zeros((sum(e.size for e in self._eq), n + 1))
@@ -234,8 +271,9 @@ class DirectProblem(ProblemInfo):
             c[self._t] = -1.0  # max t
         else:
             c[self._delta] = 1.0
-        groups = [_group(s, its, n) for s, its in sorted(items.items())]
-        return BlockSDP(c, groups, A_eq, b_eq, sum(len(v) for v in items.values()))
+        full = FullEntries.of(vidx, n) if any(st for v in structs.values() for st in v) else None
+        groups = [_group(s, its, n, structs.get(s), full) for s, its in sorted(items.items())]
+        return BlockSDP(c, groups, A_eq, b_eq, sum(len(v) for v in items.values()), full)
 
     def _values(self, x: np.ndarray | None) -> dict[str, Any]:
         """The values dictionary of a solution x (None: no point; the parameters keep theirs)."""

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -49,6 +49,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import InvalidInput
+from .kron_schur import FullEntries, KronGroup, RestColumns, kron_groups
 
 __all__ = ["BlockSDP", "IPMResult", "independent_rows", "solve_block_sdp", "SOLVER_NAME"]
 
@@ -92,11 +93,15 @@ def _svec_to_vec(n: int) -> sp.csr_array:
 @dataclass
 class _Block:
     """One LMI's data for the Schur complement: its active variables and the
-    A_{b,i} of those, stored sparse (one row per variable, row-major vec)."""
+    A_{b,i} of those, stored sparse (one row per variable, row-major vec).
+    With ``rest`` set, the block's matrix-variable entries are in a
+    :class:`~tsdesign.lmi.kron_schur.KronGroup` and only the positions
+    ``rest`` (scalar variables, anything not factored) use the general formula."""
 
     active: np.ndarray     # (k,) variable indices
     flat: sp.csr_array     # (k, s*s): row i = vec(A_{b,active[i]})
     stack: sp.csr_array    # (k*s, s): the same matrices stacked vertically
+    rest: np.ndarray | None = None        # positions in active of the general-formula columns
 
 
 @dataclass
@@ -109,29 +114,45 @@ class _Group:
     rows: sp.csr_array     # (nb*s*s, n)
     rows_t: sp.csr_array   # its transpose, for the adjoint
     blocks: list[_Block]
+    kron: list[KronGroup] = field(default_factory=list)
+    rest: RestColumns | None = None  # the factored blocks' other columns
 
     def norms(self) -> list[np.ndarray]:
         """‖A_{b,i}‖_F over each block's active variables."""
         return [np.sqrt(np.asarray(b.flat.multiply(b.flat).sum(axis=1))).ravel() for b in self.blocks]
 
 
-def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int) -> _Group:
+def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int,
+           structs: list[Any] | None = None, full: FullEntries | None = None) -> _Group:
     """The group of blocks of size s from (B_b, variable indices, their A_{b,i} as a
-    (k, s²) array, sparse or dense) per block."""
-    blocks, rr, cc, vv = [], [], [], []
+    (k, s²) array, sparse or dense) per block; ``structs[b]``, where given, is
+    (half pieces, variable index maps) of :mod:`tsdesign.lmi.factored` for the
+    structured Schur complement over the full entries ``full``."""
+    blocks, rr, cc, vv, factored = [], [], [], [], []
     for q, (_B, cols, A) in enumerate(items):
         A = sp.csr_array(A)
         A.eliminate_zeros()
         used = np.flatnonzero(np.diff(A.indptr))
         flat = sp.csr_array(A[used])
-        blocks.append(_Block(cols[used], flat, sp.csr_array(flat.reshape((used.size * size, size)))))
+        blk = _Block(cols[used], flat, sp.csr_array(flat.reshape((used.size * size, size))))
+        st = structs[q] if structs is not None and full is not None and size > 1 else None
+        if st is not None and st[0]:
+            pieces, vidx = st
+            covered = np.concatenate([vidx[v].ravel() for v in {p[0] for p in pieces}])
+            inside = np.isin(blk.active, covered)
+            blk.rest = np.flatnonzero(~inside)
+            factored.append((q, pieces, vidx))
+        blocks.append(blk)
         coo = flat.tocoo()
         rr.append(q * size * size + coo.col)
         cc.append(cols[used][coo.row])
         vv.append(coo.data)
     nb = len(items)
     rows = sp.csr_array((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))), shape=(nb * size * size, n))
-    return _Group(size, np.stack([B for B, _c, _A in items]), rows, sp.csr_array(rows.T), blocks)
+    rest = [(q, blocks[q].active, blocks[q].flat, blocks[q].rest) for q, _p, _v in factored
+            if blocks[q].rest.size]
+    return _Group(size, np.stack([B for B, _c, _A in items]), rows, sp.csr_array(rows.T), blocks,
+                  kron_groups(size, factored, full) if factored else [], RestColumns.of(size, rest) if rest else None)
 
 
 def independent_rows(A_eq: np.ndarray, b_eq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -153,6 +174,7 @@ class BlockSDP:
     A_eq: np.ndarray | None
     b_eq: np.ndarray | None
     n_blocks: int
+    full: FullEntries | None = None  # the full entries of the structured blocks' matrix variables
 
     @property
     def n(self) -> int:
@@ -223,6 +245,8 @@ class BlockSDP:
         form's round-off breaks a step on an ill-conditioned problem."""
         n = self.n
         M = np.zeros((n, n))
+        Mf = None if gram or self.full is None or not any(g.kron for g in self.groups) else np.zeros(
+            (self.full.size, self.full.size))
         for g, Xg, Sg in zip(self.groups, X, Sinv, strict=True):
             s = g.size
             if s == 1:
@@ -235,9 +259,17 @@ class BlockSDP:
                 k = blk.active.size
                 if k == 0:
                     continue
-                AW = (blk.stack @ Wb).reshape(k, s, s)  # A_j S⁻¹ (A_j L_S in the Gram form)
-                Gt = (AW.transpose(0, 2, 1).reshape(k * s, s) @ Xb).reshape(k, s * s)  # (A_j S⁻¹)ᵀ X
-                M[np.ix_(blk.active, blk.active)] += Gt @ Gt.T if gram else blk.flat @ Gt.T
+                if blk.rest is None or Mf is None:
+                    AW = (blk.stack @ Wb).reshape(k, s, s)  # A_j S⁻¹ (A_j L_S in the Gram form)
+                    Gt = (AW.transpose(0, 2, 1).reshape(k * s, s) @ Xb).reshape(k, s * s)  # (A_j S⁻¹)ᵀ X
+                    M[np.ix_(blk.active, blk.active)] += Gt @ Gt.T if gram else blk.flat @ Gt.T
+            if Mf is not None:
+                for kg in g.kron:  # the matrix-variable entries of factored blocks
+                    kg.add_schur(Mf, Xg[kg.members], Sg[kg.members])
+                if g.rest is not None:  # and their other columns
+                    g.rest.add_schur(M, Xg[g.rest.members], Sg[g.rest.members])
+        if Mf is not None:
+            M += self.full.reduce(Mf)
         return 0.5 * (M + M.T)
 
 

@@ -26,7 +26,7 @@ __all__ = ["Condition", "Gains", "LMI", "PhiBound", "Sense", "Backend", "CITATIO
 
 Sense = Literal["<", ">", ">="]
 """``"<"``: imposed ⪯ −εI; ``">"``: ⪰ εI; ``">="``: ⪰ (ε/10)I (a sound tightening of ⪰ 0)."""
-Backend = Literal["cvxpy", "affine", "numpy"]
+Backend = Literal["cvxpy", "affine", "factored", "numpy"]
 
 CITATIONS = {
     "T1": "Campos et al., model-reference H-infinity fuzzy control of the F-16, Theorem 1, eqs. (1)-(7), "

@@ -1,6 +1,7 @@
-"""The LMI blocks of every design condition, written once for three back-ends:
+"""The LMI blocks of every design condition, written once for four back-ends:
 cvxpy expressions (synthesis), :class:`~tsdesign.lmi.affine.Affine` (direct assembly for the
-built-in solver) and numpy arrays (independent verification).
+built-in solver), :class:`~tsdesign.lmi.factored.Factored` (the matrix-variable structure the
+solver's Schur complement uses) and numpy arrays (independent verification).
 
 Each builder returns the **lower** blocks of a symmetric block matrix;
 :func:`symmetric` fills the upper part with exact transposes, so a
@@ -48,6 +49,10 @@ def symmetric(lower: list[list[Any]], backend: str):
 
         n = next(b.n for row in rows for b in row if isinstance(b, Affine))
         return bmat(rows, n)
+    if backend == "factored":
+        from ..factored import fbmat
+
+        return fbmat(rows)
     import cvxpy as cp
 
     return cp.bmat(rows)
