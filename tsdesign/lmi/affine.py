@@ -232,15 +232,20 @@ class Affine:
 
     __hash__ = None  # type: ignore[assignment]
 
-    def is_symmetric(self, rtol: float = 1e-12) -> bool:
+    def is_symmetric(self, rtol: float = 1e-12, seed: int = 0) -> bool:
+        """Whether every parameter term is a symmetric matrix function of x,
+        checked at two random points (an asymmetric affine term is symmetric
+        at a random point with probability zero)."""
         if self.shape[0] != self.shape[1]:
             return False
-        Tt = self.T
-        for k, (cols, D) in self.terms.items():
-            A, B = (_csr(cols, X, self.size) for X in (D, Tt.terms[k][1]))
-            diff = abs(A - B).max() if (A - B).nnz else 0.0
-            if diff > rtol * (1.0 + (abs(A).max() if A.nnz else 0.0)):
-                return False
+        rng = np.random.default_rng(seed)
+        for cols, D in self.terms.values():
+            for _ in range(2):
+                xe = np.zeros(self.n + 1)
+                xe[cols] = rng.standard_normal(cols.size)
+                F = D.apply(xe, self.shape) if isinstance(D, _Trip) else np.tensordot(xe[cols], D, axes=(0, 0))
+                if np.abs(F - F.T).max() > rtol * (1.0 + np.abs(F).max()):
+                    return False
         return True
 
 

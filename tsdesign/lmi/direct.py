@@ -32,8 +32,7 @@ import scipy.sparse as sp
 from ..errors import InvalidInput
 from .affine import Affine, Equality, _csr
 from .conditions.base import Condition
-from .factored import Factored, NotFactored, half_pieces
-from .kron_schur import FullEntries
+from .factored import Factored, NotFactored, PieceGroups
 from .problem import ProblemInfo, values_of
 from .reference import AugmentedTS
 from .sdp import SOLVER_NAME, BlockSDP, _group, independent_rows, solve_block_sdp
@@ -201,10 +200,11 @@ class DirectProblem(ProblemInfo):
         self.delta_fixed = cp.Parameter(nonneg=True, value=margin_delta) if margin_delta is not None else None
         self.structured = True  # the structured Schur complement where the pieces allow (False: general formula)
 
-    def _factor(self, lm: list) -> list[tuple[list, frozenset[int]]] | None:
-        """Per LMI: its matrix-variable pieces (signed like A_i) and the variables
-        outside them (:mod:`tsdesign.lmi.factored`); None when the condition's
-        code leaves the factored form (every block then uses the general Schur formula)."""
+    def _factor(self, lm: list) -> list[PieceGroups] | None:
+        """Per LMI: its matrix-variable pieces (signed like A_i), without the
+        variables that also enter otherwise (:mod:`tsdesign.lmi.factored`); None
+        when the condition's code leaves the factored form (every block then
+        uses the general Schur formula)."""
         leaves = self._leaves
         try:
             VF = leaves.translate(self.V, factored=True)
@@ -217,7 +217,8 @@ class DirectProblem(ProblemInfo):
         for x in lmf:
             F = x.matrix if isinstance(x.matrix, Factored) else Factored.constant(x.matrix)
             sign = 1.0 if x.sense == "<" else -1.0
-            out.append(([(k, v, sign * U, V, t) for k, v, U, V, t in F.pieces], F.rest))
+            signed = [(k, v, sign * U, V, t) for k, v, U, V, t in F.pieces if v not in F.rest]
+            out.append(PieceGroups(signed, leaves.symmetric))
         return out
 
     def block_sdp(self) -> BlockSDP:
@@ -225,8 +226,12 @@ class DirectProblem(ProblemInfo):
         pv = self._leaves.param_values()
         n = self._leaves.n
 
+        cache: dict[tuple[int, ...], float] = {}
+
         def coef(key: tuple[int, ...]) -> float:
-            return float(np.prod([pv[p] for p in key])) if key else 1.0
+            if key not in cache:
+                cache[key] = float(np.prod([pv[p] for p in key])) if key else 1.0
+            return cache[key]
 
         items: dict[int, list[tuple[np.ndarray, sp.csr_array]]] = {}
         structs: dict[int, list[Any]] = {}
@@ -245,8 +250,7 @@ class DirectProblem(ProblemInfo):
             items.setdefault(s, []).append((B, var_cols, A))
             st = None
             if self._pieces is not None and self.structured:
-                pieces, rest = self._pieces[q]
-                half, _bad = half_pieces([p for p in pieces if p[1] not in rest], coef, self._leaves.symmetric)
+                half, _bad = self._pieces[q].at(coef)
                 st = (half, {p[0]: vidx[p[0]] for p in half})
             structs.setdefault(s, []).append(st)
         A_eq = b_eq = None
@@ -271,9 +275,8 @@ class DirectProblem(ProblemInfo):
             c[self._t] = -1.0  # max t
         else:
             c[self._delta] = 1.0
-        full = FullEntries.of(vidx, n) if any(st for v in structs.values() for st in v) else None
-        groups = [_group(s, its, n, structs.get(s), full) for s, its in sorted(items.items())]
-        return BlockSDP(c, groups, A_eq, b_eq, sum(len(v) for v in items.values()), full)
+        groups = [_group(s, its, n, structs.get(s)) for s, its in sorted(items.items())]
+        return BlockSDP(c, groups, A_eq, b_eq, sum(len(v) for v in items.values()))
 
     def _values(self, x: np.ndarray | None) -> dict[str, Any]:
         """The values dictionary of a solution x (None: no point; the parameters keep theirs)."""

@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import InvalidInput
 from .affine import Key, _as_2d
 
-__all__ = ["Factored", "fbmat", "half_pieces"]
+__all__ = ["Factored", "PieceGroups", "fbmat", "half_pieces"]
 
 # a piece: (monomial, variable id, U, V, transposed): π·U·Y·Vᵀ, or π·U·Yᵀ·Vᵀ when transposed
 Piece = tuple[Key, int, np.ndarray, np.ndarray, bool]
@@ -214,6 +214,61 @@ def _normalised(U: np.ndarray) -> tuple[float, np.ndarray]:
     return c, U / c
 
 
+class PieceGroups:
+    """One block's pieces grouped by (variable, orientation, V): what does not
+    depend on the parameter values, built once per problem.  :meth:`at` gives
+    the half at given parameter values (:func:`half_pieces`).
+
+    The half is checked here, once, for each parameter monomial separately
+    (then it holds at every parameter value): for a matrix variable,
+    Σ U Yᵀ Vᵀ = (Σ U Y Vᵀ)ᵀ at a random Y; a variable that fails is in ``bad``."""
+
+    def __init__(self, pieces: list[Piece], symmetric: set[int], seed: int = 0):
+        groups: dict[tuple, list] = {}
+        for k, v, U, V, t in pieces:
+            if not U.any() or not V.any():
+                continue
+            sym = v in symmetric
+            role = "half" if sym or not t else "trans"  # Yᵀ = Y: every piece is untransposed
+            key = (v, role, V.shape, V.tobytes())
+            g = groups.setdefault(key, [v, role, V, [], []])
+            g[3].append(k)
+            g[4].append(0.5 * U if sym else U)  # the half of a symmetric variable's pieces
+        self.symmetric = symmetric
+        rng = np.random.default_rng(seed)
+        self.bad: set[int] = set()
+        for v in {g[0] for g in groups.values()} - symmetric:
+            mine = [g for g in groups.values() if g[0] == v]
+            halves = [g for g in mine if g[1] == "half"]
+            if not halves:
+                self.bad.add(v)
+                continue
+            Y = rng.standard_normal((halves[0][4][0].shape[1], halves[0][2].shape[1]))
+            s = halves[0][2].shape[0]
+            for mono in {k for g in mine for k in g[3]}:
+                N, Tt = np.zeros((s, s)), np.zeros((s, s))
+                for _v, role, V, keys, Us in mine:
+                    for k, U in zip(keys, Us, strict=True):
+                        if k == mono:
+                            if role == "half":
+                                N += U @ Y @ V.T
+                            else:
+                                Tt += U @ Y.T @ V.T
+                if not np.allclose(Tt, N.T, rtol=1e-12, atol=1e-12 * (1.0 + np.abs(N).max())):
+                    self.bad.add(v)
+                    break
+        self.groups = [(v, keys, Us[0] if len(Us) == 1 else np.stack(Us), V)
+                       for v, role, V, keys, Us in groups.values() if role == "half" and v not in self.bad]
+
+    def at(self, coef) -> tuple[list[tuple[int, np.ndarray, np.ndarray]], set[int]]:
+        half = []
+        for v, keys, Us, V in self.groups:
+            U = coef(keys[0]) * Us if len(keys) == 1 else np.tensordot([coef(k) for k in keys], Us, axes=1)
+            if U.any():
+                half.append((v, U, V))
+        return _merge(half), self.bad
+
+
 def half_pieces(pieces: list[Piece], coef, symmetric: set[int], seed: int = 0
                 ) -> tuple[list[tuple[int, np.ndarray, np.ndarray]], set[int]]:
     """A half N(x) of a symmetric block F(x) = N(x) + N(x)ᵀ as untransposed
@@ -228,33 +283,11 @@ def half_pieces(pieces: list[Piece], coef, symmetric: set[int], seed: int = 0
     and the half is half of each.  Pieces of one variable with the same V
     then add their U, and those with proportional U add their V
     (U₁YV₁ᵀ + cU₁YV₂ᵀ = U₁Y(V₁ + cV₂)ᵀ); zero pieces are dropped."""
-    half: list[tuple[int, np.ndarray, np.ndarray]] = []
-    trans: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
-    for k, v, U, V, t in pieces:
-        c = coef(k)
-        if c == 0.0 or not U.any() or not V.any():
-            continue
-        if v in symmetric:
-            half.append((v, 0.5 * c * U, V))
-        elif t:
-            trans.setdefault(v, []).append((c * U, V))
-        else:
-            half.append((v, c * U, V))
-    bad: set[int] = set()
-    rng = np.random.default_rng(seed)
-    for v in {p[0] for p in half} | set(trans):
-        if v in symmetric:
-            continue
-        mine = [(U, V) for w, U, V in half if w == v]
-        if not mine:
-            bad.add(v)
-            continue
-        Y = rng.standard_normal((mine[0][0].shape[1], mine[0][1].shape[1]))
-        N = sum(U @ Y @ V.T for U, V in mine)
-        Tt = sum((U @ Y.T @ V.T for U, V in trans.get(v, [])), np.zeros_like(N))
-        if not np.allclose(Tt, N.T, rtol=1e-12, atol=1e-12 * (1.0 + np.abs(N).max())):
-            bad.add(v)
-    cur = [p for p in half if p[0] not in bad]
+    return PieceGroups(pieces, symmetric, seed).at(coef)
+
+
+def _merge(cur: list[tuple[int, np.ndarray, np.ndarray]]) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """Pieces with the same V add their U; then those with proportional U add their V."""
     for _ in range(3):
         n_before = len(cur)
         by_v: dict[tuple, list] = {}
@@ -277,4 +310,4 @@ def half_pieces(pieces: list[Piece], coef, symmetric: set[int], seed: int = 0
         cur = [(v, U, V) for v, U, V in by_u.values() if V.any()]
         if len(cur) == n_before:
             break
-    return cur, bad
+    return cur

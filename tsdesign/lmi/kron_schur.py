@@ -1,31 +1,31 @@
 """The structured Schur complement: LMI blocks whose matrix variables enter as pieces.
 
 A symmetric block F(x) = N(x) + N(x)ᵀ whose half N is a sum of pieces
-U Y Vᵀ (:func:`tsdesign.lmi.factored.half_pieces`) has, for the entry e = (k, l)
-of Y, the coefficient A_e = g hᵀ + h gᵀ with g = U[:, k], h = V[:, l].  The
-HKM Schur entry M_ee' = tr(A_e X A_e' Z) (Z = S⁻¹) is then the sum of four
-products of bilinear forms,
+U Y Vᵀ (:class:`tsdesign.lmi.factored.PieceGroups`) has, for the entry
+e = (k, l) of Y, the coefficient A_e = g hᵀ + h gᵀ with g = U[:, k],
+h = V[:, l].  The HKM Schur entry M_ee' = tr(A_e X A_e' Z) (Z = S⁻¹) is
+then the sum of four products of bilinear forms,
 
 .. math::
 
     (h^T X g')(h'^T Z g) + (g^T X h')(g'^T Z h)
     + (h^T X h')(g'^T Z g) + (g^T X g')(h'^T Z h),
 
-so with W = [U_1 … U_T  V_1 … V_T] (all pieces' columns, a few times the
-state dimension) every entry comes from P = Wᵀ X W and Q = Wᵀ Z W.  By the
-symmetry of P and Q the first two products have one index layout and the last
-two another, so each pair of variables costs two batched matrix products
-(contracting over the pairs of their pieces, both P·Q and Q·P) and two
-transposed additions: O(s² w + (Σ n)²·T) per block against O(k s³) for the
-general formula (k variable entries, s the block size, w = W's width).
+so with W = [U_1 … U_T  V_1 … V_T] (all pieces' columns) every entry comes
+from P = Wᵀ X W and Q = Wᵀ Z W.  By the symmetry of P and Q the first two
+products have one index layout and the last two another, so each pair of
+variables costs two batched matrix products, contracting over the pairs of
+their pieces (P·Q and Q·P) and over the blocks that update the same pair of
+decision variables (R with R in every Θ_ij): O(s² n_D + (Σ n)²·T) per block
+against O(k s³) for the general formula (k variable entries, s the block
+size).  Most columns of W are scaled unit vectors (the block positions), so P
+and Q come from Bᵀ X B with the basis B = [D, I] (D: the other distinct
+columns).
 
-The entries are those of the full matrices Y (a symmetric variable's two
-entries (k, l), (l, k) are one decision variable): the sums go into a matrix
-over all full entries of the problem, reduced once per Schur complement
-(:class:`FullEntries`).  Blocks with the same signature (pieces, variable
-shapes) are computed together as arrays of shape (blocks, …), and their
-contributions to the same pair of variables (R with R in every Θ_ij) are
-summed before they are scattered.
+A symmetric variable's entries (k, l) and (l, k) are one decision variable:
+their rows and columns are added before the result is scattered.  Blocks
+with the same signature (pieces, variable shapes) are computed together as
+arrays of shape (blocks, …); all gathers are precomputed flat indices.
 """
 
 from __future__ import annotations
@@ -35,166 +35,217 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["FullEntries", "KronGroup", "RestColumns", "kron_groups"]
-
+__all__ = ["KronGroup", "RestColumns", "kron_groups"]
 
 
 @dataclass
-class FullEntries:
-    """The full entries of the matrix variables: ``index[vid]`` (n1 × n2) their
-    positions, E (N × n) the map from decision variables (x_j = Y_kl)."""
+class _Operand:
+    """One contraction operand: entries of [P; Q] of the padded blocks at
+    ``index`` (flat), times ``scale``, shaped (nd, C, x·y)."""
 
-    index: dict[int, np.ndarray]
-    E: sp.csr_array
+    index: np.ndarray   # (nd, C·x·y) flat indices into PQ
+    scale: np.ndarray   # the same shape
 
-    @classmethod
-    def of(cls, vidx: list[np.ndarray], n: int) -> FullEntries:
-        index, rows, cols, off = {}, [], [], 0
-        for v, idx in enumerate(vidx):
-            index[v] = off + np.arange(idx.size).reshape(idx.shape)
-            rows.append(index[v].ravel())
-            cols.append(idx.ravel())
-            off += idx.size
-        r, c = np.concatenate(rows), np.concatenate(cols)
-        return cls(index, sp.csr_array((np.ones(r.size), (r, c)), shape=(off, n)))
-
-    @property
-    def size(self) -> int:
-        return int(self.E.shape[0])
-
-    def reduce(self, Mf: np.ndarray) -> np.ndarray:
-        """Eᵀ (Mf + Mfᵀ) E: the decision-variable Schur matrix of an
-        accumulated upper half over full entries."""
-        S = Mf + Mf.T
-        return np.asarray(self.E.T @ np.asarray(self.E.T @ S).T)
+    def take(self, PQflat: np.ndarray) -> np.ndarray:
+        return PQflat.take(self.index) * self.scale
 
 
 @dataclass
 class _Pair:
-    """Two variables (slots a ≤ b) of a signature: where their pieces' columns
-    are in W, and which blocks update the same pair of decision variables
-    (side by side on the contraction axis, so their sum is part of one
-    matrix product)."""
+    """Two variables (slots a ≤ b) of a signature, both layouts."""
 
-    a: int
-    b: int
+    same: bool
     shape: tuple[int, int, int, int]   # n1, n2 (slot a's variable), n1', n2' (slot b's)
-    ga: slice                          # slot a's U columns in W (T_a pieces × n1)
-    ha: slice                          # its V columns (T_a × n2)
-    gb: slice
-    hb: slice
-    blk: np.ndarray | None             # (nd, g) blocks per distinct pair (padding: the zero block); None: all
-    rows: np.ndarray                   # (nd, n1 n2) full entries of slot a's variable per distinct pair
-    cols: np.ndarray                   # (nd, n1' n2')
+    ops: tuple[_Operand, _Operand, _Operand, _Operand]  # left A, right A, left B, right B
+    red_a: tuple[np.ndarray, np.ndarray, np.ndarray] | None  # symmetric variable: (first, offdiag pos, mirror)
+    red_b: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+    rows: np.ndarray                   # (nd, x_a) decision variables of slot a's variable per distinct pair
+    cols: np.ndarray                   # (nd, x_b)
 
 
-def _operand(PQ: np.ndarray, w: int, rows: slice, cols: slice, q_first: bool, blk: np.ndarray | None,
-             ta: int, x: int, tb: int, y: int, swap: bool) -> np.ndarray:
-    """[P; Q][rows, cols] of every block as a (nd, g·2·T_a·T_b, x·y) contraction
-    operand, ordered (block, P/Q, piece of a, piece of b); ``swap``: the rows
-    belong to slot b's pieces (T_b × x) and the columns to slot a's (T_a × y)."""
-    nd, g = (1, PQ.shape[0] - 1) if blk is None else blk.shape
-    out = np.empty((nd, g, 2, ta, tb, x, y))
-    for half, off in enumerate((w, 0) if q_first else (0, w)):
-        r = slice(off + rows.start, off + rows.stop)
-        src = PQ[None, :-1, r, cols] if blk is None else PQ[blk, r, cols]   # (nd, g, rows, cols)
-        if swap:
-            out[:, :, half] = src.reshape(nd, g, tb, x, ta, y).transpose(0, 1, 4, 2, 3, 5)
-        else:
-            out[:, :, half] = src.reshape(nd, g, ta, x, tb, y).transpose(0, 1, 2, 4, 3, 5)
-    return out.reshape(nd, g * 2 * ta * tb, x * y)
+def _reduce(out: np.ndarray, red, axis: int) -> np.ndarray:
+    """Add the rows (axis 1) or columns (axis 2) of a symmetric variable's
+    mirrored entries: one per decision variable."""
+    if red is None:
+        return out
+    first, off, mirror = red
+    r = out.take(first, axis=axis)
+    if axis == 1:
+        r[:, off] += out[:, mirror]
+    else:
+        r[:, :, off] += out[:, :, mirror]
+    return r
 
 
 @dataclass
 class KronGroup:
-    """Blocks of one size with one piece signature."""
+    """Blocks of one size with one piece signature.  W's columns are scaled
+    columns of a basis B = [D, I_s], so P = Wᵀ X W comes from
+    Bᵀ X B = [[Dᵀ X D, Dᵀ X], [X D, X]]."""
 
     members: np.ndarray       # positions of the blocks in their group
-    W: np.ndarray             # (nb, s, w)
+    D: np.ndarray             # (nb, s, n_D)
     pairs: list[_Pair]
-    counts: list[int]         # pieces per slot
 
-    def add_schur(self, Mf: np.ndarray, X: np.ndarray, Z: np.ndarray) -> None:
-        """Mf (over full entries, upper half) += the members' matrix-variable part."""
-        W = self.W
-        nb, _s, w = W.shape
-        Wt = W.transpose(0, 2, 1)
-        PQ = np.empty((nb + 1, 2 * w, w))
+    def add_schur(self, Mk: np.ndarray, X: np.ndarray, Z: np.ndarray) -> None:
+        """Mk (over the decision variables; Mk + Mkᵀ is the contribution) +=
+        the members' matrix-variable part."""
+        D = self.D
+        nb, s, nD = D.shape
+        nB = nD + s
+        PQ = np.empty((nb + 1, 2 * nB, nB))
         PQ[nb] = 0.0  # the padding block
-        np.matmul(Wt, np.matmul(X, W), out=PQ[:nb, :w])
-        np.matmul(Wt, np.matmul(Z, W), out=PQ[:nb, w:])
+        for off, Y in ((0, X), (nB, Z)):
+            YD = np.matmul(Y, D)
+            np.matmul(D.transpose(0, 2, 1), YD, out=PQ[:nb, off:off + nD, :nD])
+            PQ[:nb, off:off + nD, nD:] = YD.transpose(0, 2, 1)
+            PQ[:nb, off + nD:off + nB, :nD] = YD
+            PQ[:nb, off + nD:off + nB, nD:] = Y
+        flat = PQ.ravel()
         for pr in self.pairs:
             n1, n2, m1, m2 = pr.shape
-            ta, tb = self.counts[pr.a], self.counts[pr.b]
+            LA, RA, LB, RB = (o.take(flat) for o in pr.ops)
+            nd = LA.shape[0]
             # layout A: C[l, K, L, k] = Σ P[h+l, g'+K] Q[h'+L, g+k] + Q[h+l, g'+K] P[h'+L, g+k]
-            LA = _operand(PQ, w, pr.ha, pr.gb, False, pr.blk, ta, n2, tb, m1, False)
-            RA = _operand(PQ, w, pr.hb, pr.ga, True, pr.blk, ta, m2, tb, n1, True)
-            CA = np.matmul(LA.transpose(0, 2, 1), RA).reshape(-1, n2, m1, m2, n1)
+            CA = np.matmul(LA.reshape(nd, -1, n2 * m1).transpose(0, 2, 1), RA.reshape(nd, -1, m2 * n1))
             # layout B: C[l, L, K, k] = Σ P[h+l, h'+L] Q[g'+K, g+k] + Q[h+l, h'+L] P[g'+K, g+k]
-            LB = _operand(PQ, w, pr.ha, pr.hb, False, pr.blk, ta, n2, tb, m2, False)
-            RB = _operand(PQ, w, pr.gb, pr.ga, True, pr.blk, ta, m1, tb, n1, True)
-            CB = np.matmul(LB.transpose(0, 2, 1), RB).reshape(-1, n2, m2, m1, n1)
-            out = (CA.transpose(0, 4, 1, 2, 3) + CB.transpose(0, 4, 1, 3, 2)).reshape(-1, n1 * n2, m1 * m2)
-            if pr.a == pr.b:
-                out *= 0.5  # Mf + Mfᵀ restores it
-            Mf[pr.rows[:, :, None], pr.cols[:, None, :]] += out  # distinct pairs: disjoint rectangles
+            CB = np.matmul(LB.reshape(nd, -1, n2 * m2).transpose(0, 2, 1), RB.reshape(nd, -1, m1 * n1))
+            out = (CA.reshape(nd, n2, m1, m2, n1).transpose(0, 4, 1, 2, 3)
+                   + CB.reshape(nd, n2, m2, m1, n1).transpose(0, 4, 1, 3, 2)).reshape(nd, n1 * n2, m1 * m2)
+            out = _reduce(_reduce(out, pr.red_a, 1), pr.red_b, 2)
+            if pr.same:
+                out *= 0.5  # Mk + Mkᵀ restores it
+            Mk[pr.rows[:, :, None], pr.cols[:, None, :]] += out  # distinct pairs: disjoint rectangles
 
 
-def _signature(pieces, vidx):
-    slot_of: dict[int, int] = {}
-    for v, _U, _V in pieces:
-        slot_of.setdefault(v, len(slot_of))
-    pieces = sorted(pieces, key=lambda p: slot_of[p[0]])
-    shapes = tuple(vidx[v].shape for v in slot_of)
-    key = (tuple((slot_of[v], U.shape[1], V.shape[1]) for v, U, V in pieces), shapes)
-    return slot_of, pieces, key
+def _basis(W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """W (nb, s, w) = B Σ: (D, the basis column of each column of W, its scale
+    per block with a last row of ones for the padding block)."""
+    nb, s, w = W.shape
+    nz = W != 0
+    pos = np.argmax(nz, axis=1)                            # (nb, w) row of the first nonzero
+    unit = np.all(nz.sum(axis=1) == 1, axis=0) & np.all(pos == pos[:1], axis=0)
+    dense: dict[bytes, int] = {}
+    basis = np.zeros(w, dtype=np.int64)
+    sigma = np.ones((nb + 1, w))
+    cols = []
+    for j in np.flatnonzero(~unit):
+        key = W[:, :, j].tobytes()
+        if key not in dense:
+            dense[key] = len(cols)
+            cols.append(W[:, :, j])
+        basis[j] = dense[key]
+    nD = len(cols)
+    basis[unit] = nD + pos[0, unit]
+    sigma[:nb, unit] = W[np.arange(nb)[:, None], pos[:, unit], np.flatnonzero(unit)[None, :]]
+    D = np.stack(cols, axis=2) if cols else np.zeros((nb, s, 0))
+    return D, basis, sigma
 
 
-def kron_groups(size: int, structs: list[tuple[int, list, dict[int, np.ndarray]]],
-                full: FullEntries) -> list[KronGroup]:
+def _pattern(idx: np.ndarray):
+    """(first, offdiag positions, mirror) of a variable whose index map repeats
+    entries (symmetric), or None: x_j's full entries are first[j] and, for
+    j in offdiag, mirror."""
+    flat = idx.ravel()
+    uniq, first = np.unique(flat, return_index=True)
+    if uniq.size == flat.size:
+        return None
+    mirror = np.full(uniq.size, -1)
+    for j, u in enumerate(uniq):
+        where = np.flatnonzero(flat == u)
+        if where.size > 2:
+            raise ValueError("a variable entry repeated more than twice")
+        if where.size == 2:
+            mirror[j] = where[1]
+    off = np.flatnonzero(mirror >= 0)
+    return first, off, mirror[off]
+
+
+def kron_groups(size: int, structs: list[tuple[int, list, dict[int, np.ndarray]]]) -> list[KronGroup]:
     """The KronGroups of one block size from (position, half pieces, variable
     index maps) per block."""
+    patterns: dict[int, tuple] = {}
     by_key: dict = {}
     for q, pieces, vidx in structs:
-        slot_of, pieces, key = _signature(pieces, vidx)
-        by_key.setdefault(key, []).append((q, list(slot_of), pieces))
-    out = []
-    for members in by_key.values():
-        _q, slots, pieces0 = members[0]
-        nslot = len(slots)
-        W = np.stack([np.concatenate([U for _v, U, _V in p] + [V for _v, _U, V in p], axis=1)
-                      for _q, _s, p in members])
-        # per slot: its pieces' U columns (g) and V columns (h) in W, contiguous
-        slot_index = {v: a for a, v in enumerate(slots)}
-        counts = [0] * nslot
-        for v, _U, _V in pieces0:
-            counts[slot_index[v]] += 1
-        shapes = [full.index[v].shape for v in slots]
-        gsl, hsl, go = [], [], 0
-        ho = sum(U.shape[1] for _v, U, _V in pieces0)
-        for a in range(nslot):
-            n1, n2 = shapes[a]
-            gsl.append(slice(go, go + counts[a] * n1))
-            hsl.append(slice(ho, ho + counts[a] * n2))
-            go += counts[a] * n1
-            ho += counts[a] * n2
-        nb = len(members)
-        pairs = []
-        for a in range(nslot):
-            for b in range(a, nslot):
-                keys = [(p_slots[a], p_slots[b]) for _q, p_slots, _p in members]
-                distinct = list(dict.fromkeys(keys))
-                blk = None
-                if len(distinct) > 1:
-                    groups = [[i for i, k in enumerate(keys) if k == d] for d in distinct]
-                    blk = np.full((len(distinct), max(len(x) for x in groups)), nb)  # nb: the zero block
-                    for u, x in enumerate(groups):
-                        blk[u, :len(x)] = x
-                rows = np.stack([full.index[va].ravel() for va, _vb in distinct])
-                cols = np.stack([full.index[vb].ravel() for _va, vb in distinct])
-                pairs.append(_Pair(a, b, (*shapes[a], *shapes[b]), gsl[a], hsl[a], gsl[b], hsl[b], blk, rows, cols))
-        out.append(KronGroup(np.array([m[0] for m in members]), W, pairs, counts))
-    return out
+        slot_of: dict[int, int] = {}
+        for v, _U, _V in pieces:
+            slot_of.setdefault(v, len(slot_of))
+            if v not in patterns:
+                patterns[v] = (vidx[v].shape, _pattern(vidx[v]))
+        pieces = sorted(pieces, key=lambda p: slot_of[p[0]])
+        key = (tuple((slot_of[v], U.shape[1], V.shape[1]) for v, U, V in pieces),
+               tuple((patterns[v][0], None if patterns[v][1] is None else patterns[v][1][0].tobytes())
+                     for v in slot_of))
+        by_key.setdefault(key, []).append((q, list(slot_of), pieces, vidx))
+    return [_kron_group(members, patterns) for members in by_key.values()]
+
+
+def _kron_group(members, patterns) -> KronGroup:
+    _q, slots, pieces0, _vidx = members[0]
+    nslot = len(slots)
+    W = np.stack([np.concatenate([U for _v, U, _V in p] + [V for _v, _U, V in p], axis=1)
+                  for _q, _s, p, _vi in members])
+    D, basis, sigma = _basis(W)
+    nb, s, nD = D.shape
+    nB = nD + s
+    # per slot: its pieces' U columns (g) and V columns (h) in W, contiguous
+    slot_index = {v: a for a, v in enumerate(slots)}
+    counts = [0] * nslot
+    for v, _U, _V in pieces0:
+        counts[slot_index[v]] += 1
+    shapes = [patterns[v][0] for v in slots]
+    gcol, hcol, go = [], [], 0
+    ho = sum(U.shape[1] for _v, U, _V in pieces0)
+    for a in range(nslot):
+        n1, n2 = shapes[a]
+        gcol.append(np.arange(go, go + counts[a] * n1).reshape(counts[a], n1))
+        hcol.append(np.arange(ho, ho + counts[a] * n2).reshape(counts[a], n2))
+        go += counts[a] * n1
+        ho += counts[a] * n2
+    pairs = []
+    for a in range(nslot):
+        for b in range(a, nslot):
+            keys = [(p_slots[a], p_slots[b]) for _q, p_slots, _p, _vi in members]
+            distinct = list(dict.fromkeys(keys))
+            groups = [[i for i, k in enumerate(keys) if k == d] for d in distinct] if len(distinct) > 1 else [
+                list(range(nb))]
+            blk = np.full((len(distinct), max(len(x) for x in groups)), nb)  # nb: the zero block
+            for u, x in enumerate(groups):
+                blk[u, :len(x)] = x
+
+            def operand(rows, cols, q_first, rows_of_b, blk=blk):
+                """Entries (block, P/Q, t_a, t_b, x, y) of [P; Q] at W rows ``rows`` (pieces × x)
+                and columns ``cols`` (pieces × y); ``rows_of_b``: the rows are slot b's pieces."""
+                if rows_of_b:
+                    Rw, Cw = rows[None, :, :, None], cols[:, None, None, :]   # (1, T_b, x, 1), (T_a, 1, 1, y)
+                else:
+                    Rw, Cw = rows[:, None, :, None], cols[None, :, None, :]   # (T_a, 1, x, 1), (1, T_b, 1, y)
+                Rw, Cw = np.broadcast_arrays(Rw, Cw)[0][..., :1], np.broadcast_arrays(Rw, Cw)[1][..., :1, :]
+                halves = (nB, 0) if q_first else (0, nB)
+                rr = np.stack([off + basis[Rw] for off in halves])[None, None]   # (1, 1, 2, T_a, T_b, x, 1)
+                cc = basis[Cw][None, None, None]                               # (1, 1, 1, T_a, T_b, 1, y)
+                bb = blk[:, :, None, None, None, None, None]
+                index = bb * (2 * nB * nB) + rr * nB + cc                      # (nd, g, 2, T_a, T_b, x, y)
+                scale = sigma[bb, Rw[None, None, None]] * sigma[bb, Cw[None, None, None]]
+                return _Operand(index.reshape(blk.shape[0], -1),
+                                np.broadcast_to(scale, index.shape).reshape(blk.shape[0], -1).copy())
+
+            ops = (operand(hcol[a], gcol[b], False, False),   # left A: P/Q[h + l, g' + K]
+                   operand(hcol[b], gcol[a], True, True),     # right A: Q/P[h' + L, g + k]
+                   operand(hcol[a], hcol[b], False, False),   # left B: P/Q[h + l, h' + L]
+                   operand(gcol[b], gcol[a], True, True))     # right B: Q/P[g' + K, g + k]
+            rows = np.stack([_decision(members, va, patterns) for va, _vb in distinct])
+            cols = np.stack([_decision(members, vb, patterns) for _va, vb in distinct])
+            pairs.append(_Pair(a == b, (*shapes[a], *shapes[b]), ops, patterns[slots[a]][1], patterns[slots[b]][1],
+                               rows, cols))
+    return KronGroup(np.array([m[0] for m in members]), D, pairs)
+
+
+def _decision(members, v, patterns) -> np.ndarray:
+    """The decision-variable columns of variable v, one per entry after the reduction."""
+    idx = next(vi[v] for _q, _s, _p, vi in members if v in vi).ravel()
+    pat = patterns[v][1]
+    return idx if pat is None else idx[pat[0]]
 
 
 @dataclass

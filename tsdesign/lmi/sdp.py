@@ -49,7 +49,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import InvalidInput
-from .kron_schur import FullEntries, KronGroup, RestColumns, kron_groups
+from .kron_schur import KronGroup, RestColumns, kron_groups
 
 __all__ = ["BlockSDP", "IPMResult", "independent_rows", "solve_block_sdp", "SOLVER_NAME"]
 
@@ -123,11 +123,11 @@ class _Group:
 
 
 def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int,
-           structs: list[Any] | None = None, full: FullEntries | None = None) -> _Group:
+           structs: list[Any] | None = None) -> _Group:
     """The group of blocks of size s from (B_b, variable indices, their A_{b,i} as a
     (k, s²) array, sparse or dense) per block; ``structs[b]``, where given, is
     (half pieces, variable index maps) of :mod:`tsdesign.lmi.factored` for the
-    structured Schur complement over the full entries ``full``."""
+    structured Schur complement."""
     blocks, rr, cc, vv, factored = [], [], [], [], []
     for q, (_B, cols, A) in enumerate(items):
         A = sp.csr_array(A)
@@ -135,7 +135,7 @@ def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int,
         used = np.flatnonzero(np.diff(A.indptr))
         flat = sp.csr_array(A[used])
         blk = _Block(cols[used], flat, sp.csr_array(flat.reshape((used.size * size, size))))
-        st = structs[q] if structs is not None and full is not None and size > 1 else None
+        st = structs[q] if structs is not None and size > 1 else None
         if st is not None and st[0]:
             pieces, vidx = st
             covered = np.concatenate([vidx[v].ravel() for v in {p[0] for p in pieces}])
@@ -152,7 +152,7 @@ def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int,
     rest = [(q, blocks[q].active, blocks[q].flat, blocks[q].rest) for q, _p, _v in factored
             if blocks[q].rest.size]
     return _Group(size, np.stack([B for B, _c, _A in items]), rows, sp.csr_array(rows.T), blocks,
-                  kron_groups(size, factored, full) if factored else [], RestColumns.of(size, rest) if rest else None)
+                  kron_groups(size, factored) if factored else [], RestColumns.of(size, rest) if rest else None)
 
 
 def independent_rows(A_eq: np.ndarray, b_eq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -174,7 +174,6 @@ class BlockSDP:
     A_eq: np.ndarray | None
     b_eq: np.ndarray | None
     n_blocks: int
-    full: FullEntries | None = None  # the full entries of the structured blocks' matrix variables
 
     @property
     def n(self) -> int:
@@ -245,8 +244,7 @@ class BlockSDP:
         form's round-off breaks a step on an ill-conditioned problem."""
         n = self.n
         M = np.zeros((n, n))
-        Mf = None if gram or self.full is None or not any(g.kron for g in self.groups) else np.zeros(
-            (self.full.size, self.full.size))
+        Mk = None if gram or not any(g.kron for g in self.groups) else np.zeros((n, n))
         for g, Xg, Sg in zip(self.groups, X, Sinv, strict=True):
             s = g.size
             if s == 1:
@@ -259,17 +257,17 @@ class BlockSDP:
                 k = blk.active.size
                 if k == 0:
                     continue
-                if blk.rest is None or Mf is None:
+                if blk.rest is None or Mk is None:
                     AW = (blk.stack @ Wb).reshape(k, s, s)  # A_j S⁻¹ (A_j L_S in the Gram form)
                     Gt = (AW.transpose(0, 2, 1).reshape(k * s, s) @ Xb).reshape(k, s * s)  # (A_j S⁻¹)ᵀ X
                     M[np.ix_(blk.active, blk.active)] += Gt @ Gt.T if gram else blk.flat @ Gt.T
-            if Mf is not None:
+            if Mk is not None:
                 for kg in g.kron:  # the matrix-variable entries of factored blocks
-                    kg.add_schur(Mf, Xg[kg.members], Sg[kg.members])
+                    kg.add_schur(Mk, Xg[kg.members], Sg[kg.members])
                 if g.rest is not None:  # and their other columns
                     g.rest.add_schur(M, Xg[g.rest.members], Sg[g.rest.members])
-        if Mf is not None:
-            M += self.full.reduce(Mf)
+        if Mk is not None:
+            M += Mk + Mk.T
         return 0.5 * (M + M.T)
 
 
