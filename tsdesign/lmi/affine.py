@@ -270,8 +270,10 @@ class _Trip:
     def of(cls, cols: np.ndarray, D: Any) -> _Trip:
         if isinstance(D, _Trip):
             return D
-        j, e = np.nonzero(D.reshape(D.shape[0], -1))
-        return cls(cols[j], e, D.reshape(D.shape[0], -1)[j, e])
+        flat = D.reshape(-1)
+        f = np.flatnonzero(flat != 0)  # (a boolean's nonzero is several times faster than a float's)
+        j, e = np.divmod(f, max(1, int(np.prod(D.shape[1:]))))
+        return cls(cols[j], e, flat[f])
 
     def dense(self, cols: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
         D = np.zeros((cols.size, shape[0] * shape[1]))
@@ -340,9 +342,12 @@ def bmat(rows: Sequence[Sequence[Any]], n: int) -> Affine:
                     bc, bD = b.terms[k]
                     if isinstance(bD, _Trip):
                         bD = bD.dense(bc, b.shape)
-                    j, u, v = np.nonzero(bD)
+                    flat = bD.reshape(-1)
+                    f = np.flatnonzero(flat != 0)  # (a boolean's nonzero is several times faster than a float's)
+                    j, e = np.divmod(f, b.shape[0] * b.shape[1])
+                    u, v = np.divmod(e, b.shape[1])
                     rr.append(bc[j])
                     cc.append((roff[a] + u) * P + coff[c] + v)
-                    vv.append(bD[j, u, v])
+                    vv.append(flat[f])
         terms[k] = (cols, _Trip(np.concatenate(rr), np.concatenate(cc), np.concatenate(vv)))
     return Affine((int(roff[-1]), int(coff[-1])), terms, n)

@@ -87,9 +87,10 @@ class KronGroup:
     D: np.ndarray             # (nb, s, n_D)
     pairs: list[_Pair]
 
-    def add_schur(self, Mk: np.ndarray, X: np.ndarray, Z: np.ndarray) -> None:
-        """Mk (over the decision variables; Mk + Mkᵀ is the contribution) +=
-        the members' matrix-variable part."""
+    def add_schur(self, M: np.ndarray, X: np.ndarray, Z: np.ndarray) -> None:
+        """M += the members' matrix-variable part, in the form whose symmetric
+        part ½(M + Mᵀ) is the contribution (a pair of distinct variables is
+        added in one triangle, twice)."""
         D = self.D
         nb, s, nD = D.shape
         nB = nD + s
@@ -113,9 +114,9 @@ class KronGroup:
             out = (CA.reshape(nd, n2, m1, m2, n1).transpose(0, 4, 1, 2, 3)
                    + CB.reshape(nd, n2, m2, m1, n1).transpose(0, 4, 1, 3, 2)).reshape(nd, n1 * n2, m1 * m2)
             out = _reduce(_reduce(out, pr.red_a, 1), pr.red_b, 2)
-            if pr.same:
-                out *= 0.5  # Mk + Mkᵀ restores it
-            Mk[pr.rows[:, :, None], pr.cols[:, None, :]] += out  # distinct pairs: disjoint rectangles
+            if not pr.same:
+                out *= 2.0  # ½(M + Mᵀ) restores it
+            M[pr.rows[:, :, None], pr.cols[:, None, :]] += out  # distinct pairs: disjoint rectangles
 
 
 def _basis(W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

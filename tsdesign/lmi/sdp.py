@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -100,8 +101,13 @@ class _Block:
 
     active: np.ndarray     # (k,) variable indices
     flat: sp.csr_array     # (k, s*s): row i = vec(A_{b,active[i]})
-    stack: sp.csr_array    # (k*s, s): the same matrices stacked vertically
+    size: int
     rest: np.ndarray | None = None        # positions in active of the general-formula columns
+
+    @cached_property
+    def stack(self) -> sp.csr_array:
+        """(k*s, s): the A_{b,i} stacked vertically (the general formula; built when first used)."""
+        return sp.csr_array(self.flat.reshape((self.active.size * self.size, self.size)))
 
 
 @dataclass
@@ -134,7 +140,7 @@ def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int,
         A.eliminate_zeros()
         used = np.flatnonzero(np.diff(A.indptr))
         flat = sp.csr_array(A[used])
-        blk = _Block(cols[used], flat, sp.csr_array(flat.reshape((used.size * size, size))))
+        blk = _Block(cols[used], flat, size)
         st = structs[q] if structs is not None and size > 1 else None
         if st is not None and st[0]:
             pieces, vidx = st
@@ -243,8 +249,8 @@ class BlockSDP:
         semidefinite by construction: the solver switches to it when the fast
         form's round-off breaks a step on an ill-conditioned problem."""
         n = self.n
-        M = np.zeros((n, n))
-        Mk = None if gram or not any(g.kron for g in self.groups) else np.zeros((n, n))
+        M = np.zeros((n, n))  # M + Mᵀ (halved at the end): the structured parts add one triangle twice
+        structured = not gram and any(g.kron for g in self.groups)
         for g, Xg, Sg in zip(self.groups, X, Sinv, strict=True):
             s = g.size
             if s == 1:
@@ -257,17 +263,15 @@ class BlockSDP:
                 k = blk.active.size
                 if k == 0:
                     continue
-                if blk.rest is None or Mk is None:
+                if blk.rest is None or not structured:
                     AW = (blk.stack @ Wb).reshape(k, s, s)  # A_j S⁻¹ (A_j L_S in the Gram form)
                     Gt = (AW.transpose(0, 2, 1).reshape(k * s, s) @ Xb).reshape(k, s * s)  # (A_j S⁻¹)ᵀ X
                     M[np.ix_(blk.active, blk.active)] += Gt @ Gt.T if gram else blk.flat @ Gt.T
-            if Mk is not None:
+            if structured:
                 for kg in g.kron:  # the matrix-variable entries of factored blocks
-                    kg.add_schur(Mk, Xg[kg.members], Sg[kg.members])
+                    kg.add_schur(M, Xg[kg.members], Sg[kg.members])
                 if g.rest is not None:  # and their other columns
                     g.rest.add_schur(M, Xg[g.rest.members], Sg[g.rest.members])
-        if Mk is not None:
-            M += Mk + Mk.T
         return 0.5 * (M + M.T)
 
 
@@ -291,13 +295,16 @@ def _inner(U: list[np.ndarray], V: list[np.ndarray]) -> float:
     return float(sum(np.sum(u * v) for u, v in zip(U, V, strict=True)))
 
 
-def _max_step(Z: list[np.ndarray], dZ: list[np.ndarray]) -> float:
-    """Largest α ≤ ∞ with Z + α dZ ⪰ 0 (Z ≻ 0)."""
+def _inverse_factors(Z: list[np.ndarray]) -> list[np.ndarray]:
+    """L⁻¹ with Z = L Lᵀ (Cholesky), per group."""
+    return [np.linalg.inv(np.linalg.cholesky(Zg)) for Zg in Z]
+
+
+def _max_step(Li: list[np.ndarray], dZ: list[np.ndarray]) -> float:
+    """Largest α ≤ ∞ with Z + α dZ ⪰ 0 (Z = L Lᵀ ≻ 0, ``Li`` = L⁻¹)."""
     amax = math.inf
-    for Zg, dg in zip(Z, dZ, strict=True):
-        L = np.linalg.cholesky(Zg)
-        Li = np.linalg.inv(L)
-        T = np.matmul(np.matmul(Li, dg), Li.transpose(0, 2, 1))
+    for Lg, dg in zip(Li, dZ, strict=True):
+        T = np.matmul(np.matmul(Lg, dg), Lg.transpose(0, 2, 1))
         lam = np.linalg.eigvalsh(0.5 * (T + T.transpose(0, 2, 1)))[:, 0].min()
         if lam < 0:
             amax = min(amax, -1.0 / lam)
@@ -348,7 +355,8 @@ def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np
     not positive definite (the caller decides what to do)."""
     n, c, A_eq = prob.n, prob.c, prob.A_eq
     neq = 0 if A_eq is None else A_eq.shape[0]
-    Sinv = [np.linalg.inv(sg) for sg in S]
+    LXi, LSi = _inverse_factors(X), _inverse_factors(S)
+    Sinv = [np.matmul(li.transpose(0, 2, 1), li) for li in LSi]  # S⁻¹ = L⁻ᵀ L⁻¹
     Sinv = [0.5 * (m + m.transpose(0, 2, 1)) for m in Sinv]
     M = prob.schur(X, Sinv, gram=gram)
     diag = np.sqrt(np.maximum(np.diag(M), 1e-300))
@@ -371,16 +379,16 @@ def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np
 
     # predictor
     dx_a, dnu_a, dX_a, dS_a = direction(0.0, None)
-    ap = min(1.0, _max_step(X, dX_a))
-    ad = min(1.0, _max_step(S, dS_a))
+    ap = min(1.0, _max_step(LXi, dX_a))
+    ad = min(1.0, _max_step(LSi, dS_a))
     mu_aff = _inner([xg + ap * d for xg, d in zip(X, dX_a, strict=True)],
                     [sg + ad * d for sg, d in zip(S, dS_a, strict=True)]) / ntot
     sigma = min(1.0, max(0.0, (mu_aff / mu) ** 3)) if mu > 0 else 0.0
     corr = [np.matmul(np.matmul(dxa, dsa), sg) for dxa, dsa, sg in zip(dX_a, dS_a, Sinv, strict=True)]
     dx, dnu, dX, dS = direction(sigma * mu, corr)
     frac = step_fraction if step_fraction > 0 else 0.9 + 0.09 * min(ap, ad)
-    ap = min(1.0, frac * _max_step(X, dX))
-    ad = min(1.0, frac * _max_step(S, dS))
+    ap = min(1.0, frac * _max_step(LXi, dX))
+    ad = min(1.0, frac * _max_step(LSi, dS))
     X_new = [xg + ap * d for xg, d in zip(X, dX, strict=True)]
     # the dual step: x, S together keep B − A*(x) − S on its linear path
     S_new = [sg + ad * d for sg, d in zip(S, dS, strict=True)]
