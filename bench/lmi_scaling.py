@@ -26,6 +26,10 @@ Modes:
   --r64       r = 64 T1-Q one μ only (TP build time reported separately)
   --a310      an A310-size instance: a random 16-rule TS plant with 16 states and
               4 inputs tracking 2 outputs (augmented state 20), T1-Q one μ
+  --search    the r = 16 T1-Q automatic μ search only
+  --schur     one Schur-complement evaluation (random X, S ≻ 0) with the structured
+              form (tsdesign.lmi.kron_schur) and with the general formula, on the
+              r = 16 F-16 and the A310-size T1-Q problems at μ = 0.1 (best of 3)
 
 Targets (issue 13, 2 cores): r = 16 one μ ≤ 5 s wall including the build; the
 μ search ≤ 25 s; r = 64 one μ ≤ 60 s and ≤ 4 GB.
@@ -106,6 +110,49 @@ def _busy() -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", "while True: pass"])
 
 
+def mu_search(model) -> dict:
+    """The r = 16 T1-Q design with the automatic μ search (what `make demo` runs first)."""
+    aug = model_reference(plant(model, 16), REF, outputs=["V", "h"])
+    t0 = time.perf_counter()
+    d = synthesize(aug, condition="T1-Q", mu=None, solver="TSDESIGN_IPM", throw=False, progress=False)
+    return {"wall_s": round(time.perf_counter() - t0, 2), "status": d.status.value, "gamma": d.gamma,
+            "mu": d.mu, "build_s": round(d.compile_time_s, 2), "solve_s": round(d.solve_time_s, 2),
+            "points": [{k: v for k, v in t.items() if k in ("mu", "gamma", "status", "solve_s", "iterations")}
+                       for t in d.mu_search]}
+
+
+def schur_times(aug, repeats: int = 3) -> dict:
+    """Seconds for one Schur matrix, structured and general, and their largest relative difference."""
+    from tsdesign.lmi.conditions import make_condition
+    from tsdesign.lmi.direct import DirectProblem
+
+    dp = DirectProblem(aug, make_condition("T1-Q"), 1e-6, "TSDESIGN_IPM", {})
+    dp.mu.value = 0.1
+    fast = dp.block_sdp()
+    dp.structured = False
+    slow = dp.block_sdp()
+    rng = np.random.default_rng(0)
+    X, Z = [], []
+    for g in fast.groups:
+        nb, s, _ = g.B.shape
+        G = rng.standard_normal((2, nb, s, s))
+        X.append(G[0] @ G[0].transpose(0, 2, 1) + np.eye(s))
+        Z.append(G[1] @ G[1].transpose(0, 2, 1) + np.eye(s))
+    out = {}
+    for name, prob in (("structured_s", fast), ("general_s", slow)):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            M = prob.schur(X, Z)
+            times.append(time.perf_counter() - t0)
+        out[name] = round(min(times), 4)
+        out.setdefault("_M", []).append(M)
+    a, b = out.pop("_M")
+    out["max_rel_difference"] = float(np.abs(a - b).max() / np.abs(b).max())
+    out["blocks"] = sum(len(g.blocks) for g in fast.groups)
+    return out
+
+
 def main() -> None:
     args = set(sys.argv[1:])
     model = tsdesign.load_aircraft("f16").model()
@@ -117,6 +164,17 @@ def main() -> None:
         rec = one(aug, "T1-Q", "TSDESIGN_IPM")
         rec["r"] = 64
         out["r64"] = rec
+        out["load_after"] = os.getloadavg()
+        print(json.dumps(out, indent=1))
+        return
+    if "--search" in args:
+        out["f16_r16_T1-Q_mu_search"] = mu_search(model)
+        out["load_after"] = os.getloadavg()
+        print(json.dumps(out, indent=1))
+        return
+    if "--schur" in args:
+        out["f16_r16"] = schur_times(model_reference(plant(model, 16), REF, outputs=["V", "h"]))
+        out["a310_size"] = schur_times(a310_size())
         out["load_after"] = os.getloadavg()
         print(json.dumps(out, indent=1))
         return
@@ -162,14 +220,7 @@ def main() -> None:
                 out["scaling"].append(rec)
                 print(json.dumps(rec), file=sys.stderr)
     if not quick:
-        aug = model_reference(plant(model, 16), REF, outputs=["V", "h"])
-        t0 = time.perf_counter()
-        d = synthesize(aug, condition="T1-Q", mu=None, solver="TSDESIGN_IPM", throw=False, progress=False)
-        out["f16_r16_T1-Q_mu_search"] = {
-            "wall_s": round(time.perf_counter() - t0, 2), "status": d.status.value, "gamma": d.gamma,
-            "mu": d.mu, "build_s": round(d.compile_time_s, 2), "solve_s": round(d.solve_time_s, 2),
-            "points": [{k: v for k, v in t.items() if k in ("mu", "gamma", "status", "solve_s", "iterations")}
-                       for t in d.mu_search]}
+        out["f16_r16_T1-Q_mu_search"] = mu_search(model)
     out["load_after"] = os.getloadavg()
     print(json.dumps(out, indent=1))
 

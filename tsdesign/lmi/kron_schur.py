@@ -61,6 +61,16 @@ class _Pair:
     red_b: tuple[np.ndarray, np.ndarray, np.ndarray] | None
     rows: np.ndarray                   # (nd, x_a) decision variables of slot a's variable per distinct pair
     cols: np.ndarray                   # (nd, x_b)
+    ranges: list[tuple[slice, slice]] | None = None  # the same as slices, when every one is contiguous
+
+    def __post_init__(self) -> None:
+        def contiguous(ix):
+            return bool(np.all(np.diff(ix, axis=1) == 1))
+
+        if contiguous(self.rows) and contiguous(self.cols):
+            xa, xb = self.rows.shape[1], self.cols.shape[1]
+            self.ranges = [(slice(int(r), int(r) + xa), slice(int(c), int(c) + xb))
+                           for r, c in zip(self.rows[:, 0], self.cols[:, 0], strict=True)]
 
 
 def _reduce(out: np.ndarray, red, axis: int) -> np.ndarray:
@@ -116,7 +126,11 @@ class KronGroup:
             out = _reduce(_reduce(out, pr.red_a, 1), pr.red_b, 2)
             if not pr.same:
                 out *= 2.0  # ½(M + Mᵀ) restores it
-            M[pr.rows[:, :, None], pr.cols[:, None, :]] += out  # distinct pairs: disjoint rectangles
+            if pr.ranges is not None:  # (slices: a fancy-index update costs several times more)
+                for u, (rs, cs) in enumerate(pr.ranges):
+                    M[rs, cs] += out[u]
+            else:
+                M[pr.rows[:, :, None], pr.cols[:, None, :]] += out  # distinct pairs: disjoint rectangles
 
 
 def _basis(W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
