@@ -254,7 +254,7 @@ class PieceGroups:
                                 N += U @ Y @ V.T
                             else:
                                 Tt += U @ Y.T @ V.T
-                if not np.allclose(Tt, N.T, rtol=1e-12, atol=1e-12 * (1.0 + np.abs(N).max())):
+                if np.abs(Tt - N.T).max() > 1e-12 * (1.0 + np.abs(N).max()):
                     self.bad.add(v)
                     break
         self.groups = [(v, keys, Us[0] if len(Us) == 1 else np.stack(Us), V)

@@ -220,10 +220,10 @@ def _kron_group(members, patterns) -> KronGroup:
     pairs = []
     for a in range(nslot):
         for b in range(a, nslot):
-            keys = [(p_slots[a], p_slots[b]) for _q, p_slots, _p, _vi in members]
-            distinct = list(dict.fromkeys(keys))
-            groups = [[i for i, k in enumerate(keys) if k == d] for d in distinct] if len(distinct) > 1 else [
-                list(range(nb))]
+            by_pair: dict[tuple[int, int], list[int]] = {}
+            for i, (_q, p_slots, _p, _vi) in enumerate(members):
+                by_pair.setdefault((p_slots[a], p_slots[b]), []).append(i)
+            distinct, groups = list(by_pair), list(by_pair.values())
             blk = np.full((len(distinct), max(len(x) for x in groups)), nb)  # nb: the zero block
             for u, x in enumerate(groups):
                 blk[u, :len(x)] = x
@@ -249,16 +249,16 @@ def _kron_group(members, patterns) -> KronGroup:
                    operand(hcol[b], gcol[a], True, True),     # right A: Q/P[h' + L, g + k]
                    operand(hcol[a], hcol[b], False, False),   # left B: P/Q[h + l, h' + L]
                    operand(gcol[b], gcol[a], True, True))     # right B: Q/P[g' + K, g + k]
-            rows = np.stack([_decision(members, va, patterns) for va, _vb in distinct])
-            cols = np.stack([_decision(members, vb, patterns) for _va, vb in distinct])
+            rows = np.stack([_decision(members[groups[u][0]][3], va, patterns) for u, (va, _vb) in enumerate(distinct)])
+            cols = np.stack([_decision(members[groups[u][0]][3], vb, patterns) for u, (_va, vb) in enumerate(distinct)])
             pairs.append(_Pair(a == b, (*shapes[a], *shapes[b]), ops, patterns[slots[a]][1], patterns[slots[b]][1],
                                rows, cols))
     return KronGroup(np.array([m[0] for m in members]), D, pairs)
 
 
-def _decision(members, v, patterns) -> np.ndarray:
+def _decision(vidx: dict[int, np.ndarray], v: int, patterns) -> np.ndarray:
     """The decision-variable columns of variable v, one per entry after the reduction."""
-    idx = next(vi[v] for _q, _s, _p, vi in members if v in vi).ravel()
+    idx = vidx[v].ravel()
     pat = patterns[v][1]
     return idx if pat is None else idx[pat[0]]
 
