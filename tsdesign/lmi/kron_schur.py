@@ -169,7 +169,7 @@ def _pattern(idx: np.ndarray):
     for j, u in enumerate(uniq):
         where = np.flatnonzero(flat == u)
         if where.size > 2:
-            raise ValueError("a variable entry repeated more than twice")
+            raise RuntimeError("a variable entry repeated more than twice")
         if where.size == 2:
             mirror[j] = where[1]
     off = np.flatnonzero(mirror >= 0)
@@ -228,32 +228,40 @@ def _kron_group(members, patterns) -> KronGroup:
             for u, x in enumerate(groups):
                 blk[u, :len(x)] = x
 
-            def operand(rows, cols, q_first, rows_of_b, blk=blk):
-                """Entries (block, P/Q, t_a, t_b, x, y) of [P; Q] at W rows ``rows`` (pieces × x)
-                and columns ``cols`` (pieces × y); ``rows_of_b``: the rows are slot b's pieces."""
-                if rows_of_b:
-                    Rw, Cw = rows[None, :, :, None], cols[:, None, None, :]   # (1, T_b, x, 1), (T_a, 1, 1, y)
-                else:
-                    Rw, Cw = rows[:, None, :, None], cols[None, :, None, :]   # (T_a, 1, x, 1), (1, T_b, 1, y)
-                Rw, Cw = np.broadcast_arrays(Rw, Cw)[0][..., :1], np.broadcast_arrays(Rw, Cw)[1][..., :1, :]
-                halves = (nB, 0) if q_first else (0, nB)
-                rr = np.stack([off + basis[Rw] for off in halves])[None, None]   # (1, 1, 2, T_a, T_b, x, 1)
-                cc = basis[Cw][None, None, None]                               # (1, 1, 1, T_a, T_b, 1, y)
-                bb = blk[:, :, None, None, None, None, None]
-                index = bb * (2 * nB * nB) + rr * nB + cc                      # (nd, g, 2, T_a, T_b, x, y)
-                scale = sigma[bb, Rw[None, None, None]] * sigma[bb, Cw[None, None, None]]
-                return _Operand(index.reshape(blk.shape[0], -1),
-                                np.broadcast_to(scale, index.shape).reshape(blk.shape[0], -1).copy())
-
-            ops = (operand(hcol[a], gcol[b], False, False),   # left A: P/Q[h + l, g' + K]
-                   operand(hcol[b], gcol[a], True, True),     # right A: Q/P[h' + L, g + k]
-                   operand(hcol[a], hcol[b], False, False),   # left B: P/Q[h + l, h' + L]
-                   operand(gcol[b], gcol[a], True, True))     # right B: Q/P[g' + K, g + k]
+            ops = tuple(_operand(r, c, q_first, of_b, blk, basis, sigma, nB) for r, c, q_first, of_b in (
+                (hcol[a], gcol[b], False, False),   # left A: P/Q[h + l, g' + K]
+                (hcol[b], gcol[a], True, True),     # right A: Q/P[h' + L, g + k]
+                (hcol[a], hcol[b], False, False),   # left B: P/Q[h + l, h' + L]
+                (gcol[b], gcol[a], True, True)))    # right B: Q/P[g' + K, g + k]
             rows = np.stack([_decision(members[groups[u][0]][3], va, patterns) for u, (va, _vb) in enumerate(distinct)])
             cols = np.stack([_decision(members[groups[u][0]][3], vb, patterns) for u, (_va, vb) in enumerate(distinct)])
             pairs.append(_Pair(a == b, (*shapes[a], *shapes[b]), ops, patterns[slots[a]][1], patterns[slots[b]][1],
                                rows, cols))
     return KronGroup(np.array([m[0] for m in members]), D, pairs)
+
+
+def _operand(rows: np.ndarray, cols: np.ndarray, q_first: bool, rows_of_b: bool, blk: np.ndarray,
+             basis: np.ndarray, sigma: np.ndarray, nB: int) -> _Operand:
+    """The entries (block, P/Q, t_a, t_b, x, y) of [P; Q] at W's rows ``rows``
+    (pieces × x) and columns ``cols`` (pieces × y) as flat indices into the
+    padded (nb + 1, 2 n_B, n_B) array and scales; ``rows_of_b``: the rows are
+    slot b's pieces (and the columns slot a's)."""
+    if rows_of_b:  # entry (t_a, t_b, x, y) ← rows[t_b, x], cols[t_a, y]
+        (tb, x), (ta, y) = rows.shape, cols.shape
+        Rw = np.broadcast_to(rows[None, :, :, None], (ta, tb, x, 1))
+        Cw = np.broadcast_to(cols[:, None, None, :], (ta, tb, 1, y))
+    else:          # ← rows[t_a, x], cols[t_b, y]
+        (ta, x), (tb, y) = rows.shape, cols.shape
+        Rw = np.broadcast_to(rows[:, None, :, None], (ta, tb, x, 1))
+        Cw = np.broadcast_to(cols[None, :, None, :], (ta, tb, 1, y))
+    halves = (nB, 0) if q_first else (0, nB)
+    rr = np.stack([off + basis[Rw] for off in halves])[None, None]   # (1, 1, 2, T_a, T_b, x, 1)
+    cc = basis[Cw][None, None, None]                               # (1, 1, 1, T_a, T_b, 1, y)
+    bb = blk[:, :, None, None, None, None, None]                   # (nd, g, 1, 1, 1, 1, 1)
+    index = bb * (2 * nB * nB) + rr * nB + cc                      # (nd, g, 2, T_a, T_b, x, y)
+    scale = sigma[bb, Rw[None, None, None]] * sigma[bb, Cw[None, None, None]]
+    nd = blk.shape[0]
+    return _Operand(index.reshape(nd, -1), np.broadcast_to(scale, index.shape).reshape(nd, -1).copy())
 
 
 def _decision(vidx: dict[int, np.ndarray], v: int, patterns) -> np.ndarray:

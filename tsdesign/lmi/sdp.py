@@ -255,7 +255,9 @@ class BlockSDP:
             s = g.size
             if s == 1:
                 d = (Xg * Sg).ravel()
-                M += (g.rows_t @ (g.rows.multiply(d[:, None]))).toarray()
+                C = sp.coo_array(g.rows_t @ (g.rows.multiply(d[:, None])))
+                C.sum_duplicates()  # (a fancy-index update must not repeat an entry)
+                M[C.row, C.col] += C.data
                 continue
             if gram:
                 Xg, Sg = np.linalg.cholesky(Xg), np.linalg.cholesky(Sg)
@@ -272,7 +274,9 @@ class BlockSDP:
                     kg.add_schur(M, Xg[kg.members], Sg[kg.members])
                 if g.rest is not None:  # and their other columns
                     g.rest.add_schur(M, Xg[g.rest.members], Sg[g.rest.members])
-        return 0.5 * (M + M.T)
+        M += M.T  # (numpy buffers the overlapping transpose)
+        M *= 0.5
+        return M
 
 
 @dataclass
@@ -360,10 +364,12 @@ def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np
     Sinv = [0.5 * (m + m.transpose(0, 2, 1)) for m in Sinv]
     M = prob.schur(X, Sinv, gram=gram)
     diag = np.sqrt(np.maximum(np.diag(M), 1e-300))
-    Ms = M / diag[:, None] / diag[None, :]
+    Ms = M  # scaled in place (M is not used afterwards): n² doubles per pass
+    Ms /= diag[:, None]
+    Ms /= diag[None, :]
     Ms[np.abs(Ms) < 1e-200] = 0.0  # subnormal entries make LAPACK crawl (10-20x)
     Ms[np.diag_indices(n)] += 1e-14
-    cho = sla.cho_factor(Ms, lower=True, check_finite=False)
+    cho = sla.cho_factor(Ms, lower=True, check_finite=False, overwrite_a=True)
 
     def msolve(v, cho=cho, diag=diag):
         return sla.cho_solve(cho, v / diag, check_finite=False) / diag
