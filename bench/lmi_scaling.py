@@ -21,7 +21,9 @@ Modes:
   --threads   r = 16 T1-Q one μ with 1 and with 2 BLAS threads (the measurement
               behind tsdesign.lmi.sdp.BLAS_THREADS)
   --loaded    r = 16 T1-Q one μ on the idle machine, then with one CPU-bound
-              process started here (a busy loop), and the ratio (issue target ≤ 2)
+              process started here (a busy loop), and the ratio (issue target ≤ 2);
+              with --a310 on the A310-size instance (whose Schur matrix is factored
+              on tsdesign.lmi.sdp.FACTOR_THREADS threads)
   --assembly  r = 16 T1-Q one μ with direct assembly and with cvxpy (same solver)
   --r64       r = 64 T1-Q one μ only (TP build time reported separately)
   --a310      an A310-size instance: a random 16-rule TS plant with 16 states and
@@ -178,21 +180,9 @@ def main() -> None:
         out["load_after"] = os.getloadavg()
         print(json.dumps(out, indent=1))
         return
-    if "--assembly" in args or "--a310" in args:
-        if "--assembly" in args:
-            aug = model_reference(plant(model, 16), REF, outputs=["V", "h"])
-            one(aug, "T1-Q", "TSDESIGN_IPM")  # warm-up (imports, caches)
-            out["assembly"] = [one(aug, "T1-Q", "TSDESIGN_IPM", assembly=a) for a in ("direct", "cvxpy", "direct")]
-        if "--a310" in args:
-            aug = a310_size()
-            rec = one(aug, "T1-Q", "TSDESIGN_IPM")
-            rec.update(n_a=aug.n_a, r=aug.r)
-            out["a310_size"] = rec
-        out["load_after"] = os.getloadavg()
-        print(json.dumps(out, indent=1))
-        return
     if "--threads" in args or "--loaded" in args:
-        aug = model_reference(plant(model, 16), REF, outputs=["V", "h"])
+        aug = a310_size() if "--a310" in args else model_reference(plant(model, 16), REF, outputs=["V", "h"])
+        out["instance"] = "a310_size" if "--a310" in args else "f16_r16"
         one(aug, "T1-Q", "TSDESIGN_IPM")  # warm-up (imports, caches)
         if "--threads" in args:
             out["threads"] = [one(aug, "T1-Q", "TSDESIGN_IPM", threads=t) for t in (1, 2, 1, 2)]
@@ -206,6 +196,19 @@ def main() -> None:
                 p.kill()
             out["loaded"] = {"idle": idle, "with_one_busy_process": loaded,
                              "ratio_wall": round(loaded["wall_s"] / idle["wall_s"], 2)}
+        out["load_after"] = os.getloadavg()
+        print(json.dumps(out, indent=1))
+        return
+    if "--assembly" in args or "--a310" in args:
+        if "--assembly" in args:
+            aug = model_reference(plant(model, 16), REF, outputs=["V", "h"])
+            one(aug, "T1-Q", "TSDESIGN_IPM")  # warm-up (imports, caches)
+            out["assembly"] = [one(aug, "T1-Q", "TSDESIGN_IPM", assembly=a) for a in ("direct", "cvxpy", "direct")]
+        if "--a310" in args:
+            aug = a310_size()
+            rec = one(aug, "T1-Q", "TSDESIGN_IPM")
+            rec.update(n_a=aug.n_a, r=aug.r)
+            out["a310_size"] = rec
         out["load_after"] = os.getloadavg()
         print(json.dumps(out, indent=1))
         return

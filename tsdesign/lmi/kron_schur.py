@@ -301,8 +301,18 @@ class RestColumns:
             m[rest] = False
             m[:, rest.size:] = False
             mirror.append(m)
-        return cls(np.array([q for q, *_ in blocks]), A, sp.csr_array(sp.block_diag([f for _q, _a, f, _r in blocks])),
-                   np.concatenate(row_col), np.concatenate(rest_col), np.concatenate(mirror))
+        # the block diagonal of the flats, from their triplets (scipy's block_diag is slower here)
+        rr, cc, vv, r0 = [], [], [], 0
+        for b, (_q, _a, f, _r) in enumerate(blocks):
+            t = f.tocoo()
+            rr.append(t.row + r0)
+            cc.append(t.col + b * size * size)
+            vv.append(t.data)
+            r0 += f.shape[0]
+        flat = sp.csr_array((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
+                            shape=(r0, nr * size * size))
+        return cls(np.array([q for q, *_ in blocks]), A, flat, np.concatenate(row_col), np.concatenate(rest_col),
+                   np.concatenate(mirror))
 
     def add_schur(self, M: np.ndarray, X: np.ndarray, Z: np.ndarray) -> None:
         nr, kr, s, _ = self.A.shape

@@ -353,7 +353,8 @@ class _Newton:
 
 
 def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np.ndarray, nu: np.ndarray,
-                 Rp: list[np.ndarray], req: np.ndarray, mu: float, ntot: int, step_fraction: float, gram: bool):
+                 Rp: list[np.ndarray], req: np.ndarray, mu: float, ntot: int, step_fraction: float, gram: bool,
+                 factor_threads: int | None = None):
     """One predictor–corrector step from (x, X, ν, S): the new iterate, the step
     lengths and σ.  Raises LinAlgError when the Schur matrix or a new iterate is
     not positive definite (the caller decides what to do)."""
@@ -369,7 +370,13 @@ def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np
     Ms /= diag[None, :]
     Ms[np.abs(Ms) < 1e-200] = 0.0  # subnormal entries make LAPACK crawl (10-20x)
     Ms[np.diag_indices(n)] += 1e-14
-    cho = sla.cho_factor(Ms, lower=True, check_finite=False, overwrite_a=True)
+    if factor_threads is None:
+        cho = sla.cho_factor(Ms, lower=True, check_finite=False, overwrite_a=True)
+    else:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=factor_threads, user_api="blas"):
+            cho = sla.cho_factor(Ms, lower=True, check_finite=False, overwrite_a=True)
 
     def msolve(v, cho=cho, diag=diag):
         return sla.cho_solve(cho, v / diag, check_finite=False) / diag
@@ -404,28 +411,38 @@ def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np
 
 
 BLAS_THREADS = 1  # measured: bench/lmi_scaling.py --threads (README, "LMI at scale")
+FACTOR_THREADS = 2  # the Schur matrix's Cholesky from FACTOR_MIN_N variables: bench/lmi_scaling.py --loaded --a310
+FACTOR_MIN_N = 1000
 
 
-def solve_block_sdp(prob: BlockSDP, *, threads: int | None = BLAS_THREADS, **options: Any) -> IPMResult:
+def solve_block_sdp(prob: BlockSDP, *, threads: int | None = BLAS_THREADS, factor_threads: int | None = FACTOR_THREADS,
+                    **options: Any) -> IPMResult:
     """Solve a :class:`BlockSDP` (:func:`_solve_block_sdp` has the options)
     with the BLAS limited to ``threads`` threads for the duration of the
     solve (threadpoolctl; None leaves the process setting alone).  The
     Schur-complement GEMMs are small and many: on 2 cores one thread is
-    faster, and far faster when another process shares the machine."""
+    faster, and far faster when another process shares the machine.  The
+    one large dense operation, the Cholesky factorisation of the Schur
+    matrix, runs on ``factor_threads`` threads when the problem has at least
+    FACTOR_MIN_N variables (None: on ``threads``)."""
+    for name, value in (("threads", threads), ("factor_threads", factor_threads)):
+        if not (value is None or (isinstance(value, int) and not isinstance(value, bool) and value >= 1)):
+            raise InvalidInput(f"{SOLVER_NAME} option {name!r} must be an integer >= 1 or None, got {value!r}")
     if threads is None:
         return _solve_block_sdp(prob, **options)
     from threadpoolctl import threadpool_limits
 
-    if not (isinstance(threads, int) and threads >= 1):
-        raise InvalidInput(f"{SOLVER_NAME} option 'threads' must be an integer >= 1 or None, got {threads!r}")
+    big = factor_threads if factor_threads is not None and factor_threads != threads and prob.n >= FACTOR_MIN_N \
+        else None
     with threadpool_limits(limits=threads, user_api="blas"):
-        return _solve_block_sdp(prob, **options)
+        return _solve_block_sdp(prob, factor_threads=big, **options)
 
 
 def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 1e-8, max_iter: int = 100,
                      step_fraction: float = 0.0, x0_scale: float = 1e-2,
                      stall_iterations: int = 6, loose_factor: float = 1e3,
-                     feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False) -> IPMResult:
+                     feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False,
+                     factor_threads: int | None = None) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
 
     Stops ("Solved") when the relative gap |c'x − dual| / (1 + |c'x| + |dual|)
@@ -527,7 +544,8 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
                 status = "Stalled"
                 break
         try:
-            X, x, nu, S, ap, ad, sigma = _newton_step(prob, X, S, x, nu, Rp, req, mu, ntot, step_fraction, gram)
+            X, x, nu, S, ap, ad, sigma = _newton_step(prob, X, S, x, nu, Rp, req, mu, ntot, step_fraction, gram,
+                                                          factor_threads)
         except (np.linalg.LinAlgError, sla.LinAlgError):
             if gram:
                 status = "NumericalError"
@@ -536,7 +554,8 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
             # the rest of the solve uses the Gram form, which is PSD by construction
             gram = True
             try:
-                X, x, nu, S, ap, ad, sigma = _newton_step(prob, X, S, x, nu, Rp, req, mu, ntot, step_fraction, gram)
+                X, x, nu, S, ap, ad, sigma = _newton_step(prob, X, S, x, nu, Rp, req, mu, ntot, step_fraction, gram,
+                                                          factor_threads)
             except (np.linalg.LinAlgError, sla.LinAlgError):
                 status = "NumericalError"
                 break
