@@ -205,6 +205,7 @@ def main() -> None:
             one(aug, "T1-Q", "TSDESIGN_IPM")  # warm-up (imports, caches)
             out["assembly"] = [one(aug, "T1-Q", "TSDESIGN_IPM", assembly=a) for a in ("direct", "cvxpy", "direct")]
         if "--a310" in args:
+            one(model_reference(plant(model, 1), REF, outputs=["V", "h"]), "T1-Q", "TSDESIGN_IPM")  # imports
             aug = a310_size()
             rec = one(aug, "T1-Q", "TSDESIGN_IPM")
             rec.update(n_a=aug.n_a, r=aug.r)
