@@ -273,3 +273,25 @@ def test_half_pieces_reproduce_the_block_and_refuse_a_non_symmetric_one():
     np.testing.assert_allclose(N + N.T, A @ Yv @ B + (A @ Yv @ B).T + C @ Pv @ C.T, rtol=1e-12)
     _half, bad = half_pieces((A @ Y @ B + (C @ Y @ B).T).pieces, lambda k: 1.0, symmetric=set())
     assert bad == {0}
+
+
+def test_conditions_outside_the_factored_form_fall_back_to_the_general_formula(monkeypatch):
+    """An expression the factored back-end does not know (a product of two
+    variables, an elementwise product of matrices) is refused there, and a
+    problem without pieces is solved with the general Schur formula: the
+    same γ as with the structure."""
+    from tsdesign.lmi.direct import DirectProblem
+    from tsdesign.lmi.factored import Factored, NotFactored
+
+    Y, Z = Factored.variable(0, (2, 2)), Factored.variable(1, (2, 2))
+    with pytest.raises(NotFactored):
+        Y @ Z
+    with pytest.raises(NotFactored):
+        Y * np.ones((2, 2))
+    aug = random_ts_aug(2)
+    kw = dict(condition="T1-Q", mu=0.3, solver="TSDESIGN-IPM", assembly="direct")
+    ref = synthesize(aug, **kw)
+    monkeypatch.setattr(DirectProblem, "_factor", lambda self, lm: None)
+    plain = synthesize(aug, **kw)
+    assert ref.ok and plain.ok
+    assert plain.gamma == pytest.approx(ref.gamma, rel=1e-6)
