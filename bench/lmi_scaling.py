@@ -29,6 +29,7 @@ Modes:
   --a310      an A310-size instance: a random 16-rule TS plant with 16 states and
               4 inputs tracking 2 outputs (augmented state 20), T1-Q one μ
   --search    the r = 16 T1-Q automatic μ search only
+  --a310 --factor-threads   the same, then again with the Schur matrix factored on one thread
   --schur     one Schur-complement evaluation (random X, S ≻ 0) with the structured
               form (tsdesign.lmi.kron_schur) and with the general formula, on the
               r = 16 F-16 and the A310-size T1-Q problems at μ = 0.1 (best of 3)
@@ -210,6 +211,8 @@ def main() -> None:
             rec = one(aug, "T1-Q", "TSDESIGN_IPM")
             rec.update(n_a=aug.n_a, r=aug.r)
             out["a310_size"] = rec
+            if "--factor-threads" in args:  # the measurement behind tsdesign.lmi.sdp.FACTOR_THREADS
+                out["a310_size_factor_on_1_thread"] = one(aug, "T1-Q", "TSDESIGN_IPM", factor_threads=1)
         out["load_after"] = os.getloadavg()
         print(json.dumps(out, indent=1))
         return
