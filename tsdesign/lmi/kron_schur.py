@@ -274,52 +274,39 @@ def _decision(vidx: dict[int, np.ndarray], v: int, patterns) -> np.ndarray:
 @dataclass
 class RestColumns:
     """The columns of factored blocks outside their pieces (δ, the margin t):
-    M_ir = ⟨A_i, Z A_r X⟩ for every variable i of the block, all blocks of a
-    group at once (one batched product and one sparse product)."""
+    M_xr = Σ_b ⟨A_bx, Z_b A_br X_b⟩ for every variable x, one sparse product
+    with the group's coefficient rows per group (G_r stacks Z_b A_br X_b over
+    the blocks that have r among their rest columns, zero elsewhere)."""
 
     members: np.ndarray    # (nr,) positions of the blocks in their group
     A: np.ndarray          # (nr, kr, s, s) the rest columns' coefficients (zero padded)
-    flat: sp.csr_array     # (Σ k_b, nr·s²) block-diagonal of the blocks' coefficient rows
-    row_col: np.ndarray    # (Σ k_b,) global column of each row
-    rest_col: np.ndarray   # (Σ k_b, kr) global column of each rest column of the row's block
-    mirror: np.ndarray     # (Σ k_b, kr) whether (rest, row) is added too (row not a rest column)
+    slot: np.ndarray       # (nr, kr) which of ``cols`` each is (−1: padding)
+    cols: np.ndarray       # (n_r,) the distinct rest columns
+    n_blocks: int          # blocks in the group
 
     @classmethod
-    def of(cls, size: int, blocks: list[tuple[int, np.ndarray, sp.csr_array, np.ndarray]]) -> RestColumns:
+    def of(cls, size: int, n_blocks: int, blocks: list[tuple[int, np.ndarray, sp.csr_array, np.ndarray]]
+           ) -> RestColumns:
         """From (position, active columns, flat coefficients, rest positions) per block."""
         kr = max(r.size for _q, _a, _f, r in blocks)
-        nr = len(blocks)
-        A = np.zeros((nr, kr, size, size))
-        row_col, rest_col, mirror = [], [], []
+        cols = np.unique(np.concatenate([a[r] for _q, a, _f, r in blocks]))
+        A = np.zeros((len(blocks), kr, size, size))
+        slot = np.full((len(blocks), kr), -1)
         for b, (_q, active, flat, rest) in enumerate(blocks):
             A[b, :rest.size] = flat[rest].toarray().reshape(rest.size, size, size)
-            rc = np.zeros(kr, dtype=int)
-            rc[:rest.size] = active[rest]
-            row_col.append(active)
-            rest_col.append(np.broadcast_to(rc, (active.size, kr)))
-            m = np.ones((active.size, kr), dtype=bool)
-            m[rest] = False
-            m[:, rest.size:] = False
-            mirror.append(m)
-        # the block diagonal of the flats, from their triplets (scipy's block_diag is slower here)
-        rr, cc, vv, r0 = [], [], [], 0
-        for b, (_q, _a, f, _r) in enumerate(blocks):
-            t = f.tocoo()
-            rr.append(t.row + r0)
-            cc.append(t.col + b * size * size)
-            vv.append(t.data)
-            r0 += f.shape[0]
-        flat = sp.csr_array((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
-                            shape=(r0, nr * size * size))
-        return cls(np.array([q for q, *_ in blocks]), A, flat, np.concatenate(row_col), np.concatenate(rest_col),
-                   np.concatenate(mirror))
+            slot[b, :rest.size] = np.searchsorted(cols, active[rest])
+        return cls(np.array([q for q, *_ in blocks]), A, slot, cols, n_blocks)
 
-    def add_schur(self, M: np.ndarray, X: np.ndarray, Z: np.ndarray) -> None:
+    def add_schur(self, M: np.ndarray, X: np.ndarray, Z: np.ndarray, rows_t: sp.csr_array) -> None:
+        """M += the rest columns and rows (``rows_t``: the group's Σ_b ⟨A_bx, ·⟩ map)."""
         nr, kr, s, _ = self.A.shape
-        G = np.matmul(np.matmul(Z[:, None], self.A), X[:, None])          # Z A_r X
-        C = self.flat @ G.reshape(nr, kr, s * s).transpose(0, 2, 1).reshape(nr * s * s, kr)
-        n = M.shape[0]
-        idx = np.concatenate([(self.row_col[:, None] * n + self.rest_col).ravel(),
-                              (self.rest_col * n + self.row_col[:, None])[self.mirror]])
-        vals = np.concatenate([C.ravel(), C[self.mirror]])
-        M += np.bincount(idx, weights=vals, minlength=n * n).reshape(n, n)
+        G = np.matmul(np.matmul(Z[:, None], self.A), X[:, None]).reshape(nr, kr, s * s)  # Z A_r X
+        Gfull = np.zeros((self.n_blocks, s * s, self.cols.size))
+        for j in range(kr):
+            used = self.slot[:, j] >= 0
+            Gfull[self.members[used], :, self.slot[used, j]] = G[used, j]
+        C = rows_t @ Gfull.reshape(self.n_blocks * s * s, self.cols.size)            # (n, n_r)
+        M[:, self.cols] += C
+        other = np.ones(M.shape[0], dtype=bool)
+        other[self.cols] = False
+        M[np.ix_(self.cols, np.flatnonzero(other))] += C[other].T

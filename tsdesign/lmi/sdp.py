@@ -158,7 +158,8 @@ def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int,
     rest = [(q, blocks[q].active, blocks[q].flat, blocks[q].rest) for q, _p, _v in factored
             if blocks[q].rest.size]
     return _Group(size, np.stack([B for B, _c, _A in items]), rows, sp.csr_array(rows.T), blocks,
-                  kron_groups(size, factored) if factored else [], RestColumns.of(size, rest) if rest else None)
+                  kron_groups(size, factored) if factored else [],
+                  RestColumns.of(size, len(items), rest) if rest else None)
 
 
 def independent_rows(A_eq: np.ndarray, b_eq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -273,7 +274,7 @@ class BlockSDP:
                 for kg in g.kron:  # the matrix-variable entries of factored blocks
                     kg.add_schur(M, Xg[kg.members], Sg[kg.members])
                 if g.rest is not None:  # and their other columns
-                    g.rest.add_schur(M, Xg[g.rest.members], Sg[g.rest.members])
+                    g.rest.add_schur(M, Xg[g.rest.members], Sg[g.rest.members], g.rows_t)
         M += M.T  # (numpy buffers the overlapping transpose)
         M *= 0.5
         return M
