@@ -134,13 +134,7 @@ def schur_times(aug, repeats: int = 3) -> dict:
     fast = dp.block_sdp()
     dp.structured = False
     slow = dp.block_sdp()
-    rng = np.random.default_rng(0)
-    X, Z = [], []
-    for g in fast.groups:
-        nb, s, _ = g.B.shape
-        G = rng.standard_normal((2, nb, s, s))
-        X.append(G[0] @ G[0].transpose(0, 2, 1) + np.eye(s))
-        Z.append(G[1] @ G[1].transpose(0, 2, 1) + np.eye(s))
+    X, Z = fast.random_iterates(0)
     out = {}
     for name, prob in (("structured_s", fast), ("general_s", slow)):
         times = []

@@ -212,13 +212,7 @@ def _structured_vs_general(aug, cond, **mode):
     fast = dp.block_sdp()
     dp.structured = False
     slow = dp.block_sdp()
-    rng = np.random.default_rng(11)
-    X, Z = [], []
-    for g in fast.groups:
-        nb, s, _ = g.B.shape
-        G = rng.standard_normal((2, nb, s, s))
-        X.append(G[0] @ G[0].transpose(0, 2, 1) + np.eye(s))
-        Z.append(G[1] @ G[1].transpose(0, 2, 1) + np.eye(s))
+    X, Z = fast.random_iterates(11)
     return fast, fast.schur(X, Z), slow.schur(X, Z)
 
 

@@ -218,6 +218,17 @@ class BlockSDP:
             groups.append(_group(s, per_block, int(np.asarray(c).size)))
         return cls(np.asarray(c, dtype=float).ravel(), groups, A_eq, b_eq, sum(len(v) for v in items.values()))
 
+    def random_iterates(self, seed: int = 0) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Random X ≻ 0, Z ≻ 0 per group (G Gᵀ + I), for checking and timing Schur formulas."""
+        rng = np.random.default_rng(seed)
+        X, Z = [], []
+        for g in self.groups:
+            nb, s, _ = g.B.shape
+            G = rng.standard_normal((2, nb, s, s))
+            X.append(G[0] @ G[0].transpose(0, 2, 1) + np.eye(s))
+            Z.append(G[1] @ G[1].transpose(0, 2, 1) + np.eye(s))
+        return X, Z
+
     # -- linear maps ------------------------------------------------------------
     def slack(self, x: np.ndarray) -> list[np.ndarray]:
         """S_b = B_b − Σ x_i A_{b,i} per group."""
