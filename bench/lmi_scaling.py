@@ -8,6 +8,7 @@ model of §3.3 (A_m = −0.2 I, B_m = 0.2 I, outputs V, h):
   r = 1   the trim linearisation at the box centre (TSModel.from_lti)
   r = 4   TP over (V, h) only, one singular value per mode
   r = 16  the paper's model: TP over (V, α, θ, h), keep 1
+  r = 54  TP over (V, α, θ, h), keep 2 (3, 3, 3, 2 weights: relative error 4.5e-3)
   r = 64  TP over (V, α, θ, h), keep (3, 3, 1, 1)
 
 for "T1-Q" and "T1-phi" (φ = 0.5 1/s; r ≤ 16) at μ = 0.1, with the block-SDP
@@ -26,6 +27,7 @@ Modes:
               on tsdesign.lmi.sdp.FACTOR_THREADS threads)
   --assembly  r = 16 T1-Q one μ with direct assembly and with cvxpy (same solver)
   --r64       r = 64 T1-Q one μ only (TP build time reported separately)
+  --r54       the same for the 54-vertex model
   --a310      an A310-size instance: a random 16-rule TS plant with 16 states and
               4 inputs tracking 2 outputs (augmented state 20), T1-Q one μ
   --search    the r = 16 T1-Q automatic μ search only
@@ -71,7 +73,7 @@ def plant(model, r: int) -> TSModel:
         keep = 1
     else:
         box = BOX
-        keep = 1 if r == 16 else [3, 3, 1, 1]
+        keep = {16: 1, 54: 2, 64: [3, 3, 1, 1]}[r]
     sampler = JacobianSampler(model, tuple(box), nearest_trim(fam))
     res = tp_transform(sampler, box, 11, keep=keep, hull="rno-ino", progress=False)
     assert res.n_vertices == r, (r, res.n_vertices)
@@ -154,13 +156,14 @@ def main() -> None:
     args = set(sys.argv[1:])
     model = tsdesign.load_aircraft("f16").model()
     out: dict = {"targets": TARGETS, "load_before": os.getloadavg(), "cpu_count": os.cpu_count()}
-    if "--r64" in args:
+    if "--r64" in args or "--r54" in args:
+        r = 64 if "--r64" in args else 54
         t0 = time.perf_counter()
-        aug = model_reference(plant(model, 64), REF, outputs=["V", "h"])
-        out["r64_tp_build_s"] = round(time.perf_counter() - t0, 1)
+        aug = model_reference(plant(model, r), REF, outputs=["V", "h"])
+        out[f"r{r}_tp_build_s"] = round(time.perf_counter() - t0, 1)
         rec = one(aug, "T1-Q", "TSDESIGN_IPM")
-        rec["r"] = 64
-        out["r64"] = rec
+        rec["r"] = r
+        out[f"r{r}"] = rec
         out["load_after"] = os.getloadavg()
         print(json.dumps(out, indent=1))
         return
