@@ -250,7 +250,7 @@ class DirectProblem(ProblemInfo):
             items.setdefault(s, []).append((B, var_cols, A))
             st = None
             if self._pieces is not None and self.structured:
-                half, _bad = self._pieces[q].at(coef)
+                half = self._pieces[q].at(coef)
                 st = (half, {p[0]: vidx[p[0]] for p in half})
             structs.setdefault(s, []).append(st)
         A_eq = b_eq = None

@@ -260,13 +260,14 @@ class PieceGroups:
         self.groups = [(v, keys, Us[0] if len(Us) == 1 else np.stack(Us), V)
                        for v, role, V, keys, Us in groups.values() if role == "half" and v not in self.bad]
 
-    def at(self, coef) -> tuple[list[tuple[int, np.ndarray, np.ndarray]], set[int]]:
+    def at(self, coef) -> list[tuple[int, np.ndarray, np.ndarray]]:
+        """The half's pieces (variable id, U, V) at the parameter values ``coef(key)``, merged."""
         half = []
         for v, keys, Us, V in self.groups:
             U = coef(keys[0]) * Us if len(keys) == 1 else np.tensordot([coef(k) for k in keys], Us, axes=1)
             if U.any():
                 half.append((v, U, V))
-        return _merge(half), self.bad
+        return _merge(half)
 
 
 def half_pieces(pieces: list[Piece], coef, symmetric: set[int], seed: int = 0
@@ -283,7 +284,8 @@ def half_pieces(pieces: list[Piece], coef, symmetric: set[int], seed: int = 0
     and the half is half of each.  Pieces of one variable with the same V
     then add their U, and those with proportional U add their V
     (U₁YV₁ᵀ + cU₁YV₂ᵀ = U₁Y(V₁ + cV₂)ᵀ); zero pieces are dropped."""
-    return PieceGroups(pieces, symmetric, seed).at(coef)
+    groups = PieceGroups(pieces, symmetric, seed)
+    return groups.at(coef), groups.bad
 
 
 def _merge(cur: list[tuple[int, np.ndarray, np.ndarray]]) -> list[tuple[int, np.ndarray, np.ndarray]]:
