@@ -261,8 +261,8 @@ def _operand(rows: np.ndarray, cols: np.ndarray, q_first: bool, rows_of_b: bool,
     index = bb * (2 * nB * nB) + rr * nB + cc                      # (nd, g, 2, T_a, T_b, x, y)
     scale = sigma[bb, Rw[None, None, None]] * sigma[bb, Cw[None, None, None]]
     nd = blk.shape[0]
-    dtype = np.int32 if (int(blk.max()) + 1) * 2 * nB * nB < 2**31 else np.int64  # half the memory mostly
-    return _Operand(index.reshape(nd, -1).astype(dtype), np.broadcast_to(scale, index.shape).reshape(nd, -1).copy())
+    # (int64: numpy converts narrower indices on every take, measured 25 % slower with int32)
+    return _Operand(index.reshape(nd, -1), np.broadcast_to(scale, index.shape).reshape(nd, -1).copy())
 
 
 def _decision(vidx: dict[int, np.ndarray], v: int, patterns) -> np.ndarray:
