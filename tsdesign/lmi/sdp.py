@@ -39,6 +39,7 @@ and the iteration share buffers and invariants that read best together.)
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -383,12 +384,13 @@ def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np
     Ms[np.abs(Ms) < 1e-200] = 0.0  # subnormal entries make LAPACK crawl (10-20x)
     Ms[np.diag_indices(n)] += 1e-14
     if factor_threads is None:
-        cho = sla.cho_factor(Ms, lower=True, check_finite=False, overwrite_a=True)
+        threads = contextlib.nullcontext()
     else:
         from threadpoolctl import threadpool_limits
 
-        with threadpool_limits(limits=factor_threads, user_api="blas"):
-            cho = sla.cho_factor(Ms, lower=True, check_finite=False, overwrite_a=True)
+        threads = threadpool_limits(limits=factor_threads, user_api="blas")
+    with threads:
+        cho = sla.cho_factor(Ms, lower=True, check_finite=False, overwrite_a=True)
 
     def msolve(v, cho=cho, diag=diag):
         return sla.cho_solve(cho, v / diag, check_finite=False) / diag
