@@ -146,6 +146,41 @@ def test_back_calculation_brings_the_command_back_to_the_limit():
         closed_loop(plant, law, ref_model, anti_windup="freeze", **kw)
 
 
+@pytest.mark.parametrize("shape", [(2, 2), (3, 3), (3, 2), (2, 1)])
+def test_back_calculation_least_squares_equals_numpy_lstsq(rng, shape):
+    """K3⁺·excess: the direct solves (Cramer for 2×2, LU for square) against numpy's
+    minimum-norm lstsq, on random, badly scaled and singular K3."""
+    from tsdesign.sim.closed_loop import _least_squares
+
+    cases = [rng.standard_normal(shape) * 10.0 ** rng.uniform(-3, 3) for _ in range(200)]
+    if shape[0] == shape[1]:
+        singular = rng.standard_normal((shape[0], 1)) @ rng.standard_normal((1, shape[1]))  # rank one
+        cases += [singular, np.zeros(shape)]
+    for A in cases:
+        b = rng.standard_normal(shape[0])
+        ref = np.linalg.lstsq(A, b, rcond=None)[0]
+        np.testing.assert_allclose(_least_squares(A, b), ref, rtol=1e-8, atol=1e-10 * (1 + np.abs(ref).max()))
+
+
+def test_design_gains_blend_every_rule(rng):
+    """Design.gains (one flat product per call) against Σ β_j K_j, and F(β)X(β)⁻¹ of a
+    non-PDC law, written out."""
+    import dataclasses
+
+    d = _plant_and_design()[3]
+    K = [rng.standard_normal((2, 5)) for _ in range(4)]
+    N = [rng.standard_normal((2, 2)) for _ in range(4)]
+    F = [rng.standard_normal((2, 5)) for _ in range(4)]
+    X = [np.eye(5) + 0.1 * rng.standard_normal((5, 5)) for _ in range(4)]
+    pdc, npdc = dataclasses.replace(d, K=K, N=N), dataclasses.replace(d, K=K, N=N, F=F, X=X)
+    for beta in (rng.dirichlet(np.ones(4)), np.array([0.0, 1.0, 0.0, 0.0])):
+        Kb, Nb = pdc.gains(beta)
+        np.testing.assert_allclose(Kb, sum(b * k for b, k in zip(beta, K, strict=True)), rtol=1e-13)
+        np.testing.assert_allclose(Nb, sum(b * n for b, n in zip(beta, N, strict=True)), rtol=1e-13)
+        Fb, Xb = (sum(b * f for b, f in zip(beta, M, strict=True)) for M in (F, X))
+        np.testing.assert_allclose(npdc.gains(beta)[0], Fb @ np.linalg.inv(Xb), rtol=1e-10)
+
+
 def test_ramp_sequence():
     r = RampSequence([100.0, 3000.0], [(5.0, 0, 110.0, 2.0), (6.0, 0, 90.0, 1.0), (1.0, 1, 3100.0, float("inf"))])
     assert r(0.0).tolist() == [100.0, 3000.0]

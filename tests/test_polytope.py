@@ -69,6 +69,23 @@ def test_tsmodel_weights_evaluate_and_box():
     assert ts.outside(np.array([[0.5, 1.5], [0.5, 0.5]])).tolist() == [[False, True], [False, False]]
 
 
+def test_single_point_weights_equal_the_batched_formula(rng):
+    """The closed-loop runtime's one-point path (plain floats) against the array path,
+    three modes of unequal size, inside and clamped outside the box."""
+    modes = [GridWeights("a", np.array([0.0, 1.0, 2.0]), rng.random((3, 2))),
+             GridWeights("b", np.array([-1.0, 0.0, 0.5, 1.0]), rng.random((4, 3))),
+             GridWeights("c", np.array([0.0, 3.0]), rng.random((2, 2)))]
+    ts = TSModel(rng.standard_normal((12, 2, 2)), rng.standard_normal((12, 2, 1)), modes, ("x", "y"), ("u",))
+    P = np.column_stack([rng.uniform(-0.5, 2.5, 200), rng.uniform(-1.5, 1.5, 200), rng.uniform(-1.0, 4.0, 200)])
+    batched = ts.weights(P, outside="clamp")
+    one = np.array([ts.weights(p, outside="clamp") for p in P])
+    np.testing.assert_allclose(one, batched, rtol=1e-14, atol=1e-15)
+    # and the product is the one of the modes: w[i, j, k] = a_i b_j c_k
+    p = P[0]
+    ref = np.einsum("i,j,k->ijk", *(m(np.array([v]))[0] for m, v in zip(modes, p, strict=True))).ravel()
+    np.testing.assert_allclose(ts.weights(p, outside="clamp"), ref, rtol=1e-14)
+
+
 def test_tsmodel_from_lti_and_state_space():
     A = np.array([[0.0, 1.0], [-2.0, -0.3]])
     B = np.array([[0.0], [1.0]])

@@ -88,21 +88,29 @@ class Design:
         """(K(β), N(β)) of the law u = K(β)ξ + N(β)r at weights β (r,)."""
         beta = np.asarray(beta, dtype=float)
         st = self._stacks()
-        Nb = np.tensordot(beta, st["N"], axes=1)
-        if "F" in st:
-            Fb = np.tensordot(beta, st["F"], axes=1)
-            Xb = np.tensordot(beta, st["X"], axes=1)
-            return np.linalg.solve(Xb.T, Fb.T).T, Nb
-        return np.tensordot(beta, st["K"], axes=1), Nb
 
-    def _stacks(self) -> dict[str, np.ndarray]:
-        """The rule matrices stacked once (gains() runs at every integration stage)."""
+        def blend(name: str) -> np.ndarray:  # Σ β_j M_j as one (r,) @ (r, rows·cols) product
+            flat, shape = st[name]
+            return (beta @ flat).reshape(beta.shape[:-1] + shape)
+
+        Nb = blend("N")
+        if "F" in st:
+            return np.linalg.solve(blend("X").T, blend("F").T).T, Nb
+        return blend("K"), Nb
+
+    def _stacks(self) -> dict[str, tuple[np.ndarray, tuple[int, ...]]]:
+        """The rule matrices stacked once as (r, rows·cols) with their shape
+        (gains() runs at every integration stage)."""
         key = tuple(tuple(map(id, m)) if m is not None else None for m in (self.K, self.N, self.F, self.X))
         cache = self.__dict__.get("_stack_cache")
         if cache is None or cache[0] != key:
-            st = {"K": np.stack(self.K), "N": np.stack(self.N)}
+            def flat(mats) -> tuple[np.ndarray, tuple[int, ...]]:
+                s = np.stack(mats)
+                return s.reshape(s.shape[0], -1), s.shape[1:]
+
+            st = {"K": flat(self.K), "N": flat(self.N)}
             if self.F is not None and self.X is not None:
-                st["F"], st["X"] = np.stack(self.F), np.stack(self.X)
+                st["F"], st["X"] = flat(self.F), flat(self.X)
             cache = (key, st)
             self.__dict__["_stack_cache"] = cache
         return cache[1]

@@ -60,6 +60,7 @@ class GridWeights:
         object.__setattr__(self, "grid", g)
         object.__setattr__(self, "values", v)
         object.__setattr__(self, "_grid_list", g.tolist())  # the scalar path (closed loops) bisects a list
+        object.__setattr__(self, "_value_rows", v.tolist())  # ... and interpolates rows of floats
 
     @property
     def n_functions(self) -> int:
@@ -69,18 +70,24 @@ class GridWeights:
     def bounds(self) -> tuple[float, float]:
         return float(self.grid[0]), float(self.grid[-1])
 
+    def at(self, x: float) -> list[float]:
+        """The r functions at one point x (a float), clamped to the grid ends, as
+        plain floats: the formula of :meth:`__call__` without array overhead
+        (the closed-loop runtime evaluates it at every integration stage)."""
+        gl = self._grid_list
+        x = min(max(x, gl[0]), gl[-1])
+        k = min(max(bisect_right(gl, x) - 1, 0), len(gl) - 2)
+        f = (x - gl[k]) / (gl[k + 1] - gl[k])
+        rows = self._value_rows
+        return [a + f * (b - a) for a, b in zip(rows[k], rows[k + 1], strict=True)]
+
     def __call__(self, p: np.ndarray) -> np.ndarray:
         """Linear interpolation at p (any shape), clamped to the grid ends.
         Shape ``p.shape + (r,)``."""
         p = np.asarray(p, dtype=float)
         g = self.grid
         if p.size == 1:  # one point (the closed-loop runtime): plain floats, same formula
-            gl = self._grid_list
-            x = min(max(float(p.reshape(())), gl[0]), gl[-1])
-            k = min(max(bisect_right(gl, x) - 1, 0), len(gl) - 2)
-            f = (x - gl[k]) / (gl[k + 1] - gl[k])
-            v = self.values
-            return (v[k] + f * (v[k + 1] - v[k])).reshape(p.shape + (v.shape[1],))
+            return np.array(self.at(float(p.reshape(())))).reshape(p.shape + (self.values.shape[1],))
         pc = np.clip(p, g[0], g[-1])
         k = np.clip(np.searchsorted(g, pc, side="right") - 1, 0, g.size - 2)
         f = (pc - g[k]) / (g[k + 1] - g[k])
@@ -216,16 +223,28 @@ class TSModel:
         if self.premise is not None:
             return np.asarray(self.premise(x), dtype=float)
         if self.premise_states is not None:
-            idx = [self.state_names.index(s) for s in self.premise_states]
-            return x[..., idx]
+            return x[..., self._cached()["premise_index"]]
         raise InvalidInput("this TSModel has no premise map; pass premise values p directly")
+
+    def _cached(self) -> dict[str, Any]:
+        """What the per-step evaluation reads (box with slack, premise indices), built
+        once per (modes, state names, premise states); rebuilt if a field is replaced."""
+        key = (self.modes, self.state_names, self.premise_states)
+        c = self.__dict__.get("_eval_cache")
+        if c is None or c[0] != key:
+            b = np.array(self.bounds, dtype=float).reshape(-1, 2)
+            slack = _BOX_SLACK * (b[:, 1] - b[:, 0])
+            idx = ([self.state_names.index(s) for s in self.premise_states]
+                   if self.premise_states is not None else None)
+            c = (key, {"lo": b[:, 0] - slack, "hi": b[:, 1] + slack, "premise_index": idx})
+            self.__dict__["_eval_cache"] = c
+        return c[1]
 
     def outside(self, p: np.ndarray) -> np.ndarray:
         """Boolean (..., P): which premises lie outside the validity box."""
         p = np.asarray(p, dtype=float)
-        b = np.array(self.bounds, dtype=float).reshape(-1, 2)
-        slack = _BOX_SLACK * (b[:, 1] - b[:, 0])
-        return ~((p >= b[:, 0] - slack) & (p <= b[:, 1] + slack))
+        c = self._cached()
+        return ~((p >= c["lo"]) & (p <= c["hi"]))
 
     def weights(self, p: np.ndarray, *, outside: str = "raise") -> np.ndarray:
         """Vertex weights β(p), shape (R,) or (N, R).
@@ -254,6 +273,13 @@ class TSModel:
             if np.any(bad):
                 row, k = np.argwhere(bad)[0]
                 raise OutOfValidityDomain(self.premise_names[k], P[row, k], self.bounds[k], "TS model box")
+        if single:  # one point (the closed-loop runtime): the same product on plain floats
+            pl = P[0].tolist()
+            w = self.modes[0].at(pl[0])
+            for k in range(1, len(self.modes)):
+                wk = self.modes[k].at(pl[k])
+                w = [a * b for a in w for b in wk]
+            return np.array(w)
         w = self.modes[0](P[:, 0])
         for k in range(1, len(self.modes)):
             wk = self.modes[k](P[:, k])

@@ -119,6 +119,20 @@ class IntegrationSettings:
             raise InvalidInput(f"IntegrationSettings.max_refinements must be >= 1, got {self.max_refinements}")
 
 
+def _least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The minimum-norm least-squares solution of A x = b (``np.linalg.lstsq``).  A
+    well-conditioned 2×2 A (the K3 of two inputs and two tracked outputs, at every
+    integration stage of the back-calculation) is solved by Cramer's rule, the same x
+    at a tenth of the cost; anything else, or a determinant near round-off, goes to lstsq."""
+    if A.shape == (2, 2):
+        (a, c), (d, e) = A.tolist()
+        det = a * e - c * d
+        if abs(det) > 1e-10 * (a * a + c * c + d * d + e * e):
+            b0, b1 = b.tolist()
+            return np.array([(e * b0 - c * b1) / det, (a * b1 - d * b0) / det])
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
 class _Loop:
     """The closed-loop right-hand side on z = [x, d, x_m, e_i] (plant state, actuator
     states, reference-model state, output-error integrals)."""
@@ -170,11 +184,14 @@ class _Loop:
         return self.reference(t, z[:self.n]) if self.state_reference else self.reference(t)
 
     def command(self, z, t):
+        """(u_cmd, schedule) of the law at (t, z)."""
+        return self._command(z, t, self.r(t, z))
+
+    def _command(self, z, t, r):
         n, m, nm = self.n, self.m, self.nm
         xs, xm, ei = z[:n + m][self.ti], z[n + m:n + m + nm], z[n + m + nm:]  # z[:n+m] = [x, actuator states]
         sch = self.law.schedule(xs, xm)
         xi = np.concatenate([xs - sch.x0, xm - self.xm0, ei])
-        r = self.r(t, z)
         return sch.u0 + sch.K @ xi + sch.N @ (r - self.y0), sch
 
     def rhs(self, t, z, held=None, limits=None):
@@ -182,8 +199,8 @@ class _Loop:
         n, m, nm = self.n, self.m, self.nm
         lo, hi = (self.lo, self.hi) if limits is None else limits
         x, d, xm = z[:n], z[n:n + m], z[n + m:n + m + nm]
-        u_cmd, sch = self.command(z, t) if held is None else held
-        r = self.r(t, z)
+        r = self.r(t, z)  # once per call: the law and the reference model read the same r
+        u_cmd, sch = self._command(z, t, r) if held is None else held
         u = self.act.output(d, u_cmd, lo, hi)
         dx = self.plant.derivatives(t, x, u) if self.wind is None else self.plant.derivatives(t, x, u, self.wind(t))
         dd = self.act.rates(d, u_cmd, lo, hi)
@@ -195,11 +212,11 @@ class _Loop:
             frozen = np.any(((u_cmd > hi)[:, None] & (push > 0)) | ((u_cmd < lo)[:, None] & (push < 0)), axis=0)
             de = np.where(frozen, 0.0, de)
         elif self.anti_windup == "back-calculation":
-            excess = np.clip(u_cmd, lo, hi) - u_cmd  # position-limit excess of the command (0 inside)
-            if np.any(excess != 0.0):
+            excess = np.minimum(np.maximum(u_cmd, lo), hi) - u_cmd  # position-limit excess (0 inside)
+            if excess.any():
                 K3 = sch.K[:, self.nts + nm:]
                 # drive K3 e_i towards the limit with time constant T_t: K3 de_aw = excess / T_t
-                de = de + np.linalg.lstsq(K3, excess, rcond=None)[0] / self.tracking_time_s
+                de = de + _least_squares(K3, excess) / self.tracking_time_s
                 frozen = np.abs(K3.T @ excess) > 0.0
         return np.concatenate([dx, dd, dxm, de]), frozen
 

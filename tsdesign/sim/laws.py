@@ -85,7 +85,7 @@ class PDCLaw:
         ts = self.ts
         if ts.modes:
             p = ts.premises(x_ts)
-            out = bool(np.any(ts.outside(p)))
+            out = bool(ts.outside(p).any())
             beta = ts.weights(p, outside="clamp")
         else:
             p, out, beta = np.zeros(0), False, np.ones(1)
