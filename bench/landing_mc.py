@@ -1,10 +1,19 @@
 """Wall time of a landing campaign (issue target: 1000 landings on 2 cores in <= 60 s).
 
 Designs synthesis/a310_autoland.toml, then flies the same N landings (default
-16; ``--runs N``) serially and on a Dask LocalCluster of 2 workers, and prints
-JSON: both wall times, their ratio, the per-landing time, the outcomes, and
-the machine load before and after.  (The landings are not vectorised over
-runs yet: the speed-up comes from the workers only.)
+16; ``--runs N``):
+
+* ``single``: one after the other by the single-run runtime (one process);
+* ``batched``: as (runs, states) batches of ``--batch-size`` (default N) in one
+  process (:mod:`tsdesign.sim.batch`; runs the batched RK4 cannot converge are
+  re-flown by the single-run runtime, and are counted);
+* ``batched_dask``: the same batches on a Dask LocalCluster of 2 workers
+  (``--no-dask`` skips it).
+
+Prints JSON: the wall times, the batched path's speed-up over the loop of
+single runs, the per-landing times, the outcomes, how many runs fell back, and
+the machine load before and after.  ``--batched-only`` skips the single-run
+loop (large N).
 """
 
 from __future__ import annotations
@@ -18,24 +27,43 @@ from tsdesign.autoland import design_autoland
 from tsdesign.landing.campaign import run_campaign
 
 
+def _arg(name: str, default: int) -> int:
+    return int(sys.argv[sys.argv.index(name) + 1]) if name in sys.argv else default
+
+
+def _outcomes(camp) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for r in camp["runs"]:
+        key = r["status"].split(":")[0]
+        out[key] = out.get(key, 0) + 1
+    return out
+
+
 def main() -> None:
-    runs = int(sys.argv[sys.argv.index("--runs") + 1]) if "--runs" in sys.argv else 16
+    runs = _arg("--runs", 16)
+    batch = _arg("--batch-size", runs)
     load0 = os.getloadavg()
     t0 = time.perf_counter()
     bundle, _ = design_autoland("a310_autoland", progress=False)
-    design_s = time.perf_counter() - t0
-    serial = run_campaign(bundle, runs, seed=0, batch_size=4, progress=False)
-    dask = run_campaign(bundle, runs, seed=0, workers=2, batch_size=4, progress=False)
-    outcomes: dict[str, int] = {}
-    for r in dask["runs"]:
-        key = r["status"].split(":")[0]
-        outcomes[key] = outcomes.get(key, 0) + 1
-    print(json.dumps({"target": "1000 landings <= 60 s on 2 cores", "runs": runs, "design_s": round(design_s, 1),
-                      "serial_s": round(serial["wall_s"], 1), "dask_2_workers_s": round(dask["wall_s"], 1),
-                      "speed_up": round(serial["wall_s"] / dask["wall_s"], 2),
-                      "per_landing_s": round(serial["wall_s"] / runs, 2),
-                      "projected_1000_s_on_2_workers": round(1000 * dask["wall_s"] / runs, 0),
-                      "outcomes": outcomes, "load_before": load0, "load_after": os.getloadavg()}, indent=1))
+    res: dict[str, object] = {"target": "1000 landings <= 60 s on 2 cores", "runs": runs, "batch_size": batch,
+                              "design_s": round(time.perf_counter() - t0, 1)}
+    batched = run_campaign(bundle, runs, seed=0, batch_size=batch, progress=False)
+    res["batched_s"] = round(batched["wall_s"], 1)
+    res["batched_per_landing_s"] = round(batched["wall_s"] / runs, 2)
+    res["fell_back_to_single_run"] = sum("did not converge" in str(r.get("integration", "")) for r in batched["runs"])
+    res["outcomes_batched"] = _outcomes(batched)
+    if "--batched-only" not in sys.argv:
+        single = run_campaign(bundle, runs, seed=0, batch_size=batch, progress=False, vectorised=False)
+        res["single_s"] = round(single["wall_s"], 1)
+        res["single_per_landing_s"] = round(single["wall_s"] / runs, 2)
+        res["speed_up_batched_over_single"] = round(single["wall_s"] / batched["wall_s"], 2)
+        res["outcomes_single"] = _outcomes(single)
+    if "--no-dask" not in sys.argv:
+        dask = run_campaign(bundle, runs, seed=0, workers=2, batch_size=max(1, batch // 2), progress=False)
+        res["batched_dask_2_workers_s"] = round(dask["wall_s"], 1)
+        res["projected_1000_s_on_2_workers"] = round(1000 * dask["wall_s"] / runs, 0)
+    res.update(load_before=load0, load_after=os.getloadavg())
+    print(json.dumps(res, indent=1))
 
 
 if __name__ == "__main__":

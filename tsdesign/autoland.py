@@ -58,7 +58,7 @@ def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) ->
 
 
 def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, seed: int = 0, workers: int = 1,
-                scheduler: str | None = None, batch_size: int = 8, progress: bool | None = None) -> dict[str, Any]:
+                scheduler: str | None = None, batch_size: int = 32, progress: bool | None = None) -> dict[str, Any]:
     """Design, fly the nominal landings (no wind; 15 kt of headwind) and the
     campaign, write the outputs (module docstring); returns results.json's content."""
     if not (isinstance(runs, int) and runs >= 1):

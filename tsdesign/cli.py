@@ -270,7 +270,8 @@ def _parser() -> argparse.ArgumentParser:
     la.add_argument("--out", help="output folder (default: reports/<recipe>/landing)")
     la.add_argument("--workers", type=int, default=1, help="Dask worker processes (default 1: no Dask)")
     la.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:port)")
-    la.add_argument("--batch-size", type=int, default=8, help="landings per Dask task (default 8)")
+    la.add_argument("--batch-size", type=int, default=32,
+                    help="landings flown as one (runs, states) batch, one Dask task each (default 32)")
     la.set_defaults(func=_cmd_landing)
     ta = sub.add_parser("table", help="print the Markdown comparison table of a results.json")
     ta.add_argument("results", help="results.json, or the folder `tsdesign compare --out` wrote")

@@ -10,9 +10,11 @@ result depends only on its parameters, so the campaign's results for a seed
 are identical whatever the batch size and the number of workers
 (``tests/test_landing.py``).
 
-Not yet batched in the array sense: a batch flies its runs one after the
-other (the closed-loop runtime integrates one aircraft); the issue's
-(runs, states) vectorisation is left open.
+A batch is flown as arrays of shape (runs, states)
+(:func:`~tsdesign.landing.flight.fly_landings`, :mod:`tsdesign.sim.batch`);
+a run the batched RK4 cannot converge is re-flown by the single-run
+runtime.  Both depend on the run alone, so the batching changes the wall
+time, never a result.
 """
 
 from __future__ import annotations
@@ -23,20 +25,25 @@ from typing import Any
 from ..errors import InvalidInput
 from ..progress import progress_bar
 from .benchmark import draw_runs
-from .flight import AutolandDesign, fly_landing
+from .flight import AutolandDesign, fly_landing, fly_landings
 
 __all__ = ["run_campaign", "fly_batch"]
 
 
-def fly_batch(bundle: AutolandDesign, params: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Fly the landings of one batch (a module-level function: Dask ships it to workers)."""
-    return [fly_landing(bundle, p) for p in params]
+def fly_batch(bundle: AutolandDesign, params: list[dict[str, Any]], *, vectorised: bool = True
+              ) -> list[dict[str, Any]]:
+    """Fly the landings of one batch (a module-level function: Dask ships it to workers):
+    as one (runs, states) batch, or one after the other (``vectorised=False``, the
+    single-run runtime throughout)."""
+    return fly_landings(bundle, params) if vectorised else [fly_landing(bundle, p) for p in params]
 
 
 def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int = 1, scheduler: str | None = None,
-                 batch_size: int = 8, progress: bool | None = None) -> dict[str, Any]:
+                 batch_size: int = 32, progress: bool | None = None, vectorised: bool = True) -> dict[str, Any]:
     """Fly ``runs`` landings of the campaign ``seed`` (module docstring); returns
-    {"runs": [...] in run order, "wall_s", "workers", "scheduler", "batch_size"}."""
+    {"runs": [...] in run order, "wall_s", "workers", "scheduler", "batch_size"}.
+    ``vectorised=False`` flies every run by the single-run runtime (the reference
+    the batched path is measured against, ``bench/landing_mc.py``)."""
     if not (isinstance(batch_size, int) and batch_size >= 1):
         raise InvalidInput(f"batch_size must be an integer >= 1, got {batch_size!r}")
     if not (isinstance(workers, int) and workers >= 1):
@@ -49,7 +56,7 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
     try:
         if workers == 1 and scheduler is None:
             for k, b in enumerate(batches):
-                results[k] = fly_batch(bundle, b)
+                results[k] = fly_batch(bundle, b, vectorised=vectorised)
                 if bar is not None:
                     bar.update(1)
         else:
@@ -60,7 +67,8 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
             try:
                 with Client(scheduler if scheduler is not None else cluster) as client:
                     shared = client.scatter(bundle, broadcast=True)
-                    futures = {client.submit(fly_batch, shared, b, pure=False): k for k, b in enumerate(batches)}
+                    futures = {client.submit(fly_batch, shared, b, vectorised=vectorised, pure=False): k
+                               for k, b in enumerate(batches)}
                     for f in as_completed(futures):
                         results[futures[f]] = f.result()
                         if bar is not None:

@@ -11,6 +11,7 @@ slope of a run are recorded but not flown.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -19,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..aircraft import load_aircraft
+from ..aircraft.a310 import A310Model
 from ..aircraft.a310_longitudinal import A310Approach
 from ..errors import InvalidInput, TsdesignError
 from ..polytope.actuators import POSITION_SUFFIX
@@ -28,7 +30,7 @@ from ..sim.laws import PDCLaw
 from .benchmark import REQUIREMENTS
 from .guidance import GlidePath
 
-__all__ = ["AutolandDesign", "LandingSettings", "fly_landing", "touchdown"]
+__all__ = ["AutolandDesign", "LandingSettings", "fly_landing", "fly_landings", "touchdown"]
 
 
 @dataclass(frozen=True)
@@ -92,52 +94,56 @@ def touchdown(res, plant: A310Approach) -> dict[str, float]:
             "lateral_deviation_m": math.nan, "bank_rad": math.nan, "sideslip_rad": math.nan}
 
 
-def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajectory: bool = False) -> dict[str, Any]:
-    """Fly one landing with ``params`` (a run of :func:`~.benchmark.draw_runs`
-    or :func:`~.benchmark.nominal`); returns the parameters, the outcome
-    (``status``: "touched down" or why not), the touchdown values, each
-    requirement's verdict (None where not evaluated), the integration record
-    and, with ``keep_trajectory``, the ClosedLoopResult."""
-    t0 = time.perf_counter()
+@dataclass
+class _Approach:
+    """One run set up: its aircraft, trim on the beam, guidance, offsets, duration, wind."""
+
+    plant: A310Approach
+    trim: Any
+    guide: GlidePath
+    offset: tuple[np.ndarray, np.ndarray]
+    t_final_s: float
+    wind: np.ndarray  # (north, down) m/s
+
+
+def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
+    """The run's aircraft trimmed on the glide path at the start height (raises
+    :class:`~tsdesign.errors.TsdesignError` when it cannot start, e.g. no trim)."""
     s = bundle.settings
-    out: dict[str, Any] = {**params}
-    try:
-        plant = _plant(bundle.aircraft, params)
-        gamma = math.radians(params["glide_slope_deg"])
-        wind = np.array([-params["headwind_m_s"], 0.0])  # (north, down): a headwind blows from the north
-        probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m,
-                           wind_ned_m_s=(-params["headwind_m_s"], 0.0, 0.0))
-        h_td = float(probe.x[4] - plant.ground_clearance_m(probe.x))  # c.g. height with the gear on the runway
-        h0 = float(probe.x[4]) + params["beam_offset_m"]
-        x0 = s.aim_point_m - (float(probe.x[4]) - h_td) / math.tan(-gamma)  # on the beam at the probe height
-        trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0,
-                          wind_ned_m_s=(-params["headwind_m_s"], 0.0, 0.0), x_m=x0)
-        lead = float(-1.0 / bundle.reference.A_m[1, 1])
-        guide = GlidePath(u_approach_m_s=float(trim.x[0]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
-                          touchdown_cg_height_m=h_td, lead_s=lead, flare_height_m=s.flare_height_m,
-                          touchdown_sink_m_s=s.touchdown_sink_m_s)
-        values = dict(zip(plant.state_names, trim.x, strict=True))
-        values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
-        offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
-        law = PDCLaw(bundle.design, bundle.ts_model, offset=offset, name="autoland")
-        vg = float(trim.x[0] * math.cos(trim.x[3]) + trim.x[1] * math.sin(trim.x[3]))
-        t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
+    plant = _plant(bundle.aircraft, params)
+    gamma = math.radians(params["glide_slope_deg"])
+    wind = np.array([-params["headwind_m_s"], 0.0])  # (north, down): a headwind blows from the north
+    probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m,
+                       wind_ned_m_s=(-params["headwind_m_s"], 0.0, 0.0))
+    h_td = float(probe.x[4] - plant.ground_clearance_m(probe.x))  # c.g. height with the gear on the runway
+    h0 = float(probe.x[4]) + params["beam_offset_m"]
+    x0 = s.aim_point_m - (float(probe.x[4]) - h_td) / math.tan(-gamma)  # on the beam at the probe height
+    trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0,
+                      wind_ned_m_s=(-params["headwind_m_s"], 0.0, 0.0), x_m=x0)
+    lead = float(-1.0 / bundle.reference.A_m[1, 1])
+    guide = GlidePath(u_approach_m_s=float(trim.x[0]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
+                      touchdown_cg_height_m=h_td, lead_s=lead, flare_height_m=s.flare_height_m,
+                      touchdown_sink_m_s=s.touchdown_sink_m_s)
+    values = dict(zip(plant.state_names, trim.x, strict=True))
+    values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
+    offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
+    vg = float(trim.x[0] * math.cos(trim.x[3]) + trim.x[1] * math.sin(trim.x[3]))
+    t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
+    return _Approach(plant, trim, guide, offset, t_final, wind)
 
-        def on_ground(t: float, x: np.ndarray) -> str | None:
-            return "main gear on the runway" if float(plant.ground_clearance_m(x)) <= 0.0 else None
 
-        res = closed_loop(plant, law, bundle.reference, outputs=["u", "h"], trim=trim, reference=guide,
-                          t_final=t_final, dt=s.dt_s, anti_windup=bundle.anti_windup,
-                          tracking_time_s=bundle.tracking_time_s, wind=lambda t: wind, end=on_ground,
-                          progress=False, integration=IntegrationSettings(rtol=s.check_rtol,
-                                                                          max_refinements=s.max_refinements))
-    except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
-        out.update(status=f"not flown: {exc}", converged=False, wall_s=time.perf_counter() - t0)
-        out.update({r.quantity: math.nan for r in REQUIREMENTS})
-        out["verdicts"] = {r.name: (None if r.lateral else False) for r in REQUIREMENTS}
-        return out
+def _not_flown(out: dict[str, Any], exc: Exception, t0: float) -> dict[str, Any]:
+    out.update(status=f"not flown: {exc}", converged=False, wall_s=time.perf_counter() - t0)
+    out.update({r.quantity: math.nan for r in REQUIREMENTS})
+    out["verdicts"] = {r.name: (None if r.lateral else False) for r in REQUIREMENTS}
+    return out
+
+
+def _judged(out: dict[str, Any], res, plant: A310Approach, s: LandingSettings, saturated_fraction: float,
+            method: str) -> dict[str, Any]:
+    """The outcome, touchdown values and verdicts of a flown run ``res`` (ClosedLoopResult or BatchRun)."""
     out["converged"] = bool(res.integration.get("converged"))
-    out["integration"] = res.integration.get("method", "").split(",")[0]
+    out["integration"] = method
     out["integration_check"] = f"step halving up to {s.max_refinements}x, rtol {s.check_rtol} of the tracking error"
     if res.status == RunStatus.ENDED:
         out["status"] = "touched down"
@@ -145,10 +151,134 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
     else:
         out["status"] = f"{res.status}: {res.message}" if res.message else str(res.status)
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
-    out["saturated_fraction"] = res.metrics()["saturated_fraction"]  # time with any input on a limit
+    out["saturated_fraction"] = saturated_fraction  # time with any input on a limit
     out["verdicts"] = {r.name: (None if r.lateral else (out["status"] == "touched down" and r.met(out[r.quantity])))
                        for r in REQUIREMENTS}
+    return out
+
+
+def _integration(s: LandingSettings) -> IntegrationSettings:
+    return IntegrationSettings(rtol=s.check_rtol, max_refinements=s.max_refinements)
+
+
+def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajectory: bool = False) -> dict[str, Any]:
+    """Fly one landing with ``params`` (a run of :func:`~.benchmark.draw_runs`
+    or :func:`~.benchmark.nominal`) by the single-run runtime; returns the
+    parameters, the outcome (``status``: "touched down" or why not), the
+    touchdown values, each requirement's verdict (None where not evaluated),
+    the integration record and, with ``keep_trajectory``, the ClosedLoopResult.
+    Campaigns fly their batches with :func:`fly_landings` instead."""
+    t0 = time.perf_counter()
+    s = bundle.settings
+    out: dict[str, Any] = {**params}
+    try:
+        ap = _approach(bundle, params)
+        law = PDCLaw(bundle.design, bundle.ts_model, offset=ap.offset, name="autoland")
+        plant, wind = ap.plant, ap.wind
+
+        def on_ground(t: float, x: np.ndarray) -> str | None:
+            return "main gear on the runway" if float(plant.ground_clearance_m(x)) <= 0.0 else None
+
+        res = closed_loop(plant, law, bundle.reference, outputs=["u", "h"], trim=ap.trim, reference=ap.guide,
+                          t_final=ap.t_final_s, dt=s.dt_s, anti_windup=bundle.anti_windup,
+                          tracking_time_s=bundle.tracking_time_s, wind=lambda t: wind, end=on_ground,
+                          progress=False, integration=_integration(s))
+    except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
+        return _not_flown(out, exc, t0)
+    _judged(out, res, plant, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0])
     out["wall_s"] = time.perf_counter() - t0
     if keep_trajectory:
         out["trajectory"] = res
     return out
+
+
+class _BatchPlant:
+    """The A310 approach model of R runs at once: the parameters that differ
+    between runs (mass, inertia, c.g., density, ...) become arrays of shape
+    (R,) and the model's formulas broadcast over them (the same arithmetic per
+    run as the one-aircraft model: ``tests/test_landing.py``)."""
+
+    def __init__(self, plants: list[A310Approach]):
+        self.plants = plants
+        full = plants[0].full
+        ps = [p.full.params for p in plants]
+        vary = {}
+        for f in dataclasses.fields(ps[0]):
+            vals = [getattr(p, f.name) for p in ps]
+            if isinstance(vals[0], float) and any(v != vals[0] for v in vals):
+                vary[f.name] = np.array(vals)
+        stacked = dataclasses.replace(ps[0], **vary) if vary else ps[0]
+        self.model = A310Approach(A310Model(stacked, attitude=full.attitude, aero_axes=full.aero_axes))
+        self.state_names, self.input_names = plants[0].state_names, plants[0].input_names
+        self.actuators = plants[0].actuators
+
+    def take(self, idx: np.ndarray) -> _BatchPlant:
+        return _BatchPlant([self.plants[i] for i in idx])
+
+    def derivatives(self, t: np.ndarray, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None) -> np.ndarray:
+        return self.model.derivatives(0.0, x, u, wind)
+
+    def ground_clearance_m(self, x: np.ndarray) -> np.ndarray:
+        return self.model.ground_clearance_m(x)
+
+
+class _OnGround:
+    """The batch's end condition: main gear on the runway."""
+
+    def __init__(self, plant: _BatchPlant):
+        self.plant = plant
+
+    def take(self, idx: np.ndarray) -> _OnGround:
+        return _OnGround(self.plant.take(idx))
+
+    def __call__(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+        return self.plant.ground_clearance_m(x) <= 0.0
+
+
+def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list[dict[str, Any]]:
+    """Fly the landings ``params`` as one batch, every array of shape (runs, states)
+    (:func:`~tsdesign.sim.batch.closed_loop_batch`: each run's steps and check are its
+    own, so a run's result does not depend on the batch); the same records as
+    :func:`fly_landing`, in order.  ``wall_s`` is the batch's time shared equally.
+
+    A run whose batched RK4 does not converge after one halving is flown again by the
+    single-run runtime (:func:`fly_landing`: LSODA where the loop is stiff, three
+    halvings), which decides its verdict; ``integration`` says which one did.
+    Measured on the recipe's law: its elevator rides the 20°/s rate limit in a
+    limit cycle and touchdown times then move by ~1 s between RK4 refinements down
+    to 1.25 ms steps, where LSODA's tolerance check agrees."""
+    from ..sim.batch import BatchLoop, BatchPDCLaw, closed_loop_batch
+    from .guidance import GlidePathBatch
+
+    t0 = time.perf_counter()
+    s = bundle.settings
+    outs: list[dict[str, Any]] = [{**p} for p in params]
+    ready: list[tuple[int, _Approach]] = []
+    for k, p in enumerate(params):
+        try:
+            ready.append((k, _approach(bundle, p)))
+        except TsdesignError as exc:
+            _not_flown(outs[k], exc, t0)
+    if ready:
+        aps = [a for _, a in ready]
+        plant = _BatchPlant([a.plant for a in aps])
+        law = BatchPDCLaw(bundle.design, bundle.ts_model, np.array([a.offset[0] for a in aps]),
+                          np.array([a.offset[1] for a in aps]), name="autoland")
+        loop = BatchLoop(plant, law, GlidePathBatch.of([a.guide for a in aps]), np.array([a.trim.x for a in aps]),
+                         np.array([a.trim.u for a in aps]), np.array([a.t_final_s for a in aps]),
+                         wind=np.array([a.wind for a in aps]), end=_OnGround(plant),
+                         end_reason="main gear on the runway")
+        batch_settings = IntegrationSettings(method="rk4", rtol=s.check_rtol, max_refinements=1)
+        runs = closed_loop_batch(loop, bundle.reference, outputs=["u", "h"], dt=s.dt_s, anti_windup=bundle.anti_windup,
+                                 tracking_time_s=bundle.tracking_time_s, integration=batch_settings)
+        for (k, a), res in zip(ready, runs, strict=True):
+            if res.status == RunStatus.NOT_CONVERGED:
+                outs[k] = fly_landing(bundle, params[k])
+                outs[k]["integration"] += " (the batched RK4 did not converge)"
+                continue
+            _judged(outs[k], res, a.plant, s, res.saturated_fraction, "rk4 (batched)")
+            outs[k]["integration_check"] = f"step halving once, rtol {s.check_rtol} of the tracking error"
+    wall = (time.perf_counter() - t0) / max(len(params), 1)
+    for o in outs:
+        o["wall_s"] = wall
+    return outs

@@ -1,0 +1,419 @@
+"""Closed loops of many aircraft at once: every array has a leading axis of runs.
+
+:func:`closed_loop_batch` integrates R closed loops of the same structure —
+one law design, one reference model, one actuator set — whose plants,
+trims, offsets, references, winds and durations differ per run (a Monte
+Carlo batch).  The equations are those of
+:func:`~tsdesign.sim.closed_loop.closed_loop` (its module docstring): the
+PDC law of [C] eq. (14) with fixed offsets per run, the reference model,
+the output-error integrals, actuators with position and rate limits, and
+back-calculation, clamping or no anti-windup.
+
+Integration: the same rule as the single-run runtime, applied per run.
+Each run splits every output interval into its own k_i RK4 substeps, with
+h_i = dt/k_i ≤ ``safety``·2.785/ρ_i from the spectral radius ρ_i of its own
+finite-difference Jacobian (evaluated every ``jacobian_interval_s``, all
+runs' Jacobians in one batched evaluation and one stacked eigenvalue call).
+The batch takes max_i k_i substeps and a run is advanced only on its first
+k_i of them (masked update), so a run's arithmetic is the same whatever
+else is in its batch: a run's result does not depend on the batch size or
+composition (a test checks this exactly).  Each run is then repeated with
+halved steps, and the runs whose two answers disagree (outputs beyond
+``rtol`` of the peak tracking error, another outcome, or an end time moved by
+more than two output intervals) are refined again, as a smaller batch, up
+to ``max_refinements`` times; the rest are reported at their finest step.
+
+Only RK4 with a continuous law: a run whose loop needs more than
+``max_substeps`` substeps per interval stops as "too stiff" (the
+single-run runtime would switch to LSODA there).  A run whose state turns
+non-finite stops there (numerically unstable unless halving changes that);
+the plant must return numbers, not raise, for states of any run (the A310
+model does; the F-16 model raises outside its envelope and is flown by the
+single-run runtime).
+
+Every matrix–vector product here is an explicit broadcast sum over the last
+axis, not a BLAS call, so that a row's result cannot depend on how many rows
+the call has.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..errors import InvalidInput
+from ..polytope.actuators import POSITION_SUFFIX
+from .closed_loop import ANTI_WINDUP, IntegrationSettings
+from .closed_loop_result import RunStatus
+from .integrators import RK4_REAL_STABILITY
+
+__all__ = ["BatchLoop", "BatchPDCLaw", "BatchRun", "closed_loop_batch", "matvec"]
+
+
+def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Row-wise A x for A (R, a, b) or (a, b) and x (R, b): an explicit sum over b
+    (the same per row whatever R is; module docstring)."""
+    return (A * x[:, None, :]).sum(axis=-1)
+
+
+class Takes(Protocol):
+    """A per-run component that can be restricted to some of its runs."""
+
+    def take(self, idx: np.ndarray) -> Takes: ...
+
+
+class BatchPDCLaw:
+    """u = u0 + K(β)[x − x0; x_m − x_m0; e_i] + N(β)(r − y0) per run, K(β) = Σβ_j K_j
+    (or F(β)X(β)⁻¹ of a non-PDC design), β from the TS model's weights held at
+    the box edge outside it; x0 (R, n_ts), u0 (R, m): each run's fixed offsets."""
+
+    def __init__(self, design, ts_model, x0: np.ndarray, u0: np.ndarray, *, name: str = "PDC"):
+        self.design, self.ts, self.name = design, ts_model, name
+        self.state_names = tuple(ts_model.state_names)
+        self.premise_names = tuple(ts_model.premise_names)
+        self.x0, self.u0 = np.atleast_2d(np.asarray(x0, float)), np.atleast_2d(np.asarray(u0, float))
+
+    def take(self, idx: np.ndarray) -> BatchPDCLaw:
+        return BatchPDCLaw(self.design, self.ts, self.x0[idx], self.u0[idx], name=self.name)
+
+    def schedule(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(K (R, m, n_ξ), N (R, m, n_r), outside (R,)) at the TS states xs (R, n_ts)."""
+        ts = self.ts
+        R = xs.shape[0]
+        if ts.modes:
+            p = ts.premises(xs)
+            out = ts.outside(p).any(axis=1)
+            beta = ts.weights(p, outside="clamp")
+        else:
+            out, beta = np.zeros(R, dtype=bool), np.ones((R, 1))
+        st = self.design._stacks()
+
+        def blend(name: str) -> np.ndarray:
+            flat, shape = st[name]
+            return (beta[:, :, None] * flat[None]).sum(axis=1).reshape((R,) + shape)
+
+        if "F" in st:
+            F, X = blend("F"), blend("X")
+            K = np.swapaxes(np.linalg.solve(np.swapaxes(X, 1, 2), np.swapaxes(F, 1, 2)), 1, 2)
+        else:
+            K = blend("K")
+        return K, blend("N"), out
+
+
+@dataclass
+class BatchLoop:
+    """What :func:`closed_loop_batch` flies, per run (R runs).
+
+    plant : ``derivatives(t, X, U, wind)`` on (R, n) states and (R, m) inputs,
+        ``actuators`` (one :class:`~tsdesign.aircraft.actuators.ActuatorSet`),
+        ``state_names``, ``input_names``, and ``take(idx)``
+    law : :class:`BatchPDCLaw`
+    reference : r(t (R,), X (R, n)) -> (R, n_y), with ``take(idx)``
+    x_trim, u_trim : (R, n), (R, m): the initial trims
+    t_final_s : (R,) durations
+    wind : (R, k) constant wind per run, or None
+    end : (t (R,), X) -> (R,) bool, with ``take(idx)``: the run ends there (e.g. touchdown), or None
+    """
+
+    plant: Any
+    law: BatchPDCLaw
+    reference: Any
+    x_trim: np.ndarray
+    u_trim: np.ndarray
+    t_final_s: np.ndarray
+    wind: np.ndarray | None = None
+    end: Any = None
+    end_reason: str = "ended"
+
+    def take(self, idx: np.ndarray) -> BatchLoop:
+        return BatchLoop(self.plant.take(idx), self.law.take(idx), self.reference.take(idx), self.x_trim[idx],
+                         self.u_trim[idx], self.t_final_s[idx], None if self.wind is None else self.wind[idx],
+                         None if self.end is None else self.end.take(idx), self.end_reason)
+
+    @property
+    def runs(self) -> int:
+        return self.x_trim.shape[0]
+
+
+@dataclass
+class BatchRun:
+    """One run of a batch, on the output grid (SI)."""
+
+    status: str
+    message: str
+    t: np.ndarray
+    x: np.ndarray
+    u_command: np.ndarray
+    u: np.ndarray
+    saturated: np.ndarray
+    integration: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def saturated_fraction(self) -> float:
+        """Time with any input commanded beyond a position limit (as ``ClosedLoopResult.metrics``)."""
+        return float(np.mean(np.any(self.saturated, axis=1)))
+
+
+class _Rhs:
+    """ż of every run on z = [x, d, x_m, e_i] (the layout of the single-run runtime)."""
+
+    def __init__(self, loop: BatchLoop, reference_model, outputs: Sequence[str], anti_windup: str,
+                 tracking_time_s: float):
+        plant = loop.plant
+        names = tuple(plant.state_names)
+        law_names = names + tuple(u + POSITION_SUFFIX for u in plant.input_names)
+        self.yi = np.array([names.index(s) for s in outputs])
+        self.ti = np.array([law_names.index(s) for s in loop.law.state_names])
+        self.loop, self.act = loop, plant.actuators
+        self.n, self.m = len(names), len(plant.input_names)
+        self.Am, self.Bm, self.Cm, self.Dm = (np.asarray(getattr(reference_model, k), float)
+                                              for k in ("A_m", "B_m", "C_m", "D_m"))
+        self.nm, self.ny = self.Am.shape[0], len(outputs)
+        lims = [self.act.limits(u) for u in loop.u_trim]
+        self.lo, self.hi = np.array([a for a, _ in lims]), np.array([b for _, b in lims])
+        self.y0 = loop.x_trim[:, self.yi]
+        self.xm0 = np.linalg.lstsq(self.Cm, self.y0.T, rcond=None)[0].T  # x_m0 = y0 for C_m = I
+        self.nts = self.ti.size
+        self.anti_windup, self.tt = anti_windup, tracking_time_s
+        self.z0 = np.concatenate([loop.x_trim, loop.u_trim, self.xm0, np.zeros((loop.runs, self.ny))], axis=1)
+
+    def command(self, t, z):
+        n, m, nm = self.n, self.m, self.nm
+        law = self.loop.law
+        xs, xm, ei = z[:, :n + m][:, self.ti], z[:, n + m:n + m + nm], z[:, n + m + nm:]
+        r = self.loop.reference(t, z[:, :n])
+        K, N, out = law.schedule(xs)
+        xi = np.concatenate([xs - law.x0, xm - self.xm0, ei], axis=1)
+        return law.u0 + matvec(K, xi) + matvec(N, r - self.y0), K, r, out
+
+    def __call__(self, t, z, free: bool = False):
+        """(ż, u_cmd, K, r, outside) at times t (R,) and states z (R, n_z); ``free``:
+        position limits removed (the spectral radius of the unsaturated loop)."""
+        n, m, nm = self.n, self.m, self.nm
+        lo, hi = (np.full_like(self.lo, -np.inf), np.full_like(self.hi, np.inf)) if free else (self.lo, self.hi)
+        x, d, xm = z[:, :n], z[:, n:n + m], z[:, n + m:n + m + nm]
+        u_cmd, K, r, out = self.command(t, z)
+        u = self.act.output(d, u_cmd, lo, hi)
+        dx = self.loop.plant.derivatives(t, x, u, self.loop.wind)
+        dd = self.act.rates(d, u_cmd, lo, hi)
+        dxm = matvec(self.Am, xm) + matvec(self.Bm, r)
+        de = x[:, self.yi] - (matvec(self.Cm, xm) + matvec(self.Dm, r))
+        if self.anti_windup == "clamp":
+            push = K[:, :, self.nts + nm:] * de[:, None, :]
+            frozen = np.any(((u_cmd > hi)[:, :, None] & (push > 0)) | ((u_cmd < lo)[:, :, None] & (push < 0)), axis=1)
+            de = np.where(frozen, 0.0, de)
+        elif self.anti_windup == "back-calculation":
+            excess = np.minimum(np.maximum(u_cmd, lo), hi) - u_cmd
+            rows = np.flatnonzero(excess.any(axis=1))
+            if rows.size:
+                de = de.copy()
+                de[rows] += _least_squares_rows(K[rows][:, :, self.nts + nm:], excess[rows]) / self.tt
+        return np.concatenate([dx, dd, dxm, de], axis=1), u_cmd, r, out
+
+
+def _least_squares_rows(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise minimum-norm least squares A_i x_i = b_i; 2×2 rows by Cramer's rule where the
+    determinant is well away from round-off (as the single-run runtime's ``_least_squares``)."""
+    out = np.empty((A.shape[0], A.shape[2]))
+    todo = np.ones(A.shape[0], dtype=bool)
+    if A.shape[1:] == (2, 2):
+        a, c, d, e = A[:, 0, 0], A[:, 0, 1], A[:, 1, 0], A[:, 1, 1]
+        det = a * e - c * d
+        ok = np.abs(det) > 1e-10 * (a * a + c * c + d * d + e * e)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[:, 0] = (e * b[:, 0] - c * b[:, 1]) / det
+            out[:, 1] = (a * b[:, 1] - d * b[:, 0]) / det
+        todo = ~ok
+    for i in np.flatnonzero(todo):
+        out[i] = np.linalg.lstsq(A[i], b[i], rcond=None)[0]
+    return out
+
+
+def _spectral_radius(rhs: _Rhs, t: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """ρ of each run's forward-difference Jacobian of ż(z), position limits removed."""
+    R, nz = z.shape
+    f0 = rhs(t, z, free=True)[0]
+    J = np.empty((R, nz, nz))
+    for k in range(nz):
+        step = 1e-7 * np.maximum(1.0, np.abs(z[:, k]))
+        zk = z.copy()
+        zk[:, k] += step
+        J[:, :, k] = (rhs(t, zk, free=True)[0] - f0) / step[:, None]
+    rho = np.full(R, math.inf)
+    good = np.all(np.isfinite(J), axis=(1, 2))
+    if good.any():
+        rho[good] = np.max(np.abs(np.linalg.eigvals(J[good])), axis=1)
+    return rho
+
+
+def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings, refine: int,
+         schedule: np.ndarray) -> dict[str, Any]:
+    """RK4 of every run over its own output grid with refine·k_i substeps per interval;
+    ``schedule`` (R, max steps) holds each run's k_i (0: not chosen yet; filled here)."""
+    R, nz = rhs.z0.shape
+    n, m = rhs.n, rhs.m
+    kmax = int(steps.max())
+    every, h_cap = settings.cadence(dt)
+    Z = np.zeros((R, kmax + 1, nz))
+    U_cmd = np.zeros((R, kmax + 1, m))
+    U = np.zeros((R, kmax + 1, m))
+    SAT = np.zeros((R, kmax + 1, m), dtype=bool)
+    Rr = np.zeros((R, kmax + 1, rhs.ny))
+    z = rhs.z0.copy()
+    active = np.ones(R, dtype=bool)
+    k_done = np.zeros(R, dtype=int)
+    how = np.array(["completed"] * R, dtype=object)
+    msg = np.array([""] * R, dtype=object)
+    rows = np.arange(R)
+    with np.errstate(all="ignore"):
+        for k in range(kmax + 1):
+            t = np.full(R, k * dt)
+            _, u_cmd, r, _ = rhs(t, z)
+            a = rows[active]
+            Z[a, k], U_cmd[a, k], Rr[a, k] = z[a], u_cmd[a], r[a]
+            U[a, k] = rhs.act.output(z[a, n:n + m], u_cmd[a], rhs.lo[a], rhs.hi[a])
+            SAT[a, k] = (u_cmd[a] > rhs.hi[a]) | (u_cmd[a] < rhs.lo[a])
+            k_done[a] = k
+            active &= k < steps
+            if not active.any():
+                break
+            need = active & (schedule[:, k] == 0)
+            if need.any():
+                if k % every == 0 or k == 0:
+                    rho = _spectral_radius(rhs, t, z)
+                    h_max = np.where(rho > 0, np.minimum(h_cap, settings.safety * RK4_REAL_STABILITY / rho), h_cap)
+                    sub = np.where(np.isfinite(h_max) & (h_max > 0),
+                                   np.ceil(dt / np.where(h_max > 0, h_max, 1.0) - 1e-9), settings.max_substeps + 1)
+                    schedule[need, k] = np.maximum(1, sub[need]).astype(int)
+                else:
+                    schedule[need, k] = schedule[need, k - 1]
+            sub = refine * schedule[:, k]
+            stiff = active & (sub > settings.max_substeps)
+            for i in rows[stiff]:
+                how[i] = "too stiff"
+                msg[i] = (f"stopped at t = {k * dt:.3f} s: the loop needs {sub[i]} substeps per {dt:g} s "
+                          f"(more than {settings.max_substeps})")
+            active &= ~stiff
+            h = dt / np.maximum(sub, 1)
+            for q in range(int(sub[active].max()) if active.any() else 0):
+                go = active & (q < sub)
+                tq = k * dt + q * h
+                hh = h[:, None]
+                k1 = rhs(tq, z)[0]
+                k2 = rhs(tq + 0.5 * h, z + 0.5 * hh * k1)[0]
+                k3 = rhs(tq + 0.5 * h, z + 0.5 * hh * k2)[0]
+                k4 = rhs(tq + h, z + hh * k3)[0]
+                z = np.where(go[:, None], z + hh * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0, z)
+            bad = active & ~np.all(np.isfinite(z), axis=1)
+            for i in rows[bad]:
+                how[i], msg[i] = "non-finite", f"stopped at t = {k * dt:.3f} s: non-finite state"
+                z[i] = Z[i, k]  # keep a finite state in the batch (the run is stopped)
+            active &= ~bad
+            if rhs.loop.end is not None:
+                ended = active & rhs.loop.end(np.full(R, (k + 1) * dt), z[:, :n])
+                if ended.any():
+                    e = rows[ended]
+                    _, u_end, r_end, _ = rhs(np.full(R, (k + 1) * dt), z)
+                    Z[e, k + 1], U_cmd[e, k + 1], Rr[e, k + 1] = z[e], u_end[e], r_end[e]
+                    U[e, k + 1] = rhs.act.output(z[e, n:n + m], u_end[e], rhs.lo[e], rhs.hi[e])
+                    SAT[e, k + 1] = (u_end[e] > rhs.hi[e]) | (u_end[e] < rhs.lo[e])
+                    k_done[e] = k + 1
+                    for i in e:
+                        how[i] = "ended"
+                        msg[i] = f"ended at t = {(k + 1) * dt:.3f} s: {rhs.loop.end_reason}"
+                    active &= ~ended
+    used = [schedule[i, :max(int(k_done[i]), 1)] for i in range(R)]
+    return {"Z": Z, "U_cmd": U_cmd, "U": U, "SAT": SAT, "R": Rr, "k_done": k_done, "how": how, "message": msg,
+            "h_min": np.array([dt / (refine * u.max()) for u in used]),
+            "h_max": np.array([dt / (refine * u.min()) for u in used])}
+
+
+def _agree(rhs: _Rhs, coarse: dict[str, Any], fine: dict[str, Any], i: int, rtol: float,
+           dt: float) -> tuple[bool, float, str]:
+    """Whether run i's two integrations tell the same story (the single-run runtime's rule)."""
+    if coarse["how"][i] != fine["how"][i]:
+        return False, math.inf, f"the outcome changed ({coarse['how'][i]} -> {fine['how'][i]})"
+    kc, kf = int(coarse["k_done"][i]), int(fine["k_done"][i])
+    if coarse["how"][i] != "completed" and abs(kc - kf) > 2:
+        return False, math.inf, f"the stop time moved by {abs(kc - kf) * dt:.3g} s"
+    kk = min(kc, kf) + 1
+    n, m, nm = rhs.n, rhs.m, rhs.nm
+    yc, yf = coarse["Z"][i, :kk, :n][:, rhs.yi], fine["Z"][i, :kk, :n][:, rhs.yi]
+    ymf = matvec(rhs.Cm, fine["Z"][i, :kk, n + m:n + m + nm]) + matvec(rhs.Dm, fine["R"][i, :kk])
+    peak = np.max(np.abs(yf - ymf), axis=0)
+    change = np.max(np.abs(fine["R"][i, :kk] - rhs.y0[i]), axis=0)
+    scale = np.maximum(np.maximum(peak, 1e-3 * change), 1e-6 * (1.0 + np.abs(rhs.y0[i])))
+    worst = float(np.max(np.max(np.abs(yc - yf), axis=0) / scale))
+    return worst <= rtol, worst, "" if worst <= rtol else f"outputs differ by {worst:.3g} of the tracking error"
+
+
+def closed_loop_batch(loop: BatchLoop, reference_model, *, outputs: Sequence[str], dt: float,
+                      anti_windup: str = "back-calculation", tracking_time_s: float = 1.0,
+                      integration: IntegrationSettings | None = None) -> list[BatchRun]:
+    """Fly every run of ``loop`` (module docstring); one :class:`BatchRun` per run, in order."""
+    settings = integration or IntegrationSettings()
+    if not (dt > 0 and math.isfinite(dt)):
+        raise InvalidInput(f"dt (the output interval) must be a positive number of seconds, got {dt}")
+    if anti_windup not in ANTI_WINDUP:
+        raise InvalidInput(f"anti_windup must be one of {ANTI_WINDUP}, got {anti_windup!r}")
+    if settings.method == "lsoda":
+        raise InvalidInput("closed_loop_batch integrates by RK4 only (IntegrationSettings.method 'auto' or 'rk4')")
+    tf = np.asarray(loop.t_final_s, float)
+    if not np.all(np.isfinite(tf) & (tf > 0)):
+        raise InvalidInput(f"t_final_s must be positive numbers of seconds, got {tf}")
+    R = loop.runs
+    steps = np.ceil(tf / dt - 1e-9).astype(int)
+    results: list[BatchRun | None] = [None] * R
+    todo = np.arange(R)  # runs (indices into loop) still being refined
+    sub_loop, rhs = loop, _Rhs(loop, reference_model, outputs, anti_windup, tracking_time_s)
+    schedule = np.zeros((R, int(steps.max())), dtype=int)
+    prev = _fly(rhs, dt, steps, settings, 1, schedule)
+    checks: list[list[dict[str, Any]]] = [[] for _ in range(R)]
+    for level in range(1, settings.max_refinements + 1):
+        sched = schedule[todo]
+        fine = _fly(rhs, dt, steps[todo], settings, 2**level, sched)
+        schedule[todo] = sched  # intervals first reached at this level keep their k_i (as the single-run runtime)
+        keep = []
+        for j, i in enumerate(todo):
+            ok, worst, why = _agree(rhs, prev, fine, j, settings.rtol, dt)
+            checks[i].append({"refine": 2**level, "agree": ok,
+                              "difference": worst if math.isfinite(worst) else None, "why": why})
+            last = level == settings.max_refinements
+            if ok or last:
+                results[i] = _run(rhs, fine, j, dt, ok, checks[i], settings)
+            else:
+                keep.append(j)
+        if not keep:
+            break
+        sel = np.array(keep)
+        todo = todo[sel]
+        sub_loop = sub_loop.take(sel)
+        rhs = _Rhs(sub_loop, reference_model, outputs, anti_windup, tracking_time_s)
+        prev = {k: (v[sel] if isinstance(v, np.ndarray) else v) for k, v in fine.items()}
+    return [r for r in results if r is not None]
+
+
+def _run(rhs: _Rhs, res: dict[str, Any], j: int, dt: float, converged: bool, checks: list[dict[str, Any]],
+         settings: IntegrationSettings) -> BatchRun:
+    how, message = res["how"][j], res["message"][j]
+    if not converged:
+        status = RunStatus.NOT_CONVERGED
+        message = (f"not converged: with {len(checks)} refinement(s) the answer still changes "
+                   f"({checks[-1]['why']}); finest run: {message or 'completed'}")
+    else:
+        status = {"completed": RunStatus.FLOWN, "ended": RunStatus.ENDED}.get(how, RunStatus.NUMERICALLY_UNSTABLE)
+        if status == RunStatus.NUMERICALLY_UNSTABLE:
+            message = f"numerically unstable: {message}"
+    kd = int(res["k_done"][j])
+    sl = slice(0, kd + 1)
+    Z = res["Z"][j, sl]
+    integ = {"method": (f"rk4 (batched), substeps from each run's spectral radius (safety {settings.safety}), "
+                        f"step-halving check (rtol {settings.rtol})"),
+             "output_interval_s": dt, "step_min_s": float(res["h_min"][j]), "step_max_s": float(res["h_max"][j]),
+             "refinements": len(checks), "converged": converged, "checks": checks}
+    return BatchRun(status=status, message=message, t=np.arange(kd + 1) * dt, x=Z[:, :rhs.n],
+                    u_command=res["U_cmd"][j, sl], u=res["U"][j, sl], saturated=res["SAT"][j, sl], integration=integ)
