@@ -142,4 +142,5 @@ def test_pole_region_and_variants_are_read():
     r = load_recipe("f16_gs_vs_pdc")
     assert lmi_spec(r).pole_region is None
     v = {x.name: x for x in baseline_spec(r).variants}
-    assert v["quadratic, poles within 10 rad/s"].pole_region.max_radius == 10.0
+    q = v["quadratic, poles within 10 rad/s, V 1.2, h 2"]
+    assert q.pole_region.max_radius == 10.0 and q.output_weights == {"V": 1.2, "h": 2.0}

@@ -1,0 +1,43 @@
+"""Wall time of the closed-loop runtime alone: the F-16 comparison recipe's T1-Q
+law (fixed mu) flown on both manoeuvres one after the other in this process.
+
+Prints JSON: the design and flight times, per manoeuvre the verdict, the
+integration check and the peak errors (so that two commits can be compared
+number for number), and the machine load before and after.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+from tsdesign.design import _initial_trim, _offsets, build_polytope, fly_recipe, synthesize_recipe
+from tsdesign.recipe import controller_spec, load_recipe, reference_spec, simulation_spec
+from tsdesign.sim.laws import PDCLaw
+
+
+def main() -> None:
+    load0 = os.getloadavg()
+    t0 = time.perf_counter()
+    rec = load_recipe("f16_gs_vs_pdc")
+    step = build_polytope(rec, progress=False)
+    ref, _, design = synthesize_recipe(rec, step, progress=False)
+    cs, rs = controller_spec(rec), reference_spec(rec)
+    trim = _initial_trim(step.plant, simulation_spec(rec, rs.outputs))
+    law = PDCLaw(design, step.ts_model, offset=_offsets(cs.offsets, step, step.plant, trim), name="T1-Q")
+    t1 = time.perf_counter()
+    runs = fly_recipe(rec, step, ref, {"T1-Q": law}, trim=trim, progress=False, workers=1)
+    t2 = time.perf_counter()
+    out = {"design_s": round(t1 - t0, 1), "flights_s": round(t2 - t1, 1), "gamma": design.gamma, "runs": {}}
+    for man, laws in runs.items():
+        m = laws["T1-Q"].metrics()
+        out["runs"][man] = {"status": m["status"], "check": m["integration"]["checks"],
+                            "peak_error": {k: v["peak_error"] for k, v in m["channels"].items()},
+                            "saturated_fraction": m["saturated_fraction"]}
+    out.update(load_before=load0, load_after=os.getloadavg())
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
