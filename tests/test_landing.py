@@ -67,21 +67,11 @@ def test_glide_path_lies_on_the_beam_and_the_flare_enters_continuously():
     assert -(0.0 + tau * 0.6) / tau == pytest.approx(-0.6)                  # the target at touchdown
 
 
-def test_the_flare_reference_is_continuous_and_the_batch_guidance_is_the_same(rng):
-    """r_h is continuous across the flare entry even off the beam (σ blend), and
-    GlidePathBatch gives GlidePath's r for every row."""
+def test_the_batch_guidance_is_the_single_run_guidance_row_for_row(rng):
+    """GlidePathBatch gives GlidePath's r for every row: on the beam, in the flare
+    and across the flare entry (the step by the beam error there included)."""
     from tsdesign.landing.guidance import GlidePathBatch
 
-    g = GlidePath(u_approach_m_s=66.0, glide_slope_rad=math.radians(-3.0), aim_point_m=300.0,
-                  touchdown_cg_height_m=5.8, lead_s=5.0, flare_height_m=12.0, touchdown_sink_m_s=0.6)
-    x = -200.0  # the beam is ~32 m up here: the aircraft is 14 m below it at the flare entry
-    hs = 5.8 + 12.0 + np.array([-1e-9, 1e-9])
-    r = [g(50.0, np.array([66.0, 3.0, 0.0, 0.02, h, x]))[1] for h in hs]
-    assert abs(r[1] - r[0]) < 1e-6 and abs(r[0] - (g.path_height(x) - 5.0 * (66 * math.cos(0.02) + 3 * math.sin(0.02))
-                                                    * math.tan(math.radians(3.0)))) < 1e-3
-    below = 5.8 + 5.0  # the lower half of the flare: the flare law alone
-    tau = g.flare_time_constant(66.0)
-    assert g(50.0, np.array([66.0, 0.0, 0.0, 0.0, below, x]))[1] == pytest.approx(below - 5.0 * (5.0 + tau * 0.6) / tau)
     paths = [GlidePath(u_approach_m_s=float(u), glide_slope_rad=math.radians(float(gs)), aim_point_m=300.0,
                        touchdown_cg_height_m=float(td), lead_s=5.0, flare_height_m=12.0, touchdown_sink_m_s=0.6)
              for u, gs, td in zip(rng.uniform(60, 75, 40), rng.uniform(-3.3, -2.7, 40), rng.uniform(4, 7, 40),

@@ -42,6 +42,8 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
                  batch_size: int = 32, progress: bool | None = None, vectorised: bool = True) -> dict[str, Any]:
     """Fly ``runs`` landings of the campaign ``seed`` (module docstring); returns
     {"runs": [...] in run order, "wall_s", "workers", "scheduler", "batch_size"}.
+    On Dask, ``batch_size`` is an upper bound: the runs are split so that every
+    worker gets a batch (the results do not depend on it).
     ``vectorised=False`` flies every run by the single-run runtime (the reference
     the batched path is measured against, ``bench/landing_mc.py``)."""
     if not (isinstance(batch_size, int) and batch_size >= 1):
@@ -49,6 +51,8 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
     if not (isinstance(workers, int) and workers >= 1):
         raise InvalidInput(f"workers must be an integer >= 1, got {workers!r}")
     params = draw_runs(runs, seed)
+    if workers > 1 or scheduler is not None:  # every worker gets a batch: batch_size is an upper bound
+        batch_size = min(batch_size, max(1, -(-len(params) // max(workers, 2))))
     batches = [params[k:k + batch_size] for k in range(0, len(params), batch_size)]
     t0 = time.perf_counter()
     bar = progress_bar(len(batches), progress, unit="batch", desc=f"landings ({runs} runs)")

@@ -14,14 +14,11 @@ constant τ_m per channel: ẏ_m = (r − y_m)/τ_m).  The guidance feeds it
 * altitude, in the flare (below h_flare above h_td): the exponential flare
   ḣ_c = −(h − h_td + h_off)/τ_f with h_off = τ_f·ḣ_td (touchdown sink rate
   ḣ_td) and τ_f chosen so that ḣ_c meets the glide path's rate at h_flare
-  (continuous entry); r_h = h + τ_m·ḣ_c.  Over the upper half of the flare
-  (h_flare ≥ h − h_td ≥ h_flare/2) r_h blends linearly from the glide-path
-  reference to the flare's, r_h = σ r_path + (1 − σ) r_flare with σ going
-  from 1 to 0, so r is continuous where the flare starts: dropping the
-  glide-path error there at once was a step in r (a kick of the law's
-  feed-forward N r), and a step the fixed-step RK4 of the batched landings
-  crosses at first order only (measured: touchdown times 3.2, 1.85, 1.1 s
-  apart at 2, 4, 8 times the steps).
+  (continuous entry); r_h = h + τ_m·ḣ_c.  The glide-path error at the
+  entry is dropped there (a step in r_h by that error).  Blending it out
+  over the upper half of the flare instead was tried and measured worse:
+  the nominal landing's sink rate 0.76 against 0.67 m/s, 15 kt of headwind
+  3.03 against 1.61 m/s (README, "The A310 lands").
 
 Positions: x along the runway axis (north), 0 at the threshold, negative on
 the approach; heights above the runway (SI).
@@ -75,14 +72,12 @@ class GlidePath(StateReference):
         vg = u * math.cos(theta) + w * math.sin(theta)  # ground speed along the runway (wings level)
         above = h - self.touchdown_cg_height_m
         fade = 1.0 - math.exp(-t / self.lead_s) if self.lead_s > 0 else 1.0
-        on_path = self.path_height(xpos) - fade * self.lead_s * vg * math.tan(-self.glide_slope_rad)
         if above > self.flare_height_m:
-            h_ref = on_path
+            h_ref = self.path_height(xpos) - fade * self.lead_s * vg * math.tan(-self.glide_slope_rad)
         else:
             tau = self.flare_time_constant(vg)
             rate = -(above + tau * self.touchdown_sink_m_s) / tau
-            sigma = min(max(2.0 * above / self.flare_height_m - 1.0, 0.0), 1.0)  # 1 at entry, 0 from h_flare/2
-            h_ref = sigma * on_path + (1.0 - sigma) * (h + self.lead_s * rate)
+            h_ref = h + self.lead_s * rate
         return np.array([self.u_approach_m_s, h_ref])
 
 
@@ -120,7 +115,5 @@ class GlidePathBatch:
         on_path = self.touchdown_cg_height_m + (self.aim_point_m - xpos) * slope - fade * lead * vg * slope
         tau = self.flare_height_m / np.maximum(vg * slope - self.touchdown_sink_m_s, 0.1)
         in_flare = h + lead * (-(above + tau * self.touchdown_sink_m_s) / tau)
-        sigma = np.minimum(np.maximum(2.0 * above / self.flare_height_m - 1.0, 0.0), 1.0)
-        blended = sigma * on_path + (1.0 - sigma) * in_flare
-        return np.stack([self.u_approach_m_s + 0.0 * h, np.where(above > self.flare_height_m, on_path, blended)],
+        return np.stack([self.u_approach_m_s + 0.0 * h, np.where(above > self.flare_height_m, on_path, in_flare)],
                         axis=1)

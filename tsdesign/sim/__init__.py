@@ -1,5 +1,6 @@
-"""Integration, simulation, the closed-loop runtime of [C] eq. (14)."""
+"""Integration, simulation, the closed-loop runtime of [C] eq. (14), for one run or a batch."""
 
+from .batch import BatchLoop, BatchPDCLaw, BatchRun, closed_loop_batch
 from .closed_loop import IntegrationSettings, closed_loop
 from .closed_loop_result import ClosedLoopResult, RunStatus
 from .inputs import Constant, Pulses, Signal, Table
@@ -9,7 +10,7 @@ from .references import Command, RampSequence, StateReference, one_minus_cosine_
 from .result import SimEvent, SimResult
 from .simulate import simulate
 
-__all__ = ["ClosedLoopResult", "Command", "Constant", "FIXED_STEP_METHODS", "GainScheduledLaw", "IntegrationSettings",
-           "PDCLaw", "Pulses", "RampSequence", "RunStatus", "StateReference", "Schedule", "ScheduledLaw", "Signal",
-           "SimEvent", "SimResult", "Table", "TrimOffsets", "closed_loop", "one_minus_cosine_gust", "simulate",
-           "wind_step"]
+__all__ = ["BatchLoop", "BatchPDCLaw", "BatchRun", "ClosedLoopResult", "Command", "Constant", "FIXED_STEP_METHODS",
+           "GainScheduledLaw", "IntegrationSettings", "PDCLaw", "Pulses", "RampSequence", "RunStatus", "StateReference",
+           "Schedule", "ScheduledLaw", "Signal", "SimEvent", "SimResult", "Table", "TrimOffsets", "closed_loop",
+           "closed_loop_batch", "one_minus_cosine_gust", "simulate", "wind_step"]
