@@ -179,6 +179,22 @@ def test_design_gains_blend_every_rule(rng):
         np.testing.assert_allclose(Nb, sum(b * n for b, n in zip(beta, N, strict=True)), rtol=1e-13)
         Fb, Xb = (sum(b * f for b, f in zip(beta, M, strict=True)) for M in (F, X))
         np.testing.assert_allclose(npdc.gains(beta)[0], Fb @ np.linalg.inv(Xb), rtol=1e-10)
+    rows = rng.dirichlet(np.ones(4), size=3)  # gains_rows: each row as gains() of that row
+    for d_ in (pdc, npdc):
+        Kr, Nr = d_.gains_rows(rows)
+        for j in range(3):
+            np.testing.assert_allclose(Kr[j], d_.gains(rows[j])[0], rtol=1e-10)
+            np.testing.assert_allclose(Nr[j], d_.gains(rows[j])[1], rtol=1e-13)
+
+
+def test_substeps_follow_the_spectral_radius_and_a_non_finite_one_stops_the_run():
+    from tsdesign.sim import IntegrationSettings
+    from tsdesign.sim.closed_loop import substeps_for
+
+    s = IntegrationSettings()
+    assert substeps_for(1000.0, 0.02, 0.02, s) == 15  # 0.02 / (0.5 * 2.785 / 1000) = 14.4
+    assert substeps_for(0.0, 0.02, 0.02, s) == 1 and substeps_for(10.0, 0.02, 0.005, s) == 4
+    assert substeps_for(float("inf"), 0.02, 0.02, s) == substeps_for(float("nan"), 0.02, 0.02, s) == s.max_substeps + 1
 
 
 def test_ramp_sequence():

@@ -98,6 +98,23 @@ class Design:
             return np.linalg.solve(blend("X").T, blend("F").T).T, Nb
         return blend("K"), Nb
 
+    def gains_rows(self, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(K (R, m, n_ξ), N (R, m, n_r)) at the weights of R runs, beta (R, r): each row
+        as an explicit sum over the rules, so a row's result does not depend on how
+        many rows there are (the batched runtime, :mod:`tsdesign.sim.batch`)."""
+        beta = np.asarray(beta, dtype=float)
+        st = self._stacks()
+        R = beta.shape[0]
+
+        def blend(name: str) -> np.ndarray:
+            flat, shape = st[name]
+            return (beta[:, :, None] * flat[None]).sum(axis=1).reshape((R,) + shape)
+
+        if "F" in st:
+            F, X = blend("F"), blend("X")
+            return np.swapaxes(np.linalg.solve(np.swapaxes(X, 1, 2), np.swapaxes(F, 1, 2)), 1, 2), blend("N")
+        return blend("K"), blend("N")
+
     def _stacks(self) -> dict[str, tuple[np.ndarray, tuple[int, ...]]]:
         """The rule matrices stacked once as (r, rows·cols) with their shape
         (gains() runs at every integration stage)."""

@@ -41,15 +41,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Any, Protocol
 
 import numpy as np
 
 from ..errors import InvalidInput
 from ..polytope.actuators import POSITION_SUFFIX
-from .closed_loop import ANTI_WINDUP, IntegrationSettings
+from .closed_loop import ANTI_WINDUP, IntegrationSettings, _agreement, substeps_for
 from .closed_loop_result import RunStatus
-from .integrators import RK4_REAL_STABILITY
 
 __all__ = ["BatchLoop", "BatchPDCLaw", "BatchRun", "closed_loop_batch", "matvec"]
 
@@ -90,18 +90,8 @@ class BatchPDCLaw:
             beta = ts.weights(p, outside="clamp")
         else:
             out, beta = np.zeros(R, dtype=bool), np.ones((R, 1))
-        st = self.design._stacks()
-
-        def blend(name: str) -> np.ndarray:
-            flat, shape = st[name]
-            return (beta[:, :, None] * flat[None]).sum(axis=1).reshape((R,) + shape)
-
-        if "F" in st:
-            F, X = blend("F"), blend("X")
-            K = np.swapaxes(np.linalg.solve(np.swapaxes(X, 1, 2), np.swapaxes(F, 1, 2)), 1, 2)
-        else:
-            K = blend("K")
-        return K, blend("N"), out
+        K, N = self.design.gains_rows(beta)
+        return K, N, out
 
 
 @dataclass
@@ -285,10 +275,7 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
             if need.any():
                 if k % every == 0 or k == 0:
                     rho = _spectral_radius(rhs, t, z)
-                    h_max = np.where(rho > 0, np.minimum(h_cap, settings.safety * RK4_REAL_STABILITY / rho), h_cap)
-                    sub = np.where(np.isfinite(h_max) & (h_max > 0),
-                                   np.ceil(dt / np.where(h_max > 0, h_max, 1.0) - 1e-9), settings.max_substeps + 1)
-                    schedule[need, k] = np.maximum(1, sub[need]).astype(int)
+                    schedule[need, k] = [substeps_for(float(rho[i]), dt, h_cap, settings) for i in rows[need]]
                 else:
                     schedule[need, k] = schedule[need, k - 1]
             sub = refine * schedule[:, k]
@@ -334,21 +321,14 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
 
 def _agree(rhs: _Rhs, coarse: dict[str, Any], fine: dict[str, Any], i: int, rtol: float,
            dt: float) -> tuple[bool, float, str]:
-    """Whether run i's two integrations tell the same story (the single-run runtime's rule)."""
-    if coarse["how"][i] != fine["how"][i]:
-        return False, math.inf, f"the outcome changed ({coarse['how'][i]} -> {fine['how'][i]})"
-    kc, kf = int(coarse["k_done"][i]), int(fine["k_done"][i])
-    if coarse["how"][i] != "completed" and abs(kc - kf) > 2:
-        return False, math.inf, f"the stop time moved by {abs(kc - kf) * dt:.3g} s"
-    kk = min(kc, kf) + 1
-    n, m, nm = rhs.n, rhs.m, rhs.nm
-    yc, yf = coarse["Z"][i, :kk, :n][:, rhs.yi], fine["Z"][i, :kk, :n][:, rhs.yi]
-    ymf = matvec(rhs.Cm, fine["Z"][i, :kk, n + m:n + m + nm]) + matvec(rhs.Dm, fine["R"][i, :kk])
-    peak = np.max(np.abs(yf - ymf), axis=0)
-    change = np.max(np.abs(fine["R"][i, :kk] - rhs.y0[i]), axis=0)
-    scale = np.maximum(np.maximum(peak, 1e-3 * change), 1e-6 * (1.0 + np.abs(rhs.y0[i])))
-    worst = float(np.max(np.max(np.abs(yc - yf), axis=0) / scale))
-    return worst <= rtol, worst, "" if worst <= rtol else f"outputs differ by {worst:.3g} of the tracking error"
+    """Whether run i's two integrations tell the same story: the single-run runtime's
+    ``_agreement`` on that run's rows."""
+    view = SimpleNamespace(n=rhs.n, m=rhs.m, nm=rhs.nm, yi=rhs.yi, Cm=rhs.Cm, Dm=rhs.Dm, y0=rhs.y0[i])
+
+    def run(res: dict[str, Any]) -> dict[str, Any]:
+        return {"how": res["how"][i], "k_done": int(res["k_done"][i]), "Z": res["Z"][i], "R": res["R"][i]}
+
+    return _agreement(view, run(coarse), run(fine), rtol, dt)
 
 
 def closed_loop_batch(loop: BatchLoop, reference_model, *, outputs: Sequence[str], dt: float,

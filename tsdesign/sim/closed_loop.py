@@ -331,9 +331,18 @@ def _fly(loop: _Loop, times: np.ndarray, hold_steps: int, settings: IntegrationS
 def _substeps(loop: _Loop, t: float, z: np.ndarray, held, dt: float, h_cap: float,
               settings: IntegrationSettings) -> int:
     """k with dt/k ≤ min(h_cap, safety·2.785/ρ)."""
-    rho = loop.spectral_radius(t, z, held)
+    return substeps_for(loop.spectral_radius(t, z, held), dt, h_cap, settings)
+
+
+def substeps_for(rho: float, dt: float, h_cap: float, settings: IntegrationSettings) -> int:
+    """RK4 substeps k per output interval dt with dt/k ≤ min(h_cap, safety·2.785/ρ) for a
+    loop of spectral radius ρ; a non-finite ρ (a non-finite Jacobian) gives
+    ``max_substeps + 1``, which stops the run as too stiff (shared with
+    :mod:`tsdesign.sim.batch`)."""
+    if not math.isfinite(rho):
+        return settings.max_substeps + 1
     h_max = min(h_cap, settings.safety * RK4_REAL_STABILITY / rho) if rho > 0 else h_cap
-    return max(1, math.ceil(dt / h_max - 1e-9)) if math.isfinite(h_max) else settings.max_substeps + 1
+    return max(1, math.ceil(dt / h_max - 1e-9))
 
 
 def _fly_lsoda(loop: _Loop, times: np.ndarray, rtol: float, settings: IntegrationSettings, refine: int,
