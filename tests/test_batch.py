@@ -140,6 +140,13 @@ def test_batch_refuses_what_it_does_not_integrate():
         closed_loop_batch(loop, REF, outputs=["x1", "x2"], dt=0.02, anti_windup="freeze")
     with pytest.raises(ValueError, match="t_final_s"):
         closed_loop_batch(_batch(ts, d, A, plant.B, refs, np.array([1.0, -1.0])), REF, outputs=["x1", "x2"], dt=0.02)
+    with pytest.raises(ValueError, match=r"BatchLoop.t_final_s must have one value per run \(2 runs.*shape \(3,\)"):
+        closed_loop_batch(_batch(ts, d, A, plant.B, refs, np.array([1.0, 2.0, 3.0])), REF, outputs=["x1", "x2"],
+                          dt=0.02)
+    bad = _batch(ts, d, A, plant.B, refs, t_final)
+    bad.law.x0 = bad.law.x0[:1]
+    with pytest.raises(ValueError, match=r"BatchLoop.law.x0 must have one row per run"):
+        closed_loop_batch(bad, REF, outputs=["x1", "x2"], dt=0.02)
 
 
 def test_the_a310_batch_plant_is_the_one_aircraft_model_per_run(rng):

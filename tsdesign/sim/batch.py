@@ -346,6 +346,14 @@ def closed_loop_batch(loop: BatchLoop, reference_model, *, outputs: Sequence[str
     if not np.all(np.isfinite(tf) & (tf > 0)):
         raise InvalidInput(f"t_final_s must be positive numbers of seconds, got {tf}")
     R = loop.runs
+    shapes = {"x_trim": (loop.x_trim, 2), "u_trim": (loop.u_trim, 2), "t_final_s": (tf, 1),
+              "law.x0": (loop.law.x0, 2), "law.u0": (loop.law.u0, 2)}
+    if loop.wind is not None:
+        shapes["wind"] = (np.asarray(loop.wind), 2)
+    for name, (arr, nd) in shapes.items():
+        if arr.ndim != nd or arr.shape[0] != R:
+            raise InvalidInput(f"BatchLoop.{name} must have one {'row' if nd == 2 else 'value'} per run "
+                               f"({R} runs, from x_trim), got shape {arr.shape}")
     steps = np.ceil(tf / dt - 1e-9).astype(int)
     results: list[BatchRun | None] = [None] * R
     todo = np.arange(R)  # runs (indices into loop) still being refined
