@@ -42,7 +42,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from types import SimpleNamespace
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
@@ -58,12 +58,6 @@ def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Row-wise A x for A (R, a, b) or (a, b) and x (R, b): an explicit sum over b
     (the same per row whatever R is; module docstring)."""
     return (A * x[:, None, :]).sum(axis=-1)
-
-
-class Takes(Protocol):
-    """A per-run component that can be restricted to some of its runs."""
-
-    def take(self, idx: np.ndarray) -> Takes: ...
 
 
 class BatchPDCLaw:
@@ -181,7 +175,7 @@ class _Rhs:
         return law.u0 + matvec(K, xi) + matvec(N, r - self.y0), K, r, out
 
     def __call__(self, t, z, free: bool = False):
-        """(ż, u_cmd, K, r, outside) at times t (R,) and states z (R, n_z); ``free``:
+        """(ż, u_cmd, r, outside) at times t (R,) and states z (R, n_z); ``free``:
         position limits removed (the spectral radius of the unsaturated loop)."""
         n, m, nm = self.n, self.m, self.nm
         lo, hi = (np.full_like(self.lo, -np.inf), np.full_like(self.hi, np.inf)) if free else (self.lo, self.hi)
@@ -262,7 +256,7 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
     with np.errstate(all="ignore"):
         for k in range(kmax + 1):
             t = np.full(R, k * dt)
-            _, u_cmd, r, _ = rhs(t, z)
+            f0, u_cmd, r, _ = rhs(t, z)  # also the first RK4 stage of this interval's first substep
             a = rows[active]
             Z[a, k], U_cmd[a, k], Rr[a, k] = z[a], u_cmd[a], r[a]
             U[a, k] = rhs.act.output(z[a, n:n + m], u_cmd[a], rhs.lo[a], rhs.hi[a])
@@ -290,7 +284,7 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
                 go = active & (q < sub)
                 tq = k * dt + q * h
                 hh = h[:, None]
-                k1 = rhs(tq, z)[0]
+                k1 = f0 if q == 0 else rhs(tq, z)[0]
                 k2 = rhs(tq + 0.5 * h, z + 0.5 * hh * k1)[0]
                 k3 = rhs(tq + 0.5 * h, z + 0.5 * hh * k2)[0]
                 k4 = rhs(tq + h, z + hh * k3)[0]
