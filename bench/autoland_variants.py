@@ -4,7 +4,7 @@ Flies the nominal landing (150 t, 21 % c.g., no wind) and 15 kt of headwind
 with the single-run runtime (converged integration) under six laws, all with
 the recipe's reference model, effort weight and guidance:
 
-* ``recipe``: synthesis/a310_autoland.toml as it is (quadratic PDC on the TP
+* ``recipe``: synthesis/a310_autoland_longitudinal.toml as it is (quadratic PDC on the TP
   polytope, designed with the actuators' first-order lags);
 * ``no lags``: the same without the lags in the design model;
 * ``T1-Q``: Theorem 1 with one Lyapunov matrix (μ searched), with the lags;
@@ -41,7 +41,7 @@ from tsdesign.lmi import model_reference, synthesize
 from tsdesign.lmi.gain_scheduling import vertex_blend
 from tsdesign.polytope import GridWeights, TSModel, with_actuator_lags
 
-RECIPE = Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland.toml"
+RECIPE = Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland_longitudinal.toml"
 HEIGHTS_M = np.array([6.0, 30.0, 100.0, 350.0])
 CASES = {"nominal": nominal(), "15 kt headwind": nominal(headwind_m_s=15.0 * KT_M_S)}
 
@@ -49,7 +49,7 @@ CASES = {"nominal": nominal(), "15 kt headwind": nominal(headwind_m_s=15.0 * KT_
 def _variant(edit) -> object:
     """The recipe's bundle after a text edit of the recipe (a temporary copy)."""
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "a310_autoland.toml"
+        path = Path(tmp) / "a310_autoland_longitudinal.toml"
         path.write_text(edit(RECIPE.read_text()))
         return design_autoland(path, progress=False)[0]
 

@@ -127,7 +127,7 @@ def test_violation_table_counts_failed_runs_against_every_evaluated_requirement(
 def autoland_bundle():
     from tsdesign.autoland import design_autoland
 
-    bundle, _ = design_autoland("a310_autoland", progress=False)
+    bundle, _ = design_autoland("a310_autoland_longitudinal", progress=False)
     return bundle
 
 
@@ -140,7 +140,7 @@ def _shortened(bundle, start_m: float, extra_s: float):
 
 @pytest.fixture(scope="module")
 def short_bundle(autoland_bundle):
-    """The autoland recipe's design, flown from 100 m (shorter runs for the tests).
+    """The longitudinal autoland recipe's design, flown from 100 m (shorter runs for the tests).
     Measured on the nominal landing: from 40, 60 and 100 m it touches down at
     0.68–0.69 m/s, 559–563 m past the threshold (the law designed without the
     actuator lags needed about 15 s of approach to settle and did not land from
@@ -184,9 +184,10 @@ def test_campaign_results_do_not_depend_on_batches_or_workers(tiny_bundle):
 
 @pytest.mark.slow
 def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
-    """The command end to end on a short approach (from 40 m): the folder holds the report,
-    results.json with the violation table and a runs.csv row per run, and every run's
-    verdicts come from a converged integration or count as violations."""
+    """The command end to end with the 6-DOF recipe on a short approach (from 40 m): the folder
+    holds the report, results.json with the violation table and a runs.csv row per run, every
+    run's verdicts come from a converged integration or count as violations, and the lateral
+    requirements are evaluated."""
     import csv
     import json
     from pathlib import Path
@@ -203,17 +204,21 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     assert {p.name for p in out.iterdir()} >= {"report.html", "results.json", "runs.csv", "controller.npz"}
     saved = json.loads((out / "results.json").read_text())
     assert saved["runs"] == 3 and len(saved["campaign"]) == 3 and saved["seed"] == 2
-    assert [n["status"] for n in saved["nominal"]] == ["touched down", "touched down"]
+    assert [n["status"] for n in saved["nominal"]] == ["touched down"] * 3
+    assert [n["case"] for n in saved["nominal"]][2] == "15 kt crosswind"
     sink = REQUIREMENTS[1]
     table = {row["requirement"]: row for row in saved["violations"]}
     row = table[sink.name]
     flown = [r for r in res["campaign"] if r["status"] == "touched down" and r["converged"]]
     bad = sum(1 for r in res["campaign"] if not (r in flown and sink.met(r["sink_rate_m_s"])))
     assert row["evaluated"] == 3 and row["violations"] == bad
+    lateral = table[REQUIREMENTS[2].name]
+    assert lateral["evaluated"] == 3 and lateral["violations"] == sum(
+        1 for r in res["campaign"] if not (r in flown and REQUIREMENTS[2].met(r["lateral_deviation_m"])))
     with (out / "runs.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert [int(r["run"]) for r in rows] == [0, 1, 2]
-    assert all(r["status"] for r in rows)
+    assert all(r["status"] for r in rows) and all(r["lateral_deviation_m"] for r in rows)
     html = (out / "report.html").read_text()
     assert "Clopper" in html and "The worst runs, re-flown" in html and "Integration" in html
     assert len(saved["worst_runs_reflown"]) == 3

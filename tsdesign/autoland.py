@@ -28,11 +28,23 @@ from .polytope import with_actuator_lags
 from .recipe import controller_spec, landing_spec, lmi_spec, load_recipe, reference_spec, report_title
 from .report.landing import landing_report, worst_runs
 
-__all__ = ["design_autoland", "run_landing"]
+__all__ = ["design_autoland", "run_landing", "nominal_cases"]
+
+# the tracked outputs the guidance of each plant channel commands (tsdesign.landing.guidance)
+OUTPUTS = {"longitudinal": ("u", "h"), "runway": ("u", "h", "y", "psi")}
+
+
+def nominal_cases(channel: str) -> list[tuple[str, dict[str, float]]]:
+    """The landings the report shows beside the campaign: the nominal one, 15 kt of headwind
+    and, where the plant flies the lateral axis, 15 kt of crosswind (from the left)."""
+    cases = [("nominal (150 t, 21 %, no wind)", nominal()), ("15 kt headwind", nominal(headwind_m_s=15.0 * KT_M_S))]
+    if channel == "runway":
+        cases.append(("15 kt crosswind", nominal(crosswind_m_s=15.0 * KT_M_S)))
+    return cases
 
 CSV_FIELDS = ("run", "mass_kg", "xcg_percent_mac", "headwind_m_s", "crosswind_m_s", "runway_temperature_degC",
               "runway_slope", "glide_slope_deg", "beam_offset_m", "status", "converged", "touchdown_x_m",
-              "sink_rate_m_s", "pitch_rad", "wall_s")
+              "sink_rate_m_s", "pitch_rad", "lateral_deviation_m", "bank_rad", "sideslip_rad", "wall_s")
 
 
 def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) -> tuple[AutolandDesign, Any]:
@@ -40,13 +52,15 @@ def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) ->
     recipe = load_recipe(recipe_path)
     if recipe.section("landing") is None:
         raise ModelDefinitionError(f"{recipe.path.name}: section [landing] is missing (the approach to fly)")
-    if recipe.plant.aircraft != "a310" or recipe.plant.channel != "longitudinal":
+    channel = recipe.plant.channel
+    if recipe.plant.aircraft != "a310" or channel not in OUTPUTS:
         raise ModelDefinitionError(f"{recipe.path.name}: field 'plant': tsdesign landing flies the A310's "
-                                   "longitudinal channel (aircraft = 'a310', channel = 'longitudinal')")
+                                   "longitudinal channel or its 6-DOF model in the runway frame (aircraft = 'a310', "
+                                   f"channel = 'longitudinal' or 'runway'), got {recipe.plant.aircraft!r}, {channel!r}")
     rs = reference_spec(recipe)
-    if tuple(rs.outputs) != ("u", "h"):
-        raise ModelDefinitionError(f"{recipe.path.name}: field 'reference.outputs' must be ['u', 'h'] for the "
-                                   f"glide-path guidance, got {list(rs.outputs)}")
+    if tuple(rs.outputs) != OUTPUTS[channel]:
+        raise ModelDefinitionError(f"{recipe.path.name}: field 'reference.outputs' must be {list(OUTPUTS[channel])} "
+                                   f"for the guidance of channel {channel!r}, got {list(rs.outputs)}")
     settings = landing_spec(recipe)
     ls, cs = lmi_spec(recipe), controller_spec(recipe)
     step = build_polytope(recipe, progress=progress)
@@ -54,7 +68,7 @@ def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) ->
         step.ts_model = with_actuator_lags(step.ts_model, _lags(step.plant))
     ref, _, design = synthesize_recipe(recipe, step, progress=progress)
     bundle = AutolandDesign(design, step.ts_model, ref, recipe.plant.aircraft, settings, cs.anti_windup,
-                            cs.tracking_time_s)
+                            cs.tracking_time_s, channel=channel)
     return bundle, recipe
 
 
@@ -76,8 +90,7 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
     timings["design"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     nom = []
-    for case, p in (("nominal (150 t, 21 %, no wind)", nominal()),
-                    ("15 kt headwind", nominal(headwind_m_s=15.0 * KT_M_S))):
+    for case, p in nominal_cases(bundle.channel):
         r = fly_landing(bundle, p)
         r["case"] = case
         nom.append(r)

@@ -18,6 +18,7 @@ from ._json import dumps
 from ._outputs import check_destination, output_folder
 from .aircraft import load_aircraft
 from .aircraft.a310_longitudinal import A310Longitudinal
+from .aircraft.a310_runway import A310Runway
 from .aircraft.base import NonlinearModel
 from .aircraft.trim import TrimFamily, TrimmablePlant
 from .errors import InvalidInput, ModelDefinitionError, TsdesignError
@@ -48,6 +49,8 @@ def build_plant(recipe: Recipe) -> NonlinearModel:
         raise ModelDefinitionError(f"{recipe.path.name}: field 'plant.options': {exc}") from None
     if spec.channel == "longitudinal":
         model = A310Longitudinal(model)
+    elif spec.channel == "runway":
+        model = A310Runway(model)
     return model
 
 
@@ -186,7 +189,9 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
         raise ModelDefinitionError(f"{recipe.path.name}: reference.outputs {missing} are not states of the TS "
                                    f"model {step.ts_model.state_names}")
     aug = model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
-                          output_weights=_output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi"))
+                          output_weights=_output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi"),
+                          input_weights=_output_weights(ls.input_weights, step.ts_model.input_names, recipe.path.name,
+                                                        "lmi", "input_weights", "inputs"))
     bounds = input_bounds_for(ls.input_bounds, step.ts_model, ref.n_states, rs.outputs, step.plant, recipe.path.name)
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
                         relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
@@ -194,14 +199,14 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
     return ref, aug, design
 
 
-def _output_weights(weights: dict[str, float] | None, outputs, source: str, where: str) -> list[float] | None:
-    """The recipe's output weights in the order of ``outputs`` (missing outputs weigh 1)."""
+def _output_weights(weights: dict[str, float] | None, outputs, source: str, where: str, key: str = "output_weights",
+                    what: str = "tracked outputs") -> list[float] | None:
+    """The recipe's output (or input) weights in the order of ``outputs`` (missing ones weigh 1)."""
     if weights is None:
         return None
     unknown = [k for k in weights if k not in outputs]
     if unknown:
-        raise ModelDefinitionError(f"{source}: field '{where}.output_weights': {unknown} are not tracked outputs "
-                                   f"{list(outputs)}")
+        raise ModelDefinitionError(f"{source}: field '{where}.{key}': {unknown} are not {what} {list(outputs)}")
     return [float(weights.get(o, 1.0)) for o in outputs]
 
 

@@ -56,7 +56,7 @@ class PlantSpec:
     aircraft: str
     options: dict[str, Any]
     overrides: dict[str, Any]
-    channel: str | None = None  # "longitudinal" for the A310's 5-state channel
+    channel: str | None = None  # "longitudinal": the A310's 5-state channel; "runway": its 6-DOF model in the runway frame
 
 
 @dataclass(frozen=True)
@@ -104,8 +104,9 @@ def _plant(t: TableReader) -> PlantSpec:
     options = t.mapping("options") if t.has("options") else {}
     overrides = t.mapping("overrides") if t.has("overrides") else {}
     channel = t.string("channel") if t.has("channel") else None
-    if channel not in (None, "longitudinal"):
-        raise ModelDefinitionError(f"{t.source}: field 'plant.channel' must be 'longitudinal', got {channel!r}")
+    if channel not in (None, "longitudinal", "runway"):
+        raise ModelDefinitionError(f"{t.source}: field 'plant.channel' must be 'longitudinal' or 'runway', "
+                                   f"got {channel!r}")
     return PlantSpec(aircraft, options, overrides, channel)
 
 
@@ -239,6 +240,7 @@ def landing_spec(recipe: Recipe):
           for k in ("start_gear_height_m", "aim_point_m", "flare_height_m", "touchdown_sink_m_s", "dt_s",
                     "extra_time_s", "check_rtol")}
     kw["fade_s"] = t.number("fade_s", low=0.0, default=d.fade_s)
+    kw["decrab_height_m"] = t.number("decrab_height_m", low=0.0, default=d.decrab_height_m)
     t.finish()
     return LandingSettings(**kw)
 
@@ -278,6 +280,7 @@ class LMISpec:
     actuator_lags: bool = False  # design on the TS model with the actuators' first-order lags
     input_bounds: Any = None  # InputBoundsSpec or None
     output_weights: dict[str, float] | None = None  # W_e of z = [W_e e_i; W_u u], by output name
+    input_weights: dict[str, float] | None = None  # W_u = effort_weight diag(w), by input name (missing: 1)
 
 
 @dataclass(frozen=True)
@@ -438,8 +441,9 @@ def lmi_spec(recipe: Recipe) -> LMISpec:
     lags = t.boolean("actuator_lags") if t.has("actuator_lags") else False
     bounds = input_bounds_spec(t.table("input_bounds")) if t.has("input_bounds") else None
     weights = output_weights_spec(t) if t.has("output_weights") else None
+    in_weights = output_weights_spec(t, "input_weights") if t.has("input_weights") else None
     t.finish()
-    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights)
+    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights, in_weights)
 
 
 def pole_region_spec(t: TableReader, condition: str):

@@ -50,7 +50,8 @@ REQUIREMENTS = (
 )
 MEAN_SINK_RATE_LIMIT_M_S = 10.0 * FT_M  # [CALC] Table 6: below 10 ft/s on average (a campaign figure)
 
-NOT_FLOWN = ("crosswind_m_s", "runway_slope")  # drawn and recorded, not applied by a longitudinal plant
+# drawn and recorded, not applied: the runway slope (a flat runway); the crosswind by the longitudinal plant only
+NOT_FLOWN = ("crosswind_m_s", "runway_slope")
 
 
 def _draw(rng: np.random.Generator) -> dict[str, float]:
@@ -72,7 +73,7 @@ def _draw(rng: np.random.Generator) -> dict[str, float]:
 
 DISPERSIONS = {
     "mass_kg": "U[120 000, 180 000] kg", "xcg_percent_mac": "U[15, 41] % MAC",
-    "headwind_m_s": "N(7.5 kt, 7.5 kt) along the runway", "crosswind_m_s": "N(0, 7 kt) (not flown: longitudinal)",
+    "headwind_m_s": "N(7.5 kt, 7.5 kt) along the runway", "crosswind_m_s": "N(0, 7 kt) (flown by the 6-DOF plant; not by the longitudinal one)",
     "runway_temperature_degC": "U[ISA-69, ISA+40] degC", "runway_slope": "N(0, 0.4 %) (not flown: flat runway)",
     "glide_slope_deg": "N(-3 deg, 0.075 deg)", "beam_offset_m": "U[-30, 30] m (assumed law over the trim range)",
 }

@@ -3,10 +3,18 @@ path, flown by the TS/LMI law under glide-path and flare guidance to
 touchdown on the nonlinear model (converged integration, benchmark
 actuators), and the touchdown evaluated.
 
-The plant is the A310's plane of symmetry with the along-track position
-(:class:`~tsdesign.aircraft.a310_longitudinal.A310Approach`): the lateral
-requirements are reported as not evaluated and the crosswind and runway
-slope of a run are recorded but not flown.
+The plant is the recipe's channel:
+
+* ``"longitudinal"``: the A310's plane of symmetry with the along-track
+  position (:class:`~tsdesign.aircraft.a310_longitudinal.A310Approach`); the
+  lateral requirements are reported as not evaluated and the crosswind is
+  recorded but not flown;
+* ``"runway"``: the 6-DOF model in the runway frame
+  (:class:`~tsdesign.aircraft.a310_runway.A310RunwayApproach`), trimmed in
+  the crab that the mean crosswind asks for, flown with the localizer and
+  the decrab (:class:`~.guidance.RunwayPath`); every requirement is evaluated.
+
+The runway slope of a run is recorded but not flown (a flat runway).
 """
 
 from __future__ import annotations
@@ -22,13 +30,14 @@ import numpy as np
 from ..aircraft import load_aircraft
 from ..aircraft.a310 import A310Model
 from ..aircraft.a310_longitudinal import A310Approach
+from ..aircraft.a310_runway import A310RunwayApproach
 from ..errors import InvalidInput, TsdesignError
 from ..polytope.actuators import POSITION_SUFFIX
 from ..sim.closed_loop import IntegrationSettings, closed_loop
 from ..sim.closed_loop_result import RunStatus
 from ..sim.laws import PDCLaw
 from .benchmark import REQUIREMENTS
-from .guidance import GlidePath
+from .guidance import GlidePath, RunwayPath, north_speed
 
 __all__ = ["AutolandDesign", "LandingSettings", "fly_landing", "fly_landings", "touchdown"]
 
@@ -49,6 +58,7 @@ class LandingSettings:
     flare_height_m: float = 12.0
     touchdown_sink_m_s: float = 0.6
     fade_s: float = 0.0  # the glide path's lead faded in over this time (GlidePath.fade_s; 0: none)
+    decrab_height_m: float = 6.0  # the 6-DOF approach's heading goes from the crab to the runway axis below it
     dt_s: float = 0.05
     extra_time_s: float = 40.0  # flown beyond the nominal time to the aiming point before giving up
     # The convergence check of a landing: step-halved runs agree to 2 % of the peak tracking error, up to
@@ -63,8 +73,10 @@ class LandingSettings:
             v = getattr(self, k)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidInput(f"landing.{k} must be a number > 0, got {v!r}")
-        if not (math.isfinite(self.fade_s) and self.fade_s >= 0):
-            raise InvalidInput(f"landing.fade_s must be a number >= 0, got {self.fade_s!r}")
+        for k in ("fade_s", "decrab_height_m"):
+            v = getattr(self, k)
+            if not (math.isfinite(v) and v >= 0):
+                raise InvalidInput(f"landing.{k} must be a number >= 0, got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -80,12 +92,19 @@ class AutolandDesign:
     anti_windup: str = "back-calculation"
     tracking_time_s: float = 1.0
     info: dict[str, Any] = field(default_factory=dict)
+    channel: str = "longitudinal"  # the recipe's plant.channel: "longitudinal" or "runway" (module docstring)
+
+    @property
+    def outputs(self) -> list[str]:
+        """The tracked outputs the guidance commands."""
+        return ["u", "h"] if self.channel == "longitudinal" else ["u", "h", "y", "psi"]
 
 
-def _plant(aircraft: str, p: dict[str, float]) -> A310Approach:
+def _plant(bundle: AutolandDesign, p: dict[str, float]) -> A310Approach | A310RunwayApproach:
     over = {"mass.mass_kg": p["mass_kg"], "mass.xcg_percent_mac": p["xcg_percent_mac"],
             "atmosphere.runway_temperature_degC": p["runway_temperature_degC"]}
-    return A310Approach(load_aircraft(aircraft, overrides=over).model(attitude="euler"))
+    model = load_aircraft(bundle.aircraft, overrides=over).model(attitude="euler")
+    return A310Approach(model) if bundle.channel == "longitudinal" else A310RunwayApproach(model)
 
 
 def sink_rate_m_s(u, w, theta):
@@ -94,20 +113,46 @@ def sink_rate_m_s(u, w, theta):
     return -(u * np.sin(theta) - w * np.cos(theta))
 
 
-def touchdown(res, plant: A310Approach) -> dict[str, float]:
+def sink_rate_of(x: np.ndarray, state_names) -> np.ndarray:
+    """Sink rate ż [m/s, positive down] of state(s) ``x`` of either landing plant, by state
+    name: the plane of symmetry's :func:`sink_rate_m_s`, or for the 6-DOF runway-frame
+    state the third row of R_{b->v} applied to (u, v, w): −sθ u + sφcθ v + cφcθ w."""
+    names = list(state_names)
+    x = np.asarray(x, dtype=float)
+    u, w, th = (x[..., names.index(k)] for k in ("u", "w", "theta"))
+    if "v" not in names:
+        return sink_rate_m_s(u, w, th)
+    v, phi = x[..., names.index("v")], x[..., names.index("phi")]
+    return -np.sin(th) * u + np.sin(phi) * np.cos(th) * v + np.cos(phi) * np.cos(th) * w
+
+
+def touchdown(res, plant: A310Approach | A310RunwayApproach, wind: np.ndarray | None = None) -> dict[str, float]:
     """Touchdown values interpolated to zero gear height between the last two
     output samples: x [m], sink rate [m/s, positive down], pitch [rad],
-    airspeed-free ground speed [m/s], time [s]."""
+    ground speed along the runway [m/s], time [s]; for the 6-DOF plant also the
+    lateral deviation y [m], bank φ [rad] and the sideslip β [rad] of the air
+    velocity (``wind``: NED m/s), NaN for the plane of symmetry."""
     X = res.x
     clear = plant.ground_clearance_m(X[-2:])
     c0, c1 = float(clear[0]), float(clear[1])
     a = c0 / (c0 - c1) if c0 != c1 else 1.0
     xk = X[-2] + a * (X[-1] - X[-2])
-    u, w, theta = xk[0], xk[1], xk[3]
-    return {"touchdown_x_m": float(xk[5]), "sink_rate_m_s": float(sink_rate_m_s(u, w, theta)),
-            "pitch_rad": float(theta), "ground_speed_m_s": float(u * math.cos(theta) + w * math.sin(theta)),
-            "touchdown_t_s": float(res.t[-2] + a * (res.t[-1] - res.t[-2])),
-            "lateral_deviation_m": math.nan, "bank_rad": math.nan, "sideslip_rad": math.nan}
+    names = list(plant.state_names)
+    out = {"touchdown_x_m": float(xk[names.index("x")]), "sink_rate_m_s": float(sink_rate_of(xk, names)),
+           "pitch_rad": float(xk[names.index("theta")]),
+           "touchdown_t_s": float(res.t[-2] + a * (res.t[-1] - res.t[-2])),
+           "lateral_deviation_m": math.nan, "bank_rad": math.nan, "sideslip_rad": math.nan}
+    if isinstance(plant, A310RunwayApproach):
+        X12, _ = plant.embed(xk[:11], np.zeros(4))
+        W = np.zeros(3) if wind is None else np.asarray(wind, dtype=float)
+        out.update(ground_speed_m_s=float(north_speed(xk)), lateral_deviation_m=float(xk[names.index("y")]),
+                   bank_rad=float(xk[names.index("phi")]),
+                   sideslip_rad=float(plant.full.air_data(X12, W)["beta"]),
+                   heading_rad=float(xk[names.index("psi")]))
+    else:
+        u, w, theta = xk[0], xk[1], xk[3]
+        out["ground_speed_m_s"] = float(u * math.cos(theta) + w * math.sin(theta))
+    return out
 
 
 @dataclass
@@ -119,43 +164,53 @@ class _Approach:
     guide: GlidePath
     offset: tuple[np.ndarray, np.ndarray]
     t_final_s: float
-    wind: np.ndarray  # (north, down) m/s
+    wind: np.ndarray  # (north, down) m/s for the plane of symmetry, (north, east, down) for the 6-DOF plant
 
 
 def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
     """The run's aircraft trimmed on the glide path at the start height (raises
-    :class:`~tsdesign.errors.TsdesignError` when it cannot start, e.g. no trim)."""
+    :class:`~tsdesign.errors.TsdesignError` when it cannot start, e.g. no trim).
+    The 6-DOF plant starts in the crab of the run's mean crosswind, on the centreline."""
     s = bundle.settings
-    plant = _plant(bundle.aircraft, params)
+    plant = _plant(bundle, params)
+    runway = isinstance(plant, A310RunwayApproach)
     gamma = math.radians(params["glide_slope_deg"])
-    wind = np.array([-params["headwind_m_s"], 0.0])  # (north, down): a headwind blows from the north
-    probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m,
-                       wind_ned_m_s=(-params["headwind_m_s"], 0.0, 0.0))
-    h_td = float(probe.x[4] - plant.ground_clearance_m(probe.x))  # c.g. height with the gear on the runway
-    h0 = float(probe.x[4]) + params["beam_offset_m"]
-    x0 = s.aim_point_m - (float(probe.x[4]) - h_td) / math.tan(-gamma)  # on the beam at the probe height
-    trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0,
-                      wind_ned_m_s=(-params["headwind_m_s"], 0.0, 0.0), x_m=x0)
+    # NED: a headwind blows from the north; a positive crosswind blows to the east (from the left)
+    wind_ned = (-params["headwind_m_s"], params["crosswind_m_s"] if runway else 0.0, 0.0)
+    h_index = plant.state_names.index("h")
+    probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m, wind_ned_m_s=wind_ned)
+    h_td = float(probe.x[h_index] - plant.ground_clearance_m(probe.x))  # c.g. height with the gear on the runway
+    h0 = float(probe.x[h_index]) + params["beam_offset_m"]
+    x0 = s.aim_point_m - (float(probe.x[h_index]) - h_td) / math.tan(-gamma)  # on the beam at the probe height
     lead = float(-1.0 / bundle.reference.A_m[1, 1])
-    guide = GlidePath(u_approach_m_s=float(trim.x[0]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
-                      touchdown_cg_height_m=h_td, lead_s=lead, flare_height_m=s.flare_height_m,
-                      touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s)
+    path = dict(glide_slope_rad=gamma, aim_point_m=s.aim_point_m, touchdown_cg_height_m=h_td, lead_s=lead,
+                flare_height_m=s.flare_height_m, touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s)
+    if runway:
+        trim = plant.crab_trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
+        guide: GlidePath = RunwayPath(u_approach_m_s=float(trim.x[0]), crab_rad=float(trim.x[8]),
+                                      decrab_height_m=s.decrab_height_m, **path)
+        wind = np.array(wind_ned)
+        vg = float(north_speed(trim.x))
+    else:
+        trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
+        guide = GlidePath(u_approach_m_s=float(trim.x[0]), **path)
+        wind = np.array([wind_ned[0], 0.0])  # (north, down)
+        vg = float(trim.x[0] * math.cos(trim.x[3]) + trim.x[1] * math.sin(trim.x[3]))
     values = dict(zip(plant.state_names, trim.x, strict=True))
     values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
     offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
-    vg = float(trim.x[0] * math.cos(trim.x[3]) + trim.x[1] * math.sin(trim.x[3]))
     t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
     return _Approach(plant, trim, guide, offset, t_final, wind)
 
 
-def _not_flown(out: dict[str, Any], exc: Exception, t0: float) -> dict[str, Any]:
+def _not_flown(out: dict[str, Any], exc: Exception, t0: float, lateral: bool = False) -> dict[str, Any]:
     out.update(status=f"not flown: {exc}", converged=False, wall_s=time.perf_counter() - t0)
     out.update({r.quantity: math.nan for r in REQUIREMENTS})
-    out["verdicts"] = {r.name: (None if r.lateral else False) for r in REQUIREMENTS}
+    out["verdicts"] = {r.name: (None if r.lateral and not lateral else False) for r in REQUIREMENTS}
     return out
 
 
-def _judged(out: dict[str, Any], res, plant: A310Approach, s: LandingSettings, saturated_fraction: float,
+def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturated_fraction: float,
             method: str) -> dict[str, Any]:
     """The outcome, touchdown values and verdicts of a flown run ``res`` (ClosedLoopResult or BatchRun)."""
     out["converged"] = bool(res.integration.get("converged"))
@@ -163,12 +218,14 @@ def _judged(out: dict[str, Any], res, plant: A310Approach, s: LandingSettings, s
     out["integration_check"] = f"step halving up to {s.max_refinements}x, rtol {s.check_rtol} of the tracking error"
     if res.status == RunStatus.ENDED:
         out["status"] = "touched down"
-        out.update(touchdown(res, plant))
+        out.update(touchdown(res, ap.plant, ap.wind if ap.wind.size == 3 else None))
     else:
         out["status"] = f"{res.status}: {res.message}" if res.message else str(res.status)
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
     out["saturated_fraction"] = saturated_fraction  # time with any input on a limit
-    out["verdicts"] = {r.name: (None if r.lateral else (out["status"] == "touched down" and r.met(out[r.quantity])))
+    lateral = isinstance(ap.plant, A310RunwayApproach)
+    out["verdicts"] = {r.name: (None if r.lateral and not lateral else
+                                (out["status"] == "touched down" and r.met(out[r.quantity])))
                        for r in REQUIREMENTS}
     return out
 
@@ -195,13 +252,13 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
         def on_ground(t: float, x: np.ndarray) -> str | None:
             return "main gear on the runway" if float(plant.ground_clearance_m(x)) <= 0.0 else None
 
-        res = closed_loop(plant, law, bundle.reference, outputs=["u", "h"], trim=ap.trim, reference=ap.guide,
+        res = closed_loop(plant, law, bundle.reference, outputs=bundle.outputs, trim=ap.trim, reference=ap.guide,
                           t_final=ap.t_final_s, dt=s.dt_s, anti_windup=bundle.anti_windup,
                           tracking_time_s=bundle.tracking_time_s, wind=lambda t: wind, end=on_ground,
                           progress=False, integration=_integration(s))
     except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
-        return _not_flown(out, exc, t0)
-    _judged(out, res, plant, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0])
+        return _not_flown(out, exc, t0, bundle.channel == "runway")
+    _judged(out, res, ap, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0])
     out["wall_s"] = time.perf_counter() - t0
     if keep_trajectory:
         out["trajectory"] = res
@@ -214,7 +271,7 @@ class _BatchPlant:
     (R,) and the model's formulas broadcast over them (the same arithmetic per
     run as the one-aircraft model: ``tests/test_landing.py``)."""
 
-    def __init__(self, plants: list[A310Approach]):
+    def __init__(self, plants: list[A310Approach] | list[A310RunwayApproach]):
         self.plants = plants
         full = plants[0].full
         ps = [p.full.params for p in plants]
@@ -224,7 +281,7 @@ class _BatchPlant:
             if isinstance(vals[0], float) and any(v != vals[0] for v in vals):
                 vary[f.name] = np.array(vals)
         stacked = dataclasses.replace(ps[0], **vary) if vary else ps[0]
-        self.model = A310Approach(A310Model(stacked, attitude=full.attitude, aero_axes=full.aero_axes))
+        self.model = type(plants[0])(A310Model(stacked, attitude=full.attitude, aero_axes=full.aero_axes))
         self.state_names, self.input_names = plants[0].state_names, plants[0].input_names
         self.actuators = plants[0].actuators
 
@@ -265,7 +322,7 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
     (differences stalling at 0.021–0.024 of the tracking error at 2, 4 and 8 steps
     per output interval, against the check's 0.02)."""
     from ..sim.batch import BatchLoop, BatchPDCLaw, closed_loop_batch
-    from .guidance import GlidePathBatch
+    from .guidance import GlidePathBatch, RunwayPathBatch
 
     t0 = time.perf_counter()
     s = bundle.settings
@@ -275,18 +332,19 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
         try:
             ready.append((k, _approach(bundle, p)))
         except TsdesignError as exc:
-            _not_flown(outs[k], exc, t0)
+            _not_flown(outs[k], exc, t0, bundle.channel == "runway")
     if ready:
         aps = [a for _, a in ready]
         plant = _BatchPlant([a.plant for a in aps])
         law = BatchPDCLaw(bundle.design, bundle.ts_model, np.array([a.offset[0] for a in aps]),
                           np.array([a.offset[1] for a in aps]), name="autoland")
-        loop = BatchLoop(plant, law, GlidePathBatch.of([a.guide for a in aps]), np.array([a.trim.x for a in aps]),
+        guide = (RunwayPathBatch if bundle.channel == "runway" else GlidePathBatch).of([a.guide for a in aps])
+        loop = BatchLoop(plant, law, guide, np.array([a.trim.x for a in aps]),
                          np.array([a.trim.u for a in aps]), np.array([a.t_final_s for a in aps]),
                          wind=np.array([a.wind for a in aps]), end=_OnGround(plant),
                          end_reason="main gear on the runway")
         batch_settings = IntegrationSettings(method="rk4", rtol=s.check_rtol, max_refinements=BATCH_REFINEMENTS)
-        runs = closed_loop_batch(loop, bundle.reference, outputs=["u", "h"], dt=s.dt_s, anti_windup=bundle.anti_windup,
+        runs = closed_loop_batch(loop, bundle.reference, outputs=bundle.outputs, dt=s.dt_s, anti_windup=bundle.anti_windup,
                                  tracking_time_s=bundle.tracking_time_s, integration=batch_settings,
                                  method=BATCH_METHOD)
         for (k, a), res in zip(ready, runs, strict=True):
@@ -294,7 +352,7 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
                 outs[k] = fly_landing(bundle, params[k])
                 outs[k]["integration"] += f" (the batched {BATCH_METHOD.upper()} did not converge)"
                 continue
-            _judged(outs[k], res, a.plant, s, res.saturated_fraction, f"{BATCH_METHOD} (batched)")
+            _judged(outs[k], res, a, s, res.saturated_fraction, f"{BATCH_METHOD} (batched)")
             outs[k]["integration_check"] = (f"step halving up to {BATCH_REFINEMENTS}x, rtol {s.check_rtol} of the "
                                             "tracking error")
     wall = (time.perf_counter() - t0) / max(len(params), 1)

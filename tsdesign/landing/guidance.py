@@ -45,7 +45,7 @@ import numpy as np
 from ..errors import InvalidInput
 from ..sim.references import StateReference
 
-__all__ = ["GlidePath"]
+__all__ = ["GlidePath", "GlidePathBatch", "RunwayPath", "RunwayPathBatch", "north_speed"]
 
 
 @dataclass
@@ -81,18 +81,69 @@ class GlidePath(StateReference):
         path_rate = ground_speed_m_s * math.tan(-self.glide_slope_rad)
         return self.flare_height_m / max(path_rate - self.touchdown_sink_m_s, 0.1)
 
-    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        u, w, theta, h, xpos = float(x[0]), float(x[1]), float(x[3]), float(x[4]), float(x[5])
-        vg = u * math.cos(theta) + w * math.sin(theta)  # ground speed along the runway (wings level)
+    def height_reference(self, t: float, h: float, xpos: float, vg: float) -> float:
+        """r_h at time t, c.g. height h, along-track position xpos and ground speed vg along the runway."""
         above = h - self.touchdown_cg_height_m
         fade = 1.0 - math.exp(-t / self.fade_s) if self.fade_s > 0 else 1.0
         if above > self.flare_height_m:
-            h_ref = self.path_height(xpos) - fade * self.lead_s * vg * math.tan(-self.glide_slope_rad)
-        else:
-            tau = self.flare_time_constant(vg)
-            rate = -(above + tau * self.touchdown_sink_m_s) / tau
-            h_ref = h + self.lead_s * rate
-        return np.array([self.u_approach_m_s, h_ref])
+            return self.path_height(xpos) - fade * self.lead_s * vg * math.tan(-self.glide_slope_rad)
+        tau = self.flare_time_constant(vg)
+        rate = -(above + tau * self.touchdown_sink_m_s) / tau
+        return h + self.lead_s * rate
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        u, w, theta, h, xpos = float(x[0]), float(x[1]), float(x[3]), float(x[4]), float(x[5])
+        vg = u * math.cos(theta) + w * math.sin(theta)  # ground speed along the runway (wings level)
+        return np.array([self.u_approach_m_s, self.height_reference(t, h, xpos, vg)])
+
+
+def north_speed(x: np.ndarray) -> np.ndarray:
+    """Ground speed along the runway axis (north) of runway-frame 6-DOF state(s) x
+    (A310_RUNWAY_APPROACH_STATES): the first row of R_{b->v} applied to (u, v, w)."""
+    u, v, w, phi, theta, psi = (x[..., k] for k in (0, 1, 2, 6, 7, 8))
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    return ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
+
+
+@dataclass
+class RunwayPath(GlidePath):
+    """The 6-DOF approach's guidance: r(t, x) = (u_ref, h_ref, y_ref, ψ_ref) for the
+    runway-frame state x = (u, v, w, p, q, r, φ, θ, ψ, h, y, x).
+
+    * u and h: :class:`GlidePath`'s, with the ground speed along the runway;
+    * localizer: y_ref = 0, the centreline;
+    * heading: the crab angle ``crab_rad`` (the heading that keeps the track on the
+      axis with the sideslip at zero, from the mean wind the aircraft knows) down to
+      ``decrab_height_m`` of c.g. height above its touchdown height, then linearly in
+      height to 0 at half of it — the decrab: holding y on the centreline with the
+      nose on the axis takes the wing into the wind (a sideslip).  A step in ψ_ref
+      instead was measured to drive the aileron to 55° and the bank to 9° (the
+      law's feed-forward passes the step straight to the surfaces)."""
+
+    crab_rad: float = 0.0
+    decrab_height_m: float = 6.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (math.isfinite(self.decrab_height_m) and self.decrab_height_m >= 0):
+            raise InvalidInput(f"decrab_height_m must be a number >= 0, got {self.decrab_height_m!r}")
+        if not abs(self.crab_rad) < math.radians(30.0):
+            raise InvalidInput(f"crab_rad must be within +-30 deg, got {math.degrees(self.crab_rad)} deg")
+
+    def crab_fraction(self, above):
+        """The share of the crab kept in ψ_ref at ``above`` metres of c.g. height above
+        the touchdown height: 1 above ``decrab_height_m``, falling linearly to 0 at half
+        of it (floats or arrays)."""
+        if self.decrab_height_m == 0:
+            return np.ones_like(above) if isinstance(above, np.ndarray) else 1.0
+        return np.clip(2.0 * above / self.decrab_height_m - 1.0, 0.0, 1.0)
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        h, xpos = float(x[9]), float(x[11])
+        vg = float(north_speed(np.asarray(x, dtype=float)))
+        above = h - self.touchdown_cg_height_m
+        psi_ref = self.crab_rad * self.crab_fraction(above)
+        return np.array([self.u_approach_m_s, self.height_reference(t, h, xpos, vg), 0.0, psi_ref])
 
 
 @dataclass
@@ -128,8 +179,12 @@ class GlidePathBatch:
 
     def __call__(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         u, w, theta, h, xpos = x[:, 0], x[:, 1], x[:, 3], x[:, 4], x[:, 5]
-        slope = np.tan(-self.glide_slope_rad)
         vg = u * np.cos(theta) + w * np.sin(theta)
+        return np.stack([self.u_approach_m_s + 0.0 * h, self.height_reference(t, h, xpos, vg)], axis=1)
+
+    def height_reference(self, t: np.ndarray, h: np.ndarray, xpos: np.ndarray, vg: np.ndarray) -> np.ndarray:
+        """:meth:`GlidePath.height_reference` of every run."""
+        slope = np.tan(-self.glide_slope_rad)
         above = h - self.touchdown_cg_height_m
         lead = self.lead_s
         fs = self.fade_s
@@ -137,5 +192,30 @@ class GlidePathBatch:
         on_path = self.touchdown_cg_height_m + (self.aim_point_m - xpos) * slope - fade * lead * vg * slope
         tau = self.flare_height_m / np.maximum(vg * slope - self.touchdown_sink_m_s, 0.1)
         in_flare = h + lead * (-(above + tau * self.touchdown_sink_m_s) / tau)
-        return np.stack([self.u_approach_m_s + 0.0 * h, np.where(above > self.flare_height_m, on_path, in_flare)],
-                        axis=1)
+        return np.where(above > self.flare_height_m, on_path, in_flare)
+
+
+@dataclass
+class RunwayPathBatch(GlidePathBatch):
+    """:class:`RunwayPath` for R runs at once, r(t (R,), X (R, 12)) -> (R, 4); the same formulas."""
+
+    crab_rad: np.ndarray = None  # type: ignore[assignment]
+    decrab_height_m: np.ndarray = None  # type: ignore[assignment]
+
+    @classmethod
+    def of(cls, paths: list[RunwayPath]) -> RunwayPathBatch:
+        base = GlidePathBatch.of(paths)
+        return cls(**base.__dict__, crab_rad=np.array([p.crab_rad for p in paths], dtype=float),
+                   decrab_height_m=np.array([p.decrab_height_m for p in paths], dtype=float))
+
+    def take(self, idx: np.ndarray) -> RunwayPathBatch:
+        return RunwayPathBatch(**{k: v[idx] for k, v in self.__dict__.items()})
+
+    def __call__(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+        h, xpos = x[:, 9], x[:, 11]
+        above = h - self.touchdown_cg_height_m
+        dh = self.decrab_height_m
+        frac = np.where(dh > 0, np.clip(2.0 * above / np.where(dh > 0, dh, 1.0) - 1.0, 0.0, 1.0), 1.0)
+        psi_ref = self.crab_rad * frac
+        return np.stack([self.u_approach_m_s + 0.0 * h, self.height_reference(t, h, xpos, north_speed(x)), 0.0 * h,
+                         psi_ref], axis=1)

@@ -160,6 +160,7 @@ def model_reference(
     effort_weight: float = DEFAULT_EFFORT_WEIGHT,
     disturbance: np.ndarray | None = None,
     output_weights: Sequence[float] | None = None,
+    input_weights: Sequence[float] | None = None,
 ) -> AugmentedTS:
     """Build the augmented system of [C] eq. (1) for every vertex of ``ts_model``.
 
@@ -177,6 +178,13 @@ def model_reference(
     output_weights : sequence of n_y positive numbers, optional
         W_e in z = [W_e e_i; W_u u] (default: the identity): the relative
         price of each tracked output's integrated error.
+    input_weights : sequence of m positive numbers, optional
+        W_u = effort_weight · diag(input_weights) (default: ones): the relative
+        price of each input, in its own unit.  A channel whose tracking needs a
+        large steady input (the A310's heading held against the localizer: a
+        steady sideslip, held by the rudder) otherwise sets γ ≥ effort_weight ×
+        that input's steady gain, and the bound then leaves the other channels
+        unconstrained.
     """
     n, m, r = ts_model.n_states, ts_model.n_inputs, ts_model.n_vertices
     if isinstance(outputs, np.ndarray) and outputs.dtype.kind == "f":
@@ -222,9 +230,16 @@ def model_reference(
             raise InvalidInput(f"output_weights must be {ny} numbers > 0 (one per output {list(names)}), "
                                f"got {list(np.atleast_1d(w))}")
         We = np.diag(w)
+    Wu = np.eye(m)
+    if input_weights is not None:
+        wu = np.asarray(input_weights, dtype=float)
+        if wu.shape != (m,) or not np.all(np.isfinite(wu)) or np.any(wu <= 0):
+            raise InvalidInput(f"input_weights must be {m} numbers > 0 (one per input {list(ts_model.input_names)}), "
+                               f"got {list(np.atleast_1d(wu))}")
+        Wu = np.diag(wu)
     if effort_weight > 0:
         Cz = np.vstack([np.hstack([np.zeros((ny, n + nm)), We]), np.zeros((m, na))])
-        Dzu = np.vstack([np.zeros((ny, m)), effort_weight * np.eye(m)])
+        Dzu = np.vstack([np.zeros((ny, m)), effort_weight * Wu])
     else:
         Cz = np.hstack([np.zeros((ny, n + nm)), We])
         Dzu = np.zeros((ny, m))

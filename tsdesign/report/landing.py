@@ -12,75 +12,131 @@ from typing import Any
 import numpy as np
 
 from ..landing.benchmark import DISPERSIONS, MEAN_SINK_RATE_LIMIT_M_S, REQUIREMENTS
-from ..landing.flight import sink_rate_m_s
+from ..landing.flight import sink_rate_of
 from ..landing.risk import violation_table
 from .html import HtmlReport, figure_png
 
-__all__ = ["landing_report", "touchdown_figure", "trajectory_figure", "worst_runs"]
+__all__ = ["landing_report", "requirement_usage", "touchdown_figure", "trajectory_figure", "worst_runs"]
+
+
+def requirement_usage(r: dict[str, Any]) -> float:
+    """How close a landed run came to its evaluated requirements: the largest share of
+    a requirement's allowance that it used (1 at a limit; an interval requirement
+    counts from its centre, a one-sided one from zero)."""
+    worst = 0.0
+    for req in REQUIREMENTS:
+        if r["verdicts"].get(req.name) is None:
+            continue
+        v = r.get(req.quantity)
+        if v is None or not math.isfinite(v):
+            return math.inf
+        if math.isfinite(req.low):
+            mid, half = 0.5 * (req.low + req.high), 0.5 * (req.high - req.low)
+            worst = max(worst, abs(v - mid) / half)
+        else:
+            worst = max(worst, v / req.high)
+    return worst
 
 
 def worst_runs(runs: list[dict[str, Any]], count: int = 3) -> list[dict[str, Any]]:
     """The ``count`` runs closest to failing: those that did not touch down (or did not
-    converge) first, then the highest sink rates at touchdown."""
+    converge) first, then the largest :func:`requirement_usage`."""
     def key(r: dict[str, Any]) -> tuple[int, float]:
         landed = r["status"] == "touched down" and bool(r.get("converged"))
-        return (0 if not landed else 1, -(r.get("sink_rate_m_s") or 0.0) if landed else 0.0)
+        return (0 if not landed else 1, -requirement_usage(r) if landed else 0.0)
 
     return sorted(runs, key=key)[:count]
 
 
+def _lateral(flights_or_runs) -> bool:
+    return any(isinstance(r, dict) and r.get("verdicts", {}).get(REQUIREMENTS[2].name) is not None
+               for r in flights_or_runs)
+
+
 def trajectory_figure(flights: list[tuple[str, Any]]):
     """Height above the runway against the distance past the threshold, the sink rate and
-    the two inputs against time, for the re-flown runs (label, ClosedLoopResult); the state
-    layout of :data:`~tsdesign.aircraft.a310_longitudinal.A310_APPROACH_STATES`."""
+    the inputs against time, for the re-flown runs (label, ClosedLoopResult); states and
+    inputs found by name (either landing plant: A310_APPROACH_STATES or
+    A310_RUNWAY_APPROACH_STATES); with the lateral axis also the lateral deviation,
+    heading and bank, and the aileron and rudder."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(10, 7))
-    ax = fig.subplots(2, 2).ravel()
+    lateral = any("y" in res.state_names for _, res in flights)
+    fig = Figure(figsize=(10, 10 if lateral else 7))
+    ax = fig.subplots(3 if lateral else 2, 2).ravel()
     for label, res in flights:
-        names = list(res.state_names)
+        names, inputs = list(res.state_names), list(res.input_names)
         x, h = res.x[:, names.index("x")], res.x[:, names.index("h")]
-        u, w, th = (res.x[:, names.index(k)] for k in ("u", "w", "theta"))
-        sink = sink_rate_m_s(u, w, th)
-        ax[0].plot(x, h, lw=1, label=label)
-        ax[1].plot(res.t, sink, lw=1, label=label)
-        ax[2].plot(res.t, res.u[:, 0], lw=1, label=label)
-        ax[3].plot(res.t, np.degrees(res.u[:, 1]), lw=1, label=label)
+        color = ax[0].plot(x, h, lw=1, label=label)[0].get_color()
+        ax[1].plot(res.t, sink_rate_of(res.x, names), lw=1, label=label, color=color)
+        ax[2].plot(res.t, res.u[:, inputs.index("epr")], lw=1, label=label, color=color)
+        ax[3].plot(res.t, np.degrees(res.u[:, inputs.index("de")]), lw=1, label=label, color=color)
+        if lateral and "y" in names:
+            ax[4].plot(x, res.x[:, names.index("y")], lw=1, label=label, color=color)
+            ax[5].plot(res.t, np.degrees(res.x[:, names.index("psi")]), lw=1, color=color, label=f"{label} heading")
+            ax[5].plot(res.t, np.degrees(res.x[:, names.index("phi")]), lw=1, ls="--", color=color,
+                       label=f"{label} bank")
     ax[0].set_xlabel("distance past the threshold [m]")
     ax[0].set_ylabel("c.g. height above the runway [m]")
     ax[1].axhline(REQUIREMENTS[1].high, color="r", lw=0.8)
     ax[1].set_ylabel("sink rate [m/s]")
     ax[2].set_ylabel("EPR (actuator output)")
     ax[3].set_ylabel("elevator [deg]")
-    for a in ax[1:]:
+    for a in ax[1:4]:
         a.set_xlabel("t [s]")
+    if lateral:
+        ax[4].set_xlabel("distance past the threshold [m]")
+        ax[4].set_ylabel("lateral deviation y [m] (right of the centreline)")
+        ax[5].set_xlabel("t [s]")
+        ax[5].set_ylabel("heading, bank [deg]")
+        ax[5].legend(fontsize=6)
     ax[0].legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
 def touchdown_figure(runs: list[dict[str, Any]]):
-    """Touchdown point × sink rate (the longitudinal requirements' box) and the sink-rate histogram."""
+    """Touchdown scatter with the requirement box and histograms with the limits: with the
+    lateral axis, distance past the threshold × lateral deviation and the histograms of
+    sink rate, bank and sideslip; for the plane of symmetry, distance × sink rate and the
+    sink-rate histogram."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(10, 4))
-    ax = fig.subplots(1, 2)
+    lateral = _lateral(runs)
+    fig = Figure(figsize=(10, 8 if lateral else 4))
+    ax = fig.subplots(2 if lateral else 1, 2).ravel()
     down = [r for r in runs if r["status"] == "touched down"]
     x = np.array([r["touchdown_x_m"] for r in down])
     v = np.array([r["sink_rate_m_s"] for r in down])
-    lim_x, lim_v = REQUIREMENTS[0], REQUIREMENTS[1]
-    ax[0].plot(x, v, "k.", ms=4)
-    ax[0].add_patch(_box(lim_x.low, 0.0, lim_x.high - lim_x.low, lim_v.high))
+    lim_x, lim_v, lim_y, lim_phi, lim_beta = REQUIREMENTS
+    bins = min(30, max(5, len(down) // 5))
+    if lateral:
+        y = np.array([r["lateral_deviation_m"] for r in down])
+        ax[0].plot(x, y, "k.", ms=4)
+        ax[0].add_patch(_box(lim_x.low, lim_y.low, lim_x.high - lim_x.low, lim_y.high - lim_y.low))
+        ax[0].set_ylabel("lateral deviation at touchdown [m]")
+    else:
+        ax[0].plot(x, v, "k.", ms=4)
+        ax[0].add_patch(_box(lim_x.low, 0.0, lim_x.high - lim_x.low, lim_v.high))
+        ax[0].set_ylabel("sink rate at touchdown [m/s]")
     ax[0].set_xlabel("touchdown point past the threshold [m]")
-    ax[0].set_ylabel("sink rate at touchdown [m/s]")
     ax[0].set_title(f"{len(down)} of {len(runs)} runs touched down")
     if v.size:
-        ax[1].hist(v, bins=min(30, max(5, v.size // 5)), color="0.6")
+        ax[1].hist(v, bins=bins, color="0.6")
     ax[1].axvline(lim_v.high, color="r", label="limit 12 ft/s")
     ax[1].axvline(MEAN_SINK_RATE_LIMIT_M_S, color="r", ls="--", label="mean limit 10 ft/s")
     ax[1].set_xlabel("sink rate at touchdown [m/s]")
     ax[1].set_ylabel("runs")
     ax[1].legend(fontsize=7)
+    if lateral:
+        for a, req, key, label in ((ax[2], lim_phi, "bank_rad", "bank"), (ax[3], lim_beta, "sideslip_rad", "sideslip")):
+            vals = np.degrees([r[key] for r in down])
+            if vals.size:
+                a.hist(vals, bins=bins, color="0.6")
+            for b in (req.low, req.high):
+                a.axvline(math.degrees(b), color="r")
+            a.set_xlabel(f"{label} at touchdown [deg] (limits ±{math.degrees(req.high):.0f} deg)")
+            a.set_ylabel("runs")
     fig.tight_layout()
     return fig
 
@@ -103,14 +159,23 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     rep.table(["item", "value"], [["runs", len(runs)], ["seed", seed], ["touched down", down],
                                   ["workers / scheduler", f"{campaign['workers']} / {campaign['scheduler'] or '-'}"],
                                   ["batch size", campaign["batch_size"]]])
-    rep.paragraph("Plant: the A310's plane of symmetry with the along-track position (longitudinal channel): the "
-                  "lateral requirements are not evaluated, and each run's crosswind and runway slope are drawn "
-                  "and recorded but not flown. A run that does not touch down (or whose integration does not "
-                  "converge) counts as violating every evaluated requirement.", cls="note")
+    if _lateral(runs):
+        rep.paragraph("Plant: the A310's 6-DOF model in the runway frame, trimmed in the crab of each run's mean "
+                      "crosswind and flown with glide path, localizer, flare and decrab guidance; every requirement "
+                      "is evaluated. Each run's runway slope is drawn and recorded but not flown (a flat runway); "
+                      "the wind is each run's mean wind, without turbulence. A run that does not touch down (or "
+                      "whose integration does not converge) counts as violating every requirement.", cls="note")
+    else:
+        rep.paragraph("Plant: the A310's plane of symmetry with the along-track position (longitudinal channel): "
+                      "the lateral requirements are not evaluated, and each run's crosswind and runway slope are "
+                      "drawn and recorded but not flown. A run that does not touch down (or whose integration does "
+                      "not converge) counts as violating every evaluated requirement.", cls="note")
     rep.heading("Nominal landings")
-    rep.table(["case", "status", "touchdown x m", "sink rate m/s", "integration converged"],
+    rep.table(["case", "status", "touchdown x m", "sink rate m/s", "lateral y m", "bank deg", "sideslip deg",
+               "every evaluated requirement met", "integration converged"],
               [[r.get("case", "-"), r["status"][:160], _num(r["touchdown_x_m"]), _num(r["sink_rate_m_s"]),
-                r.get("converged")] for r in nominal])
+                _num(r["lateral_deviation_m"]), _deg(r["bank_rad"]), _deg(r["sideslip_rad"]),
+                all(v for v in r["verdicts"].values() if v is not None), r.get("converged")] for r in nominal])
     rep.heading("Violation probabilities")
     rep.table(["requirement", "runs evaluated", "violations", "estimate", "95 % Clopper-Pearson interval", "note"],
               [[v["requirement"], v["evaluated"], "-" if v["violations"] is None else v["violations"],
@@ -121,7 +186,7 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     if sinks:
         rep.paragraph(f"Mean sink rate at touchdown {np.mean(sinks):.3g} m/s (requirement: below "
                       f"{MEAN_SINK_RATE_LIMIT_M_S:.3g} m/s = 10 ft/s on average).")
-    rep.image(figure_png(touchdown_figure(runs)), "touchdown point and sink rate (green: the requirements)")
+    rep.image(figure_png(touchdown_figure(runs)), "touchdown values (green box, red lines: the requirements)")
     rep.heading("Integration")
     counts: dict[tuple[str, str, bool], int] = {}
     for r in runs:
@@ -130,11 +195,14 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     rep.table(["method", "check", "converged", "runs"], [[m, c, ok, n] for (m, c, ok), n in sorted(counts.items())])
     if worst:
         rep.heading("The worst runs, re-flown")
-        rep.table(["run", "status", "touchdown x m", "sink rate m/s", "mass kg", "c.g. % MAC", "headwind m/s",
-                   "glide slope deg", "beam offset m"],
+        rep.paragraph("Ranked by the largest share of a requirement's allowance used (1 = at a limit; an interval "
+                      "counts from its centre).")
+        rep.table(["run", "status", "touchdown x m", "sink rate m/s", "lateral y m", "bank deg", "sideslip deg",
+                   "mass kg", "c.g. % MAC", "headwind m/s", "crosswind m/s", "glide slope deg", "beam offset m"],
                   [[r.get("run"), r["status"][:120], _num(r["touchdown_x_m"]), _num(r["sink_rate_m_s"]),
+                    _num(r["lateral_deviation_m"]), _deg(r["bank_rad"]), _deg(r["sideslip_rad"]),
                     _num(r["mass_kg"]), _num(r["xcg_percent_mac"]), _num(r["headwind_m_s"]),
-                    _num(r["glide_slope_deg"]), _num(r["beam_offset_m"])] for r in worst])
+                    _num(r["crosswind_m_s"]), _num(r["glide_slope_deg"]), _num(r["beam_offset_m"])] for r in worst])
         flights = [(f"run {r.get('run')}", r["trajectory"]) for r in worst if r.get("trajectory") is not None]
         if flights:
             rep.image(figure_png(trajectory_figure(flights)),
@@ -153,3 +221,7 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
 
 def _num(v: float) -> str:
     return "-" if v is None or not math.isfinite(v) else f"{v:.4g}"
+
+
+def _deg(v: float) -> str:
+    return "-" if v is None or not math.isfinite(v) else f"{math.degrees(v):.3g}"

@@ -1,0 +1,224 @@
+"""The 6-DOF landing (plant channel "runway"): the runway-frame model against the
+12-state model it rewrites and against the plane-of-symmetry model, its mirror
+symmetry, the crab trim, the localizer/decrab guidance (single run and batch),
+the 6-DOF touchdown values against the model's own derivatives, per-input effort
+weights, and — slow — the 15 kt crosswind landing of synthesis/a310_autoland.toml
+meeting every requirement."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import random_euler_states, random_inputs
+
+from tsdesign.aircraft.a310_longitudinal import A310Approach
+from tsdesign.aircraft.a310_runway import A310Runway, A310RunwayApproach, crab_angle_rad
+from tsdesign.landing.benchmark import KT_M_S, REQUIREMENTS, nominal
+from tsdesign.landing.guidance import RunwayPath, RunwayPathBatch, north_speed
+
+
+def _runway_state(X12):
+    """The runway-frame state (…, y, h … x) of 12-state Euler states: h = −z."""
+    return np.concatenate([X12[:, :9], -X12[:, 11:12], X12[:, 10:11], X12[:, 9:10]], axis=1)
+
+
+def test_the_runway_frame_model_is_the_12_state_model_rewritten(euler_model, rng):
+    X = random_euler_states(rng, 30)
+    U = random_inputs(rng, 30)
+    W = rng.uniform(-8, 8, (30, 3))
+    plant = A310RunwayApproach(euler_model)
+    d12 = euler_model.derivatives(0.0, X, U, W)
+    d = plant.derivatives(0.0, _runway_state(X), U, W)
+    np.testing.assert_allclose(d, _runway_state(d12), rtol=1e-12, atol=1e-12)
+    # the design model is the same without x
+    np.testing.assert_allclose(A310Runway(euler_model).derivatives(0.0, _runway_state(X)[:, :11], U, W), d[:, :11],
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(plant.ground_clearance_m(_runway_state(X)), euler_model.ground_clearance_m(X),
+                               rtol=1e-12)
+    with pytest.raises(ValueError, match="north, east, down"):
+        plant.derivatives(0.0, _runway_state(X)[0], U[0], np.zeros(2))
+
+
+def test_in_the_plane_of_symmetry_it_is_the_longitudinal_approach_model(euler_model, rng):
+    n = 20
+    lon = np.column_stack([rng.uniform(55, 75, n), rng.uniform(2, 10, n), rng.uniform(-0.1, 0.1, n),
+                           rng.uniform(-0.1, 0.2, n), rng.uniform(1, 300, n), rng.uniform(-5e3, 500, n)])
+    u_lon = np.column_stack([rng.uniform(0.95, 1.6, n), rng.uniform(-0.3, 0.2, n)])
+    wind = np.column_stack([rng.uniform(-8, 2, n), rng.uniform(-2, 2, n)])  # (north, down)
+    full = np.zeros((n, 12))
+    full[:, [0, 2, 4, 7, 9, 11]] = lon  # u w q theta h x; v p r phi psi y = 0
+    u4 = np.column_stack([u_lon[:, 0], np.zeros(n), u_lon[:, 1], np.zeros(n)])
+    w3 = np.column_stack([wind[:, 0], np.zeros(n), wind[:, 1]])
+    d = A310RunwayApproach(euler_model).derivatives(0.0, full, u4, w3)
+    d_lon = A310Approach(euler_model).derivatives(0.0, lon, u_lon, wind)
+    np.testing.assert_allclose(d[:, [0, 2, 4, 7, 9, 11]], d_lon, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(d[:, [1, 3, 5, 6, 8, 10]], 0.0, atol=1e-9)  # no lateral motion arises
+
+
+def test_the_aircraft_is_mirror_symmetric(euler_model, rng):
+    """Mirroring the lateral variables (v, p, r, φ, ψ, y, aileron, rudder, east wind) mirrors the derivatives."""
+    plant = A310RunwayApproach(euler_model)
+    X = _runway_state(random_euler_states(rng, 25))
+    U = random_inputs(rng, 25)
+    W = rng.uniform(-8, 8, (25, 3))
+    lat = [1, 3, 5, 6, 8, 10]
+    Xm, Um, Wm = X.copy(), U.copy(), W.copy()
+    Xm[:, lat] *= -1
+    Um[:, [1, 3]] *= -1
+    Wm[:, 1] *= -1
+    d, dm = plant.derivatives(0.0, X, U, W), plant.derivatives(0.0, Xm, Um, Wm)
+    sign = np.ones(12)
+    sign[lat] = -1
+    np.testing.assert_allclose(dm, d * sign, rtol=1e-9, atol=1e-9)
+
+
+def test_the_crab_trim_flies_the_runway_axis_with_no_sideslip(euler_model):
+    plant = A310RunwayApproach(euler_model)
+    gamma = math.radians(-3.0)
+    wind = np.array([-4.0, 15.0 * KT_M_S, 0.0])
+    tr = plant.crab_trim(flight_path_angle_rad=gamma, altitude_m=200.0, wind_ned_m_s=wind, x_m=-3000.0)
+    d = plant.derivatives(0.0, tr.x, tr.u, wind)
+    assert tr.residual < 1e-9 and np.max(np.abs(d[:9])) < 1e-9
+    assert abs(d[10]) < 1e-9                     # no drift off the centreline: ẏ = 0
+    X12 = np.concatenate([tr.x[:9], [tr.x[11], tr.x[10], -tr.x[9]]])
+    air = euler_model.air_data(X12, wind)
+    still = euler_model.trim(flight_path_angle_rad=gamma, altitude_m=200.0)
+    assert abs(float(air["beta"])) < 1e-12
+    assert float(air["Va"]) == pytest.approx(float(np.linalg.norm(still.x[:3])), rel=1e-12)
+    # the heading turns into the wind (from the left: nose left), by asin(W_E / (V_a cos γ))
+    va = float(air["Va"])
+    assert tr.x[8] == pytest.approx(-math.asin(wind[1] / (va * math.cos(gamma))), rel=1e-12) and tr.x[8] < 0
+    assert crab_angle_rad(va, gamma, 0.0) == 0.0
+    assert d[9] == pytest.approx(va * math.sin(gamma), rel=1e-9)  # γ is the air-path angle (still vertical air)
+    with pytest.raises(ValueError, match="crosswind"):
+        crab_angle_rad(50.0, 0.0, 60.0)
+
+
+def _paths(rng, n):
+    return [RunwayPath(u_approach_m_s=float(u), glide_slope_rad=math.radians(float(gs)), aim_point_m=300.0,
+                       touchdown_cg_height_m=float(td), lead_s=5.0, flare_height_m=12.0, touchdown_sink_m_s=0.6,
+                       crab_rad=float(c), decrab_height_m=float(dh))
+            for u, gs, td, c, dh in zip(rng.uniform(60, 75, n), rng.uniform(-3.3, -2.7, n), rng.uniform(4, 7, n),
+                                        rng.uniform(-0.15, 0.15, n), rng.choice([0.0, 20.0], n), strict=True)]
+
+
+def test_the_decrab_ramps_the_heading_reference_and_the_batch_agrees(rng):
+    from tsdesign.landing import GlidePath
+
+    p = RunwayPath(u_approach_m_s=66.0, glide_slope_rad=math.radians(-3.0), aim_point_m=300.0,
+                   touchdown_cg_height_m=5.8, lead_s=5.0, crab_rad=-0.1, decrab_height_m=20.0)
+    g = GlidePath(u_approach_m_s=66.0, glide_slope_rad=math.radians(-3.0), aim_point_m=300.0,
+                  touchdown_cg_height_m=5.8, lead_s=5.0)
+    for h, share in ((100.0, 1.0), (25.8, 1.0), (20.8, 0.5), (15.8, 0.0), (6.0, 0.0)):
+        x = np.zeros(12)
+        x[[0, 2, 7, 9, 11]] = 66.0, 3.0, 0.05, h, -400.0
+        r = p(3.0, x)
+        assert r[3] == pytest.approx(-0.1 * share) and r[2] == 0.0
+        # wings level on the axis: the height reference is the plane-of-symmetry guidance's
+        assert r[1] == pytest.approx(g(3.0, np.array([66.0, 3.0, 0.0, 0.05, h, -400.0]))[1], rel=1e-12)
+    with pytest.raises(ValueError, match="decrab_height_m"):
+        RunwayPath(u_approach_m_s=66.0, glide_slope_rad=-0.05, aim_point_m=300.0, touchdown_cg_height_m=5.8,
+                   lead_s=5.0, decrab_height_m=-1.0)
+    paths = _paths(rng, 40)
+    X = np.zeros((40, 12))
+    X[:, :3] = np.column_stack([rng.uniform(60, 75, 40), rng.uniform(-5, 5, 40), rng.uniform(0, 8, 40)])
+    X[:, 6:9] = rng.uniform(-0.2, 0.2, (40, 3))
+    X[:, 9], X[:, 11] = rng.uniform(0, 40, 40), rng.uniform(-800, 200, 40)
+    t = rng.uniform(0, 30, 40)
+    one = np.array([q(tt, xx) for q, tt, xx in zip(paths, t, X, strict=True)])
+    batch = RunwayPathBatch.of(paths)
+    np.testing.assert_allclose(batch(t, X), one, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(batch.take(np.array([4, 9]))(t[[4, 9]], X[[4, 9]]), one[[4, 9]], rtol=1e-12)
+
+
+def test_6dof_touchdown_values_come_from_the_models_own_rates(euler_model, rng):
+    """Sink rate = −ḣ of the plant's derivatives; β = the model's air data; y, φ, ψ interpolated."""
+    from types import SimpleNamespace
+
+    from tsdesign.landing.flight import sink_rate_of, touchdown
+
+    plant = A310RunwayApproach(euler_model)
+    X = _runway_state(random_euler_states(rng, 10, va=(60, 75), angle=0.2))
+    U = random_inputs(rng, 10)
+    d = plant.derivatives(0.0, X, U)
+    np.testing.assert_allclose(sink_rate_of(X, plant.state_names), -d[:, 9], rtol=1e-12)
+    np.testing.assert_allclose(north_speed(X), d[:, 11], rtol=1e-12)
+    # two samples straddling the runway: the gear goes from +0.2 to -0.2 m
+    x0 = X[0].copy()
+    x0[9] += 0.2 - float(plant.ground_clearance_m(x0))
+    x1 = x0.copy()
+    x1[9] -= 0.4
+    x1[10] += 1.0
+    wind = np.array([-3.0, 4.0, 0.0])
+    td = touchdown(SimpleNamespace(x=np.array([x0, x1]), t=np.array([10.0, 10.2])), plant, wind)
+    mid = 0.5 * (x0 + x1)
+    assert td["touchdown_t_s"] == pytest.approx(10.1) and td["lateral_deviation_m"] == pytest.approx(mid[10])
+    X12 = np.concatenate([mid[:9], [mid[11], mid[10], -mid[9]]])
+    assert td["sideslip_rad"] == pytest.approx(float(euler_model.air_data(X12, wind)["beta"]), rel=1e-12)
+    assert td["bank_rad"] == pytest.approx(mid[6]) and td["heading_rad"] == pytest.approx(mid[8])
+
+
+def test_input_weights_price_each_input_in_the_performance_output():
+    from tsdesign.lmi.reference import ReferenceModel, model_reference
+    from tsdesign.polytope import GridWeights, TSModel
+
+    rng = np.random.default_rng(0)
+    ts = TSModel(rng.normal(size=(2, 3, 3)), rng.normal(size=(2, 3, 2)),
+                 [GridWeights("a", np.array([-1.0, 1.0]), np.eye(2))], ("a", "b", "c"), ("u1", "u2"),
+                 premise_states=("a",))
+    ref = ReferenceModel(A_m=-np.eye(1), B_m=np.eye(1), C_m=np.eye(1))
+    plain = model_reference(ts, ref, outputs=["a"], effort_weight=10.0)
+    weighted = model_reference(ts, ref, outputs=["a"], effort_weight=10.0, input_weights=[1.0, 0.1])
+    np.testing.assert_array_equal(plain.Dzu[1:], 10.0 * np.eye(2))
+    np.testing.assert_allclose(weighted.Dzu[1:], np.diag([10.0, 1.0]))
+    np.testing.assert_array_equal(weighted.Cz, plain.Cz)
+    with pytest.raises(ValueError, match="input_weights must be 2 numbers"):
+        model_reference(ts, ref, outputs=["a"], effort_weight=10.0, input_weights=[1.0, 0.0])
+
+
+def test_requirement_usage_ranks_the_runs_closest_to_a_limit():
+    from tsdesign.report.landing import requirement_usage, worst_runs
+
+    every = {r.name: True for r in REQUIREMENTS}
+    base = {"status": "touched down", "converged": True, "verdicts": every, "touchdown_x_m": 457.5,
+            "sink_rate_m_s": 0.0, "lateral_deviation_m": 0.0, "bank_rad": 0.0, "sideslip_rad": 0.0}
+    assert requirement_usage(base) == 0.0
+    assert requirement_usage({**base, "lateral_deviation_m": -7.5}) == pytest.approx(0.5)
+    assert requirement_usage({**base, "sink_rate_m_s": 12 * 0.3048}) == pytest.approx(1.0)
+    assert requirement_usage({**base, "touchdown_x_m": 0.0}) == pytest.approx(1.0)
+    lon = {**base, "verdicts": {r.name: (None if r.lateral else True) for r in REQUIREMENTS},
+           "lateral_deviation_m": math.nan}
+    assert requirement_usage(lon) == 0.0  # lateral values not evaluated: not counted
+    runs = [{**base, "run": 0, "bank_rad": 0.1}, {**base, "run": 1, "status": "not flown"},
+            {**base, "run": 2, "sideslip_rad": 0.2}, {**base, "run": 3}]
+    assert [r["run"] for r in worst_runs(runs, 3)] == [1, 2, 0]
+
+
+@pytest.fixture(scope="module")
+def runway_bundle():
+    import dataclasses
+
+    from tsdesign.autoland import design_autoland
+
+    bundle, _ = design_autoland("a310_autoland", progress=False)
+    return dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=100.0,
+                                                                    extra_time_s=20.0))
+
+
+@pytest.mark.slow
+def test_the_15_kt_crosswind_landing_meets_every_requirement(runway_bundle):
+    """From 100 m on the beam in the crab of 15 kt of crosswind (from the left): touches down
+    with a converged integration, on the centreline within the requirements, decrabbed."""
+    from tsdesign.landing import fly_landing
+
+    assert runway_bundle.channel == "runway" and runway_bundle.design.ok
+    r = fly_landing(runway_bundle, nominal(crosswind_m_s=15.0 * KT_M_S))
+    assert r["status"] == "touched down" and r["converged"]
+    assert all(r["verdicts"][q.name] for q in REQUIREMENTS)
+    crab = crab_angle_rad(66.0, math.radians(-3.0), 15.0 * KT_M_S)
+    assert abs(r["heading_rad"]) < 0.5 * abs(crab)  # most of the crab taken out before touchdown
+    # held on the centreline with the nose on the axis: the air comes from the left (β < 0) and the
+    # left wing is down, into the wind (φ < 0)
+    assert r["sideslip_rad"] < 0.0 and r["bank_rad"] < 0.0
