@@ -56,7 +56,8 @@ class PlantSpec:
     aircraft: str
     options: dict[str, Any]
     overrides: dict[str, Any]
-    channel: str | None = None  # "longitudinal": the A310's 5-state channel; "runway": its 6-DOF model in the runway frame
+    # "longitudinal": the A310's 5-state channel; "runway": its 6-DOF model in the runway frame
+    channel: str | None = None
 
 
 @dataclass(frozen=True)

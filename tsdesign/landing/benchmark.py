@@ -73,7 +73,7 @@ def _draw(rng: np.random.Generator) -> dict[str, float]:
 
 DISPERSIONS = {
     "mass_kg": "U[120 000, 180 000] kg", "xcg_percent_mac": "U[15, 41] % MAC",
-    "headwind_m_s": "N(7.5 kt, 7.5 kt) along the runway", "crosswind_m_s": "N(0, 7 kt) (flown by the 6-DOF plant; not by the longitudinal one)",
+    "headwind_m_s": "N(7.5 kt, 7.5 kt) along the runway", "crosswind_m_s": "N(0, 7 kt) (flown by the 6-DOF plant only)",
     "runway_temperature_degC": "U[ISA-69, ISA+40] degC", "runway_slope": "N(0, 0.4 %) (not flown: flat runway)",
     "glide_slope_deg": "N(-3 deg, 0.075 deg)", "beam_offset_m": "U[-30, 30] m (assumed law over the trim range)",
 }

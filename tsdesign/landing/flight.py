@@ -344,7 +344,8 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
                          wind=np.array([a.wind for a in aps]), end=_OnGround(plant),
                          end_reason="main gear on the runway")
         batch_settings = IntegrationSettings(method="rk4", rtol=s.check_rtol, max_refinements=BATCH_REFINEMENTS)
-        runs = closed_loop_batch(loop, bundle.reference, outputs=bundle.outputs, dt=s.dt_s, anti_windup=bundle.anti_windup,
+        runs = closed_loop_batch(loop, bundle.reference, outputs=bundle.outputs, dt=s.dt_s,
+                                 anti_windup=bundle.anti_windup,
                                  tracking_time_s=bundle.tracking_time_s, integration=batch_settings,
                                  method=BATCH_METHOD)
         for (k, a), res in zip(ready, runs, strict=True):
