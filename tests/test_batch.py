@@ -149,18 +149,25 @@ def test_batch_refuses_what_it_does_not_integrate():
         closed_loop_batch(bad, REF, outputs=["x1", "x2"], dt=0.02)
 
 
-def test_the_a310_batch_plant_is_the_one_aircraft_model_per_run(rng):
+@pytest.mark.parametrize("channel", ["longitudinal", "runway"])
+def test_the_a310_batch_plant_is_the_one_aircraft_model_per_run(rng, channel):
     """Mass, inertia, c.g. and density differ per run: the stacked-parameter model gives each
-    run's derivatives and gear clearance as its own aircraft does."""
+    run's derivatives and gear clearance as its own aircraft does (plane of symmetry and 6-DOF)."""
     from tsdesign.landing.benchmark import draw_runs
     from tsdesign.landing.flight import _BatchPlant, _plant
 
-    plants = [_plant("a310", p) for p in draw_runs(5, 4)]
+    plants = [_plant("a310", p, channel) for p in draw_runs(5, 4)]
     batch = _BatchPlant(plants)
-    tr = [p.trim(flight_path_angle_rad=-0.05, altitude_m=150.0) for p in plants]
-    X = np.array([t.x for t in tr]) + rng.normal(0.0, 0.05, (5, 6))
-    U = np.array([t.u for t in tr]) + rng.normal(0.0, 0.01, (5, 2))
-    W = rng.normal(0.0, 3.0, (5, 2))
+    if channel == "runway":
+        tr = [p.crab_trim(flight_path_angle_rad=-0.05, altitude_m=150.0, wind_ned_m_s=(-3.0, 4.0, 0.0))
+              for p in plants]
+        n, m, nw = 12, 4, 3
+    else:
+        tr = [p.trim(flight_path_angle_rad=-0.05, altitude_m=150.0) for p in plants]
+        n, m, nw = 6, 2, 2
+    X = np.array([t.x for t in tr]) + rng.normal(0.0, 0.05, (5, n))
+    U = np.array([t.u for t in tr]) + rng.normal(0.0, 0.01, (5, m))
+    W = rng.normal(0.0, 3.0, (5, nw))
     one = np.array([p.derivatives(0.0, x, u, w) for p, x, u, w in zip(plants, X, U, W, strict=True)])
     np.testing.assert_allclose(batch.derivatives(np.zeros(5), X, U, W), one, rtol=1e-13, atol=1e-12)
     clear = np.array([float(p.ground_clearance_m(x)) for p, x in zip(plants, X, strict=True)])

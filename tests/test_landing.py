@@ -7,6 +7,7 @@ are identical serially and on Dask workers."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -101,6 +102,8 @@ def test_touchdown_is_interpolated_to_zero_gear_height():
     from tsdesign.landing.flight import touchdown
 
     class Flat:  # gear height = c.g. height - 5 m
+        state_names = ("u", "w", "q", "theta", "h", "x")
+
         def ground_clearance_m(self, x):
             return np.asarray(x)[..., 4] - 5.0
 
@@ -197,6 +200,9 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     src = Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland.toml"
     text = src.read_text().replace("start_gear_height_m = 300.0", "start_gear_height_m = 40.0")
     text = text.replace("[landing]\n", "[landing]\nextra_time_s = 15.0\n")
+    # the gain-scheduled baseline's campaign costs as much again; its grid, gains and report
+    # section are tested in tests/test_runway_landing.py
+    text = re.sub(r"^\[landing\.baseline\].*?(?=^\[[a-z])", "", text, flags=re.S | re.M)
     recipe = tmp_path / "a310_autoland_short.toml"
     recipe.write_text(text)
     out = tmp_path / "landing"
@@ -221,5 +227,5 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     assert all(r["status"] for r in rows) and all(r["lateral_deviation_m"] for r in rows)
     html = (out / "report.html").read_text()
     assert "Clopper" in html and "The worst runs, re-flown" in html and "Integration" in html
-    assert len(saved["worst_runs_reflown"]) == 3
+    assert len(saved["worst_runs_reflown"]) == 3 and saved["baseline"] is None
     assert {w["run"] for w in saved["worst_runs_reflown"]} == {0, 1, 2}

@@ -222,3 +222,66 @@ def test_the_15_kt_crosswind_landing_meets_every_requirement(runway_bundle):
     # held on the centreline with the nose on the axis: the air comes from the left (β < 0) and the
     # left wing is down, into the wind (φ < 0)
     assert r["sideslip_rad"] < 0.0 and r["bank_rad"] < 0.0
+
+
+def test_the_baseline_grid_interpolates_the_linearisations_in_height(euler_model):
+    """The gain schedule's design model: at each operating height its vertex is the plant's
+    linearisation there (with the lags appended), and between two heights the weights are the
+    linear-interpolation hats; the blended gains of a batch are the single-run blend per row."""
+    from tsdesign.landing.baseline import BaselineSettings, height_grid_model
+    from tsdesign.lmi.gain_scheduling import VertexBlend
+
+    plant = A310Runway(euler_model)
+    spec = BaselineSettings(airspeed_m_s=66.0, heights_m=(10.0, 100.0))
+    lags = {"epr": 2.0, "da": 0.06, "de": 0.07, "dr": 0.2}
+    grid = height_grid_model(plant, spec, math.radians(-3.0), lags)
+    assert grid.n_vertices == 2 and grid.state_names[-4:] == ("epr_position", "da_position", "de_position",
+                                                                "dr_position")
+    tr = plant.trim(airspeed_m_s=66.0, flight_path_angle_rad=math.radians(-3.0), altitude_m=100.0)
+    a, b = plant.linearize(tr.x, tr.u)
+    np.testing.assert_allclose(grid.A[1][:11, :11], a, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(grid.A[1][:11, 11:], b, rtol=1e-12, atol=1e-12)  # the plant reads the positions
+    x = np.zeros((3, grid.n_states))
+    x[:, grid.state_names.index("h")] = [10.0, 32.5, 400.0]
+    np.testing.assert_allclose(grid.weights(grid.premises(x), outside="clamp"), [[1, 0], [0.75, 0.25], [0, 1]],
+                               atol=1e-12)
+    rng = np.random.default_rng(3)
+    vb = VertexBlend([rng.normal(size=(4, 7)) for _ in range(2)], [rng.normal(size=(4, 2)) for _ in range(2)],
+                     [1.0, 2.0])
+    beta = np.array([[1.0, 0.0], [0.3, 0.7]])
+    K, N = vb.gains_rows(beta)
+    for i in range(2):
+        k1, n1 = vb.gains(beta[i])
+        np.testing.assert_allclose(K[i], k1, rtol=1e-14)
+        np.testing.assert_allclose(N[i], n1, rtol=1e-14)
+    with pytest.raises(ValueError, match="heights_m must be at least two increasing"):
+        BaselineSettings(heights_m=(30.0, 6.0))
+    with pytest.raises(ValueError, match="runs must be an integer"):
+        BaselineSettings(runs=0)
+
+
+def test_the_report_compares_the_baseline_on_the_same_runs(tmp_path):
+    """The baseline section counts the law's violations on the runs the baseline flew (the first
+    ones of the seed), beside the baseline's own."""
+    from types import SimpleNamespace
+
+    from tsdesign.landing.risk import violation_table
+    from tsdesign.report.landing import landing_report
+
+    ok = {"status": "touched down", "converged": True, "touchdown_x_m": 600.0, "sink_rate_m_s": 0.7,
+          "lateral_deviation_m": 0.1, "bank_rad": 0.0, "sideslip_rad": 0.0, "integration": "ros2",
+          "verdicts": {r.name: True for r in REQUIREMENTS}, **nominal()}
+    hard = {**ok, "sink_rate_m_s": 5.0, "verdicts": {**ok["verdicts"], REQUIREMENTS[1].name: False}}
+    law = [{**ok, "run": i} for i in range(4)] + [{**hard, "run": 4}]  # the law's violation is in run 4
+    gs = [{**hard, "run": 0}, {**ok, "run": 1}]
+    baseline = {"name": "GS", "settings": {"airspeed_m_s": 66.0, "heights_m": [6.0, 350.0]},
+                "design": {"gamma": [1.0, 2.0], "statuses": ["verified", "verified"]}, "runs": 2,
+                "violations": violation_table(gs), "campaign": gs}
+    design = SimpleNamespace(condition="quadratic", gamma=1.0, status=SimpleNamespace(value="verified"),
+                             certifies="x", constraints={})
+    path = landing_report(tmp_path / "r.html", title="t", campaign={"runs": law, "workers": 1, "scheduler": None,
+                                                                       "batch_size": 5},
+                          nominal=[{**ok, "case": "nominal"}], design=design, timings={}, seed=0, baseline=baseline)
+    html = path.read_text()
+    assert "Baseline: classical gain schedule" in html
+    assert "<td>0/2 [0, 0.842]</td><td>1/2 [0.0126, 0.987]</td>" in html.replace("\n", "")

@@ -11,6 +11,7 @@ worst runs re-flown by the single-run runtime),
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import time
 from pathlib import Path
@@ -18,17 +19,27 @@ from typing import Any
 
 from ._json import dumps
 from ._outputs import check_destination, output_folder
-from .design import _lags, build_polytope, synthesize_recipe
+from .design import _lags, _output_weights, build_polytope, synthesize_recipe
 from .errors import ModelDefinitionError
+from .landing.baseline import height_grid_model
 from .landing.benchmark import KT_M_S, REQUIREMENTS, nominal
 from .landing.campaign import DEFAULT_BATCH_SIZE, run_campaign
 from .landing.flight import AutolandDesign, fly_landing
 from .landing.risk import violation_table
+from .lmi.gain_scheduling import vertex_blend
 from .polytope import with_actuator_lags
-from .recipe import controller_spec, landing_spec, lmi_spec, load_recipe, reference_spec, report_title
+from .recipe import (
+    controller_spec,
+    landing_baseline_spec,
+    landing_spec,
+    lmi_spec,
+    load_recipe,
+    reference_spec,
+    report_title,
+)
 from .report.landing import landing_report, worst_runs
 
-__all__ = ["design_autoland", "run_landing", "nominal_cases"]
+__all__ = ["design_autoland", "design_baseline", "run_landing", "nominal_cases"]
 
 # the tracked outputs the guidance of each plant channel commands (tsdesign.landing.guidance)
 OUTPUTS = {"longitudinal": ("u", "h"), "runway": ("u", "h", "y", "psi")}
@@ -49,6 +60,32 @@ CSV_FIELDS = ("run", "mass_kg", "xcg_percent_mac", "headwind_m_s", "crosswind_m_
 
 def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) -> tuple[AutolandDesign, Any]:
     """(the picklable landing bundle, the recipe) of an autoland recipe."""
+    bundle, recipe, _ = _design(recipe_path, progress)
+    return bundle, recipe
+
+
+def design_baseline(recipe, bundle: AutolandDesign, plant) -> AutolandDesign | None:
+    """The recipe's classical gain-scheduled baseline (``[landing.baseline]``;
+    :mod:`tsdesign.landing.baseline`) as a landing bundle beside ``bundle``: one LTI H∞
+    design per operating point with the recipe's reference model, weights, actuator lags
+    and pole region, flown with the same guidance; None when the recipe has none."""
+    spec = landing_baseline_spec(recipe)
+    if spec is None:
+        return None
+    ls, rs = lmi_spec(recipe), reference_spec(recipe)
+    grid = height_grid_model(plant, spec, recipe.polytope.trim_flight_path_rad,
+                             _lags(plant) if ls.actuator_lags else None)
+    blend = vertex_blend(grid, bundle.reference, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
+                         margin=None, solver=ls.solver,
+                         output_weights=_output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi"),
+                         input_weights=_output_weights(ls.input_weights, grid.input_names, recipe.path.name, "lmi",
+                                                       "input_weights", "inputs"),
+                         pole_region=ls.pole_region)
+    info = {"airspeed_m_s": spec.airspeed_m_s, "heights_m": list(spec.heights_m), "runs": spec.runs}
+    return dataclasses.replace(bundle, design=blend, ts_model=grid, info=info)
+
+
+def _design(recipe_path: str | Path, progress: bool | None) -> tuple[AutolandDesign, Any, Any]:
     recipe = load_recipe(recipe_path)
     if recipe.section("landing") is None:
         raise ModelDefinitionError(f"{recipe.path.name}: section [landing] is missing (the approach to fly)")
@@ -69,7 +106,7 @@ def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) ->
     ref, _, design = synthesize_recipe(recipe, step, progress=progress)
     bundle = AutolandDesign(design, step.ts_model, ref, recipe.plant.aircraft, settings, cs.anti_windup,
                             cs.tracking_time_s, channel=channel)
-    return bundle, recipe
+    return bundle, recipe, step
 
 
 def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, seed: int = 0, workers: int = 1,
@@ -86,7 +123,7 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
     final = check_destination(out)
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
-    bundle, recipe = design_autoland(recipe_path, progress=progress)
+    bundle, recipe, step = _design(recipe_path, progress)
     timings["design"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     nom = []
@@ -104,11 +141,25 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
     worst = [fly_landing(bundle, {k: v for k, v in r.items() if k in drawn}, keep_trajectory=True)
              for r in worst_runs(camp["runs"])]
     timings["worst runs re-flown"] = time.perf_counter() - t1
+    baseline = None
+    t1 = time.perf_counter()
+    gs = design_baseline(recipe, bundle, step.plant)
+    if gs is not None:
+        timings["baseline design"] = time.perf_counter() - t1
+        t1 = time.perf_counter()
+        n_gs = runs if gs.info["runs"] is None else min(runs, gs.info["runs"])
+        gs_camp = run_campaign(gs, n_gs, seed, workers=workers, scheduler=scheduler, batch_size=batch_size,
+                               progress=progress)
+        timings["baseline campaign"] = time.perf_counter() - t1
+        baseline = {"name": "classical gain schedule (independent LTI H-inf designs interpolated in h)",
+                    "settings": gs.info, "design": gs.design.as_dict(), "runs": n_gs,
+                    "violations": violation_table(gs_camp["runs"]), "campaign": gs_camp["runs"]}
     results = {"recipe": recipe.name, "seed": seed, "runs": runs, "design": bundle.design.as_dict(),
                "nominal": nom, "violations": violation_table(camp["runs"]), "campaign": camp["runs"],
                "requirements": [r.__dict__ for r in REQUIREMENTS], "timings_s": timings,
                "workers": workers, "scheduler": scheduler,
-               "worst_runs_reflown": [{k: v for k, v in w.items() if k != "trajectory"} for w in worst]}
+               "worst_runs_reflown": [{k: v for k, v in w.items() if k != "trajectory"} for w in worst],
+               "baseline": baseline}
     with output_folder(final) as tmp:
         bundle.design.save(tmp / "controller")
         bundle.ts_model.save(tmp / "ts_model")
@@ -120,7 +171,7 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                             for k in CSV_FIELDS})
         timings["total"] = time.perf_counter() - t0
         landing_report(tmp / "report.html", title=report_title(recipe), campaign=camp, nominal=nom,
-                       design=bundle.design, timings=timings, seed=seed, worst=worst)
+                       design=bundle.design, timings=timings, seed=seed, worst=worst, baseline=baseline)
         (tmp / "results.json").write_text(dumps(results))
     return results
 

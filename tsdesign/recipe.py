@@ -242,8 +242,31 @@ def landing_spec(recipe: Recipe):
                     "extra_time_s", "check_rtol")}
     kw["fade_s"] = t.number("fade_s", low=0.0, default=d.fade_s)
     kw["decrab_height_m"] = t.number("decrab_height_m", low=0.0, default=d.decrab_height_m)
+    if t.has("baseline"):
+        t.table("baseline")  # read (and checked) by landing_baseline_spec
+        landing_baseline_spec(recipe)
     t.finish()
     return LandingSettings(**kw)
+
+
+def landing_baseline_spec(recipe: Recipe):
+    """``[landing.baseline]``: the classical gain-scheduled baseline flown beside the law
+    (:class:`tsdesign.landing.baseline.BaselineSettings`); None when the table is absent."""
+    from .landing.baseline import BaselineSettings
+
+    land = _need(recipe, "landing")
+    if not land.has("baseline"):
+        return None
+    t = land.table("baseline")
+    d = BaselineSettings()
+    airspeed = t.number("airspeed_m_s", low=0.0, low_open=True, default=d.airspeed_m_s)
+    heights = tuple(t.array("heights_m")) if t.has("heights_m") else d.heights_m
+    runs = t.raw("runs") if t.has("runs") else None
+    t.finish()
+    try:
+        return BaselineSettings(airspeed, heights, runs)
+    except ValueError as exc:
+        raise ModelDefinitionError(f"{t.source}: {exc}") from None
 
 
 def report_title(recipe: Recipe) -> str:

@@ -100,11 +100,11 @@ class AutolandDesign:
         return ["u", "h"] if self.channel == "longitudinal" else ["u", "h", "y", "psi"]
 
 
-def _plant(bundle: AutolandDesign, p: dict[str, float]) -> A310Approach | A310RunwayApproach:
+def _plant(aircraft: str, p: dict[str, float], channel: str = "longitudinal") -> A310Approach | A310RunwayApproach:
     over = {"mass.mass_kg": p["mass_kg"], "mass.xcg_percent_mac": p["xcg_percent_mac"],
             "atmosphere.runway_temperature_degC": p["runway_temperature_degC"]}
-    model = load_aircraft(bundle.aircraft, overrides=over).model(attitude="euler")
-    return A310Approach(model) if bundle.channel == "longitudinal" else A310RunwayApproach(model)
+    model = load_aircraft(aircraft, overrides=over).model(attitude="euler")
+    return A310Approach(model) if channel == "longitudinal" else A310RunwayApproach(model)
 
 
 def sink_rate_m_s(u, w, theta):
@@ -172,7 +172,7 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
     :class:`~tsdesign.errors.TsdesignError` when it cannot start, e.g. no trim).
     The 6-DOF plant starts in the crab of the run's mean crosswind, on the centreline."""
     s = bundle.settings
-    plant = _plant(bundle, params)
+    plant = _plant(bundle.aircraft, params, bundle.channel)
     runway = isinstance(plant, A310RunwayApproach)
     gamma = math.radians(params["glide_slope_deg"])
     # NED: a headwind blows from the north; a positive crosswind blows to the east (from the left)

@@ -32,16 +32,18 @@ from .synthesis import synthesize
 __all__ = ["GainSchedule", "gain_schedule", "VertexBlend", "vertex_blend"]
 
 
-def _lti_design(A, B, state_names, input_names, reference, outputs, effort_weight, margin, solver, where) -> Design:
+def _lti_design(A, B, state_names, input_names, reference, outputs, effort_weight, margin, solver, where,
+                output_weights=None, input_weights=None, pole_region=None) -> Design:
     """The LTI bounded-real-lemma design of one linear model (``where`` names
     it in the error)."""
     from ..errors import InfeasibleDesign
     from ..polytope import TSModel
 
     ts = TSModel.from_lti(A, B, state_names=state_names, input_names=input_names)
-    aug = model_reference(ts, reference, outputs=outputs, effort_weight=effort_weight)
+    aug = model_reference(ts, reference, outputs=outputs, effort_weight=effort_weight, output_weights=output_weights,
+                          input_weights=input_weights)
     try:
-        return synthesize(aug, condition="lti", margin=margin, solver=solver)
+        return synthesize(aug, condition="lti", margin=margin, solver=solver, pole_region=pole_region)
     except InfeasibleDesign as exc:
         raise InfeasibleDesign(f"{where}: {exc}") from None
 
@@ -134,10 +136,23 @@ class VertexBlend:
     N: list[np.ndarray]
     gamma: list[float]
     wall_time_s: float = 0.0
+    statuses: list[str] = field(default_factory=list)  # each vertex design's verification status
 
     def gains(self, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         beta = np.asarray(beta, dtype=float)
         return np.tensordot(beta, np.stack(self.K), axes=1), np.tensordot(beta, np.stack(self.N), axes=1)
+
+    def gains_rows(self, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(K (R, m, n_ξ), N (R, m, n_r)) at the weights beta (R, r) of R runs, each row an
+        explicit sum over the vertices (as :meth:`Design.gains_rows`: a row's result does not
+        depend on the batch)."""
+        beta = np.asarray(beta, dtype=float)
+        K, N = np.stack(self.K), np.stack(self.N)
+        return ((beta[:, :, None, None] * K[None]).sum(axis=1), (beta[:, :, None, None] * N[None]).sum(axis=1))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"kind": "vertex blend (independent LTI designs)", "gamma": [float(g) for g in self.gamma],
+                "statuses": list(self.statuses), "wall_time_s": self.wall_time_s}
 
     def save(self, path: str | Path) -> Path:
         """``<path>.npz``: the vertex gains and their γ."""
@@ -157,18 +172,22 @@ class VertexBlend:
 
 
 def vertex_blend(ts_model, reference: ReferenceModel, *, outputs: Sequence[str], effort_weight: float = 0.1,
-                 margin: float | None = 0.05, solver: str = "CLARABEL") -> VertexBlend:
-    """LTI H∞ design on each vertex (A_i, B_i) of ``ts_model``.
+                 margin: float | None = 0.05, solver: str = "CLARABEL", output_weights: Sequence[float] | None = None,
+                 input_weights: Sequence[float] | None = None, pole_region=None) -> VertexBlend:
+    """LTI H∞ design on each vertex (A_i, B_i) of ``ts_model`` (the weights and the
+    pole region as in :func:`~tsdesign.lmi.model_reference` and ``synthesize``).
 
     TP vertices are hull points, not flight conditions; a vertex whose LTI
     problem is infeasible raises :class:`~tsdesign.errors.InfeasibleDesign`
     naming it."""
     t0 = time.perf_counter()
-    K, N, G = [], [], []
+    K, N, G, statuses = [], [], [], []
     for i in range(ts_model.n_vertices):
         d = _lti_design(ts_model.A[i], ts_model.B[i], ts_model.state_names, ts_model.input_names, reference,
-                        outputs, effort_weight, margin, solver, f"vertex {i + 1} of {ts_model.n_vertices}")
+                        outputs, effort_weight, margin, solver, f"vertex {i + 1} of {ts_model.n_vertices}",
+                        output_weights, input_weights, pole_region)
+        statuses.append(d.status.value)
         K.append(d.K[0])
         N.append(d.N[0])
         G.append(d.gamma)
-    return VertexBlend(K, N, G, time.perf_counter() - t0)
+    return VertexBlend(K, N, G, time.perf_counter() - t0, statuses)

@@ -149,9 +149,10 @@ def _box(x0: float, y0: float, w: float, h: float):
 
 def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], nominal: list[dict[str, Any]],
                    design, timings: dict[str, float], seed: int,
-                   worst: list[dict[str, Any]] | None = None) -> Path:
+                   worst: list[dict[str, Any]] | None = None, baseline: dict[str, Any] | None = None) -> Path:
     """Write the campaign's HTML report; ``worst``: runs re-flown with ``keep_trajectory``
-    (:func:`worst_runs`), shown with their trajectories."""
+    (:func:`worst_runs`), shown with their trajectories; ``baseline``: the gain-scheduled
+    baseline's campaign (results.json's "baseline"), compared requirement by requirement."""
     runs = campaign["runs"]
     rep = HtmlReport(title)
     rep.heading("Summary")
@@ -207,6 +208,8 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
         if flights:
             rep.image(figure_png(trajectory_figure(flights)),
                       "the worst runs: path, sink rate and inputs (re-flown by the single-run runtime)")
+    if baseline:
+        _baseline_section(rep, runs, baseline)
     rep.heading("Dispersions")
     rep.table(["parameter", "law"], [[k, v] for k, v in DISPERSIONS.items()])
     rep.heading("Controller")
@@ -217,6 +220,35 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     rep.heading("Run times")
     rep.table(["stage", "wall time s"], [[k, float(v)] for k, v in timings.items()])
     return rep.write(path)
+
+
+def _baseline_section(rep: HtmlReport, runs: list[dict[str, Any]], baseline: dict[str, Any]) -> None:
+    """The baseline's campaign beside the law's: per requirement the violations and intervals of
+    both (the baseline flies the first ``baseline['runs']`` runs of the same seed)."""
+    b_runs = baseline["campaign"]
+    rep.heading("Baseline: classical gain schedule")
+    st = baseline["settings"]
+    gam = ", ".join(f"{g:.4g}" for g in baseline["design"]["gamma"])
+    rep.paragraph(f"{baseline['name']}: LTI H-infinity designs at {st['airspeed_m_s']:.4g} m/s on the glide slope "
+                  f"at c.g. heights {st['heights_m']} m (gamma {gam}; "
+                  f"{', '.join(baseline['design'].get('statuses', [])) or 'status not recorded'}), with the law's "
+                  "reference model, weights, actuator lags and pole region, interpolated linearly in h; the same "
+                  f"guidance, offsets and runtime. It flew the first {len(b_runs)} runs of the seed.")
+    law = {v["requirement"]: v for v in violation_table([r for r in runs if r["run"] < len(b_runs)])}
+
+    def cell(v: dict[str, Any]) -> str:
+        if v["probability"] is None:
+            return "not evaluated"
+        return f"{v['violations']}/{v['evaluated']} [{v['interval'][0]:.3g}, {v['interval'][1]:.3g}]"
+
+    rep.table(["requirement", f"TS/LMI law, the same {len(b_runs)} runs", "gain schedule"],
+              [[v["requirement"], cell(law[v["requirement"]]), cell(v)] for v in baseline["violations"]])
+    down = [r for r in b_runs if r["status"] == "touched down"]
+    if down:
+        sinks = [r["sink_rate_m_s"] for r in down]
+        rep.paragraph(f"Gain schedule: {len(down)} of {len(b_runs)} runs touched down; sink rates "
+                      f"{min(sinks):.3g}-{max(sinks):.3g} m/s (mean {np.mean(sinks):.3g}).")
+    rep.image(figure_png(touchdown_figure(b_runs)), "the gain schedule's touchdown values (the same requirements)")
 
 
 def _num(v: float) -> str:
