@@ -227,5 +227,7 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     assert all(r["status"] for r in rows) and all(r["lateral_deviation_m"] for r in rows)
     html = (out / "report.html").read_text()
     assert "Clopper" in html and "The worst runs, re-flown" in html and "Integration" in html
+    assert "input_weights {&#x27;da&#x27;: 0.1, &#x27;dr&#x27;: 0.1}" in html
+    assert saved["design"]["weights"]["effort_weight"] == 100.0
     assert len(saved["worst_runs_reflown"]) == 3 and saved["baseline"] is None
     assert {w["run"] for w in saved["worst_runs_reflown"]} == {0, 1, 2}

@@ -24,7 +24,7 @@ from .errors import ModelDefinitionError
 from .landing.baseline import height_grid_model
 from .landing.benchmark import KT_M_S, REQUIREMENTS, nominal
 from .landing.campaign import DEFAULT_BATCH_SIZE, run_campaign
-from .landing.flight import AutolandDesign, fly_landing
+from .landing.flight import OUTPUTS, AutolandDesign, fly_landing
 from .landing.risk import violation_table
 from .lmi.gain_scheduling import vertex_blend
 from .polytope import with_actuator_lags
@@ -40,9 +40,6 @@ from .recipe import (
 from .report.landing import landing_report, worst_runs
 
 __all__ = ["design_autoland", "design_baseline", "run_landing", "nominal_cases"]
-
-# the tracked outputs the guidance of each plant channel commands (tsdesign.landing.guidance)
-OUTPUTS = {"longitudinal": ("u", "h"), "runway": ("u", "h", "y", "psi")}
 
 
 def nominal_cases(channel: str) -> list[tuple[str, dict[str, float]]]:
@@ -104,8 +101,10 @@ def _design(recipe_path: str | Path, progress: bool | None) -> tuple[AutolandDes
     if ls.actuator_lags:
         step.ts_model = with_actuator_lags(step.ts_model, _lags(step.plant))
     ref, _, design = synthesize_recipe(recipe, step, progress=progress)
+    weights = {"effort_weight": ls.effort_weight, "input_weights": ls.input_weights or {},
+               "output_weights": ls.output_weights or {}, "actuator_lags": ls.actuator_lags}
     bundle = AutolandDesign(design, step.ts_model, ref, recipe.plant.aircraft, settings, cs.anti_windup,
-                            cs.tracking_time_s, channel=channel)
+                            cs.tracking_time_s, info={"weights": weights}, channel=channel)
     return bundle, recipe, step
 
 
@@ -154,7 +153,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
         baseline = {"name": "classical gain schedule (independent LTI H-inf designs interpolated in h)",
                     "settings": gs.info, "design": gs.design.as_dict(), "runs": n_gs,
                     "violations": violation_table(gs_camp["runs"]), "campaign": gs_camp["runs"]}
-    results = {"recipe": recipe.name, "seed": seed, "runs": runs, "design": bundle.design.as_dict(),
+    results = {"recipe": recipe.name, "seed": seed, "runs": runs,
+               "design": {**bundle.design.as_dict(), **bundle.info},
                "nominal": nom, "violations": violation_table(camp["runs"]), "campaign": camp["runs"],
                "requirements": [r.__dict__ for r in REQUIREMENTS], "timings_s": timings,
                "workers": workers, "scheduler": scheduler,
@@ -171,7 +171,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                             for k in CSV_FIELDS})
         timings["total"] = time.perf_counter() - t0
         landing_report(tmp / "report.html", title=report_title(recipe), campaign=camp, nominal=nom,
-                       design=bundle.design, timings=timings, seed=seed, worst=worst, baseline=baseline)
+                       design=bundle.design, timings=timings, seed=seed, worst=worst, baseline=baseline,
+                       law_info=bundle.info)
         (tmp / "results.json").write_text(dumps(results))
     return results
 

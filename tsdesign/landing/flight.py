@@ -39,7 +39,7 @@ from ..sim.laws import PDCLaw
 from .benchmark import REQUIREMENTS
 from .guidance import GlidePath, RunwayPath, north_speed
 
-__all__ = ["AutolandDesign", "LandingSettings", "fly_landing", "fly_landings", "touchdown"]
+__all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "fly_landing", "fly_landings", "touchdown"]
 
 # How a campaign's batches are integrated (tsdesign.sim.batch): ROS2, L-stable, one step per output
 # interval refined by halving — the law designed with the actuator lags has frozen poles of hundreds
@@ -79,6 +79,10 @@ class LandingSettings:
                 raise InvalidInput(f"landing.{k} must be a number >= 0, got {v!r}")
 
 
+# the tracked outputs the guidance of each plant channel commands (GlidePath, RunwayPath)
+OUTPUTS = {"longitudinal": ("u", "h"), "runway": ("u", "h", "y", "psi")}
+
+
 @dataclass(frozen=True)
 class AutolandDesign:
     """What a worker needs to fly landings: the law's design and TS model, the
@@ -97,7 +101,7 @@ class AutolandDesign:
     @property
     def outputs(self) -> list[str]:
         """The tracked outputs the guidance commands."""
-        return ["u", "h"] if self.channel == "longitudinal" else ["u", "h", "y", "psi"]
+        return list(OUTPUTS[self.channel])
 
 
 def _plant(aircraft: str, p: dict[str, float], channel: str = "longitudinal") -> A310Approach | A310RunwayApproach:

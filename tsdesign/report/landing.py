@@ -149,10 +149,12 @@ def _box(x0: float, y0: float, w: float, h: float):
 
 def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], nominal: list[dict[str, Any]],
                    design, timings: dict[str, float], seed: int,
-                   worst: list[dict[str, Any]] | None = None, baseline: dict[str, Any] | None = None) -> Path:
+                   worst: list[dict[str, Any]] | None = None, baseline: dict[str, Any] | None = None,
+                   law_info: dict[str, Any] | None = None) -> Path:
     """Write the campaign's HTML report; ``worst``: runs re-flown with ``keep_trajectory``
     (:func:`worst_runs`), shown with their trajectories; ``baseline``: the gain-scheduled
-    baseline's campaign (results.json's "baseline"), compared requirement by requirement."""
+    baseline's campaign (results.json's "baseline"), compared requirement by requirement;
+    ``law_info``: the landing bundle's info (its ``weights`` are listed with the certificate)."""
     runs = campaign["runs"]
     rep = HtmlReport(title)
     rep.heading("Summary")
@@ -217,6 +219,9 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                   f"{design.certifies}.")
     for kind, params in (design.constraints or {}).items():
         rep.paragraph(f"Constraint {kind}: {params}")
+    if law_info and law_info.get("weights"):
+        rep.paragraph("Weights of the performance output z = [W_e e_i; W_u u]: " +
+                      ", ".join(f"{k} {v}" for k, v in law_info["weights"].items()))
     rep.heading("Run times")
     rep.table(["stage", "wall time s"], [[k, float(v)] for k, v in timings.items()])
     return rep.write(path)
