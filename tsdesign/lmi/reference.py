@@ -152,6 +152,17 @@ class AugmentedTS:
         return K[:, :n], K[:, n:n + nm], K[:, n + nm:]
 
 
+def _diagonal_weights(values: Sequence[float] | None, names: Sequence[str], key: str, what: str) -> np.ndarray:
+    """diag(values), one positive finite number per name (None: the identity)."""
+    if values is None:
+        return np.eye(len(names))
+    w = np.asarray(values, dtype=float)
+    if w.shape != (len(names),) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise InvalidInput(f"{key} must be {len(names)} numbers > 0 (one per {what} {list(names)}), "
+                           f"got {list(np.atleast_1d(w))}")
+    return np.diag(w)
+
+
 def model_reference(
     ts_model: TSModel,
     reference: ReferenceModel,
@@ -223,20 +234,8 @@ def model_reference(
     Bw0[:, n:n + nm, :nr] = reference.B_m
     Bw0[:, n + nm:, :nr] = -reference.D_m
     Er = np.hstack([np.eye(nr), np.zeros((nr, nw))])
-    We = np.eye(ny)
-    if output_weights is not None:
-        w = np.asarray(output_weights, dtype=float)
-        if w.shape != (ny,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
-            raise InvalidInput(f"output_weights must be {ny} numbers > 0 (one per output {list(names)}), "
-                               f"got {list(np.atleast_1d(w))}")
-        We = np.diag(w)
-    Wu = np.eye(m)
-    if input_weights is not None:
-        wu = np.asarray(input_weights, dtype=float)
-        if wu.shape != (m,) or not np.all(np.isfinite(wu)) or np.any(wu <= 0):
-            raise InvalidInput(f"input_weights must be {m} numbers > 0 (one per input {list(ts_model.input_names)}), "
-                               f"got {list(np.atleast_1d(wu))}")
-        Wu = np.diag(wu)
+    We = _diagonal_weights(output_weights, names, "output_weights", "output")
+    Wu = _diagonal_weights(input_weights, ts_model.input_names, "input_weights", "input")
     if effort_weight > 0:
         Cz = np.vstack([np.hstack([np.zeros((ny, n + nm)), We]), np.zeros((m, na))])
         Dzu = np.vstack([np.zeros((ny, m)), effort_weight * Wu])
