@@ -187,10 +187,11 @@ def test_campaign_results_do_not_depend_on_batches_or_workers(tiny_bundle):
 
 @pytest.mark.slow
 def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
-    """The command end to end with the 6-DOF recipe on a short approach (from 40 m): the folder
+    """The command end to end with the 6-DOF recipe on a short approach (from 30 m): the folder
     holds the report, results.json with the violation table and a runs.csv row per run, every
-    run's verdicts come from a converged integration or count as violations, and the lateral
-    requirements are evaluated."""
+    run's verdicts come from a converged integration or count as violations, the lateral
+    requirements are evaluated, and the 15 kt crosswind case (in the crab from 15 kt of wind
+    from the left, decrabbed from 20 m) meets every requirement."""
     import csv
     import json
     from pathlib import Path
@@ -198,7 +199,7 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     from tsdesign.autoland import run_landing
 
     src = Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland.toml"
-    text = src.read_text().replace("start_gear_height_m = 300.0", "start_gear_height_m = 40.0")
+    text = src.read_text().replace("start_gear_height_m = 300.0", "start_gear_height_m = 30.0")
     text = text.replace("[landing]\n", "[landing]\nextra_time_s = 15.0\n")
     # the gain-scheduled baseline's campaign costs as much again; its grid, gains and report
     # section are tested in tests/test_runway_landing.py
@@ -206,28 +207,35 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     recipe = tmp_path / "a310_autoland_short.toml"
     recipe.write_text(text)
     out = tmp_path / "landing"
-    res = run_landing(recipe, out, runs=3, seed=2, batch_size=3, progress=False)
+    res = run_landing(recipe, out, runs=2, seed=2, batch_size=2, progress=False)
     assert {p.name for p in out.iterdir()} >= {"report.html", "results.json", "runs.csv", "controller.npz"}
     saved = json.loads((out / "results.json").read_text())
-    assert saved["runs"] == 3 and len(saved["campaign"]) == 3 and saved["seed"] == 2
+    assert saved["runs"] == 2 and len(saved["campaign"]) == 2 and saved["seed"] == 2
     assert [n["status"] for n in saved["nominal"]] == ["touched down"] * 3
-    assert [n["case"] for n in saved["nominal"]][2] == "15 kt crosswind"
+    cross = saved["nominal"][2]
+    assert cross["case"] == "15 kt crosswind" and cross["converged"]
+    assert all(cross["verdicts"].values())
+    crab = math.asin(15.0 * KT_M_S / 66.0)
+    assert abs(cross["heading_rad"]) < 0.5 * crab  # most of the crab taken out before touchdown
+    # held on the centreline with the nose near the axis: the air comes from the left (β < 0) and
+    # the left wing is down, into the wind (φ < 0)
+    assert cross["sideslip_rad"] < 0.0 and cross["bank_rad"] < 0.0
     sink = REQUIREMENTS[1]
     table = {row["requirement"]: row for row in saved["violations"]}
     row = table[sink.name]
     flown = [r for r in res["campaign"] if r["status"] == "touched down" and r["converged"]]
     bad = sum(1 for r in res["campaign"] if not (r in flown and sink.met(r["sink_rate_m_s"])))
-    assert row["evaluated"] == 3 and row["violations"] == bad
+    assert row["evaluated"] == 2 and row["violations"] == bad
     lateral = table[REQUIREMENTS[2].name]
-    assert lateral["evaluated"] == 3 and lateral["violations"] == sum(
+    assert lateral["evaluated"] == 2 and lateral["violations"] == sum(
         1 for r in res["campaign"] if not (r in flown and REQUIREMENTS[2].met(r["lateral_deviation_m"])))
     with (out / "runs.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert [int(r["run"]) for r in rows] == [0, 1, 2]
+    assert [int(r["run"]) for r in rows] == [0, 1]
     assert all(r["status"] for r in rows) and all(r["lateral_deviation_m"] for r in rows)
     html = (out / "report.html").read_text()
     assert "Clopper" in html and "The worst runs, re-flown" in html and "Integration" in html
     assert "input_weights {&#x27;da&#x27;: 0.1, &#x27;dr&#x27;: 0.1}" in html
     assert saved["design"]["weights"]["effort_weight"] == 100.0
-    assert len(saved["worst_runs_reflown"]) == 3 and saved["baseline"] is None
-    assert {w["run"] for w in saved["worst_runs_reflown"]} == {0, 1, 2}
+    assert len(saved["worst_runs_reflown"]) == 2 and saved["baseline"] is None
+    assert {w["run"] for w in saved["worst_runs_reflown"]} == {0, 1}

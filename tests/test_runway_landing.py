@@ -2,8 +2,9 @@
 12-state model it rewrites and against the plane-of-symmetry model, its mirror
 symmetry, the crab trim, the localizer/decrab guidance (single run and batch),
 the 6-DOF touchdown values against the model's own derivatives, per-input effort
-weights, and — slow — the 15 kt crosswind landing of synthesis/a310_autoland.toml
-meeting every requirement."""
+weights, the gain-scheduled baseline's grid and report section (the 15 kt
+crosswind landing of synthesis/a310_autoland.toml meeting every requirement is
+checked by the end-to-end test of ``tsdesign landing`` in tests/test_landing.py)."""
 
 from __future__ import annotations
 
@@ -194,34 +195,6 @@ def test_requirement_usage_ranks_the_runs_closest_to_a_limit():
     runs = [{**base, "run": 0, "bank_rad": 0.1}, {**base, "run": 1, "status": "not flown"},
             {**base, "run": 2, "sideslip_rad": 0.2}, {**base, "run": 3}]
     assert [r["run"] for r in worst_runs(runs, 3)] == [1, 2, 0]
-
-
-@pytest.fixture(scope="module")
-def runway_bundle():
-    import dataclasses
-
-    from tsdesign.autoland import design_autoland
-
-    bundle, _ = design_autoland("a310_autoland", progress=False)
-    return dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=100.0,
-                                                                    extra_time_s=20.0))
-
-
-@pytest.mark.slow
-def test_the_15_kt_crosswind_landing_meets_every_requirement(runway_bundle):
-    """From 100 m on the beam in the crab of 15 kt of crosswind (from the left): touches down
-    with a converged integration, on the centreline within the requirements, decrabbed."""
-    from tsdesign.landing import fly_landing
-
-    assert runway_bundle.channel == "runway" and runway_bundle.design.ok
-    r = fly_landing(runway_bundle, nominal(crosswind_m_s=15.0 * KT_M_S))
-    assert r["status"] == "touched down" and r["converged"]
-    assert all(r["verdicts"][q.name] for q in REQUIREMENTS)
-    crab = crab_angle_rad(66.0, math.radians(-3.0), 15.0 * KT_M_S)
-    assert abs(r["heading_rad"]) < 0.5 * abs(crab)  # most of the crab taken out before touchdown
-    # held on the centreline with the nose on the axis: the air comes from the left (β < 0) and the
-    # left wing is down, into the wind (φ < 0)
-    assert r["sideslip_rad"] < 0.0 and r["bank_rad"] < 0.0
 
 
 def test_the_baseline_grid_interpolates_the_linearisations_in_height(euler_model):
