@@ -9,6 +9,7 @@ checked by the end-to-end test of ``tsdesign landing`` in tests/test_landing.py)
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -258,3 +259,24 @@ def test_the_report_compares_the_baseline_on_the_same_runs(tmp_path):
     html = path.read_text()
     assert "Baseline: classical gain schedule" in html
     assert "<td>0/2 [0, 0.842]</td><td>1/2 [0.0126, 0.987]</td>" in html.replace("\n", "")
+
+
+@pytest.mark.parametrize("old, new, fragment", [
+    ("heights_m = [6.0, 30.0, 100.0, 350.0]", "heights_m = [30.0, 6.0]", "heights_m must be at least two increasing"),
+    ("runs = 50 ", "runs = 0 ", "runs must be an integer >= 1, got 0"),
+    ("decrab_height_m = 20.0", "decrab_height_m = -1.0", "decrab_height_m"),
+    ('channel = "runway"', 'channel = "lateral"', "must be 'longitudinal' or 'runway', got 'lateral'"),
+])
+def test_the_6dof_landing_recipe_refuses_bad_fields_when_loaded(tmp_path, old, new, fragment):
+    """Each new field of synthesis/a310_autoland.toml is checked when the recipe loads, before any design."""
+    from pathlib import Path
+
+    from tsdesign.errors import ModelDefinitionError
+    from tsdesign.recipe import load_recipe
+
+    text = (Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland.toml").read_text()
+    assert old in text
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace(old, new))
+    with pytest.raises(ModelDefinitionError, match=re.escape(fragment)):
+        load_recipe(path)
