@@ -105,6 +105,14 @@ def north_speed(x: np.ndarray) -> np.ndarray:
     return ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
 
 
+def crab_fraction(above, decrab_height_m):
+    """The share of the crab kept in ψ_ref at ``above`` metres of c.g. height above the
+    touchdown height: 1 above ``decrab_height_m``, falling linearly with height to 0 at
+    half of it; 1 everywhere for a decrab height of 0 (floats or arrays, broadcast)."""
+    dh = np.asarray(decrab_height_m, dtype=float)
+    return np.where(dh > 0, np.clip(2.0 * np.asarray(above) / np.where(dh > 0, dh, 1.0) - 1.0, 0.0, 1.0), 1.0)
+
+
 @dataclass
 class RunwayPath(GlidePath):
     """The 6-DOF approach's guidance: r(t, x) = (u_ref, h_ref, y_ref, ψ_ref) for the
@@ -131,12 +139,8 @@ class RunwayPath(GlidePath):
             raise InvalidInput(f"crab_rad must be within +-30 deg, got {math.degrees(self.crab_rad)} deg")
 
     def crab_fraction(self, above):
-        """The share of the crab kept in ψ_ref at ``above`` metres of c.g. height above
-        the touchdown height: 1 above ``decrab_height_m``, falling linearly to 0 at half
-        of it (floats or arrays)."""
-        if self.decrab_height_m == 0:
-            return np.ones_like(above) if isinstance(above, np.ndarray) else 1.0
-        return np.clip(2.0 * above / self.decrab_height_m - 1.0, 0.0, 1.0)
+        """:func:`crab_fraction` of this path's ``decrab_height_m``."""
+        return float(crab_fraction(above, self.decrab_height_m))
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         h, xpos = float(x[9]), float(x[11])
@@ -214,8 +218,6 @@ class RunwayPathBatch(GlidePathBatch):
     def __call__(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         h, xpos = x[:, 9], x[:, 11]
         above = h - self.touchdown_cg_height_m
-        dh = self.decrab_height_m
-        frac = np.where(dh > 0, np.clip(2.0 * above / np.where(dh > 0, dh, 1.0) - 1.0, 0.0, 1.0), 1.0)
-        psi_ref = self.crab_rad * frac
+        psi_ref = self.crab_rad * crab_fraction(above, self.decrab_height_m)
         return np.stack([self.u_approach_m_s + 0.0 * h, self.height_reference(t, h, xpos, north_speed(x)), 0.0 * h,
                          psi_ref], axis=1)
