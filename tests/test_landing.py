@@ -82,9 +82,9 @@ def test_the_batch_guidance_is_the_single_run_guidance_row_for_row(rng):
 
     paths = [GlidePath(u_approach_m_s=float(u), glide_slope_rad=math.radians(float(gs)), aim_point_m=300.0,
                        touchdown_cg_height_m=float(td), lead_s=5.0, flare_height_m=12.0, touchdown_sink_m_s=0.6,
-                       fade_s=float(fs))
-             for u, gs, td, fs in zip(rng.uniform(60, 75, 40), rng.uniform(-3.3, -2.7, 40), rng.uniform(4, 7, 40),
-                                      rng.choice([0.0, 5.0], 40), strict=True)]
+                       fade_s=float(fs), runway_slope=float(rs))
+             for u, gs, td, fs, rs in zip(rng.uniform(60, 75, 40), rng.uniform(-3.3, -2.7, 40), rng.uniform(4, 7, 40),
+                                          rng.choice([0.0, 5.0], 40), rng.normal(0.0, 0.01, 40), strict=True)]
     X = np.column_stack([rng.uniform(60, 75, 40), rng.uniform(0, 8, 40), np.zeros(40), rng.uniform(-0.05, 0.1, 40),
                          rng.uniform(0, 40, 40), rng.uniform(-800, 200, 40)])
     t = rng.uniform(0, 30, 40)
@@ -211,7 +211,14 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     assert {p.name for p in out.iterdir()} >= {"report.html", "results.json", "runs.csv", "controller.npz"}
     saved = json.loads((out / "results.json").read_text())
     assert saved["runs"] == 2 and len(saved["campaign"]) == 2 and saved["seed"] == 2
-    assert [n["status"] for n in saved["nominal"]] == ["touched down"] * 3
+    # still air (nominal, headwind, crosswind), then the recipe's light turbulence (nominal, crosswind)
+    assert [n["status"] for n in saved["nominal"]] == ["touched down"] * 5
+    assert [n["turbulence"] for n in saved["nominal"]] == ["none"] * 3 + ["light"] * 2
+    assert saved["approach"]["turbulence"] == "light"
+    gusty = saved["nominal"][4]
+    assert gusty["case"] == "15 kt crosswind, light turbulence" and gusty["converged"]
+    assert all(gusty["verdicts"].values())
+    assert gusty["touchdown_x_m"] != saved["nominal"][2]["touchdown_x_m"]  # the turbulence was flown
     cross = saved["nominal"][2]
     assert cross["case"] == "15 kt crosswind" and cross["converged"]
     assert all(cross["verdicts"].values())
@@ -233,8 +240,10 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
         rows = list(csv.DictReader(fh))
     assert [int(r["run"]) for r in rows] == [0, 1]
     assert all(r["status"] for r in rows) and all(r["lateral_deviation_m"] for r in rows)
+    assert all(int(r["disturbance_seed"]) >= 0 for r in rows)
     html = (out / "report.html").read_text()
     assert "Clopper" in html and "The worst runs, re-flown" in html and "Integration" in html
+    assert "plus light Dryden turbulence" in html and "see the true positions" in html
     assert "input_weights {&#x27;da&#x27;: 0.1, &#x27;dr&#x27;: 0.1}" in html
     assert saved["design"]["weights"]["effort_weight"] == 100.0
     assert len(saved["worst_runs_reflown"]) == 2 and saved["baseline"] is None

@@ -42,17 +42,27 @@ from .report.landing import landing_report, worst_runs
 __all__ = ["design_autoland", "design_baseline", "run_landing", "nominal_cases"]
 
 
-def nominal_cases(channel: str) -> list[tuple[str, dict[str, float]]]:
-    """The landings the report shows beside the campaign: the nominal one, 15 kt of headwind
-    and, where the plant flies the lateral axis, 15 kt of crosswind (from the left)."""
-    cases = [("nominal (150 t, 21 %, no wind)", nominal()), ("15 kt headwind", nominal(headwind_m_s=15.0 * KT_M_S))]
+def nominal_cases(channel: str, turbulence: str = "none") -> list[tuple[str, dict[str, Any], str]]:
+    """The landings the report shows beside the campaign, as (case, parameters, turbulence
+    intensity): the nominal one, 15 kt of headwind and, where the plant flies the lateral
+    axis, 15 kt of crosswind (from the left), in still air; with the recipe's turbulence
+    (other than "none") the nominal and the crosswind landing again in it (seeds 1 and 2)."""
+    cases = [("nominal (150 t, 21 %, no wind)", nominal(), "none"),
+             ("15 kt headwind", nominal(headwind_m_s=15.0 * KT_M_S), "none")]
     if channel == "runway":
-        cases.append(("15 kt crosswind", nominal(crosswind_m_s=15.0 * KT_M_S)))
+        cases.append(("15 kt crosswind", nominal(crosswind_m_s=15.0 * KT_M_S), "none"))
+    if turbulence != "none":
+        cases.append((f"nominal, {turbulence} turbulence", nominal(disturbance_seed=1), turbulence))
+        if channel == "runway":
+            cases.append((f"15 kt crosswind, {turbulence} turbulence",
+                          nominal(crosswind_m_s=15.0 * KT_M_S, disturbance_seed=2), turbulence))
     return cases
 
+
 CSV_FIELDS = ("run", "mass_kg", "xcg_percent_mac", "headwind_m_s", "crosswind_m_s", "runway_temperature_degC",
-              "runway_slope", "glide_slope_deg", "beam_offset_m", "status", "converged", "touchdown_x_m",
-              "sink_rate_m_s", "pitch_rad", "lateral_deviation_m", "bank_rad", "sideslip_rad", "wall_s")
+              "runway_slope", "glide_slope_deg", "beam_offset_m", "disturbance_seed", "status", "converged",
+              "touchdown_x_m", "sink_rate_m_s", "pitch_rad", "lateral_deviation_m", "bank_rad", "sideslip_rad",
+              "wall_s")
 
 
 def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) -> tuple[AutolandDesign, Any]:
@@ -126,9 +136,9 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
     timings["design"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     nom = []
-    for case, p in nominal_cases(bundle.channel):
-        r = fly_landing(bundle, p)
-        r["case"] = case
+    for case, p, level in nominal_cases(bundle.channel, bundle.settings.turbulence):
+        r = fly_landing(dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, turbulence=level)), p)
+        r["case"], r["turbulence"] = case, level
         nom.append(r)
     timings["nominal"] = time.perf_counter() - t1
     t1 = time.perf_counter()
@@ -155,6 +165,7 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                     "violations": violation_table(gs_camp["runs"]), "campaign": gs_camp["runs"]}
     results = {"recipe": recipe.name, "seed": seed, "runs": runs,
                "design": {**bundle.design.as_dict(), **bundle.info},
+               "approach": dataclasses.asdict(bundle.settings),
                "nominal": nom, "violations": violation_table(camp["runs"]), "campaign": camp["runs"],
                "requirements": [r.__dict__ for r in REQUIREMENTS], "timings_s": timings,
                "workers": workers, "scheduler": scheduler,
@@ -172,7 +183,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
         timings["total"] = time.perf_counter() - t0
         landing_report(tmp / "report.html", title=report_title(recipe), campaign=camp, nominal=nom,
                        design=bundle.design, timings=timings, seed=seed, worst=worst, baseline=baseline,
-                       law_info=bundle.info)
+                       law_info=bundle.info, turbulence=bundle.settings.turbulence,
+                       ils_noise_ua=bundle.settings.ils_noise_ua, ils_filter_s=bundle.settings.ils_filter_s)
         (tmp / "results.json").write_text(dumps(results))
     return results
 

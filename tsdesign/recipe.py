@@ -242,6 +242,22 @@ def landing_spec(recipe: Recipe):
                     "extra_time_s", "check_rtol")}
     kw["fade_s"] = t.number("fade_s", low=0.0, default=d.fade_s)
     kw["decrab_height_m"] = t.number("decrab_height_m", low=0.0, default=d.decrab_height_m)
+    kw["ils_filter_s"] = t.number("ils_filter_s", low=0.0, default=d.ils_filter_s)
+    if t.has("turbulence"):
+        from .landing.turbulence import INTENSITIES_W20_M_S
+
+        kw["turbulence"] = t.string("turbulence")
+        if kw["turbulence"] not in INTENSITIES_W20_M_S:
+            raise ModelDefinitionError(f"{t.source}: field 'landing.turbulence' must be one of "
+                                       f"{tuple(INTENSITIES_W20_M_S)}, got {kw['turbulence']!r}")
+    noise = [t.optional_number(k, low=0.0)
+             for k in ("ils_localizer_noise_uA", "ils_glide_slope_noise_uA")]
+    if (noise[0] is None) != (noise[1] is None):
+        raise ModelDefinitionError(f"{t.source}: fields 'landing.ils_localizer_noise_uA' and "
+                                   "'landing.ils_glide_slope_noise_uA' go together (both, or neither to fly "
+                                   f"from the true positions), got {noise[0]!r} and {noise[1]!r}")
+    if noise[0] is not None:
+        kw["ils_noise_ua"] = (noise[0], noise[1])
     if t.has("baseline"):
         t.table("baseline")  # read (and checked) by landing_baseline_spec
         landing_baseline_spec(recipe)

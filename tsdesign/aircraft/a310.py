@@ -182,10 +182,13 @@ class A310Model(NonlinearModel):
         return euler_to_dcm(x[..., 6], x[..., 7], x[..., 8])
 
     def gear_height_m(self, x: np.ndarray) -> np.ndarray:
-        """H_LG: main-gear height above the runway, -z of X + R_{b->v} (dx_L, 0, dz_L)."""
+        """H_LG: main-gear height above the runway, -z of X + R_{b->v} (dx_L, 0, dz_L), less
+        the runway's rise ``params.runway_slope`` times the gear's x (flat runway: 0)."""
         x = np.asarray(x, dtype=float)
         R = self.dcm(x)
-        return -(x[..., -1] + R[6] * self.params.gear_x_m + R[8] * self.params.gear_z_m)
+        P = self.params
+        return (-(x[..., -1] + R[6] * P.gear_x_m + R[8] * P.gear_z_m)
+                - P.runway_slope * (x[..., -3] + R[0] * P.gear_x_m + R[2] * P.gear_z_m))
 
     def ground_clearance_m(self, x: np.ndarray) -> np.ndarray:
         return self.gear_height_m(x)
@@ -258,7 +261,7 @@ class A310Model(NonlinearModel):
             # faster than numpy scalars for this scalar arithmetic
             xs = x.tolist()
             ub, vb, wb, p, q, r = xs[:6]
-            z_pos = xs[-1]
+            x_pos, z_pos = xs[-3], xs[-1]
             if self.attitude == "quaternion":
                 R = quat_to_dcm(*xs[6:10])
                 att_args = xs[6:10]
@@ -269,7 +272,7 @@ class A310Model(NonlinearModel):
         else:
             ub, vb, wb = x[..., 0], x[..., 1], x[..., 2]
             p, q, r = x[..., 3], x[..., 4], x[..., 5]
-            z_pos = x[..., -1]
+            x_pos, z_pos = x[..., -3], x[..., -1]
             R = self.dcm(x)
             att_args = [x[..., i] for i in range(6, 10 if self.attitude == "quaternion" else 8)]
             epr, da, de, dr = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
@@ -285,7 +288,9 @@ class A310Model(NonlinearModel):
             vay = vb - (r12 * wn + r22 * we + r32 * wd)
             vaz = wb - (r13 * wn + r23 * we + r33 * wd)
         va, alpha, beta = self.terms.air_data(vax, vay, vaz)
-        h_lg = -(z_pos + r31 * P.gear_x_m + r33 * P.gear_z_m)
+        # the gear's height above the runway surface (gear_height_m): the ground effect's height
+        h_lg = (-(z_pos + r31 * P.gear_x_m + r33 * P.gear_z_m)
+                - P.runway_slope * (x_pos + r11 * P.gear_x_m + r13 * P.gear_z_m))
 
         CL, CY, CD, Cl, Cm, Cn = self.terms.coefficients(alpha, beta, va, p, q, r, h_lg, da, de, dr)
 

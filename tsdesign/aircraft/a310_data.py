@@ -88,6 +88,10 @@ class A310Parameters:
     aero: A310Aero
     actuators: ActuatorSet
     fuzzy_bounds: dict[str, tuple[float, float]]
+    # the runway's slope dh/dx along the landing direction (positive: uphill; CALC Table 5's dispersion):
+    # the gear height and the ground effect count from the runway surface at the gear's x (the terrain
+    # before the threshold is taken as the runway plane extended); 0: a flat runway
+    runway_slope: float = 0.0
 
     @property
     def inertia_matrix(self) -> np.ndarray:

@@ -115,6 +115,7 @@ class A310Approach(A310Longitudinal):
     def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         X, U = self.embed(x[..., :5], u)
+        X[..., 9] = x[..., 5]  # the x position (the runway slope reads it)
         W = None
         if wind is not None:
             w = np.asarray(wind, dtype=float)
@@ -124,7 +125,10 @@ class A310Approach(A310Longitudinal):
         return np.stack([d[..., 0], d[..., 2], d[..., 4], d[..., 7], -d[..., 11], d[..., 9]], axis=-1)
 
     def ground_clearance_m(self, x: np.ndarray) -> np.ndarray:
-        return super().ground_clearance_m(np.asarray(x, dtype=float)[..., :5])
+        x = np.asarray(x, dtype=float)
+        X, _ = self.embed(x[..., :5], np.zeros(x.shape[:-1] + (2,)))
+        X[..., 9] = x[..., 5]
+        return self.full.ground_clearance_m(X)
 
     def trim(self, **conditions: Any) -> Trim:
         """The longitudinal trim at x = ``x_m`` (default 0; the other keywords as the full model's)."""

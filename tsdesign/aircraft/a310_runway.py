@@ -105,11 +105,23 @@ class A310RunwayApproach(A310Runway):
     def __repr__(self) -> str:
         return f"A310RunwayApproach({self.full!r})"
 
-    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
+    def embed_with_x(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The 12-state Euler state with its x position (the runway slope reads it; 0 for an
+        11-state design-model state) and the inputs."""
         x = np.asarray(x, dtype=float)
         X, U = self.embed(x[..., :11], u)
+        if x.shape[-1] > 11:
+            X[..., 9] = x[..., 11]
+        return X, U
+
+    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
+        X, U = self.embed_with_x(x, u)
         d = self.full.derivatives(t, X, U, self._wind(wind))
         return np.concatenate([d[..., :9], -d[..., 11:12], d[..., 10:11], d[..., 9:10]], axis=-1)
+
+    def ground_clearance_m(self, x: np.ndarray) -> np.ndarray:
+        X, _ = self.embed_with_x(x, np.zeros(np.shape(x)[:-1] + (4,)))
+        return self.full.ground_clearance_m(X)
 
     def crab_trim(self, *, flight_path_angle_rad: float, altitude_m: float, wind_ned_m_s, x_m: float = 0.0,
                   **conditions: Any) -> Trim:

@@ -50,11 +50,11 @@ REQUIREMENTS = (
 )
 MEAN_SINK_RATE_LIMIT_M_S = 10.0 * FT_M  # [CALC] Table 6: below 10 ft/s on average (a campaign figure)
 
-# drawn and recorded, not applied: the runway slope (a flat runway); the crosswind by the longitudinal plant only
-NOT_FLOWN = ("crosswind_m_s", "runway_slope")
+# drawn and recorded, not applied: the crosswind, by the longitudinal plant only
+NOT_FLOWN = ("crosswind_m_s",)
 
 
-def _draw(rng: np.random.Generator) -> dict[str, float]:
+def _draw(rng: np.random.Generator) -> dict[str, Any]:
     """One run's parameters ([CALC] Table 5 where it gives a distribution)."""
     return {
         "mass_kg": float(rng.uniform(120e3, 180e3)),
@@ -68,27 +68,32 @@ def _draw(rng: np.random.Generator) -> dict[str, float]:
         "glide_slope_deg": float(rng.normal(-3.0, 0.075)),
         # initial vertical offset from the beam: uniform over the trim range +-30 m (Table 5's law not public)
         "beam_offset_m": float(rng.uniform(-30.0, 30.0)),
+        # the seed of the run's own turbulence and ILS-noise streams (drawn last: the draws above do not move)
+        "disturbance_seed": int(rng.integers(0, 2**32)),
     }
 
 
 DISPERSIONS = {
     "mass_kg": "U[120 000, 180 000] kg", "xcg_percent_mac": "U[15, 41] % MAC",
     "headwind_m_s": "N(7.5 kt, 7.5 kt) along the runway", "crosswind_m_s": "N(0, 7 kt) (flown by the 6-DOF plant only)",
-    "runway_temperature_degC": "U[ISA-69, ISA+40] degC", "runway_slope": "N(0, 0.4 %) (not flown: flat runway)",
+    "runway_temperature_degC": "U[ISA-69, ISA+40] degC",
+    "runway_slope": "N(0, 0.4 %) (uphill positive; gear height, ground effect, glide path and flare count from it)",
     "glide_slope_deg": "N(-3 deg, 0.075 deg)", "beam_offset_m": "U[-30, 30] m (assumed law over the trim range)",
+    "disturbance_seed": "the run's turbulence and ILS-noise streams (their sizes: the recipe's [landing])",
 }
 
 
-def nominal(**changes: float) -> dict[str, float]:
+def nominal(**changes: float) -> dict[str, Any]:
     """The nominal landing: 150 t, 21 % c.g., no wind, 15 degC, -3 deg, on the beam (``changes`` replace entries)."""
     out = {"mass_kg": 150e3, "xcg_percent_mac": 21.0, "headwind_m_s": 0.0, "crosswind_m_s": 0.0,
-           "runway_temperature_degC": 15.0, "runway_slope": 0.0, "glide_slope_deg": -3.0, "beam_offset_m": 0.0}
+           "runway_temperature_degC": 15.0, "runway_slope": 0.0, "glide_slope_deg": -3.0, "beam_offset_m": 0.0,
+           "disturbance_seed": 0}
     unknown = set(changes) - set(out)
     if unknown:
         from ..errors import InvalidInput
 
         raise InvalidInput(f"nominal(): unknown parameter(s) {sorted(unknown)}; known: {sorted(out)}")
-    out.update({k: float(v) for k, v in changes.items()})
+    out.update({k: (int(v) if k == "disturbance_seed" else float(v)) for k, v in changes.items()})
     return out
 
 

@@ -14,7 +14,14 @@ The plant is the recipe's channel:
   the crab that the mean crosswind asks for, flown with the localizer and
   the decrab (:class:`~.guidance.RunwayPath`); every requirement is evaluated.
 
-The runway slope of a run is recorded but not flown (a flat runway).
+Wind: each run's mean wind, constant with height, plus — with
+``LandingSettings.turbulence`` other than "none" — the run's own seeded
+Dryden turbulence (:mod:`.turbulence`, from its ``disturbance_seed``).
+Sensing: with ``LandingSettings.ils_noise_ua`` the law and the guidance see
+h and y as derived from the run's noisy ILS deviations (:mod:`.ils`);
+without it, the true positions.
+Each run's runway slope is flown: in the plant's gear height and ground
+effect, the glide path and the flare (:mod:`.guidance`).
 """
 
 from __future__ import annotations
@@ -38,6 +45,8 @@ from ..sim.closed_loop_result import RunStatus
 from ..sim.laws import PDCLaw
 from .benchmark import REQUIREMENTS
 from .guidance import GlidePath, RunwayPath, north_speed
+from .ils import ILSReceiver
+from .turbulence import INTENSITIES_W20_M_S, Turbulence, TurbulenceBatch
 
 __all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "fly_landing", "fly_landings", "touchdown"]
 
@@ -59,6 +68,11 @@ class LandingSettings:
     touchdown_sink_m_s: float = 0.6
     fade_s: float = 0.0  # the glide path's lead faded in over this time (GlidePath.fade_s; 0: none)
     decrab_height_m: float = 6.0  # the 6-DOF approach's heading goes from the crab to the runway axis below it
+    turbulence: str = "none"  # Dryden turbulence's intensity (turbulence.INTENSITIES_W20_M_S), each run seeded
+    # the ILS beam noise's standard deviations (localizer, glide slope) in uA: the law then flies from the
+    # ILS-derived positions (ils.ILSReceiver); None: from the true positions
+    ils_noise_ua: tuple[float, float] | None = None
+    ils_filter_s: float = 0.0  # the complementary filter's time constant (ils.complementary_filtered; 0: raw)
     dt_s: float = 0.05
     extra_time_s: float = 40.0  # flown beyond the nominal time to the aiming point before giving up
     # The convergence check of a landing: step-halved runs agree to 2 % of the peak tracking error, up to
@@ -73,10 +87,17 @@ class LandingSettings:
             v = getattr(self, k)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidInput(f"landing.{k} must be a number > 0, got {v!r}")
-        for k in ("fade_s", "decrab_height_m"):
+        for k in ("fade_s", "decrab_height_m", "ils_filter_s"):
             v = getattr(self, k)
             if not (math.isfinite(v) and v >= 0):
                 raise InvalidInput(f"landing.{k} must be a number >= 0, got {v!r}")
+        if self.ils_noise_ua is not None and not (
+                len(self.ils_noise_ua) == 2 and all(math.isfinite(v) and v >= 0 for v in self.ils_noise_ua)):
+            raise InvalidInput(f"landing.ils_noise_ua must be two numbers >= 0 (localizer, glide slope; uA), "
+                               f"got {self.ils_noise_ua!r}")
+        if self.turbulence not in INTENSITIES_W20_M_S:
+            raise InvalidInput(f"landing.turbulence must be one of {tuple(INTENSITIES_W20_M_S)}, "
+                               f"got {self.turbulence!r}")
 
 
 # the tracked outputs the guidance of each plant channel commands (GlidePath, RunwayPath)
@@ -108,6 +129,10 @@ def _plant(aircraft: str, p: dict[str, float], channel: str = "longitudinal") ->
     over = {"mass.mass_kg": p["mass_kg"], "mass.xcg_percent_mac": p["xcg_percent_mac"],
             "atmosphere.runway_temperature_degC": p["runway_temperature_degC"]}
     model = load_aircraft(aircraft, overrides=over).model(attitude="euler")
+    slope = float(p.get("runway_slope", 0.0))
+    if slope:  # the run's runway, in the plant's gear height and ground effect (A310Parameters.runway_slope)
+        model = A310Model(dataclasses.replace(model.params, runway_slope=slope), attitude=model.attitude,
+                          aero_axes=model.aero_axes)
     return A310Approach(model) if channel == "longitudinal" else A310RunwayApproach(model)
 
 
@@ -135,7 +160,8 @@ def touchdown(res, plant: A310Approach | A310RunwayApproach, wind: np.ndarray | 
     output samples: x [m], sink rate [m/s, positive down], pitch [rad],
     ground speed along the runway [m/s], time [s]; for the 6-DOF plant also the
     lateral deviation y [m], bank φ [rad] and the sideslip β [rad] of the air
-    velocity (``wind``: NED m/s), NaN for the plane of symmetry."""
+    velocity (``wind``: NED m/s, or a function of time such as
+    :class:`~.turbulence.Turbulence`), NaN for the plane of symmetry."""
     X = res.x
     clear = plant.ground_clearance_m(X[-2:])
     c0, c1 = float(clear[0]), float(clear[1])
@@ -148,7 +174,8 @@ def touchdown(res, plant: A310Approach | A310RunwayApproach, wind: np.ndarray | 
            "lateral_deviation_m": math.nan, "bank_rad": math.nan, "sideslip_rad": math.nan}
     if isinstance(plant, A310RunwayApproach):
         X12, _ = plant.embed(xk[:11], np.zeros(4))
-        W = np.zeros(3) if wind is None else np.asarray(wind, dtype=float)
+        t_td = out["touchdown_t_s"]
+        W = np.zeros(3) if wind is None else np.asarray(wind(t_td) if callable(wind) else wind, dtype=float)
         out.update(ground_speed_m_s=float(north_speed(xk)), lateral_deviation_m=float(xk[names.index("y")]),
                    bank_rad=float(xk[names.index("phi")]),
                    sideslip_rad=float(plant.full.air_data(X12, W)["beta"]),
@@ -169,6 +196,15 @@ class _Approach:
     offset: tuple[np.ndarray, np.ndarray]
     t_final_s: float
     wind: np.ndarray  # (north, down) m/s for the plane of symmetry, (north, east, down) for the 6-DOF plant
+    field: Turbulence | None = None  # the mean wind plus the run's turbulence (NED), None without turbulence
+    sensor: ILSReceiver | None = None  # the ILS-derived positions the law sees, None: the true ones
+
+    def wind_at(self, t: float) -> np.ndarray:
+        """The wind (the plant's components) at time t."""
+        if self.field is None:
+            return self.wind
+        w = self.field(t)
+        return w if self.wind.size == 3 else w[[0, 2]]
 
 
 def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
@@ -183,12 +219,16 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
     wind_ned = (-params["headwind_m_s"], params["crosswind_m_s"] if runway else 0.0, 0.0)
     h_index = plant.state_names.index("h")
     probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m, wind_ned_m_s=wind_ned)
-    h_td = float(probe.x[h_index] - plant.ground_clearance_m(probe.x))  # c.g. height with the gear on the runway
+    slope = float(params.get("runway_slope", 0.0))
+    # the c.g. height with the gear on a flat runway (the probe's trim is at x = 0, where the surface is at 0)
+    h_td = float(probe.x[h_index] - plant.ground_clearance_m(probe.x))
     h0 = float(probe.x[h_index]) + params["beam_offset_m"]
-    x0 = s.aim_point_m - (float(probe.x[h_index]) - h_td) / math.tan(-gamma)  # on the beam at the probe height
+    # on the beam at the probe height (the beam passes h_td + s·x_aim over the aiming point)
+    x0 = s.aim_point_m - (float(probe.x[h_index]) - h_td - slope * s.aim_point_m) / math.tan(-gamma)
     lead = float(-1.0 / bundle.reference.A_m[1, 1])
     path = dict(glide_slope_rad=gamma, aim_point_m=s.aim_point_m, touchdown_cg_height_m=h_td, lead_s=lead,
-                flare_height_m=s.flare_height_m, touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s)
+                flare_height_m=s.flare_height_m, touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s,
+                runway_slope=slope)
     if runway:
         trim = plant.crab_trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
         guide: GlidePath = RunwayPath(u_approach_m_s=float(trim.x[0]), crab_rad=float(trim.x[8]),
@@ -204,7 +244,33 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
     values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
     offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
     t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
-    return _Approach(plant, trim, guide, offset, t_final, wind)
+    field = None
+    if s.turbulence != "none":
+        # the field along the nominal path: the c.g. height above the runway falls at the glide path's rate
+        field = Turbulence.along_approach(np.array(wind_ned), intensity=s.turbulence,
+                                          seed=int(params.get("disturbance_seed", 0)), duration_s=t_final + s.dt_s,
+                                          dt_s=s.dt_s, airspeed_m_s=_airspeed(plant, trim.x, wind),
+                                          start_height_m=h0, sink_rate_m_s=vg * math.tan(-gamma),
+                                          floor_height_m=h_td)
+    sensor = None
+    if s.ils_noise_ua is not None:
+        names = plant.state_names
+        sensor = ILSReceiver.along_approach(
+            seed=int(params.get("disturbance_seed", 0)), sigma_ua=tuple(s.ils_noise_ua), duration_s=t_final + s.dt_s,
+            dt_s=s.dt_s, ground_speed_m_s=vg, filter_s=s.ils_filter_s, aim_point_m=s.aim_point_m, glide_slope_rad=gamma,
+            touchdown_cg_height_m=h_td, flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
+            x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
+    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor)
+
+
+def _airspeed(plant, x: np.ndarray, wind: np.ndarray) -> float:
+    """The trim's airspeed [m/s] (the turbulence's V): the ground velocity less the mean wind."""
+    if isinstance(plant, A310RunwayApproach):
+        X12, _ = plant.embed(x[:11], np.zeros(4))
+        return float(plant.full.air_data(X12, wind)["Va"])
+    u, w, theta = x[0], x[1], x[3]
+    return float(math.hypot(u * math.cos(theta) + w * math.sin(theta) - wind[0],
+                            -u * math.sin(theta) + w * math.cos(theta) - wind[1]))
 
 
 def _not_flown(out: dict[str, Any], exc: Exception, t0: float, lateral: bool = False) -> dict[str, Any]:
@@ -222,7 +288,7 @@ def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturat
     out["integration_check"] = f"step halving up to {s.max_refinements}x, rtol {s.check_rtol} of the tracking error"
     if res.status == RunStatus.ENDED:
         out["status"] = "touched down"
-        out.update(touchdown(res, ap.plant, ap.wind if ap.wind.size == 3 else None))
+        out.update(touchdown(res, ap.plant, (ap.field or ap.wind) if ap.wind.size == 3 else None))
     else:
         out["status"] = f"{res.status}: {res.message}" if res.message else str(res.status)
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
@@ -251,15 +317,15 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
     try:
         ap = _approach(bundle, params)
         law = PDCLaw(bundle.design, bundle.ts_model, offset=ap.offset, name="autoland")
-        plant, wind = ap.plant, ap.wind
+        plant = ap.plant
 
         def on_ground(t: float, x: np.ndarray) -> str | None:
             return "main gear on the runway" if float(plant.ground_clearance_m(x)) <= 0.0 else None
 
         res = closed_loop(plant, law, bundle.reference, outputs=bundle.outputs, trim=ap.trim, reference=ap.guide,
                           t_final=ap.t_final_s, dt=s.dt_s, anti_windup=bundle.anti_windup,
-                          tracking_time_s=bundle.tracking_time_s, wind=lambda t: wind, end=on_ground,
-                          progress=False, integration=_integration(s))
+                          tracking_time_s=bundle.tracking_time_s, wind=ap.wind_at, end=on_ground,
+                          progress=False, integration=_integration(s), sensor=ap.sensor)
     except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
         return _not_flown(out, exc, t0, bundle.channel == "runway")
     _judged(out, res, ap, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0])
@@ -312,6 +378,14 @@ class _OnGround:
         return self.plant.ground_clearance_m(x) <= 0.0
 
 
+def _batch_wind(aps: list[_Approach]):
+    """The batch's winds: (R, k) constant means, or the runs' fields (:class:`~.turbulence.TurbulenceBatch`)."""
+    if all(a.field is None for a in aps):
+        return np.array([a.wind for a in aps])
+    columns = None if aps[0].wind.size == 3 else (0, 2)
+    return TurbulenceBatch.of([a.field for a in aps], columns=columns)
+
+
 def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list[dict[str, Any]]:
     """Fly the landings ``params`` as one batch, every array of shape (runs, states)
     (:func:`~tsdesign.sim.batch.closed_loop_batch`: each run's steps and check are its
@@ -345,8 +419,9 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
         guide = (RunwayPathBatch if bundle.channel == "runway" else GlidePathBatch).of([a.guide for a in aps])
         loop = BatchLoop(plant, law, guide, np.array([a.trim.x for a in aps]),
                          np.array([a.trim.u for a in aps]), np.array([a.t_final_s for a in aps]),
-                         wind=np.array([a.wind for a in aps]), end=_OnGround(plant),
-                         end_reason="main gear on the runway")
+                         wind=_batch_wind(aps), end=_OnGround(plant),
+                         end_reason="main gear on the runway",
+                         sensor=None if aps[0].sensor is None else ILSReceiver.of([a.sensor for a in aps]))
         batch_settings = IntegrationSettings(method="rk4", rtol=s.check_rtol, max_refinements=BATCH_REFINEMENTS)
         runs = closed_loop_batch(loop, bundle.reference, outputs=bundle.outputs, dt=s.dt_s,
                                  anti_windup=bundle.anti_windup,

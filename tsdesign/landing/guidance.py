@@ -32,7 +32,10 @@ constant τ_m per channel: ẏ_m = (r − y_m)/τ_m).  The guidance feeds it
   rate 0.76 against 0.67 m/s, 15 kt of headwind 3.03 against 1.61 m/s.
 
 Positions: x along the runway axis (north), 0 at the threshold, negative on
-the approach; heights above the runway (SI).
+the approach; heights above the threshold (SI).  A sloped runway (``runway_slope``
+s, its surface at h = s·x, the terrain before the threshold taken as its plane
+extended) moves the glide path up by s·x_aim and the flare's heights to the
+runway below the c.g., h − s·x (a radio altimeter's reading).
 """
 
 from __future__ import annotations
@@ -61,6 +64,7 @@ class GlidePath(StateReference):
     touchdown_sink_m_s: float = 0.6
     speed_lead_s: float = 0.0
     fade_s: float = 0.0             # the lead faded in as 1 - exp(-t / fade_s); 0: applied from the start
+    runway_slope: float = 0.0       # dh/dx of the runway (uphill positive): heights in the flare count from it
 
     uses_state = True
 
@@ -73,22 +77,27 @@ class GlidePath(StateReference):
             raise InvalidInput(f"fade_s must be a number of seconds >= 0, got {self.fade_s!r}")
 
     def path_height(self, x_m: float) -> float:
-        """h_gs(x): the c.g. glide path."""
-        return self.touchdown_cg_height_m + (self.aim_point_m - x_m) * math.tan(-self.glide_slope_rad)
+        """h_gs(x): the c.g. glide path, through the c.g. touchdown height over the aiming
+        point on the (sloped) runway."""
+        return (self.touchdown_cg_height_m + self.runway_slope * self.aim_point_m
+                + (self.aim_point_m - x_m) * math.tan(-self.glide_slope_rad))
 
     def flare_time_constant(self, ground_speed_m_s: float) -> float:
-        """τ_f: the flare's sink rate meets the glide path's at the flare height."""
-        path_rate = ground_speed_m_s * math.tan(-self.glide_slope_rad)
+        """τ_f: the flare's sink rate relative to the runway meets the glide path's at the
+        flare height (the path closes on a runway of slope s at V_g (tan|γ| + s))."""
+        path_rate = ground_speed_m_s * (math.tan(-self.glide_slope_rad) + self.runway_slope)
         return self.flare_height_m / max(path_rate - self.touchdown_sink_m_s, 0.1)
 
     def height_reference(self, t: float, h: float, xpos: float, vg: float) -> float:
-        """r_h at time t, c.g. height h, along-track position xpos and ground speed vg along the runway."""
-        above = h - self.touchdown_cg_height_m
+        """r_h at time t, c.g. height h, along-track position xpos and ground speed vg along the runway.
+        In the flare the height counts from the runway below the c.g. (h − s·x, a radio
+        altimeter's) and the commanded rate is the exponential flare's plus the runway's rise s·V_g."""
+        above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
         fade = 1.0 - math.exp(-t / self.fade_s) if self.fade_s > 0 else 1.0
         if above > self.flare_height_m:
             return self.path_height(xpos) - fade * self.lead_s * vg * math.tan(-self.glide_slope_rad)
         tau = self.flare_time_constant(vg)
-        rate = -(above + tau * self.touchdown_sink_m_s) / tau
+        rate = self.runway_slope * vg - (above + tau * self.touchdown_sink_m_s) / tau
         return h + self.lead_s * rate
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
@@ -145,7 +154,7 @@ class RunwayPath(GlidePath):
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         h, xpos = float(x[9]), float(x[11])
         vg = float(north_speed(np.asarray(x, dtype=float)))
-        above = h - self.touchdown_cg_height_m
+        above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
         psi_ref = self.crab_rad * self.crab_fraction(above)
         return np.array([self.u_approach_m_s, self.height_reference(t, h, xpos, vg), 0.0, psi_ref])
 
@@ -163,11 +172,12 @@ class GlidePathBatch:
     flare_height_m: np.ndarray
     touchdown_sink_m_s: np.ndarray
     fade_s: np.ndarray
+    runway_slope: np.ndarray
 
     @classmethod
     def of(cls, paths: list[GlidePath]) -> GlidePathBatch:
         names = ("u_approach_m_s", "glide_slope_rad", "aim_point_m", "touchdown_cg_height_m", "lead_s",
-                 "flare_height_m", "touchdown_sink_m_s", "fade_s")
+                 "flare_height_m", "touchdown_sink_m_s", "fade_s", "runway_slope")
         if any(p.speed_lead_s != 0.0 for p in paths):
             raise InvalidInput("GlidePathBatch: speed_lead_s must be 0 (the single-run GlidePath ignores it too)")
         return cls(**{k: np.array([getattr(p, k) for p in paths], dtype=float) for k in names})
@@ -188,14 +198,15 @@ class GlidePathBatch:
 
     def height_reference(self, t: np.ndarray, h: np.ndarray, xpos: np.ndarray, vg: np.ndarray) -> np.ndarray:
         """:meth:`GlidePath.height_reference` of every run."""
-        slope = np.tan(-self.glide_slope_rad)
-        above = h - self.touchdown_cg_height_m
+        slope, rs = np.tan(-self.glide_slope_rad), self.runway_slope
+        above = h - self.touchdown_cg_height_m - rs * xpos
         lead = self.lead_s
         fs = self.fade_s
         fade = np.where(fs > 0, 1.0 - np.exp(-t / np.where(fs > 0, fs, 1.0)), 1.0)
-        on_path = self.touchdown_cg_height_m + (self.aim_point_m - xpos) * slope - fade * lead * vg * slope
-        tau = self.flare_height_m / np.maximum(vg * slope - self.touchdown_sink_m_s, 0.1)
-        in_flare = h + lead * (-(above + tau * self.touchdown_sink_m_s) / tau)
+        on_path = (self.touchdown_cg_height_m + rs * self.aim_point_m + (self.aim_point_m - xpos) * slope
+                   - fade * lead * vg * slope)
+        tau = self.flare_height_m / np.maximum(vg * (slope + rs) - self.touchdown_sink_m_s, 0.1)
+        in_flare = h + lead * (rs * vg - (above + tau * self.touchdown_sink_m_s) / tau)
         return np.where(above > self.flare_height_m, on_path, in_flare)
 
 
@@ -217,7 +228,7 @@ class RunwayPathBatch(GlidePathBatch):
 
     def __call__(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         h, xpos = x[:, 9], x[:, 11]
-        above = h - self.touchdown_cg_height_m
+        above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
         psi_ref = self.crab_rad * crab_fraction(above, self.decrab_height_m)
         return np.stack([self.u_approach_m_s + 0.0 * h, self.height_reference(t, h, xpos, north_speed(x)), 0.0 * h,
                          psi_ref], axis=1)

@@ -150,11 +150,14 @@ def _box(x0: float, y0: float, w: float, h: float):
 def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], nominal: list[dict[str, Any]],
                    design, timings: dict[str, float], seed: int,
                    worst: list[dict[str, Any]] | None = None, baseline: dict[str, Any] | None = None,
-                   law_info: dict[str, Any] | None = None) -> Path:
+                   law_info: dict[str, Any] | None = None, turbulence: str = "none",
+                   ils_noise_ua: tuple[float, float] | None = None, ils_filter_s: float = 0.0) -> Path:
     """Write the campaign's HTML report; ``worst``: runs re-flown with ``keep_trajectory``
     (:func:`worst_runs`), shown with their trajectories; ``baseline``: the gain-scheduled
     baseline's campaign (results.json's "baseline"), compared requirement by requirement;
-    ``law_info``: the landing bundle's info (its ``weights`` are listed with the certificate)."""
+    ``law_info``: the landing bundle's info (its ``weights`` are listed with the certificate);
+    ``turbulence``: the campaign's Dryden intensity (``landing.turbulence``); ``ils_noise_ua``,
+    ``ils_filter_s``: the ILS beam noise and complementary filter (None: true positions)."""
     runs = campaign["runs"]
     rep = HtmlReport(title)
     rep.heading("Summary")
@@ -165,14 +168,22 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     if _lateral(runs):
         rep.paragraph("Plant: the A310's 6-DOF model in the runway frame, trimmed in the crab of each run's mean "
                       "crosswind and flown with glide path, localizer, flare and decrab guidance; every requirement "
-                      "is evaluated. Each run's runway slope is drawn and recorded but not flown (a flat runway); "
-                      "the wind is each run's mean wind, without turbulence. A run that does not touch down (or "
-                      "whose integration does not converge) counts as violating every requirement.", cls="note")
+                      "is evaluated. Each run's runway slope is flown (gear height, ground effect, glide path and "
+                      "flare); the wind is each run's mean wind" + (
+                          ", without turbulence" if turbulence == "none" else
+                          f" plus {turbulence} Dryden turbulence (MIL-F-8785C low-altitude model, each run's own "
+                          "seed; the field along the nominal path)") +
+                      ". " + _sensing(ils_noise_ua, ils_filter_s) +
+                      " A run that does not touch down (or whose integration does not converge) counts as "
+                      "violating every requirement.", cls="note")
     else:
         rep.paragraph("Plant: the A310's plane of symmetry with the along-track position (longitudinal channel): "
-                      "the lateral requirements are not evaluated, and each run's crosswind and runway slope are "
-                      "drawn and recorded but not flown. A run that does not touch down (or whose integration does "
-                      "not converge) counts as violating every evaluated requirement.", cls="note")
+                      "the lateral requirements are not evaluated, and each run's crosswind is drawn and recorded "
+                      "but not flown (its runway slope is flown)" + (
+                          "" if turbulence == "none" else
+                          f"; {turbulence} Dryden turbulence is flown in the plane of symmetry (north and down)") +
+                      ". A run that does not touch down (or whose integration does not converge) counts as "
+                      "violating every evaluated requirement.", cls="note")
     rep.heading("Nominal landings")
     rep.table(["case", "status", "touchdown x m", "sink rate m/s", "lateral y m", "bank deg", "sideslip deg",
                "every evaluated requirement met", "integration converged"],
@@ -225,6 +236,17 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     rep.heading("Run times")
     rep.table(["stage", "wall time s"], [[k, float(v)] for k, v in timings.items()])
     return rep.write(path)
+
+
+def _sensing(ils_noise_ua: tuple[float, float] | None, ils_filter_s: float) -> str:
+    """What the law and the guidance see, in one sentence."""
+    if ils_noise_ua is None:
+        return "The law and the guidance see the true positions."
+    filt = (f"through a {ils_filter_s:g} s complementary filter with inertial velocity" if ils_filter_s > 0
+            else "raw (no complementary filter)")
+    return (f"The law and the guidance see h and y derived from the ILS deviations with beam noise of "
+            f"{ils_noise_ua[0]:g} uA (localizer) and {ils_noise_ua[1]:g} uA (glide slope), {filt}; the radio "
+            "altimeter takes over the height below twice the flare height.")
 
 
 def _baseline_section(rep: HtmlReport, runs: list[dict[str, Any]], baseline: dict[str, Any]) -> None:

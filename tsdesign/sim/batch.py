@@ -34,7 +34,8 @@ finite-difference Jacobian (with its position limits), evaluated every
 the run's set of actuators on a position or rate limit has changed.  The
 stages carry ∂ż/∂t (a forward difference, one more evaluation per step)
 unless the reference says it does not depend on t itself
-(``reference.time_varying = False``, e.g. glide-path guidance).  The same
+(``reference.time_varying = False``, e.g. glide-path guidance) and the wind is
+constant (a wind function — turbulence — makes ż depend on t).  The same
 step-halving check decides convergence.  (Measured on 64 dispersed A310
 landings: renewing A at every substep and adding ∂ż/∂t there cost 1.6×
 the time and converged no more runs.)  This is the method for stiff loops (the A310 autoland law
@@ -122,8 +123,12 @@ class BatchLoop:
         (False: r depends on t only through X; default True)
     x_trim, u_trim : (R, n), (R, m): the initial trims
     t_final_s : (R,) durations
-    wind : (R, k) constant wind per run, or None
+    wind : (R, k) constant wind per run, or a function ``wind(t (R,)) -> (R, k)`` with
+        ``take(idx)`` and ``runs`` (e.g. :class:`~tsdesign.landing.turbulence.TurbulenceBatch`;
+        ROS2 then carries ∂ż/∂t), or None
     end : (t (R,), X) -> (R,) bool, with ``take(idx)``: the run ends there (e.g. touchdown), or None
+    sensor : (t (R,), X) -> X_seen, with ``take(idx)``: the plant state as the law, the guidance and
+        the output-error integrals see it (the single-run runtime's ``sensor``), or None
     """
 
     plant: Any
@@ -135,15 +140,24 @@ class BatchLoop:
     wind: np.ndarray | None = None
     end: Any = None
     end_reason: str = "ended"
+    sensor: Any = None
 
     def take(self, idx: np.ndarray) -> BatchLoop:
         return BatchLoop(self.plant.take(idx), self.law.take(idx), self.reference.take(idx), self.x_trim[idx],
-                         self.u_trim[idx], self.t_final_s[idx], None if self.wind is None else self.wind[idx],
-                         None if self.end is None else self.end.take(idx), self.end_reason)
+                         self.u_trim[idx], self.t_final_s[idx], _take(self.wind, idx),
+                         None if self.end is None else self.end.take(idx), self.end_reason,
+                         None if self.sensor is None else self.sensor.take(idx))
 
     @property
     def runs(self) -> int:
         return self.x_trim.shape[0]
+
+
+def _take(wind, idx: np.ndarray):
+    """Rows ``idx`` of a constant (R, k) wind or of a wind function (its ``take``)."""
+    if wind is None:
+        return None
+    return wind.take(idx) if callable(wind) else wind[idx]
 
 
 @dataclass
@@ -197,7 +211,19 @@ class _Rhs:
             self._tiled[copies] = _Rhs(self.loop.take(np.tile(np.arange(self.z0.shape[0]), copies)), *self._args)
         return self._tiled[copies]
 
+    def seen(self, t, z):
+        """z with the plant states replaced by the sensor's (z itself without one)."""
+        if self.loop.sensor is None:
+            return z
+        zs = z.copy()
+        zs[:, :self.n] = self.loop.sensor(t, z[:, :self.n])
+        return zs
+
     def command(self, t, z):
+        """(u_cmd, K, r, outside) of the law at the sensed state of z."""
+        return self._command(t, self.seen(t, z))
+
+    def _command(self, t, z):
         n, m, nm = self.n, self.m, self.nm
         law = self.loop.law
         xs, xm, ei = z[:, :n + m][:, self.ti], z[:, n + m:n + m + nm], z[:, n + m + nm:]
@@ -212,12 +238,14 @@ class _Rhs:
         n, m, nm = self.n, self.m, self.nm
         lo, hi = (np.full_like(self.lo, -np.inf), np.full_like(self.hi, np.inf)) if free else (self.lo, self.hi)
         x, d, xm = z[:, :n], z[:, n:n + m], z[:, n + m:n + m + nm]
-        u_cmd, K, r, out = self.command(t, z)
+        zs = self.seen(t, z)
+        u_cmd, K, r, out = self._command(t, zs)
         u = self.act.output(d, u_cmd, lo, hi)
-        dx = self.loop.plant.derivatives(t, x, u, self.loop.wind)
+        wind = self.loop.wind
+        dx = self.loop.plant.derivatives(t, x, u, wind(t) if callable(wind) else wind)
         dd = self.act.rates(d, u_cmd, lo, hi)
         dxm = matvec(self.Am, xm) + matvec(self.Bm, r)
-        de = x[:, self.yi] - (matvec(self.Cm, xm) + matvec(self.Dm, r))
+        de = zs[:, self.yi] - (matvec(self.Cm, xm) + matvec(self.Dm, r))
         if self.anti_windup == "clamp":
             push = K[:, :, self.nts + nm:] * de[:, None, :]
             frozen = np.any(((u_cmd > hi)[:, :, None] & (push > 0)) | ((u_cmd < lo)[:, :, None] & (push < 0)), axis=1)
@@ -314,7 +342,9 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
     M = np.zeros((R, nz, nz))  # ROS2: each run's (I − γhA)⁻¹, A its Jacobian at the last evaluation
     pattern = np.zeros((R, 4 * m), dtype=bool)
     h_of_M = np.zeros(R)
-    timed = bool(getattr(rhs.loop.reference, "time_varying", True))  # r depends on t itself
+    # ż depends on t itself: through the reference, a time-varying wind or a sensor's noise
+    timed = (bool(getattr(rhs.loop.reference, "time_varying", True)) or callable(rhs.loop.wind)
+             or bool(getattr(rhs.loop.sensor, "time_varying", rhs.loop.sensor is not None)))
     Z = np.zeros((R, kmax + 1, nz))
     U_cmd = np.zeros((R, kmax + 1, m))
     U = np.zeros((R, kmax + 1, m))
@@ -439,7 +469,11 @@ def closed_loop_batch(loop: BatchLoop, reference_model, *, outputs: Sequence[str
     R = loop.runs
     shapes = {"x_trim": (loop.x_trim, 2), "u_trim": (loop.u_trim, 2), "t_final_s": (tf, 1),
               "law.x0": (loop.law.x0, 2), "law.u0": (loop.law.u0, 2)}
-    if loop.wind is not None:
+    if callable(loop.wind):
+        if loop.wind.runs != R:
+            raise InvalidInput(f"BatchLoop.wind must give one row per run ({R} runs, from x_trim), "
+                               f"got {loop.wind.runs}")
+    elif loop.wind is not None:
         shapes["wind"] = (np.asarray(loop.wind), 2)
     for name, (arr, nd) in shapes.items():
         if arr.ndim != nd or arr.shape[0] != R:

@@ -138,7 +138,7 @@ class _Loop:
     states, reference-model state, output-error integrals)."""
 
     def __init__(self, plant, law, reference_model, outputs, trim, reference, anti_windup, wind,
-                 tracking_time_s=1.0):
+                 tracking_time_s=1.0, sensor=None):
         names = plant.state_names
         # the law may also read the actuator positions (a design model with actuator lags)
         law_names = tuple(names) + tuple(u + POSITION_SUFFIX for u in plant.input_names)
@@ -152,6 +152,7 @@ class _Loop:
         if self.act is None:
             raise InvalidInput("the plant has no actuator models (plant.actuators is None)")
         self.plant, self.law, self.reference, self.wind = plant, law, reference, wind
+        self.sensor = sensor  # (t, x) -> the plant state as the law and the guidance see it (None: x itself)
         # a guidance reference reads the plant state too
         self.state_reference = isinstance(reference, StateReference)
         self.end: Callable[[float, np.ndarray], str | None] | None = None
@@ -179,13 +180,25 @@ class _Loop:
         self.tracking_time_s = float(tracking_time_s)
         self.z0 = np.concatenate([x_init, np.asarray(trim.u, float), self.xm0, np.zeros(self.ny)])
 
+    def seen(self, t: float, z: np.ndarray) -> np.ndarray:
+        """z with the plant state replaced by what the sensor reports (z itself without one)."""
+        if self.sensor is None:
+            return z
+        zs = z.copy()
+        zs[:self.n] = self.sensor(t, z[:self.n])
+        return zs
+
+    def _r(self, t: float, zs: np.ndarray) -> np.ndarray:
+        return self.reference(t, zs[:self.n]) if self.state_reference else self.reference(t)
+
     def r(self, t: float, z: np.ndarray) -> np.ndarray:
-        """The reference at (t, z): r(t), or r(t, x) for a guidance reference."""
-        return self.reference(t, z[:self.n]) if self.state_reference else self.reference(t)
+        """The reference at (t, z): r(t), or r(t, x) for a guidance reference (x as sensed)."""
+        return self._r(t, self.seen(t, z))
 
     def command(self, z, t):
-        """(u_cmd, schedule) of the law at (t, z)."""
-        return self._command(z, t, self.r(t, z))
+        """(u_cmd, schedule) of the law at (t, z) (the state as sensed)."""
+        zs = self.seen(t, z)
+        return self._command(zs, t, self._r(t, zs))
 
     def _command(self, z, t, r):
         n, m, nm = self.n, self.m, self.nm
@@ -199,13 +212,14 @@ class _Loop:
         n, m, nm = self.n, self.m, self.nm
         lo, hi = (self.lo, self.hi) if limits is None else limits
         x, d, xm = z[:n], z[n:n + m], z[n + m:n + m + nm]
-        r = self.r(t, z)  # once per call: the law and the reference model read the same r
-        u_cmd, sch = self._command(z, t, r) if held is None else held
+        zs = self.seen(t, z)  # the law, the guidance and the output-error integrals read the sensed state
+        r = self._r(t, zs)  # once per call: the law and the reference model read the same r
+        u_cmd, sch = self._command(zs, t, r) if held is None else held
         u = self.act.output(d, u_cmd, lo, hi)
         dx = self.plant.derivatives(t, x, u) if self.wind is None else self.plant.derivatives(t, x, u, self.wind(t))
         dd = self.act.rates(d, u_cmd, lo, hi)
         dxm = self.Am @ xm + self.Bm @ r
-        de = x[self.yi] - (self.Cm @ xm + self.Dm @ r)
+        de = zs[:n][self.yi] - (self.Cm @ xm + self.Dm @ r)
         frozen = np.zeros(self.ny, dtype=bool)
         if self.anti_windup == "clamp":
             push = sch.K[:, self.nts + nm:] * de[None, :]
@@ -460,6 +474,7 @@ def closed_loop(
     progress: bool | None = None,
     integration: IntegrationSettings | None = None,
     end: Callable[[float, np.ndarray], str | None] | None = None,
+    sensor: Callable[[float, np.ndarray], np.ndarray] | None = None,
 ) -> ClosedLoopResult:
     """Fly the nonlinear plant under a scheduled model-reference law.
 
@@ -502,6 +517,11 @@ def closed_loop(
         there with status ``"ended"`` and that reason (e.g. touchdown).  The
         convergence check then also requires the end time to agree within two
         output intervals.
+    sensor : callable (t, x) -> x_seen, optional
+        The plant state as the law, the guidance and the output-error
+        integrals see it (e.g. heights and lateral positions from noisy ILS
+        deviations, :class:`~tsdesign.landing.ils.ILSReceiver`); the plant
+        flies its true state, and the result records the true state.
 
     Returns
     -------
@@ -514,7 +534,7 @@ def closed_loop(
         raise InvalidInput(f"dt (the output interval) must be a positive number of seconds, got {dt}")
     if not (t_final > 0 and math.isfinite(t_final)):
         raise InvalidInput(f"t_final must be a positive number of seconds, got {t_final}")
-    loop = _Loop(plant, law, reference_model, outputs, trim, reference, anti_windup, wind, tracking_time_s)
+    loop = _Loop(plant, law, reference_model, outputs, trim, reference, anti_windup, wind, tracking_time_s, sensor)
     loop.end = end
     if sample_time is not None:
         ratio = sample_time / dt

@@ -1,0 +1,175 @@
+"""Dryden turbulence (tsdesign.landing.turbulence): the closed-form discretisation against
+Van Loan's exponential, the samples' correlation against the Dryden formulas (exactly, from
+the recursion's own covariance, and statistically from a long series), the low-altitude
+scales, the mean-wind frame, the batch against the single field, and a batched closed loop
+driven by a time-varying wind against the single-run runtime."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from tsdesign.landing.benchmark import FT_M, KT_M_S
+from tsdesign.landing.turbulence import (
+    INTENSITIES_W20_M_S,
+    Turbulence,
+    TurbulenceBatch,
+    _discretise,
+    _discretise_dryden,
+    _second_order,
+    dryden_correlation,
+    dryden_scales,
+    dryden_series,
+    unit_processes,
+)
+
+
+def test_the_closed_form_discretisation_is_van_loans_exponential():
+    T = np.array([0.046, 0.15, 0.5, 1.0, 3.0, 4.6])  # the landing's range: 10 ft to 1000 ft at 66 m/s
+    A, B, _ = _second_order(T)
+    for dt in (0.0125, 0.05):
+        P1, Q1 = _discretise(A, B, dt)
+        P2, Q2 = _discretise_dryden(T, dt)
+        np.testing.assert_allclose(P2, P1, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(Q2, Q1, rtol=1e-9, atol=1e-12 * np.abs(Q1).max())
+
+
+@pytest.mark.parametrize("T", [0.1, 0.7, 4.0])
+def test_the_samples_have_exactly_the_dryden_correlation(T):
+    """For a constant scale the recursion's stationary covariance P (discrete Lyapunov
+    equation) gives C Φ^k P Cᵀ = (1 − kΔt/(2T)) e^{−kΔt/T}, and the stationary state the
+    recursion starts from is that P; u's AR(1) coefficient is e^{−Δt/T}."""
+    dt = 0.05
+    A, B, C = _second_order(np.array([T]))
+    Phi, Q = _discretise_dryden(np.array([T]), dt)
+    P = scipy.linalg.solve_discrete_lyapunov(Phi[0], Q[0])
+    P_c = scipy.linalg.solve_continuous_lyapunov(A[0], -np.outer(B[0], B[0]))
+    np.testing.assert_allclose(P, P_c, rtol=1e-9, atol=1e-12 / T**3)
+    np.testing.assert_allclose(P_c, np.diag([1 / (4 * T), 1 / (4 * T**3)]), rtol=1e-12, atol=1e-12 / T**3)
+    for k in (0, 1, 3, 10, 40):
+        got = C[0] @ np.linalg.matrix_power(Phi[0], k) @ P @ C[0]
+        assert got == pytest.approx(float(dryden_correlation(k * dt, T, "w")), rel=1e-9, abs=1e-12)
+    assert math.exp(-dt / T) ** 7 == pytest.approx(float(dryden_correlation(7 * dt, T, "u")), rel=1e-12)
+
+
+def test_a_long_series_has_unit_variance_and_the_dryden_correlation():
+    T, dt, K = 0.5, 0.05, 60000
+    x = unit_processes(np.full((K + 1, 3), T), dt, np.random.default_rng(5))
+    # 60 000 samples, correlation time ~ 10 samples: the sample variance is within a few % of 1
+    np.testing.assert_allclose(x.var(axis=0), 1.0, atol=0.06)
+    for lag in (2, 10, 20):
+        r = np.mean(x[:-lag] * x[lag:], axis=0)
+        want = [dryden_correlation(lag * dt, T, c) for c in "uvw"]
+        np.testing.assert_allclose(r, want, atol=0.06)
+    assert abs(np.mean(x[:, 0] * x[:, 2])) < 0.05  # the components are independent
+
+
+def test_the_low_altitude_scales_and_intensities():
+    L_u, L_v, L_w, s_u, s_v, s_w = dryden_scales(np.array([1000 * FT_M, 20 * FT_M, 1.0]), 30 * KT_M_S)
+    # at 1000 ft the model meets the high-altitude one: all lengths 1000 ft, isotropic intensities
+    assert L_u[0] == pytest.approx(1000 * FT_M) and L_w[0] == pytest.approx(1000 * FT_M)
+    assert s_u[0] == pytest.approx(s_w[0])
+    # at 20 ft: L_w = 20 ft, L_u = 20/(0.177 + 0.000823*20)^1.2 ft, sigma_w = 0.1 W20 (moderate: 30 kt)
+    assert L_w[1] == pytest.approx(20 * FT_M)
+    assert L_u[1] == pytest.approx(20 * FT_M / (0.177 + 0.000823 * 20) ** 1.2)
+    assert s_w[1] == pytest.approx(3.0 * KT_M_S) and s_u[1] == pytest.approx(s_w[1] / (0.177 + 0.01646) ** 0.4)
+    assert L_w[2] == pytest.approx(10 * FT_M)  # clamped at 10 ft
+    assert np.array_equal(L_u, L_v) and np.array_equal(s_u, s_v)
+    assert INTENSITIES_W20_M_S["light"] * 2 == pytest.approx(INTENSITIES_W20_M_S["moderate"])
+
+
+def test_the_field_is_seeded_in_the_mean_wind_frame_and_linear_between_samples():
+    kw = dict(intensity="moderate", seed=7, duration_s=20.0, dt_s=0.05, airspeed_m_s=66.0, start_height_m=100.0,
+              sink_rate_m_s=3.5, floor_height_m=4.0)
+    east = Turbulence.along_approach([0.0, 5.0, 0.0], **kw)   # the mean wind blows to the east
+    h = np.maximum(100.0 - 3.5 * np.arange(401) * 0.05, 4.0)
+    g = dryden_series(np.random.default_rng(7), duration_s=20.0, dt_s=0.05, airspeed_m_s=66.0, height_m=h,
+                      w20_m_s=INTENSITIES_W20_M_S["moderate"])
+    np.testing.assert_allclose(east.samples, np.stack([-g[:, 1], g[:, 0], g[:, 2]], axis=1), atol=1e-12)
+    still = Turbulence.along_approach([0.0, 0.0, 0.0], **kw)  # still air: u_g along the runway (north)
+    np.testing.assert_allclose(still.samples, g, atol=1e-12)
+    assert np.array_equal(Turbulence.along_approach([0.0, 5.0, 0.0], **kw).samples, east.samples)
+    assert not np.allclose(Turbulence.along_approach([0.0, 5.0, 0.0], **{**kw, "seed": 8}).samples, east.samples)
+    np.testing.assert_allclose(east(1.025), [0, 5, 0] + 0.5 * (east.samples[20] + east.samples[21]))
+    np.testing.assert_allclose(east(1e6), [0, 5, 0] + east.samples[-1])
+    none = Turbulence.along_approach([1.0, 2.0, 0.0], **{**kw, "intensity": "none"})
+    np.testing.assert_array_equal(none(3.3), [1.0, 2.0, 0.0])
+    with pytest.raises(ValueError, match="turbulence intensity must be one of"):
+        Turbulence.along_approach([0, 0, 0], **{**kw, "intensity": "strong"})
+
+
+def test_the_batch_is_each_runs_field_row_for_row():
+    kw = dict(intensity="light", dt_s=0.05, airspeed_m_s=66.0, start_height_m=50.0, sink_rate_m_s=3.5,
+              floor_height_m=4.0)
+    fields = [Turbulence.along_approach([-3.0, 2.0, 0.0], seed=1, duration_s=10.0, **kw),
+              Turbulence.along_approach([0.0, 0.0, 0.0], seed=2, duration_s=4.0, **kw)]  # shorter: held after
+    batch = TurbulenceBatch.of(fields)
+    for t in (0.0, 0.05, 1.234, 3.99, 7.5, 20.0):
+        np.testing.assert_array_equal(batch(np.array([t, t])), np.array([f(t) for f in fields]))
+    part = batch.take(np.array([1]))
+    np.testing.assert_array_equal(part(np.array([2.2])), fields[1](2.2)[None])
+    lon = TurbulenceBatch.of(fields, columns=(0, 2))
+    np.testing.assert_array_equal(lon(np.array([1.0, 1.0])), batch(np.array([1.0, 1.0]))[:, [0, 2]])
+
+
+def test_a_batch_driven_by_a_time_varying_wind_flies_as_the_single_run_runtime():
+    """A linear loop ẋ = Ax + Bu + E w(t) with a turbulent w: the batched RK4 equals the
+    single-run runtime's RK4 to round-off, and the batched ROS2 (which then carries ∂ż/∂t)
+    agrees with it to the check's tolerance."""
+    from test_batch import _case
+    from test_closed_loop import REF, LinearPlant
+
+    from tsdesign.aircraft.base import Trim
+    from tsdesign.sim import IntegrationSettings, PDCLaw, closed_loop
+    from tsdesign.sim.batch import BatchLoop, BatchPDCLaw, closed_loop_batch, matvec
+
+    plant, ts, d, A, refs, t_final = _case(runs=2)
+    E = np.array([[0.3, 0.0, 0.1], [0.0, 0.2, 0.0], [0.1, 0.0, 0.4]])
+    fields = [Turbulence.along_approach([1.0, -1.0, 0.0], intensity="severe", seed=s, duration_s=6.0, dt_s=0.02,
+                                        airspeed_m_s=20.0, start_height_m=30.0, sink_rate_m_s=1.0,
+                                        floor_height_m=3.0) for s in (1, 2)]
+
+    class Windy(LinearPlant):
+        def derivatives(self, t, x, u, wind=None):
+            return super().derivatives(t, x, u) + E @ np.asarray(wind)
+
+    class WindyBatch:
+        def __init__(self, A):
+            self.A = A
+            one = LinearPlant(A[0], plant.B, limits=0.6)
+            self.state_names, self.input_names, self.actuators = one.state_names, one.input_names, one.actuators
+
+        def take(self, idx):
+            return WindyBatch(self.A[idx])
+
+        def derivatives(self, t, x, u, wind):
+            return matvec(self.A, x) + matvec(plant.B, u) + matvec(E[None], wind)
+
+    from test_batch import _Refs
+
+    R = 2
+    law = BatchPDCLaw(d, ts, np.zeros((R, 3)), np.zeros((R, 2)))
+    loop = BatchLoop(WindyBatch(A), law, _Refs(refs), np.zeros((R, 3)), np.zeros((R, 2)), t_final,
+                     wind=TurbulenceBatch.of(fields))
+    settings = IntegrationSettings(method="rk4", rtol=1e-3)
+    rk4 = closed_loop_batch(loop, REF, outputs=["x1", "x2"], dt=0.02, integration=settings)
+    ros2 = closed_loop_batch(loop, REF, outputs=["x1", "x2"], dt=0.02, method="ros2",
+                             integration=IntegrationSettings(method="rk4", rtol=1e-2))
+    for i in range(R):
+        one = closed_loop(Windy(A[i], plant.B, limits=0.6), PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2))), REF,
+                          outputs=["x1", "x2"], trim=Trim(np.zeros(3), np.zeros(2), 0.0, ("x1", "x2", "x3"),
+                                                          ("u1", "u2"), {}),
+                          reference=refs[i], t_final=float(t_final[i]), dt=0.02, wind=fields[i],
+                          integration=settings)
+        np.testing.assert_allclose(rk4[i].x, one.x, rtol=1e-9, atol=1e-11)
+        assert ros2[i].integration["converged"], ros2[i].integration["checks"]
+        scale = np.abs(one.x).max()
+        np.testing.assert_allclose(ros2[i].x, one.x, atol=1e-2 * scale)
+        # the wind mattered: without it the runs differ by more than the check's tolerance
+    still = closed_loop_batch(BatchLoop(WindyBatch(A), law, _Refs(refs), np.zeros((R, 3)), np.zeros((R, 2)), t_final,
+                                        wind=np.zeros((R, 3))), REF, outputs=["x1", "x2"], dt=0.02,
+                              integration=settings)
+    assert np.abs(still[0].x - rk4[0].x).max() > 1e-2 * np.abs(rk4[0].x).max()

@@ -1,0 +1,189 @@
+"""ILS deviations with beam noise, and the positions an autoland derives from them
+(docs/a310_benchmark.md §6).
+
+Geometry, in the runway frame of :mod:`.guidance` (x along the runway from the
+threshold, y to the right, h the c.g. height above the runway):
+
+* **localizer**: the antenna on the centreline at ``localizer_x_m`` past the
+  threshold (beyond the stop end); the deviation ε_L = atan2(y, x_L − x), and
+  the receiver's current i_L = S_L ε_L + n_L(t) in µA, with S_L set so that
+  150 µA (DDM 0.155, full scale) is reached ``half_width_at_threshold_m`` from
+  the centreline at the threshold (ICAO Annex 10 Vol. I: 105 m for a precision
+  approach localizer);
+* **glide slope**: the path of the guidance through the c.g. touchdown height at
+  the aiming point, h_gs(x) = h_td + (x_aim − x) tan|γ_gs|; the elevation seen
+  from (x_aim, h_td), θ = atan2(h − h_td, x_aim − x), the deviation
+  ε_G = θ − |γ_gs|, and i_G = S_G ε_G + n_G(t) with 75 µA (DDM 0.0875) at
+  0.12 |γ_gs| (Annex 10's displacement sensitivity for Category III).
+
+The autoland converts the currents back with the known distances (DME):
+y_seen = (x_L − x) tan(i_L / S_L) and h_seen = h_td + (x_aim − x) tan(|γ_gs| + i_G / S_G),
+so without noise it sees the true y and h exactly (a test checks it).  Near
+the ground the glide slope's height gives way to the radio altimeter (the true
+height, noise-free here): h_seen = h + w·(h_gs,seen − h) with w falling
+linearly from 1 at twice the flare height to 0 at the flare height (above h_td).
+
+Noise: n_L and n_G are first-order Gauss–Markov processes in distance along the
+approach (AGARD-R-632, 1975: correlation lengths 130 m for the localizer and
+85 m for the glide slope, standard deviations up to 15 µA), sampled in time at
+the run's ground speed like the turbulence (:func:`~.turbulence.gauss_markov`),
+each run from its own stream.
+
+Complementary filter (``filter_s`` = τ_c > 0): an autoland does not feed raw
+beam deviations to its law; it blends them with inertial data, p̂' = v_inertial
++ (p_ILS − p̂)/τ_c.  With an error-free inertial velocity the estimate is the
+true position plus the ILS error passed through 1/(1 + τ_c s), so the filter is
+modelled exactly by filtering the noise currents (to first order in the
+deviation angles, where the conversion to metres is linear):
+:func:`complementary_filtered`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from ..errors import InvalidInput
+from .turbulence import gauss_markov, interpolate_cell
+
+__all__ = ["LOCALIZER_FULL_SCALE_UA", "GLIDE_SLOPE_SENSITIVITY_UA", "NOISE_LENGTHS_M", "ILSReceiver",
+           "complementary_filtered"]
+
+LOCALIZER_FULL_SCALE_UA = 150.0   # DDM 0.155
+GLIDE_SLOPE_SENSITIVITY_UA = 75.0  # DDM 0.0875, reached at 0.12 |gamma_gs| off the path
+NOISE_LENGTHS_M = (130.0, 85.0)   # AGARD-R-632: localizer, glide slope
+
+
+def complementary_filtered(n: np.ndarray, dt_s: float, tau_s: float) -> np.ndarray:
+    """Samples (K + 1, ...) of 1/(1 + τs) applied to the signal linear between the
+    samples ``n`` (K + 1, ...), started settled (y₀ = n₀): exactly, per step,
+    y₊ = a y + (1 − a) n_k + (n_{k+1} − n_k)(1 − (τ/Δt)(1 − a)), a = e^{−Δt/τ};
+    τ = 0 returns ``n``."""
+    n = np.asarray(n, dtype=float)
+    if tau_s == 0:
+        return n
+    a = math.exp(-dt_s / tau_s)
+    c = 1.0 - (tau_s / dt_s) * (1.0 - a)
+    y = np.empty_like(n)
+    y[0] = n[0]
+    for k in range(n.shape[0] - 1):
+        y[k + 1] = a * y[k] + (1.0 - a) * n[k] + c * (n[k + 1] - n[k])
+    return y
+
+
+@dataclass(frozen=True)
+class ILSReceiver:
+    """The sensed state of one run (floats) or of R runs (every field an array (R,),
+    ``noise_ua`` (R, K + 1, 2)): ``receiver(t, x) -> x_seen`` with h and y replaced
+    by the ILS-derived positions (module docstring); the plant's state layout is
+    given by ``h_index``, ``x_index`` and ``y_index`` (None: no lateral axis)."""
+
+    aim_point_m: float
+    glide_slope_rad: float
+    touchdown_cg_height_m: float
+    flare_height_m: float
+    noise_ua: np.ndarray          # (K + 1, 2): localizer, glide slope samples every dt_s, µA
+    dt_s: float
+    h_index: int
+    x_index: int
+    y_index: int | None = None
+    runway_slope: float = 0.0      # the glide path's reference point rises s·x_aim; the blend's height is h − s·x
+    localizer_x_m: float = 3300.0  # 300 m beyond the stop end of a 3000 m runway (assumed)
+    half_width_at_threshold_m: float = 105.0
+
+    time_varying = True
+
+    @classmethod
+    def along_approach(cls, *, seed: int, sigma_ua: tuple[float, float], duration_s: float, dt_s: float,
+                       ground_speed_m_s: float, filter_s: float = 0.0, **geometry) -> ILSReceiver:
+        """A run's receiver with its noise drawn from ``seed``: standard deviations
+        ``sigma_ua`` (localizer, glide slope) in µA, correlation times
+        :data:`NOISE_LENGTHS_M` / ground speed, seen through the complementary filter
+        of time constant ``filter_s`` (0: raw); ``geometry``: the remaining fields."""
+        if not (len(sigma_ua) == 2 and all(math.isfinite(v) and v >= 0 for v in sigma_ua)):
+            raise InvalidInput(f"ILS noise: two standard deviations >= 0 in uA expected, got {sigma_ua!r}")
+        if not (math.isfinite(filter_s) and filter_s >= 0):
+            raise InvalidInput(f"ILS complementary filter: a time constant >= 0 s expected, got {filter_s!r}")
+        if not (duration_s > 0 and dt_s > 0 and ground_speed_m_s > 0):
+            raise InvalidInput("ILS noise: duration_s, dt_s and ground_speed_m_s must be > 0")
+        K = math.ceil(duration_s / dt_s - 1e-9)
+        rng = np.random.default_rng([seed, 1])  # not the turbulence's stream (default_rng(seed))
+        xi = rng.standard_normal((2, K + 1))
+        noise = np.stack([s * gauss_markov(np.full(K, math.exp(-dt_s * ground_speed_m_s / L)), e)
+                          for s, L, e in zip(sigma_ua, NOISE_LENGTHS_M, xi, strict=True)], axis=1)
+        return cls(noise_ua=complementary_filtered(noise, dt_s, filter_s), dt_s=dt_s, **geometry)
+
+    @classmethod
+    def of(cls, receivers: list[ILSReceiver]) -> ILSReceiver:
+        """R runs' receivers as one (arrays (R,); noise held after each run's last sample)."""
+        r0 = receivers[0]
+        for name in ("dt_s", "h_index", "x_index", "y_index"):
+            if any(getattr(r, name) != getattr(r0, name) for r in receivers):
+                raise InvalidInput(f"ILSReceiver.of: every run must share {name}")
+        n = max(r.noise_ua.shape[0] for r in receivers)
+        noise = np.stack([np.concatenate([r.noise_ua, np.repeat(r.noise_ua[-1:], n - r.noise_ua.shape[0], axis=0)])
+                          for r in receivers])
+        arrays = {f.name: np.array([getattr(r, f.name) for r in receivers], dtype=float) for f in fields(cls)
+                  if f.name not in ("noise_ua", "dt_s", "h_index", "x_index", "y_index")}
+        return replace(r0, noise_ua=noise, **arrays)
+
+    def take(self, idx: np.ndarray) -> ILSReceiver:
+        arrays = {f.name: getattr(self, f.name)[idx] for f in fields(self)
+                  if isinstance(getattr(self, f.name), np.ndarray)}
+        return replace(self, **arrays)
+
+    @property
+    def localizer_sensitivity_ua_per_rad(self):
+        """S_L: full scale at the half width at the threshold."""
+        return LOCALIZER_FULL_SCALE_UA / np.arctan(self.half_width_at_threshold_m / self.localizer_x_m)
+
+    @property
+    def glide_slope_sensitivity_ua_per_rad(self):
+        """S_G: 75 µA at 0.12 |γ_gs|."""
+        return GLIDE_SLOPE_SENSITIVITY_UA / (0.12 * np.abs(self.glide_slope_rad))
+
+    @property
+    def _reference_height(self):
+        """The c.g. height the glide path passes over the aiming point: h_td + s·x_aim."""
+        return self.touchdown_cg_height_m + self.runway_slope * self.aim_point_m
+
+    def noise_at(self, t) -> np.ndarray:
+        """(n_L, n_G) in µA at t ((2,) for one run, (R, 2) for t (R,))."""
+        t = np.asarray(t, dtype=float)
+        N = self.noise_ua
+        if N.ndim == 2:
+            k, a = interpolate_cell(t, self.dt_s, N.shape[0])
+            return (1.0 - a) * N[k] + a * N[k + 1]
+        k, a = interpolate_cell(t, self.dt_s, N.shape[1])
+        rows = np.arange(N.shape[0])
+        return (1.0 - a)[:, None] * N[rows, k] + a[:, None] * N[rows, k + 1]
+
+    def currents_ua(self, t, x) -> tuple[np.ndarray, np.ndarray]:
+        """(i_L, i_G): the receiver's localizer and glide-slope currents in µA (positive:
+        right of the centreline, above the path); i_L is 0 without a lateral axis."""
+        x = np.asarray(x, dtype=float)
+        n = self.noise_at(t)
+        h, xp = x[..., self.h_index], x[..., self.x_index]
+        theta = np.arctan2(h - self._reference_height, self.aim_point_m - xp)
+        i_g = self.glide_slope_sensitivity_ua_per_rad * (theta - np.abs(self.glide_slope_rad)) + n[..., 1]
+        if self.y_index is None:
+            return 0.0 * i_g, i_g
+        eps = np.arctan2(x[..., self.y_index], self.localizer_x_m - xp)
+        return self.localizer_sensitivity_ua_per_rad * eps + n[..., 0], i_g
+
+    def __call__(self, t, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        i_l, i_g = self.currents_ua(t, x)
+        out = x.copy()
+        h, xp = x[..., self.h_index], x[..., self.x_index]
+        d_g = self.aim_point_m - xp
+        h_gs = self._reference_height + d_g * np.tan(np.abs(self.glide_slope_rad)
+                                                     + i_g / self.glide_slope_sensitivity_ua_per_rad)
+        above = h - self.touchdown_cg_height_m - self.runway_slope * xp
+        w = np.clip((above - self.flare_height_m) / self.flare_height_m, 0.0, 1.0) * (d_g > 1.0)
+        out[..., self.h_index] = h + w * (h_gs - h)
+        if self.y_index is not None:
+            out[..., self.y_index] = (self.localizer_x_m - xp) * np.tan(i_l / self.localizer_sensitivity_ua_per_rad)
+        return out

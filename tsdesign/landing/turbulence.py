@@ -1,0 +1,270 @@
+"""Seeded Dryden turbulence along an approach (docs/a310_benchmark.md §6).
+
+The low-altitude Dryden model of MIL-F-8785C §3.7.2 (the same spectra as
+MIL-HDBK-1797, which writes them with halved v and w scale lengths and
+doubled factors), in a frame aligned with the mean wind: u_g along it, v_g
+across it (horizontal), w_g vertical.  For an aircraft at airspeed V through
+a frozen field (ω = VΩ), with T = L/V:
+
+* u_g: H_u(s) = σ_u √(2T) / (1 + Ts), correlation σ_u² e^{−|τ|/T};
+* v_g, w_g: H(s) = σ √T (1 + √3 Ts) / (1 + Ts)²,
+  correlation σ² (1 − |τ|/(2T)) e^{−|τ|/T},
+
+both for unit white noise (E η(t)η(t′) = δ(t − t′)), so that the output's
+variance is σ².  Low altitude (h in feet, clamped to [10, 1000] ft):
+L_w = h, L_u = L_v = h / (0.177 + 0.000823 h)^1.2, σ_w = 0.1 W₂₀,
+σ_u = σ_v = σ_w / (0.177 + 0.000823 h)^0.4, with W₂₀ the wind speed at
+20 ft: 15 kt light, 30 kt moderate, 45 kt severe.
+
+Sampling: each process is discretised exactly over the sample interval
+(Φ = e^{A Δt} and the noise covariance Q = ∫₀^Δt e^{As}BBᵀe^{Aᵀs} ds by Van
+Loan's block exponential, 1978, IEEE TAC 23(3):395–404), its scale T
+taken at the start of each interval along the run's *nominal* path (height
+falling at the glide path's rate at the trim airspeed: the field does not
+depend on how the aircraft flies it); the state starts stationary.  For a
+constant T the samples have exactly the Dryden correlation above (a test
+checks it from the recursion's own covariance).  Between samples the field
+is linear in time, so an integrator whose steps end on the sample instants
+sees a smooth wind within each step.  Turbulence rates (p_g, q_g, r_g) are
+not modelled: the benchmark's wind inputs are translational.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..errors import InvalidInput
+from .benchmark import FT_M, KT_M_S
+
+__all__ = ["INTENSITIES_W20_M_S", "Turbulence", "TurbulenceBatch", "dryden_scales", "dryden_series",
+           "dryden_correlation", "gauss_markov", "interpolate_cell"]
+
+# MIL-F-8785C §3.7.2.3: the wind speed at 20 ft of each intensity (0: no turbulence)
+INTENSITIES_W20_M_S = {"none": 0.0, "light": 15.0 * KT_M_S, "moderate": 30.0 * KT_M_S, "severe": 45.0 * KT_M_S}
+_H_FT = (10.0, 1000.0)  # the low-altitude model's range of heights, ft
+
+
+def dryden_scales(height_m, w20_m_s: float) -> tuple[np.ndarray, ...]:
+    """(L_u, L_v, L_w) [m] and (σ_u, σ_v, σ_w) [m/s] of the low-altitude model at
+    ``height_m`` (floats or arrays; clamped to 10–1000 ft; module docstring)."""
+    h_ft = np.clip(np.asarray(height_m, dtype=float) / FT_M, *_H_FT)
+    k = 0.177 + 0.000823 * h_ft
+    L_w = h_ft * FT_M
+    L_u = L_w / k**1.2
+    s_w = 0.1 * w20_m_s + 0.0 * h_ft
+    s_u = s_w / k**0.4
+    return L_u, L_u, L_w, s_u, s_u, s_w
+
+
+def dryden_correlation(tau_s, T_s: float, component: str) -> np.ndarray:
+    """The unit-variance Dryden correlation at lag τ for T = L/V: e^{−|τ|/T} for "u",
+    (1 − |τ|/(2T)) e^{−|τ|/T} for "v" and "w"."""
+    a = np.abs(np.asarray(tau_s, dtype=float)) / T_s
+    return np.exp(-a) if component == "u" else (1.0 - 0.5 * a) * np.exp(-a)
+
+
+def _second_order(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A (K, 2, 2), B (K, 2), C (K, 2) of √T(1 + √3Ts)/(1 + Ts)²: x₁' = x₂,
+    x₂' = (η − x₁ − 2T x₂)/T², y = √T (x₁ + √3 T x₂)."""
+    K = T.size
+    A = np.zeros((K, 2, 2))
+    A[:, 0, 1] = 1.0
+    A[:, 1, 0] = -1.0 / T**2
+    A[:, 1, 1] = -2.0 / T
+    B = np.zeros((K, 2))
+    B[:, 1] = 1.0 / T**2
+    C = np.sqrt(T)[:, None] * np.stack([np.ones_like(T), math.sqrt(3.0) * T], axis=1)
+    return A, B, C
+
+
+def _discretise(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Φ = e^{AΔt} and Q = ∫₀^Δt e^{As}BBᵀe^{Aᵀs} ds of every (A_k, B_k), by Van Loan's
+    exponential of [[−A, BBᵀ], [0, Aᵀ]]Δt: its lower-right block is Φᵀ, Q = Φ·(upper right).
+    (The reference for :func:`_discretise_dryden`, which the series use.)"""
+    K, n, _ = A.shape
+    M = np.zeros((K, 2 * n, 2 * n))
+    M[:, :n, :n] = -A
+    M[:, :n, n:] = B[:, :, None] * B[:, None, :]
+    M[:, n:, n:] = np.transpose(A, (0, 2, 1))
+    E = scipy.linalg.expm(M * dt)
+    Phi = np.transpose(E[:, n:, n:], (0, 2, 1))
+    Q = Phi @ E[:, :n, n:]
+    return Phi, 0.5 * (Q + np.transpose(Q, (0, 2, 1)))
+
+
+def _discretise_dryden(T: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Φ and Q of :func:`_second_order` in closed form.  A has the double eigenvalue −1/T
+    and N = A + I/T is nilpotent, so e^{As} = e^{−s/T}(I + Ns) and
+    e^{As}B = e^{−s/T}(s/T², 1/T² − s/T³); with I_j = ∫₀^Δt s^j e^{−2s/T} ds,
+    Q₁₁ = I₂/T⁴, Q₁₂ = I₁/T⁴ − I₂/T⁵, Q₂₂ = I₀/T⁴ − 2I₁/T⁵ + I₂/T⁶."""
+    T = np.asarray(T, dtype=float)
+    e = np.exp(-dt / T)
+    Phi = np.empty(T.shape + (2, 2))
+    Phi[..., 0, 0] = e * (1.0 + dt / T)
+    Phi[..., 0, 1] = e * dt
+    Phi[..., 1, 0] = -e * dt / T**2
+    Phi[..., 1, 1] = e * (1.0 - dt / T)
+    b = 2.0 / T
+    x = b * dt
+    ex = np.exp(-x)
+    i0 = -np.expm1(-x) / b
+    i1 = (1.0 - ex * (1.0 + x)) / b**2
+    i2 = (2.0 - ex * (2.0 + 2.0 * x + x * x)) / b**3
+    Q = np.empty_like(Phi)
+    Q[..., 0, 0] = i2 / T**4
+    Q[..., 0, 1] = Q[..., 1, 0] = i1 / T**4 - i2 / T**5
+    Q[..., 1, 1] = i0 / T**4 - 2.0 * i1 / T**5 + i2 / T**6
+    return Phi, Q
+
+
+def _chol2(Q: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factors of 2×2 covariances (K, 2, 2), clipped at 0 against round-off."""
+    L = np.zeros_like(Q)
+    a = np.sqrt(np.maximum(Q[:, 0, 0], 0.0))
+    L[:, 0, 0] = a
+    L[:, 1, 0] = np.where(a > 0, Q[:, 1, 0] / np.where(a > 0, a, 1.0), 0.0)
+    L[:, 1, 1] = np.sqrt(np.maximum(Q[:, 1, 1] - L[:, 1, 0] ** 2, 0.0))
+    return L
+
+
+def gauss_markov(a: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """The unit-variance first-order Gauss–Markov samples x₀ = ξ₀,
+    x_{k+1} = a_k x_k + √(1 − a_k²) ξ_{k+1} (a (K,), ξ (K + 1,) standard normal): with
+    a = e^{−Δt/T} the exact samples of 1/(1 + Ts) white noise scaled to unit variance."""
+    av, bv, e = a.tolist(), np.sqrt(1.0 - a * a).tolist(), xi.tolist()
+    x = e[0]
+    out = [x]
+    for k in range(len(av)):
+        x = av[k] * x + bv[k] * e[k + 1]
+        out.append(x)
+    return np.array(out)
+
+
+def unit_processes(T: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
+    """Samples (K + 1, 3) of the three unit-variance Dryden processes (u, v, w) whose
+    scales T (K + 1, 3) [s] hold over each sample interval (module docstring)."""
+    T = np.asarray(T, dtype=float)
+    K = T.shape[0] - 1
+    xi = rng.standard_normal((K + 1, 5))  # per sample: u, then two per second-order process
+    out = np.empty((K + 1, 3))
+    out[:, 0] = gauss_markov(np.exp(-dt / T[:-1, 0]), xi[:, 0])
+    # the recursions in Python floats: K steps of 2×2 arithmetic (numpy's per-call cost would dominate)
+    e = xi.tolist()
+    for j, c0 in ((1, 1), (2, 3)):
+        C = _second_order(T[:, j])[2]
+        Phi, Q = _discretise_dryden(T[:-1, j], dt)
+        L = _chol2(Q)
+        # the stationary covariance at the start, A P + P Aᵀ + BBᵀ = 0: P = diag(1/(4T), 1/(4T³))
+        s1, s2 = xi[0, c0] / (2.0 * T[0, j] ** 0.5), xi[0, c0 + 1] / (2.0 * T[0, j] ** 1.5)
+        ph, lo = Phi.reshape(K, 4).tolist(), L.reshape(K, 4).tolist()
+        states = [(s1, s2)]
+        for k in range(K):
+            p, q, n1, n2 = ph[k], lo[k], e[k + 1][c0], e[k + 1][c0 + 1]
+            s1, s2 = p[0] * s1 + p[1] * s2 + q[0] * n1, p[2] * s1 + p[3] * s2 + q[2] * n1 + q[3] * n2
+            states.append((s1, s2))
+        S = np.array(states)
+        out[:, j] = C[:, 0] * S[:, 0] + C[:, 1] * S[:, 1]
+    return out
+
+
+def dryden_series(rng: np.random.Generator, *, duration_s: float, dt_s: float, airspeed_m_s: float,
+                  height_m: np.ndarray, w20_m_s: float) -> np.ndarray:
+    """Turbulence velocities (K + 1, 3) [m/s] in the mean-wind frame (u along the mean
+    wind, v across it, w down) at t_k = k·dt_s, k = 0 … ceil(duration/dt), for heights
+    ``height_m`` (K + 1,) along the path (module docstring)."""
+    K = math.ceil(duration_s / dt_s - 1e-9)
+    h = np.asarray(height_m, dtype=float)
+    if h.shape != (K + 1,):
+        raise InvalidInput(f"dryden_series: height_m must have {K + 1} samples (one per t_k), got {h.shape}")
+    L_u, L_v, L_w, s_u, s_v, s_w = dryden_scales(h, w20_m_s)
+    T = np.stack([L_u, L_v, L_w], axis=1) / airspeed_m_s
+    return unit_processes(T, dt_s, rng) * np.stack([s_u, s_v, s_w], axis=1)
+
+
+@dataclass(frozen=True)
+class Turbulence:
+    """One run's wind: its mean (NED, m/s) plus Dryden turbulence sampled every
+    ``dt_s`` (``samples`` (K + 1, 3), NED m/s), linear between samples and held after
+    the last; ``wind(t)`` for the single-run runtime."""
+
+    mean_ned_m_s: np.ndarray
+    samples: np.ndarray
+    dt_s: float
+
+    @classmethod
+    def along_approach(cls, mean_ned_m_s, *, intensity: str, seed: int, duration_s: float, dt_s: float,
+                       airspeed_m_s: float, start_height_m: float, sink_rate_m_s: float,
+                       floor_height_m: float) -> Turbulence:
+        """The field of a run: ``intensity`` one of :data:`INTENSITIES_W20_M_S`, its own
+        stream ``seed``, heights falling from ``start_height_m`` at ``sink_rate_m_s`` to
+        ``floor_height_m`` (the nominal path, module docstring); u_g along the mean
+        wind's horizontal direction (the runway axis, north, in still air)."""
+        if intensity not in INTENSITIES_W20_M_S:
+            raise InvalidInput(f"turbulence intensity must be one of {tuple(INTENSITIES_W20_M_S)}, got {intensity!r}")
+        if not (duration_s > 0 and dt_s > 0):
+            raise InvalidInput(f"turbulence: duration_s and dt_s must be > 0, got {duration_s!r}, {dt_s!r}")
+        mean = np.asarray(mean_ned_m_s, dtype=float)
+        K = math.ceil(duration_s / dt_s - 1e-9)
+        if intensity == "none":
+            return cls(mean, np.zeros((K + 1, 3)), dt_s)
+        t = np.arange(K + 1) * dt_s
+        h = np.maximum(start_height_m - sink_rate_m_s * t, floor_height_m)
+        g = dryden_series(np.random.default_rng(seed), duration_s=duration_s, dt_s=dt_s, airspeed_m_s=airspeed_m_s,
+                          height_m=h, w20_m_s=INTENSITIES_W20_M_S[intensity])
+        chi = math.atan2(mean[1], mean[0]) if math.hypot(mean[0], mean[1]) > 0.1 else 0.0
+        c, s = math.cos(chi), math.sin(chi)
+        ned = np.stack([c * g[:, 0] - s * g[:, 1], s * g[:, 0] + c * g[:, 1], g[:, 2]], axis=1)
+        return cls(mean, ned, dt_s)
+
+    def __call__(self, t: float) -> np.ndarray:
+        k, a = interpolate_cell(np.asarray(t, dtype=float), self.dt_s, self.samples.shape[0])
+        return self.mean_ned_m_s + (1.0 - a) * self.samples[k] + a * self.samples[k + 1]
+
+
+def interpolate_cell(t: np.ndarray, dt: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sample index k and weight a of t in [t_k, t_{k+1}] of n ≥ 2 samples (held after the last)."""
+    s = np.clip(t / dt, 0.0, n - 1.0)
+    k = np.minimum(np.floor(s + 1e-9).astype(int), n - 2)
+    return k, np.clip(s - k, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class TurbulenceBatch:
+    """The winds of R runs for :mod:`tsdesign.sim.batch`: ``wind(t (R,)) -> (R, 3)``, each
+    row the run's :class:`Turbulence` (the same arithmetic), with ``take(idx)``;
+    ``columns`` picks the components the plant takes ((0, 2): north and down for the
+    plane of symmetry; None: all three)."""
+
+    mean_ned_m_s: np.ndarray  # (R, 3)
+    samples: np.ndarray       # (R, K + 1, 3), held after each run's last sample
+    dt_s: float
+    columns: tuple[int, ...] | None = None
+
+    time_varying = True
+
+    @classmethod
+    def of(cls, fields: list[Turbulence], columns: tuple[int, ...] | None = None) -> TurbulenceBatch:
+        dts = {f.dt_s for f in fields}
+        if len(dts) != 1:
+            raise InvalidInput(f"TurbulenceBatch: every run's samples must share one interval, got {sorted(dts)}")
+        n = max(f.samples.shape[0] for f in fields)
+        S = np.stack([np.concatenate([f.samples, np.repeat(f.samples[-1:], n - f.samples.shape[0], axis=0)])
+                      for f in fields])
+        return cls(np.array([f.mean_ned_m_s for f in fields]), S, dts.pop(), columns)
+
+    @property
+    def runs(self) -> int:
+        return self.mean_ned_m_s.shape[0]
+
+    def take(self, idx: np.ndarray) -> TurbulenceBatch:
+        return TurbulenceBatch(self.mean_ned_m_s[idx], self.samples[idx], self.dt_s, self.columns)
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        k, a = interpolate_cell(np.asarray(t, dtype=float), self.dt_s, self.samples.shape[1])
+        rows = np.arange(self.samples.shape[0])
+        w = self.mean_ned_m_s + (1.0 - a)[:, None] * self.samples[rows, k] + a[:, None] * self.samples[rows, k + 1]
+        return w if self.columns is None else w[:, list(self.columns)]
