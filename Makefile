@@ -16,9 +16,10 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/tsdesign design synthesis/f16_mrc_hinf.toml --out reports/f16
 
+# two workers, each test file on one of them (a file's module fixtures are built once)
 test: $(STAMP)
 	$(BIN)/ruff check tsdesign tests bench examples
-	MPLBACKEND=Agg $(BIN)/python -m pytest
+	MPLBACKEND=Agg $(BIN)/python -m pytest -n 2 --dist loadfile
 
 test-fast: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow"

@@ -2,10 +2,13 @@
 
 Designs synthesis/a310_autoland.toml as it is and with its lateral choices
 taken out one at a time, and flies the 15 kt crosswind landing (150 t, 21 %
-c.g., wind from the left) with the single-run runtime (converged integration):
+c.g., wind from the left, in still air) with the single-run runtime (converged
+integration):
 
 * ``recipe``: input weights 0.1 on aileron and rudder, heading weight 10, every
-  frozen pole within 400 rad/s;
+  frozen pole within 30 rad/s;
+* ``disk 400 rad/s``: the previous recipe's disk (in still air it lands as well;
+  in turbulence it does not: bench/autoland_turbulence.py);
 * ``no pole region``: the same without the disk;
 * ``no input or output weights, no pole region``: effort weight 100 on every input,
   the heading's integrated error priced as 1 m of lateral error.
@@ -18,9 +21,11 @@ load before and after.  About 5 minutes on 2 cores.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
+import re
 import tempfile
 import time
 from pathlib import Path
@@ -33,11 +38,23 @@ from tsdesign.landing.flight import fly_landing
 from tsdesign.lmi import model_reference
 
 RECIPE = Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland.toml"
+DISK = re.compile(r"^pole_region = \{ max_radius_rad_s = [0-9.]+ \}\n", re.M)
+
+
+def _disk(radius: float | None):
+    """The recipe with its pole-region disk set to ``radius`` rad/s (None: removed)."""
+    def edit(s: str) -> str:
+        if not DISK.search(s):
+            raise SystemExit("the recipe has no 'pole_region = { max_radius_rad_s = ... }' line to edit")
+        return DISK.sub("" if radius is None else f"pole_region = {{ max_radius_rad_s = {radius} }}\n", s)
+    return edit
+
+
 VARIANTS = {
     "recipe": lambda s: s,
-    "no pole region": lambda s: s.replace("pole_region = { max_radius_rad_s = 400.0 }\n", ""),
-    "no input or output weights, no pole region": lambda s: s.replace(
-        "pole_region = { max_radius_rad_s = 400.0 }\n", "").replace(
+    "disk 400 rad/s": _disk(400.0),
+    "no pole region": _disk(None),
+    "no input or output weights, no pole region": lambda s: _disk(None)(s).replace(
         "input_weights = { da = 0.1, dr = 0.1 }\n", "").replace("output_weights = { psi = 10.0 }\n", ""),
 }
 
@@ -62,7 +79,8 @@ def main() -> None:
                                                            K.max(axis=(0, 2)).round(1).tolist(), strict=True)),
                                   "fastest_pole_rad_s": [round(p, 1) for p in _fastest_poles(bundle)]}
         t0 = time.perf_counter()
-        r = fly_landing(bundle, nominal(crosswind_m_s=15.0 * KT_M_S))
+        still = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, turbulence="none"))
+        r = fly_landing(still, nominal(crosswind_m_s=15.0 * KT_M_S))
         rec["15 kt crosswind"] = {
             "status": r["status"][:80], "converged": r["converged"], "integration": r["integration"],
             "touchdown_x_m": round(r["touchdown_x_m"], 1), "sink_rate_m_s": round(r["sink_rate_m_s"], 3),
