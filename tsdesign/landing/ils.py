@@ -46,7 +46,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ..errors import InvalidInput
-from .turbulence import gauss_markov, interpolate_cell
+from .turbulence import gauss_markov, interpolate_cell, stack_held
 
 __all__ = ["LOCALIZER_FULL_SCALE_UA", "GLIDE_SLOPE_SENSITIVITY_UA", "NOISE_LENGTHS_M", "ILSReceiver",
            "complementary_filtered"]
@@ -122,9 +122,7 @@ class ILSReceiver:
         for name in ("dt_s", "h_index", "x_index", "y_index"):
             if any(getattr(r, name) != getattr(r0, name) for r in receivers):
                 raise InvalidInput(f"ILSReceiver.of: every run must share {name}")
-        n = max(r.noise_ua.shape[0] for r in receivers)
-        noise = np.stack([np.concatenate([r.noise_ua, np.repeat(r.noise_ua[-1:], n - r.noise_ua.shape[0], axis=0)])
-                          for r in receivers])
+        noise = stack_held([r.noise_ua for r in receivers])
         arrays = {f.name: np.array([getattr(r, f.name) for r in receivers], dtype=float) for f in fields(cls)
                   if f.name not in ("noise_ua", "dt_s", "h_index", "x_index", "y_index")}
         return replace(r0, noise_ua=noise, **arrays)

@@ -41,7 +41,8 @@ from ..errors import InvalidInput
 from .benchmark import FT_M, KT_M_S
 
 __all__ = ["INTENSITIES_W20_M_S", "Turbulence", "TurbulenceBatch", "dryden_scales", "dryden_series",
-           "dryden_correlation", "gauss_markov", "interpolate_cell"]
+           "dryden_correlation", "gauss_markov", "interpolate_cell",
+           "stack_held"]
 
 # MIL-F-8785C §3.7.2.3: the wind speed at 20 ft of each intensity (0: no turbulence)
 INTENSITIES_W20_M_S = {"none": 0.0, "light": 15.0 * KT_M_S, "moderate": 30.0 * KT_M_S, "severe": 45.0 * KT_M_S}
@@ -225,6 +226,12 @@ class Turbulence:
         return self.mean_ned_m_s + (1.0 - a) * self.samples[k] + a * self.samples[k + 1]
 
 
+def stack_held(series: list[np.ndarray]) -> np.ndarray:
+    """Runs' sample series (K_i + 1, ...) stacked to (R, max K + 1, ...), each held at its last sample."""
+    n = max(a.shape[0] for a in series)
+    return np.stack([np.concatenate([a, np.repeat(a[-1:], n - a.shape[0], axis=0)]) for a in series])
+
+
 def interpolate_cell(t: np.ndarray, dt: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Sample index k and weight a of t in [t_k, t_{k+1}] of n ≥ 2 samples (held after the last)."""
     s = np.clip(t / dt, 0.0, n - 1.0)
@@ -251,10 +258,8 @@ class TurbulenceBatch:
         dts = {f.dt_s for f in fields}
         if len(dts) != 1:
             raise InvalidInput(f"TurbulenceBatch: every run's samples must share one interval, got {sorted(dts)}")
-        n = max(f.samples.shape[0] for f in fields)
-        S = np.stack([np.concatenate([f.samples, np.repeat(f.samples[-1:], n - f.samples.shape[0], axis=0)])
-                      for f in fields])
-        return cls(np.array([f.mean_ned_m_s for f in fields]), S, dts.pop(), columns)
+        return cls(np.array([f.mean_ned_m_s for f in fields]), stack_held([f.samples for f in fields]), dts.pop(),
+                   columns)
 
     @property
     def runs(self) -> int:
