@@ -82,9 +82,10 @@ def test_the_batch_guidance_is_the_single_run_guidance_row_for_row(rng):
 
     paths = [GlidePath(u_approach_m_s=float(u), glide_slope_rad=math.radians(float(gs)), aim_point_m=300.0,
                        touchdown_cg_height_m=float(td), lead_s=5.0, flare_height_m=12.0, touchdown_sink_m_s=0.6,
-                       fade_s=float(fs), runway_slope=float(rs))
-             for u, gs, td, fs, rs in zip(rng.uniform(60, 75, 40), rng.uniform(-3.3, -2.7, 40), rng.uniform(4, 7, 40),
-                                          rng.choice([0.0, 5.0], 40), rng.normal(0.0, 0.01, 40), strict=True)]
+                       fade_s=float(fs), runway_slope=float(rs), speed_lead_s=float(sl))
+             for u, gs, td, fs, rs, sl in zip(rng.uniform(60, 75, 40), rng.uniform(-3.3, -2.7, 40),
+                                              rng.uniform(4, 7, 40), rng.choice([0.0, 5.0], 40),
+                                              rng.normal(0.0, 0.01, 40), rng.uniform(-1.0, 0.5, 40), strict=True)]
     X = np.column_stack([rng.uniform(60, 75, 40), rng.uniform(0, 8, 40), np.zeros(40), rng.uniform(-0.05, 0.1, 40),
                          rng.uniform(0, 40, 40), rng.uniform(-800, 200, 40)])
     t = rng.uniform(0, 30, 40)

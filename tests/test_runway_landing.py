@@ -101,10 +101,11 @@ def test_the_crab_trim_flies_the_runway_axis_with_no_sideslip(euler_model):
 def _paths(rng, n):
     return [RunwayPath(u_approach_m_s=float(u), glide_slope_rad=math.radians(float(gs)), aim_point_m=300.0,
                        touchdown_cg_height_m=float(td), lead_s=5.0, flare_height_m=12.0, touchdown_sink_m_s=0.6,
-                       crab_rad=float(c), decrab_height_m=float(dh), runway_slope=float(rs))
-            for u, gs, td, c, dh, rs in zip(rng.uniform(60, 75, n), rng.uniform(-3.3, -2.7, n), rng.uniform(4, 7, n),
-                                            rng.uniform(-0.15, 0.15, n), rng.choice([0.0, 20.0], n),
-                                            rng.normal(0.0, 0.01, n), strict=True)]
+                       crab_rad=float(c), decrab_height_m=float(dh), runway_slope=float(rs), speed_lead_s=float(sl))
+            for u, gs, td, c, dh, rs, sl in zip(rng.uniform(60, 75, n), rng.uniform(-3.3, -2.7, n),
+                                                rng.uniform(4, 7, n), rng.uniform(-0.15, 0.15, n),
+                                                rng.choice([0.0, 20.0], n), rng.normal(0.0, 0.01, n),
+                                                rng.uniform(-1.0, 0.5, n), strict=True)]
 
 
 def test_the_decrab_ramps_the_heading_reference_and_the_batch_agrees(rng):
@@ -272,6 +273,8 @@ def test_the_report_compares_the_baseline_on_the_same_runs(tmp_path):
     ('turbulence = "light"', 'turbulence = "light"\nils_localizer_noise_uA = 2.5',
      "'landing.ils_localizer_noise_uA' and 'landing.ils_glide_slope_noise_uA' go together"),
     ('turbulence = "light"', 'turbulence = "light"\nils_filter_s = -5.0', "ils_filter_s"),
+    ('lead = "closed-loop"', 'lead = "model"', "field 'landing.lead' must be one of ('reference-model', "
+                                               "'closed-loop'), got 'model'"),
 ])
 def test_the_6dof_landing_recipe_refuses_bad_fields_when_loaded(tmp_path, old, new, fragment):
     """Each new field of synthesis/a310_autoland.toml is checked when the recipe loads, before any design."""

@@ -250,6 +250,13 @@ def landing_spec(recipe: Recipe):
         if kw["turbulence"] not in INTENSITIES_W20_M_S:
             raise ModelDefinitionError(f"{t.source}: field 'landing.turbulence' must be one of "
                                        f"{tuple(INTENSITIES_W20_M_S)}, got {kw['turbulence']!r}")
+    if t.has("lead"):
+        from .landing.flight import LEADS
+
+        kw["lead"] = t.string("lead")
+        if kw["lead"] not in LEADS:
+            raise ModelDefinitionError(f"{t.source}: field 'landing.lead' must be one of {LEADS}, "
+                                       f"got {kw['lead']!r}")
     noise = [t.optional_number(k, low=0.0)
              for k in ("ils_localizer_noise_uA", "ils_glide_slope_noise_uA")]
     if (noise[0] is None) != (noise[1] is None):

@@ -58,6 +58,10 @@ BATCH_METHOD = "ros2"
 BATCH_REFINEMENTS = 3
 
 
+# the guidance's leads (LandingSettings.lead)
+LEADS = ("reference-model", "closed-loop")
+
+
 @dataclass(frozen=True)
 class LandingSettings:
     """The approach flown (recipe ``[landing]``; SI)."""
@@ -67,6 +71,11 @@ class LandingSettings:
     flare_height_m: float = 12.0
     touchdown_sink_m_s: float = 0.6
     fade_s: float = 0.0  # the glide path's lead faded in over this time (GlidePath.fade_s; 0: none)
+    # the guidance's lead on the commanded vertical rate (GlidePath.lead_s, speed_lead_s): "reference-model"
+    # leads h by the reference model's time constant (y_m on the path), "closed-loop" by the frozen closed
+    # loop's ramp lag at the run's trim (ramp_lag: the aircraft on the path, and the speed error the descent
+    # induces cancelled)
+    lead: str = "reference-model"
     decrab_height_m: float = 6.0  # the 6-DOF approach's heading goes from the crab to the runway axis below it
     turbulence: str = "none"  # Dryden turbulence's intensity (turbulence.INTENSITIES_W20_M_S), each run seeded
     # the ILS beam noise's standard deviations (localizer, glide slope) in uA: the law then flies from the
@@ -95,6 +104,8 @@ class LandingSettings:
                 len(self.ils_noise_ua) == 2 and all(math.isfinite(v) and v >= 0 for v in self.ils_noise_ua)):
             raise InvalidInput(f"landing.ils_noise_ua must be two numbers >= 0 (localizer, glide slope; uA), "
                                f"got {self.ils_noise_ua!r}")
+        if self.lead not in LEADS:
+            raise InvalidInput(f"landing.lead must be one of {LEADS}, got {self.lead!r}")
         if self.turbulence not in INTENSITIES_W20_M_S:
             raise InvalidInput(f"landing.turbulence must be one of {tuple(INTENSITIES_W20_M_S)}, "
                                f"got {self.turbulence!r}")
@@ -225,24 +236,25 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
     h0 = float(probe.x[h_index]) + params["beam_offset_m"]
     # on the beam at the probe height (the beam passes h_td + s·x_aim over the aiming point)
     x0 = s.aim_point_m - (float(probe.x[h_index]) - h_td - slope * s.aim_point_m) / math.tan(-gamma)
-    lead = float(-1.0 / bundle.reference.A_m[1, 1])
-    path = dict(glide_slope_rad=gamma, aim_point_m=s.aim_point_m, touchdown_cg_height_m=h_td, lead_s=lead,
-                flare_height_m=s.flare_height_m, touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s,
-                runway_slope=slope)
     if runway:
         trim = plant.crab_trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
-        guide: GlidePath = RunwayPath(u_approach_m_s=float(trim.x[0]), crab_rad=float(trim.x[8]),
-                                      decrab_height_m=s.decrab_height_m, **path)
         wind = np.array(wind_ned)
         vg = float(north_speed(trim.x))
     else:
         trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
-        guide = GlidePath(u_approach_m_s=float(trim.x[0]), **path)
         wind = np.array([wind_ned[0], 0.0])  # (north, down)
         vg = float(trim.x[0] * math.cos(trim.x[3]) + trim.x[1] * math.sin(trim.x[3]))
     values = dict(zip(plant.state_names, trim.x, strict=True))
     values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
     offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
+    lead, speed_lead = float(-1.0 / bundle.reference.A_m[1, 1]), 0.0
+    if s.lead == "closed-loop":
+        lead, speed_lead = closed_loop_lead(bundle, offset[0])
+    path = dict(u_approach_m_s=float(trim.x[0]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
+                touchdown_cg_height_m=h_td, lead_s=lead, speed_lead_s=speed_lead, flare_height_m=s.flare_height_m,
+                touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s, runway_slope=slope)
+    guide = (RunwayPath(crab_rad=float(trim.x[8]), decrab_height_m=s.decrab_height_m, **path) if runway
+             else GlidePath(**path))
     t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
     field = None
     if s.turbulence != "none":
@@ -261,6 +273,20 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
             touchdown_cg_height_m=h_td, flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
             x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
     return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor)
+
+
+def closed_loop_lead(bundle: AutolandDesign, x_ts: np.ndarray) -> tuple[float, float]:
+    """(L_hh, L_uh) [s]: the h and u rows of the h column of the frozen closed loop's ramp
+    lag (:func:`tsdesign.lmi.analysis.ramp_lag`) at the TS state ``x_ts`` (the run's trim):
+    a reference led by L ḣ on a steady descent at ḣ puts h on the path and holds u."""
+    from ..lmi import model_reference
+    from ..lmi.analysis import ramp_lag
+
+    ts = bundle.ts_model
+    aug = model_reference(ts, bundle.reference, outputs=bundle.outputs)
+    L = ramp_lag(bundle.design, aug, ts.weights(ts.premises(x_ts), outside="clamp"))
+    iu, ih = bundle.outputs.index("u"), bundle.outputs.index("h")
+    return float(L[ih, ih]), float(L[iu, ih])
 
 
 def _airspeed(plant, x: np.ndarray, wind: np.ndarray) -> float:

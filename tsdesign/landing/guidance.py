@@ -22,6 +22,19 @@ constant τ_m per channel: ẏ_m = (r − y_m)/τ_m).  The guidance feeds it
   counted from zero, trim about −23°).
   The default is no fade; the law designed without the lags needed it (the
   step in r put the EPR at idle);
+* the lead, more generally (``lead_s``, ``speed_lead_s``): r = r_path + L ḣ_c with
+  L the frozen closed loop's ramp lag (:func:`tsdesign.lmi.analysis.ramp_lag`; the
+  recipe's ``[landing] lead = "closed-loop"``).  τ_m alone puts y_m on the path,
+  but the law lags y_m too: the 6-DOF recipe's law (γ 135) by 4.4 s more
+  (L_hh = 9.4 s), so the aircraft flew 14.5 m above the glide path, and its
+  speed-from-height coupling (L_uh = −0.83 s) left it 2.7 m/s slow — the two
+  steady errors measured on the nominal landing, predicted by L to 0.1 m and
+  0.03 m/s.  With L the speed reference is led as well, r_u = u_app + L_uh ḣ_c;
+* the flare with this lead: the same exponential, its height raised (24 m in
+  the recipe).  r_h = h + L_hh ḣ_c makes the law's steady rate equal ḣ_c (with
+  τ_m alone it was about τ_m / L_hh of it: the aircraft floated on a runway
+  falling away, 235 m longer per % of downhill slope in the 100-run campaign);
+  the loop's transient lag is what the higher entry pays for;
 * altitude, in the flare (below h_flare above h_td): the exponential flare
   ḣ_c = −(h − h_td + h_off)/τ_f with h_off = τ_f·ḣ_td (touchdown sink rate
   ḣ_td) and τ_f chosen so that ḣ_c meets the glide path's rate at h_flare
@@ -62,7 +75,7 @@ class GlidePath(StateReference):
     lead_s: float                   # the reference model's time constant on h
     flare_height_m: float = 12.0    # c.g. height above h_td where the flare starts
     touchdown_sink_m_s: float = 0.6
-    speed_lead_s: float = 0.0
+    speed_lead_s: float = 0.0       # L_uh: the speed reference led by this times the commanded vertical rate
     fade_s: float = 0.0             # the lead faded in as 1 - exp(-t / fade_s); 0: applied from the start
     runway_slope: float = 0.0       # dh/dx of the runway (uphill positive): heights in the flare count from it
 
@@ -92,18 +105,26 @@ class GlidePath(StateReference):
         """r_h at time t, c.g. height h, along-track position xpos and ground speed vg along the runway.
         In the flare the height counts from the runway below the c.g. (h − s·x, a radio
         altimeter's) and the commanded rate is the exponential flare's plus the runway's rise s·V_g."""
+        return self.references(t, h, xpos, vg)[1]
+
+    def references(self, t: float, h: float, xpos: float, vg: float) -> tuple[float, float]:
+        """(r_u, r_h): :meth:`height_reference`'s r_h, and r_u = u_app + L_uh·ḣ_c — the
+        speed reference led by ``speed_lead_s`` times the commanded vertical rate ḣ_c
+        (the glide path's, faded like the height's lead, or the flare's), which cancels
+        the law's steady speed error on a descent (:func:`tsdesign.lmi.analysis.ramp_lag`)."""
         above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
-        fade = 1.0 - math.exp(-t / self.fade_s) if self.fade_s > 0 else 1.0
         if above > self.flare_height_m:
-            return self.path_height(xpos) - fade * self.lead_s * vg * math.tan(-self.glide_slope_rad)
-        tau = self.flare_time_constant(vg)
-        rate = self.runway_slope * vg - (above + tau * self.touchdown_sink_m_s) / tau
-        return h + self.lead_s * rate
+            lead = 1.0 - math.exp(-t / self.fade_s) if self.fade_s > 0 else 1.0
+            rate, base = -vg * math.tan(-self.glide_slope_rad), self.path_height(xpos)
+        else:
+            tau = self.flare_time_constant(vg)
+            lead, rate, base = 1.0, self.runway_slope * vg - (above + tau * self.touchdown_sink_m_s) / tau, h
+        return self.u_approach_m_s + lead * self.speed_lead_s * rate, base + lead * self.lead_s * rate
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         u, w, theta, h, xpos = float(x[0]), float(x[1]), float(x[3]), float(x[4]), float(x[5])
         vg = u * math.cos(theta) + w * math.sin(theta)  # ground speed along the runway (wings level)
-        return np.array([self.u_approach_m_s, self.height_reference(t, h, xpos, vg)])
+        return np.array(self.references(t, h, xpos, vg))
 
 
 def north_speed(x: np.ndarray) -> np.ndarray:
@@ -156,7 +177,7 @@ class RunwayPath(GlidePath):
         vg = float(north_speed(np.asarray(x, dtype=float)))
         above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
         psi_ref = self.crab_rad * self.crab_fraction(above)
-        return np.array([self.u_approach_m_s, self.height_reference(t, h, xpos, vg), 0.0, psi_ref])
+        return np.array([*self.references(t, h, xpos, vg), 0.0, psi_ref])
 
 
 @dataclass
@@ -173,13 +194,12 @@ class GlidePathBatch:
     touchdown_sink_m_s: np.ndarray
     fade_s: np.ndarray
     runway_slope: np.ndarray
+    speed_lead_s: np.ndarray
 
     @classmethod
     def of(cls, paths: list[GlidePath]) -> GlidePathBatch:
         names = ("u_approach_m_s", "glide_slope_rad", "aim_point_m", "touchdown_cg_height_m", "lead_s",
-                 "flare_height_m", "touchdown_sink_m_s", "fade_s", "runway_slope")
-        if any(p.speed_lead_s != 0.0 for p in paths):
-            raise InvalidInput("GlidePathBatch: speed_lead_s must be 0 (the single-run GlidePath ignores it too)")
+                 "flare_height_m", "touchdown_sink_m_s", "fade_s", "runway_slope", "speed_lead_s")
         return cls(**{k: np.array([getattr(p, k) for p in paths], dtype=float) for k in names})
 
     @property
@@ -194,20 +214,26 @@ class GlidePathBatch:
     def __call__(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         u, w, theta, h, xpos = x[:, 0], x[:, 1], x[:, 3], x[:, 4], x[:, 5]
         vg = u * np.cos(theta) + w * np.sin(theta)
-        return np.stack([self.u_approach_m_s + 0.0 * h, self.height_reference(t, h, xpos, vg)], axis=1)
+        return np.stack(self.references(t, h, xpos, vg), axis=1)
 
     def height_reference(self, t: np.ndarray, h: np.ndarray, xpos: np.ndarray, vg: np.ndarray) -> np.ndarray:
         """:meth:`GlidePath.height_reference` of every run."""
+        return self.references(t, h, xpos, vg)[1]
+
+    def references(self, t: np.ndarray, h: np.ndarray, xpos: np.ndarray,
+                   vg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`GlidePath.references` of every run: (r_u, r_h), each (R,)."""
         slope, rs = np.tan(-self.glide_slope_rad), self.runway_slope
         above = h - self.touchdown_cg_height_m - rs * xpos
-        lead = self.lead_s
         fs = self.fade_s
         fade = np.where(fs > 0, 1.0 - np.exp(-t / np.where(fs > 0, fs, 1.0)), 1.0)
-        on_path = (self.touchdown_cg_height_m + rs * self.aim_point_m + (self.aim_point_m - xpos) * slope
-                   - fade * lead * vg * slope)
         tau = self.flare_height_m / np.maximum(vg * (slope + rs) - self.touchdown_sink_m_s, 0.1)
-        in_flare = h + lead * (rs * vg - (above + tau * self.touchdown_sink_m_s) / tau)
-        return np.where(above > self.flare_height_m, on_path, in_flare)
+        on_path = above > self.flare_height_m
+        lead = np.where(on_path, fade, 1.0)
+        rate = np.where(on_path, -vg * slope, rs * vg - (above + tau * self.touchdown_sink_m_s) / tau)
+        base = np.where(on_path, self.touchdown_cg_height_m + rs * self.aim_point_m
+                        + (self.aim_point_m - xpos) * slope, h)
+        return self.u_approach_m_s + lead * self.speed_lead_s * rate, base + lead * self.lead_s * rate
 
 
 @dataclass
@@ -230,5 +256,5 @@ class RunwayPathBatch(GlidePathBatch):
         h, xpos = x[:, 9], x[:, 11]
         above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
         psi_ref = self.crab_rad * crab_fraction(above, self.decrab_height_m)
-        return np.stack([self.u_approach_m_s + 0.0 * h, self.height_reference(t, h, xpos, north_speed(x)), 0.0 * h,
-                         psi_ref], axis=1)
+        r_u, r_h = self.references(t, h, xpos, north_speed(x))
+        return np.stack([r_u, r_h, 0.0 * h, psi_ref], axis=1)

@@ -7,7 +7,7 @@ import numpy as np
 from .design_record import Design
 from .reference import AugmentedTS
 
-__all__ = ["frozen_closed_loop", "frozen_hinf", "hinf_norm"]
+__all__ = ["frozen_closed_loop", "frozen_hinf", "hinf_norm", "ramp_lag"]
 
 
 def hinf_norm(A, B, C, D, *, tol: float = 1e-6) -> float:
@@ -72,3 +72,27 @@ def frozen_hinf(design: Design, aug: AugmentedTS, grid: int | np.ndarray = 5, *,
     norms_arr = np.array(norms)
     return {"norms": norms_arr, "max": float(np.max(norms_arr)), "unstable": unstable, "points": len(betas),
             "gamma": design.gamma}
+
+
+def ramp_lag(design: Design, aug: AugmentedTS, beta: np.ndarray) -> np.ndarray:
+    """The lag matrix L (n_y × n_r, seconds) of the frozen closed loop from the
+    references r to the tracked outputs y = C x: on ramps, in steady state,
+    y(t) = r(t) − L ṙ, so the reference r = r_path + L ṙ_path puts y on the path.
+
+    With T(s) = C̄ (sI − A)⁻¹ B_r the closed loop of :func:`frozen_closed_loop`
+    (B_r its columns of r; C̄ = [C 0 0] picks y from ξ = (x, x_m, e_i)), the
+    expansion T(s) = T(0) + T'(0) s + … about s = 0 gives, for a ramp r = r₀ + ṙ t,
+    y(t) → T(0) r(t) + T'(0) ṙ, with T(0) = −C̄ A⁻¹ B_r (the identity when the law
+    integrates y_m − y and the reference model has unit DC gain) and
+    T'(0) = −C̄ A⁻² B_r; L = −T(0)⁻¹ T'(0).  For the reference model alone
+    (ẏ_m = (r − y_m)/τ) L = τ.  Raises ValueError when the loop is not Hurwitz."""
+    A, B, _, _ = frozen_closed_loop(design, aug, beta)
+    if np.max(np.linalg.eigvals(A).real) >= 0:
+        raise ValueError("ramp_lag: the frozen closed loop is not stable")
+    Br = B[:, :aug.n_r]
+    Cy = np.zeros((aug.n_y, aug.n_a))
+    Cy[:, :aug.n] = aug.C
+    AiB = np.linalg.solve(A, Br)
+    T0 = -Cy @ AiB
+    T1 = -Cy @ np.linalg.solve(A, AiB)
+    return -np.linalg.solve(T0, T1)
