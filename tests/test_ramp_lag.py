@@ -98,3 +98,39 @@ def test_the_speed_lead_offsets_the_speed_reference_by_the_commanded_rate():
     flare_rate = -(10.0 + tau * 0.6) / tau
     assert g(0.0, low)[0] == pytest.approx(66.0 - 0.8 * flare_rate)
     assert g(0.0, low)[1] == pytest.approx(15.8 + 9.4 * flare_rate)
+
+
+@pytest.mark.slow
+def test_the_closed_loop_lead_puts_the_6dof_aircraft_on_the_glide_path():
+    """The 6-DOF recipe's law on the nominal approach (still air, single-run runtime): led by
+    the reference model's τ_m alone it flies above the glide path and slow, by the steady errors
+    the frozen closed loop's ramp lag predicts — (L_hh − τ_m)·|ḣ| high and L_uh·ḣ slow; led by
+    L ("closed-loop") it flies on the path at the approach speed."""
+    import dataclasses
+    from pathlib import Path
+
+    from tsdesign.autoland import design_autoland
+    from tsdesign.landing.benchmark import nominal
+    from tsdesign.landing.flight import _approach, fly_landing
+
+    bundle, _ = design_autoland(Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland.toml",
+                                progress=False)
+    runs = {}
+    for lead in ("reference-model", "closed-loop"):
+        b = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, turbulence="none", lead=lead))
+        ap = _approach(b, nominal())
+        res = fly_landing(b, nominal(), keep_trajectory=True)["trajectory"]
+        names = list(res.state_names)
+        h, x, u = (res.x[:, names.index(k)] for k in ("h", "x", "u"))
+        steady = (res.t > 40.0) & (h - ap.guide.touchdown_cg_height_m > 60.0)  # settled, above the flare
+        assert steady.sum() > 100
+        high = h[steady] - np.array([ap.guide.path_height(v) for v in x[steady]])
+        runs[lead] = (ap.guide, np.median(high), np.median(u[steady]) - ap.guide.u_approach_m_s)
+    tau_m = runs["reference-model"][0].lead_s
+    led, high_led, slow_led = runs["closed-loop"]
+    rate = -66.0 * math.tan(math.radians(3.0))  # about the approach's vertical rate
+    assert high_led == pytest.approx(0.0, abs=1.0) and slow_led == pytest.approx(0.0, abs=0.3)
+    _, high, slow = runs["reference-model"]
+    assert high == pytest.approx((led.lead_s - tau_m) * -rate, rel=0.1)
+    assert slow == pytest.approx(led.speed_lead_s * -rate, rel=0.1)
+    assert high > 10.0
