@@ -245,6 +245,8 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     html = (out / "report.html").read_text()
     assert "Clopper" in html and "The worst runs, re-flown" in html and "Integration" in html
     assert "plus light Dryden turbulence" in html and "see the true positions" in html
+    # the recipe's closed-loop lead, longer than the reference model's 5 s on h (the law lags y_m too)
+    assert "ramp lag at each run" in html and saved["nominal"][0]["lead_s"] > 5.0
     assert "input_weights {&#x27;da&#x27;: 0.1, &#x27;dr&#x27;: 0.1}" in html
     assert saved["design"]["weights"]["effort_weight"] == 100.0
     assert len(saved["worst_runs_reflown"]) == 2 and saved["baseline"] is None

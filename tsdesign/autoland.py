@@ -184,7 +184,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
         landing_report(tmp / "report.html", title=report_title(recipe), campaign=camp, nominal=nom,
                        design=bundle.design, timings=timings, seed=seed, worst=worst, baseline=baseline,
                        law_info=bundle.info, turbulence=bundle.settings.turbulence,
-                       ils_noise_ua=bundle.settings.ils_noise_ua, ils_filter_s=bundle.settings.ils_filter_s)
+                       ils_noise_ua=bundle.settings.ils_noise_ua, ils_filter_s=bundle.settings.ils_filter_s,
+                       lead=bundle.settings.lead)
         (tmp / "results.json").write_text(dumps(results))
     return results
 

@@ -319,6 +319,7 @@ def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturat
         out["status"] = f"{res.status}: {res.message}" if res.message else str(res.status)
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
     out["saturated_fraction"] = saturated_fraction  # time with any input on a limit
+    out["lead_s"], out["speed_lead_s"] = ap.guide.lead_s, ap.guide.speed_lead_s  # the guidance's leads
     lateral = isinstance(ap.plant, A310RunwayApproach)
     out["verdicts"] = {r.name: (None if r.lateral and not lateral else
                                 (out["status"] == "touched down" and r.met(out[r.quantity])))

@@ -151,13 +151,15 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                    design, timings: dict[str, float], seed: int,
                    worst: list[dict[str, Any]] | None = None, baseline: dict[str, Any] | None = None,
                    law_info: dict[str, Any] | None = None, turbulence: str = "none",
-                   ils_noise_ua: tuple[float, float] | None = None, ils_filter_s: float = 0.0) -> Path:
+                   ils_noise_ua: tuple[float, float] | None = None, ils_filter_s: float = 0.0,
+                   lead: str = "reference-model") -> Path:
     """Write the campaign's HTML report; ``worst``: runs re-flown with ``keep_trajectory``
     (:func:`worst_runs`), shown with their trajectories; ``baseline``: the gain-scheduled
     baseline's campaign (results.json's "baseline"), compared requirement by requirement;
     ``law_info``: the landing bundle's info (its ``weights`` are listed with the certificate);
     ``turbulence``: the campaign's Dryden intensity (``landing.turbulence``); ``ils_noise_ua``,
-    ``ils_filter_s``: the ILS beam noise and complementary filter (None: true positions)."""
+    ``ils_filter_s``: the ILS beam noise and complementary filter (None: true positions); ``lead``:
+    the guidance's lead (``landing.lead``; the leads each nominal landing flew are in its record)."""
     runs = campaign["runs"]
     rep = HtmlReport(title)
     rep.heading("Summary")
@@ -173,7 +175,7 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                           ", without turbulence" if turbulence == "none" else
                           f" plus {turbulence} Dryden turbulence (MIL-F-8785C low-altitude model, each run's own "
                           "seed; the field along the nominal path)") +
-                      ". " + _sensing(ils_noise_ua, ils_filter_s) +
+                      ". " + _sensing(ils_noise_ua, ils_filter_s) + " " + _lead(lead, nominal) +
                       " A run that does not touch down (or whose integration does not converge) counts as "
                       "violating every requirement.", cls="note")
     else:
@@ -236,6 +238,18 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     rep.heading("Run times")
     rep.table(["stage", "wall time s"], [[k, float(v)] for k, v in timings.items()])
     return rep.write(path)
+
+
+def _lead(lead: str, nominal: list[dict[str, Any]]) -> str:
+    """The guidance's lead, in one sentence, with the first nominal landing's values."""
+    first = next((r for r in nominal if "lead_s" in r), None)
+    values = ("" if first is None else
+              f" ({first['lead_s']:.2f} s on h, {first['speed_lead_s']:.2f} s from the vertical rate to u "
+              "on the first nominal landing)")
+    if lead == "closed-loop":
+        return ("The guidance leads its references by the frozen closed loop's ramp lag at each run's trim"
+                f"{values}, so the aircraft itself is on the glide path.")
+    return f"The guidance leads the height reference by the reference model's time constant{values}."
 
 
 def _sensing(ils_noise_ua: tuple[float, float] | None, ils_filter_s: float) -> str:
