@@ -69,3 +69,23 @@ def test_the_glide_path_and_flare_count_from_the_sloped_runway():
     h = 5.8 + s * x
     assert (g.height_reference(0.0, h, x, vg) - h) / 5.0 == pytest.approx(s * vg - 0.6)
     assert tau == pytest.approx(12.0 / (vg * (math.tan(gam) + s) - 0.6))
+
+
+def test_outside_fraction_counts_the_samples_with_a_premise_beyond_the_box():
+    """outside_fraction: the share of samples with any premise state beyond its box (the
+    TS model's small slack included), read from the plant's own state layout."""
+    from types import SimpleNamespace
+
+    from tsdesign.landing.flight import outside_fraction
+    from tsdesign.polytope import GridWeights, TSModel
+
+    ts = TSModel(np.zeros((4, 2, 2)), np.zeros((4, 2, 1)),
+                 [GridWeights(s, np.array([-1.0, 1.0]), np.eye(2)) for s in ("u", "h")], ("u", "h"), ("de",),
+                 premise_states=("u", "h"))
+    plant = SimpleNamespace(state_names=("h", "q", "u"))  # another order than the TS model's
+    x = np.array([[0.0, 9.0, 0.5],    # inside
+                  [2.0, 0.0, 0.0],    # h beyond
+                  [0.0, 0.0, -3.0],   # u beyond
+                  [0.99, 5.0, -0.99]])
+    assert outside_fraction(ts, plant, x) == pytest.approx(0.5)
+    assert outside_fraction(ts, SimpleNamespace(state_names=("h", "q")), x[:, :2]) is None

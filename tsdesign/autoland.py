@@ -62,7 +62,7 @@ def nominal_cases(channel: str, turbulence: str = "none") -> list[tuple[str, dic
 CSV_FIELDS = ("run", "mass_kg", "xcg_percent_mac", "headwind_m_s", "crosswind_m_s", "runway_temperature_degC",
               "runway_slope", "glide_slope_deg", "beam_offset_m", "disturbance_seed", "status", "converged",
               "touchdown_x_m", "sink_rate_m_s", "pitch_rad", "lateral_deviation_m", "bank_rad", "sideslip_rad",
-              "wall_s")
+              "outside_fraction", "wall_s")
 
 
 def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) -> tuple[AutolandDesign, Any]:

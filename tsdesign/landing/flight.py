@@ -306,8 +306,20 @@ def _not_flown(out: dict[str, Any], exc: Exception, t0: float, lateral: bool = F
     return out
 
 
+def outside_fraction(ts_model, plant, x: np.ndarray) -> float | None:
+    """The share of the output samples ``x`` (plant states, (T, n)) at which a premise of
+    ``ts_model`` lies outside its validity box (the law's weights are then clamped to the
+    box's edge and its certificate does not cover the flight); None when the premises are
+    not plant states."""
+    names = ts_model.premise_states
+    if names is None or any(n not in plant.state_names for n in names):
+        return None
+    p = np.asarray(x, dtype=float)[:, [plant.state_names.index(n) for n in names]]
+    return float(np.mean(ts_model.outside(p).any(axis=1)))
+
+
 def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturated_fraction: float,
-            method: str) -> dict[str, Any]:
+            method: str, ts_model=None) -> dict[str, Any]:
     """The outcome, touchdown values and verdicts of a flown run ``res`` (ClosedLoopResult or BatchRun)."""
     out["converged"] = bool(res.integration.get("converged"))
     out["integration"] = method
@@ -320,6 +332,7 @@ def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturat
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
     out["saturated_fraction"] = saturated_fraction  # time with any input on a limit
     out["lead_s"], out["speed_lead_s"] = ap.guide.lead_s, ap.guide.speed_lead_s  # the guidance's leads
+    out["outside_fraction"] = None if ts_model is None else outside_fraction(ts_model, ap.plant, res.x)
     lateral = isinstance(ap.plant, A310RunwayApproach)
     out["verdicts"] = {r.name: (None if r.lateral and not lateral else
                                 (out["status"] == "touched down" and r.met(out[r.quantity])))
@@ -355,7 +368,8 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
                           progress=False, integration=_integration(s), sensor=ap.sensor)
     except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
         return _not_flown(out, exc, t0, bundle.channel == "runway")
-    _judged(out, res, ap, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0])
+    _judged(out, res, ap, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0],
+            bundle.ts_model)
     out["wall_s"] = time.perf_counter() - t0
     if keep_trajectory:
         out["trajectory"] = res
@@ -459,7 +473,7 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
                 outs[k] = fly_landing(bundle, params[k])
                 outs[k]["integration"] += f" (the batched {BATCH_METHOD.upper()} did not converge)"
                 continue
-            _judged(outs[k], res, a, s, res.saturated_fraction, f"{BATCH_METHOD} (batched)")
+            _judged(outs[k], res, a, s, res.saturated_fraction, f"{BATCH_METHOD} (batched)", bundle.ts_model)
             outs[k]["integration_check"] = (f"step halving up to {BATCH_REFINEMENTS}x, rtol {s.check_rtol} of the "
                                             "tracking error")
     wall = (time.perf_counter() - t0) / max(len(params), 1)

@@ -164,9 +164,15 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     rep = HtmlReport(title)
     rep.heading("Summary")
     down = sum(1 for r in runs if r["status"] == "touched down")
-    rep.table(["item", "value"], [["runs", len(runs)], ["seed", seed], ["touched down", down],
-                                  ["workers / scheduler", f"{campaign['workers']} / {campaign['scheduler'] or '-'}"],
-                                  ["batch size", campaign["batch_size"]]])
+    rows = [["runs", len(runs)], ["seed", seed], ["touched down", down]]
+    shares = [r["outside_fraction"] for r in runs if r.get("outside_fraction") is not None]
+    if shares:
+        left = sum(1 for v in shares if v > 0)
+        rows.append(["runs with a premise outside the TS model's domain (weights clamped: not covered by the "
+                     "certificate)", f"{left} of {len(shares)}; at most {max(shares):.0%} of an approach"])
+    rows += [["workers / scheduler", f"{campaign['workers']} / {campaign['scheduler'] or '-'}"],
+             ["batch size", campaign["batch_size"]]]
+    rep.table(["item", "value"], rows)
     if _lateral(runs):
         rep.paragraph("Plant: the A310's 6-DOF model in the runway frame, trimmed in the crab of each run's mean "
                       "crosswind and flown with glide path, localizer, flare and decrab guidance; every requirement "
