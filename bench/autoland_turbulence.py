@@ -5,7 +5,7 @@ same recipe with the previous 400 rad/s disk, and flies the nominal landing and
 15 kt of crosswind (seeds 1 and 2, as `tsdesign landing` does) in light and in
 moderate Dryden turbulence with the single-run runtime and the recipe's
 convergence check.  With ``--ils`` it also designs synthesis/a310_autoland_ils.toml
-(input bounds on aileron and rudder; about 6 minutes) and flies the same two
+(input bounds on aileron and rudder; 1.5–6 minutes) and flies the same two
 landings in light turbulence from the ILS deviations with the recipe's noise,
 through its 5 s complementary filter and raw, and the main recipe's law from the
 same filtered deviations.
