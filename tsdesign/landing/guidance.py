@@ -72,7 +72,7 @@ class GlidePath(StateReference):
     glide_slope_rad: float          # negative: descending
     aim_point_m: float              # x of the glide path's runway intercept (GPIP), past the threshold
     touchdown_cg_height_m: float    # c.g. height with the main gear on the runway
-    lead_s: float                   # the reference model's time constant on h
+    lead_s: float                   # L_hh: the height reference led by this times the commanded vertical rate
     flare_height_m: float = 12.0    # c.g. height above h_td where the flare starts
     touchdown_sink_m_s: float = 0.6
     speed_lead_s: float = 0.0       # L_uh: the speed reference led by this times the commanded vertical rate
@@ -114,12 +114,12 @@ class GlidePath(StateReference):
         the law's steady speed error on a descent (:func:`tsdesign.lmi.analysis.ramp_lag`)."""
         above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
         if above > self.flare_height_m:
-            lead = 1.0 - math.exp(-t / self.fade_s) if self.fade_s > 0 else 1.0
+            fade = 1.0 - math.exp(-t / self.fade_s) if self.fade_s > 0 else 1.0
             rate, base = -vg * math.tan(-self.glide_slope_rad), self.path_height(xpos)
         else:
             tau = self.flare_time_constant(vg)
-            lead, rate, base = 1.0, self.runway_slope * vg - (above + tau * self.touchdown_sink_m_s) / tau, h
-        return self.u_approach_m_s + lead * self.speed_lead_s * rate, base + lead * self.lead_s * rate
+            fade, rate, base = 1.0, self.runway_slope * vg - (above + tau * self.touchdown_sink_m_s) / tau, h
+        return self.u_approach_m_s + fade * self.speed_lead_s * rate, base + fade * self.lead_s * rate
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         u, w, theta, h, xpos = float(x[0]), float(x[1]), float(x[3]), float(x[4]), float(x[5])
@@ -229,11 +229,11 @@ class GlidePathBatch:
         fade = np.where(fs > 0, 1.0 - np.exp(-t / np.where(fs > 0, fs, 1.0)), 1.0)
         tau = self.flare_height_m / np.maximum(vg * (slope + rs) - self.touchdown_sink_m_s, 0.1)
         on_path = above > self.flare_height_m
-        lead = np.where(on_path, fade, 1.0)
+        fade = np.where(on_path, fade, 1.0)  # the flare's lead is not faded
         rate = np.where(on_path, -vg * slope, rs * vg - (above + tau * self.touchdown_sink_m_s) / tau)
         base = np.where(on_path, self.touchdown_cg_height_m + rs * self.aim_point_m
                         + (self.aim_point_m - xpos) * slope, h)
-        return self.u_approach_m_s + lead * self.speed_lead_s * rate, base + lead * self.lead_s * rate
+        return self.u_approach_m_s + fade * self.speed_lead_s * rate, base + fade * self.lead_s * rate
 
 
 @dataclass
