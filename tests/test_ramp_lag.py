@@ -75,6 +75,10 @@ def test_an_unstable_frozen_loop_is_refused():
 
     with pytest.raises(ValueError, match="not stable"):
         ramp_lag(Open(), aug, np.ones(1))
+    from tsdesign.errors import TsdesignError
+
+    with pytest.raises(TsdesignError):  # a landing run records it as not flown (fly_landing catches these)
+        ramp_lag(Open(), aug, np.ones(1))
 
 
 def test_the_speed_lead_offsets_the_speed_reference_by_the_commanded_rate():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InvalidInput
 from .design_record import Design
 from .reference import AugmentedTS
 
@@ -85,10 +86,14 @@ def ramp_lag(design: Design, aug: AugmentedTS, beta: np.ndarray) -> np.ndarray:
     y(t) → T(0) r(t) + T'(0) ṙ, with T(0) = −C̄ A⁻¹ B_r (the identity when the law
     integrates y_m − y and the reference model has unit DC gain) and
     T'(0) = −C̄ A⁻² B_r; L = −T(0)⁻¹ T'(0).  For the reference model alone
-    (ẏ_m = (r − y_m)/τ) L = τ.  Raises ValueError when the loop is not Hurwitz."""
+    (ẏ_m = (r − y_m)/τ) L = τ.  Raises :class:`~tsdesign.errors.InvalidInput` (a
+    ValueError) when the loop is not Hurwitz, so that a landing run at such weights is
+    recorded as not flown instead of stopping its campaign."""
     A, B, _, _ = frozen_closed_loop(design, aug, beta)
-    if np.max(np.linalg.eigvals(A).real) >= 0:
-        raise ValueError("ramp_lag: the frozen closed loop is not stable")
+    worst = float(np.max(np.linalg.eigvals(A).real))
+    if worst >= 0:
+        raise InvalidInput(f"ramp_lag: the frozen closed loop is not stable (largest real part of its "
+                           f"eigenvalues {worst:.3g} rad/s, must be < 0)")
     Br = B[:, :aug.n_r]
     Cy = np.zeros((aug.n_y, aug.n_a))
     Cy[:, :aug.n] = aug.C
