@@ -304,3 +304,82 @@ def test_the_limit_pattern_flags_exactly_the_clipped_terms_of_the_actuator_rates
                                         [False] * 8])
     clipped = act.rates(delta, command, lo, hi) != (np.clip(command, lo, hi) - delta) * np.array([10.0, 2.0])
     np.testing.assert_array_equal(clipped, pat[:, 4:6] | pat[:, 6:8])
+
+
+class _WindPlants(_Plants):
+    """The linear plants with an additive wind, ẋ = A_i x + B u + w (w has the state's size)."""
+
+    def take(self, idx):
+        return _WindPlants(self.A[idx], self.B, self.limits)
+
+    def derivatives(self, t, x, u, wind):
+        return matvec(self.A, x) + matvec(self.B, u) + wind
+
+
+class _RampWind:
+    """w(t) = c_i · max(0, t − t0_i) per run (one kink), with its rate; ``rated`` False hides the rate."""
+
+    def __init__(self, c, t0, rated=True):
+        self.c, self.t0, self.rated = np.asarray(c, float), np.asarray(t0, float), rated
+        if rated:
+            self.rate = lambda t: self.c * (np.asarray(t)[:, None] >= self.t0[:, None])
+
+    runs = property(lambda self: self.c.shape[0])
+
+    def take(self, idx):
+        return _RampWind(self.c[idx], self.t0[idx], self.rated)
+
+    def __call__(self, t):
+        return self.c * np.maximum(0.0, np.asarray(t)[:, None] - self.t0[:, None])
+
+
+def test_ros2_takes_the_time_derivative_from_the_winds_rate_and_the_jacobian():
+    """A stiff loop (the 1000 rad/s one) driven only by a ramping wind: ROS2 with ∂ż/∂t =
+    (∂ż/∂w)·ẇ (no extra evaluation per step) meets Radau as closely as with the forward
+    difference in t; the Jacobian's wind columns are ∂ż/∂w = [I; 0], and a Jacobian of some
+    rows is bitwise those rows of the batch's."""
+    from scipy.integrate import solve_ivp
+    from test_closed_loop import _stiff_loop
+
+    import tsdesign.sim.batch as batch_module
+
+    plant, law, A0, K = _stiff_loop()
+    rng = np.random.default_rng(8)
+    A = np.array([A0 + 0.2 * rng.standard_normal((2, 2)) for _ in range(3)])
+    c, t0 = rng.uniform(-2.0, 2.0, (3, 2)), np.array([0.1, 0.33, 0.5])
+    design = _FixedGains(K, 1000.0 * np.eye(2))
+
+    class _Still:  # r = 0: the wind is the only time dependence
+        time_varying = False
+
+        def take(self, idx):
+            return self
+
+        def __call__(self, t, x):
+            return np.zeros((x.shape[0], 2))
+
+    def loop(rated):
+        batch_law = BatchPDCLaw(design, law.ts, np.zeros((3, 2)), np.zeros((3, 2)))
+        return BatchLoop(_WindPlants(A, np.eye(2), 1e9), batch_law, _Still(), np.zeros((3, 2)), np.zeros((3, 2)),
+                         np.full(3, 1.0), wind=_RampWind(c, t0, rated))
+
+    kw = dict(outputs=["x1", "x2"], dt=0.02, anti_windup="none", method="ros2")
+    by_rate = closed_loop_batch(loop(True), REF, **kw)
+    by_difference = closed_loop_batch(loop(False), REF, **kw)
+    for i in range(3):
+        sol = solve_ivp(lambda t, x, i=i: (A[i] - 1000.0 * np.eye(2)) @ x + c[i] * max(0.0, t - t0[i]), (0.0, 1.0),
+                        np.zeros(2), method="Radau", t_eval=by_rate[i].t, rtol=1e-10, atol=1e-12, max_step=0.005)
+        err_rate = np.max(np.abs(by_rate[i].x - sol.y.T))
+        err_diff = np.max(np.abs(by_difference[i].x - sol.y.T))
+        assert by_rate[i].status == RunStatus.FLOWN and by_rate[i].integration["converged"]
+        assert err_rate < 1e-3 * np.max(np.abs(sol.y)) and err_rate < 2.0 * err_diff + 1e-12
+    rhs = batch_module._Rhs(loop(True), REF, ["x1", "x2"], "none", 1.0)
+    z = rng.standard_normal(rhs.z0.shape)
+    t = np.full(3, 0.4)
+    J, Jw = batch_module._jacobian(rhs, t, z, free=False, wind_columns=2)
+    np.testing.assert_allclose(Jw[:, :2, :], np.broadcast_to(np.eye(2), (3, 2, 2)), atol=1e-6)
+    np.testing.assert_allclose(Jw[:, 2:, :], 0.0, atol=1e-6)
+    np.testing.assert_allclose(J[:, :2, :2], A - 1000.0 * np.eye(2), rtol=1e-5, atol=1e-3)
+    rows = np.array([2, 0])
+    Jr, Jwr = batch_module._jacobian(rhs, t, z, free=False, wind_columns=2, rows=rows)
+    assert np.array_equal(Jr, J[rows]) and np.array_equal(Jwr, Jw[rows])

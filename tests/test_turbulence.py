@@ -173,3 +173,24 @@ def test_a_batch_driven_by_a_time_varying_wind_flies_as_the_single_run_runtime()
                                         wind=np.zeros((R, 3))), REF, outputs=["x1", "x2"], dt=0.02,
                               integration=settings)
     assert np.abs(still[0].x - rk4[0].x).max() > 1e-2 * np.abs(rk4[0].x).max()
+
+
+def test_the_batch_rate_is_the_slope_of_each_cell_and_zero_once_held():
+    """TurbulenceBatch.rate (ROS2's time column, tsdesign.sim.batch) against differences of
+    the field itself inside each cell, with the columns the plant takes."""
+    kw = dict(intensity="light", dt_s=0.05, airspeed_m_s=66.0, start_height_m=50.0, sink_rate_m_s=3.5,
+              floor_height_m=4.0)
+    fields = [Turbulence.along_approach([-3.0, 2.0, 0.0], seed=3, duration_s=6.0, **kw),
+              Turbulence.along_approach([0.0, 0.0, 0.0], seed=4, duration_s=2.0, **kw)]
+    batch = TurbulenceBatch.of(fields)
+    for t in (0.0, 0.05, 0.3125, 1.9, 1.99, 4.0):  # cell starts included: the cell that begins there
+        tt = np.array([t, t])
+        eps = 1e-4
+        slope = (batch(tt + eps) - batch(tt)) / eps
+        rate = batch.rate(tt)
+        held = tt / 0.05 >= np.array([f.samples.shape[0] - 1 for f in fields]) - 1e-9
+        np.testing.assert_allclose(rate[~held], slope[~held], rtol=1e-7, atol=1e-9)
+        np.testing.assert_array_equal(rate[held], 0.0)
+    assert np.any(batch.rate(np.array([0.3, 0.3])) != 0.0)
+    lon = TurbulenceBatch.of(fields, columns=(0, 2))
+    np.testing.assert_array_equal(lon.rate(np.array([1.0, 1.0])), batch.rate(np.array([1.0, 1.0]))[:, [0, 2]])

@@ -50,12 +50,20 @@ from .turbulence import INTENSITIES_W20_M_S, Turbulence, TurbulenceBatch
 
 __all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "fly_landing", "fly_landings", "touchdown"]
 
-# How a campaign's batches are integrated (tsdesign.sim.batch): ROS2, L-stable, one step per output
-# interval refined by halving — the law designed with the actuator lags has frozen poles of hundreds
-# of rad/s, where RK4 needs tens of substeps per interval; a run still not converged after
-# BATCH_REFINEMENTS halvings is flown again by the single-run runtime.
+# How a campaign's batches are integrated (tsdesign.sim.batch): ROS2, L-stable (the law designed
+# with the actuator lags has frozen poles of tens to hundreds of rad/s, where RK4 needs tens of
+# substeps per interval), BATCH_STEPS_PER_INTERVAL steps per output interval, checked by one
+# halving (and a second one for the runs whose first check fails); a run still not converged is
+# flown again by the single-run runtime.  Measured on the first runs of campaign 0 (light
+# turbulence): with one step per interval 19 of 32 runs failed the first check (the heading and
+# lateral channels, whose tracking errors are a few mrad and tenths of a metre), with two steps 1 of
+# 32 and 15 of 250, in the flare and decrab.  Each run's W-matrix is renewed every
+# BATCH_JACOBIAN_INTERVAL_S and wherever its actuators' limits change: at 1 s instead of 0.25 s the
+# 64 first runs took 0.8x the time with the same checks passed and touchdowns within 1e-3 m/s.
 BATCH_METHOD = "ros2"
-BATCH_REFINEMENTS = 3
+BATCH_STEPS_PER_INTERVAL = 2
+BATCH_REFINEMENTS = 2
+BATCH_JACOBIAN_INTERVAL_S = 1.0
 
 
 # the guidance's leads (LandingSettings.lead)
@@ -434,12 +442,12 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
     :func:`fly_landing`, in order.  ``wall_s`` is the batch's time shared equally.
 
     The batch is integrated by :data:`BATCH_METHOD` (ROS2: the recipe's law has frozen
-    poles of hundreds of rad/s).  A run whose batched integration does not converge
-    after :data:`BATCH_REFINEMENTS` halvings is flown again by the single-run runtime
+    poles of tens to hundreds of rad/s) with :data:`BATCH_STEPS_PER_INTERVAL` steps per
+    output interval.  A run whose batched integration does not converge after
+    :data:`BATCH_REFINEMENTS` halving(s) is flown again by the single-run runtime
     (:func:`fly_landing`: LSODA where the loop is stiff), which decides its verdict;
-    ``integration`` says which one did.  Measured on 64 dispersed runs: 6 fell back
-    (differences stalling at 0.021–0.024 of the tracking error at 2, 4 and 8 steps
-    per output interval, against the check's 0.02)."""
+    ``integration`` says which one did (the constants' comment gives the measurement
+    behind them)."""
     from ..sim.batch import BatchLoop, BatchPDCLaw, closed_loop_batch
     from .guidance import GlidePathBatch, RunwayPathBatch
 
@@ -463,7 +471,9 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
                          wind=_batch_wind(aps), end=_OnGround(plant),
                          end_reason="main gear on the runway",
                          sensor=None if aps[0].sensor is None else ILSReceiver.of([a.sensor for a in aps]))
-        batch_settings = IntegrationSettings(method="rk4", rtol=s.check_rtol, max_refinements=BATCH_REFINEMENTS)
+        batch_settings = IntegrationSettings(method="rk4", rtol=s.check_rtol, max_refinements=BATCH_REFINEMENTS,
+                                             max_step_s=s.dt_s / BATCH_STEPS_PER_INTERVAL,
+                                             jacobian_interval_s=BATCH_JACOBIAN_INTERVAL_S)
         runs = closed_loop_batch(loop, bundle.reference, outputs=bundle.outputs, dt=s.dt_s,
                                  anti_windup=bundle.anti_windup,
                                  tracking_time_s=bundle.tracking_time_s, integration=batch_settings,

@@ -234,9 +234,9 @@ def stack_held(series: list[np.ndarray]) -> np.ndarray:
 
 def interpolate_cell(t: np.ndarray, dt: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Sample index k and weight a of t in [t_k, t_{k+1}] of n ≥ 2 samples (held after the last)."""
-    s = np.clip(t / dt, 0.0, n - 1.0)
+    s = np.minimum(np.maximum(t / dt, 0.0), n - 1.0)  # np.clip's values, without its dispatch cost
     k = np.minimum(np.floor(s + 1e-9).astype(int), n - 2)
-    return k, np.clip(s - k, 0.0, 1.0)
+    return k, np.minimum(np.maximum(s - k, 0.0), 1.0)
 
 
 @dataclass(frozen=True)
@@ -273,3 +273,15 @@ class TurbulenceBatch:
         rows = np.arange(self.samples.shape[0])
         w = self.mean_ned_m_s + (1.0 - a)[:, None] * self.samples[rows, k] + a[:, None] * self.samples[rows, k + 1]
         return w if self.columns is None else w[:, list(self.columns)]
+
+    def rate(self, t: np.ndarray) -> np.ndarray:
+        """dw/dt (R, k) at t (R,), m/s²: the slope of each run's cell [t_k, t_k+1) that
+        starts at or before t (the cell a step from t integrates over when the steps end on
+        the sample instants); zero once the field is held after its last sample."""
+        t = np.asarray(t, dtype=float)
+        n = self.samples.shape[1]
+        k, _ = interpolate_cell(t, self.dt_s, n)
+        rows = np.arange(self.samples.shape[0])
+        inside = (t / self.dt_s < n - 1.0 - 1e-9)[:, None]
+        d = np.where(inside, (self.samples[rows, k + 1] - self.samples[rows, k]) / self.dt_s, 0.0)
+        return d if self.columns is None else d[:, list(self.columns)]

@@ -108,7 +108,10 @@ class Design:
 
         def blend(name: str) -> np.ndarray:
             flat, shape = st[name]
-            return (beta[:, :, None] * flat[None]).sum(axis=1).reshape((R,) + shape)
+            out = beta[:, 0, None] * flat[0]  # rule by rule, elementwise: no temporary of (R, r, ·)
+            for j in range(1, flat.shape[0]):
+                out += beta[:, j, None] * flat[j]
+            return out.reshape((R,) + shape)
 
         if "F" in st:
             F, X = blend("F"), blend("X")

@@ -88,8 +88,8 @@ class GridWeights:
         g = self.grid
         if p.size == 1:  # one point (the closed-loop runtime): plain floats, same formula
             return np.array(self.at(float(p.reshape(())))).reshape(p.shape + (self.values.shape[1],))
-        pc = np.clip(p, g[0], g[-1])
-        k = np.clip(np.searchsorted(g, pc, side="right") - 1, 0, g.size - 2)
+        pc = np.minimum(np.maximum(p, g[0]), g[-1])  # np.clip's values, without its dispatch cost
+        k = np.minimum(np.maximum(np.searchsorted(g, pc, side="right") - 1, 0), g.size - 2)
         f = (pc - g[k]) / (g[k + 1] - g[k])
         v = self.values
         return v[k] + f[..., None] * (v[k + 1] - v[k])

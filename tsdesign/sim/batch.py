@@ -232,9 +232,10 @@ class _Rhs:
         xi = np.concatenate([xs - law.x0, xm - self.xm0, ei], axis=1)
         return law.u0 + matvec(K, xi) + matvec(N, r - self.y0), K, r, out
 
-    def __call__(self, t, z, free: bool = False):
+    def __call__(self, t, z, free: bool = False, wind_offset: np.ndarray | None = None):
         """(ż, u_cmd, r, outside) at times t (R,) and states z (R, n_z); ``free``:
-        position limits removed (the spectral radius of the unsaturated loop)."""
+        position limits removed (the spectral radius of the unsaturated loop);
+        ``wind_offset`` (R, k): added to the wind (the Jacobian's wind columns)."""
         n, m, nm = self.n, self.m, self.nm
         lo, hi = (np.full_like(self.lo, -np.inf), np.full_like(self.hi, np.inf)) if free else (self.lo, self.hi)
         x, d, xm = z[:, :n], z[:, n:n + m], z[:, n + m:n + m + nm]
@@ -242,7 +243,10 @@ class _Rhs:
         u_cmd, K, r, out = self._command(t, zs)
         u = self.act.output(d, u_cmd, lo, hi)
         wind = self.loop.wind
-        dx = self.loop.plant.derivatives(t, x, u, wind(t) if callable(wind) else wind)
+        w = wind(t) if callable(wind) else wind
+        if wind_offset is not None:
+            w = w + wind_offset
+        dx = self.loop.plant.derivatives(t, x, u, w)
         dd = self.act.rates(d, u_cmd, lo, hi)
         dxm = matvec(self.Am, xm) + matvec(self.Bm, r)
         de = zs[:, self.yi] - (matvec(self.Cm, xm) + matvec(self.Dm, r))
@@ -277,16 +281,37 @@ def _least_squares_rows(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def _jacobian(rhs: _Rhs, t: np.ndarray, z: np.ndarray, free: bool) -> np.ndarray:
+def _jacobian(rhs: _Rhs, t: np.ndarray, z: np.ndarray, free: bool, wind_columns: int = 0,
+              rows: np.ndarray | None = None):
     """Each run's forward-difference Jacobian ∂ż/∂z (R, n_z, n_z); ``free``: position limits
     removed.  All n_z + 1 evaluations in one call of the tiled right-hand side (a row's
-    arithmetic does not depend on the rows beside it)."""
+    arithmetic does not depend on the rows beside it).  ``wind_columns`` = k > 0: also
+    ∂ż/∂w (R, n_z, k) with respect to the k wind components, from k more evaluations in
+    the same call; returns (∂ż/∂z, ∂ż/∂w) then.  ``rows``: only those runs (the leading
+    axis is then theirs), evaluated by a right-hand side of those runs alone — the same
+    numbers, at the cost of the rows asked for (a Jacobian renewed where one run's
+    actuator limits changed need not evaluate the batch)."""
+    if rows is not None and rows.size < z.shape[0]:
+        rhs, t, z = _Rhs(rhs.loop.take(rows), *rhs._args), t[rows], z[rows]
     R, nz = z.shape
+    nw = wind_columns
     step = 1e-7 * np.maximum(1.0, np.abs(z))  # (R, n_z): the step of column k of run i
-    Z = np.tile(z, (nz + 1, 1)).reshape(nz + 1, R, nz)
+    Z = np.tile(z, (nz + 1 + nw, 1)).reshape(nz + 1 + nw, R, nz)
     Z[np.arange(1, nz + 1), :, np.arange(nz)] += step.T
-    F = rhs.tiled(nz + 1)(np.tile(t, nz + 1), Z.reshape(-1, nz), free=free)[0].reshape(nz + 1, R, nz)
-    return ((F[1:] - F[0][None]) / step.T[:, :, None]).transpose(1, 2, 0)
+    offset = None
+    if nw:
+        offset = np.zeros((nz + 1 + nw, R, nw))
+        offset[np.arange(nz + 1, nz + 1 + nw), :, np.arange(nw)] = _WIND_STEP
+        offset = offset.reshape(-1, nw)
+    F = rhs.tiled(nz + 1 + nw)(np.tile(t, nz + 1 + nw), Z.reshape(-1, nz), free=free,
+                               wind_offset=offset)[0].reshape(nz + 1 + nw, R, nz)
+    J = ((F[1:nz + 1] - F[0][None]) / step.T[:, :, None]).transpose(1, 2, 0)
+    if not nw:
+        return J
+    return J, ((F[nz + 1:] - F[0][None]) / _WIND_STEP).transpose(1, 2, 0)
+
+
+_WIND_STEP = 1e-6  # m/s: the forward-difference step of the Jacobian's wind columns
 
 
 def _spectral_radius(rhs: _Rhs, t: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -343,8 +368,14 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
     pattern = np.zeros((R, 4 * m), dtype=bool)
     h_of_M = np.zeros(R)
     # ż depends on t itself: through the reference, a time-varying wind or a sensor's noise
-    timed = (bool(getattr(rhs.loop.reference, "time_varying", True)) or callable(rhs.loop.wind)
-             or bool(getattr(rhs.loop.sensor, "time_varying", rhs.loop.sensor is not None)))
+    wind = rhs.loop.wind
+    by_reference = (bool(getattr(rhs.loop.reference, "time_varying", True))
+                    or bool(getattr(rhs.loop.sensor, "time_varying", rhs.loop.sensor is not None)))
+    timed = by_reference or callable(wind)
+    # ż depends on t only through a wind with a known rate: ∂ż/∂t = (∂ż/∂w)·ẇ(t), ∂ż/∂w from the
+    # Jacobian's evaluation (ros2_step's time column; module docstring), no extra evaluation per step
+    nw = int(np.shape(wind(np.zeros(R)))[1]) if ros2 and timed and not by_reference and hasattr(wind, "rate") else 0
+    Jw = np.zeros((R, nz, nw))
     Z = np.zeros((R, kmax + 1, nz))
     U_cmd = np.zeros((R, kmax + 1, m))
     U = np.zeros((R, kmax + 1, m))
@@ -399,11 +430,16 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
                         fresh = go & (np.any(now != pattern, axis=1) | (h != h_of_M) | (k % every == 0))
                         if fresh.any():
                             f = rows[fresh]
-                            J = _jacobian(rhs, tq, z, free=False)
-                            M[f] = np.linalg.inv(np.eye(nz)[None] - ROS2_GAMMA * h[f, None, None] * J[f])
+                            if nw:
+                                J, Jw[f] = _jacobian(rhs, tq, z, free=False, wind_columns=nw, rows=f)
+                            else:
+                                J = _jacobian(rhs, tq, z, free=False, rows=f)
+                            M[f] = np.linalg.inv(np.eye(nz)[None] - ROS2_GAMMA * h[f, None, None] * J)
                             pattern[f], h_of_M[f] = now[f], h[f]
                     ft_now = None
-                    if timed:  # ∂ż/∂t now, by a forward difference (the reference's ramps)
+                    if nw:
+                        ft_now = matvec(Jw, wind.rate(tq))
+                    elif timed:  # ∂ż/∂t now, by a forward difference (the reference's ramps)
                         dtf = 1e-7 * np.maximum(1.0, np.abs(tq))
                         ft_now = (rhs(tq + dtf, z)[0] - k1) / dtf[:, None]
                     z = np.where(go[:, None], ros2_step(lambda tt, zz: rhs(tt, zz)[0], tq, z, h, M, k1=k1,
