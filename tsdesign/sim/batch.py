@@ -31,11 +31,16 @@ Each run takes ``ceil(dt / max_step_s)`` steps per output interval (one,
 by default) whatever its loop's stiffness; A is each run's own
 finite-difference Jacobian (with its position limits), evaluated every
 ``jacobian_interval_s`` and at the start of every output interval where
-the run's set of actuators on a position or rate limit has changed.  The
+the run's set of actuators on a position or rate limit has changed (for
+those runs alone: a right-hand side of their rows, the same numbers).  The
 stages carry ∂ż/∂t (a forward difference, one more evaluation per step)
 unless the reference says it does not depend on t itself
 (``reference.time_varying = False``, e.g. glide-path guidance) and the wind is
-constant (a wind function — turbulence — makes ż depend on t).  The same
+constant (a wind function — turbulence — makes ż depend on t).  When the
+wind is the only time dependence and gives its rate (``wind.rate(t)``),
+∂ż/∂t is (∂ż/∂w)·ẇ(t) with ∂ż/∂w from the Jacobian's evaluation (k more
+columns): no extra evaluation per step, and the order is kept (a W-method's
+A, time column included, may be any matrix; docs/integration.md §3).  The same
 step-halving check decides convergence.  (Measured on 64 dispersed A310
 landings: renewing A at every substep and adding ∂ż/∂t there cost 1.6×
 the time and converged no more runs.)  This is the method for stiff loops (the A310 autoland law
