@@ -257,6 +257,13 @@ def landing_spec(recipe: Recipe):
         if kw["lead"] not in LEADS:
             raise ModelDefinitionError(f"{t.source}: field 'landing.lead' must be one of {LEADS}, "
                                        f"got {kw['lead']!r}")
+    if t.has("premises"):
+        from .landing.air_data import PREMISE_FRAMES
+
+        kw["premises"] = t.string("premises")
+        if kw["premises"] not in PREMISE_FRAMES:
+            raise ModelDefinitionError(f"{t.source}: field 'landing.premises' must be one of {PREMISE_FRAMES}, "
+                                       f"got {kw['premises']!r}")
     noise = [t.optional_number(k, low=0.0)
              for k in ("ils_localizer_noise_uA", "ils_glide_slope_noise_uA")]
     if (noise[0] is None) != (noise[1] is None):

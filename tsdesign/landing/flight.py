@@ -43,6 +43,7 @@ from ..polytope.actuators import POSITION_SUFFIX
 from ..sim.closed_loop import IntegrationSettings, closed_loop
 from ..sim.closed_loop_result import RunStatus
 from ..sim.laws import PDCLaw
+from .air_data import PREMISE_FRAMES, AirRelativePremises
 from .benchmark import REQUIREMENTS
 from .guidance import GlidePath, RunwayPath, north_speed
 from .ils import ILSReceiver
@@ -84,6 +85,10 @@ class LandingSettings:
     # loop's ramp lag at the run's trim (ramp_lag: the aircraft on the path, and the speed error the descent
     # induces cancelled)
     lead: str = "reference-model"
+    # where the law reads its TS premises u, v, w (air_data.PREMISE_FRAMES): "ground-relative", the flight
+    # model's body velocities; "air-relative", less the run's mean wind (air data; the polytope's trims are
+    # still-air ones, so its box is one of air-relative velocities)
+    premises: str = "ground-relative"
     decrab_height_m: float = 6.0  # the 6-DOF approach's heading goes from the crab to the runway axis below it
     turbulence: str = "none"  # Dryden turbulence's intensity (turbulence.INTENSITIES_W20_M_S), each run seeded
     # the ILS beam noise's standard deviations (localizer, glide slope) in uA: the law then flies from the
@@ -114,6 +119,8 @@ class LandingSettings:
                                f"got {self.ils_noise_ua!r}")
         if self.lead not in LEADS:
             raise InvalidInput(f"landing.lead must be one of {LEADS}, got {self.lead!r}")
+        if self.premises not in PREMISE_FRAMES:
+            raise InvalidInput(f"landing.premises must be one of {PREMISE_FRAMES}, got {self.premises!r}")
         if self.turbulence not in INTENSITIES_W20_M_S:
             raise InvalidInput(f"landing.turbulence must be one of {tuple(INTENSITIES_W20_M_S)}, "
                                f"got {self.turbulence!r}")
@@ -217,6 +224,7 @@ class _Approach:
     wind: np.ndarray  # (north, down) m/s for the plane of symmetry, (north, east, down) for the 6-DOF plant
     field: Turbulence | None = None  # the mean wind plus the run's turbulence (NED), None without turbulence
     sensor: ILSReceiver | None = None  # the ILS-derived positions the law sees, None: the true ones
+    premises: AirRelativePremises | None = None  # where the law evaluates its weights (None: the TS model's map)
 
     def wind_at(self, t: float) -> np.ndarray:
         """The wind (the plant's components) at time t."""
@@ -246,18 +254,18 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
     x0 = s.aim_point_m - (float(probe.x[h_index]) - h_td - slope * s.aim_point_m) / math.tan(-gamma)
     if runway:
         trim = plant.crab_trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
-        wind = np.array(wind_ned)
         vg = float(north_speed(trim.x))
     else:
         trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
-        wind = np.array([wind_ned[0], 0.0])  # (north, down)
         vg = float(trim.x[0] * math.cos(trim.x[3]) + trim.x[1] * math.sin(trim.x[3]))
     values = dict(zip(plant.state_names, trim.x, strict=True))
     values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
     offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
+    wind = np.array(wind_ned) if runway else np.array([wind_ned[0], 0.0])  # the plant's components
+    premises = AirRelativePremises(bundle.ts_model, wind) if s.premises == "air-relative" else None
     lead, speed_lead = float(-1.0 / bundle.reference.A_m[1, 1]), 0.0
     if s.lead == "closed-loop":
-        lead, speed_lead = closed_loop_lead(bundle, offset[0])
+        lead, speed_lead = closed_loop_lead(bundle, offset[0], premises)
     path = dict(u_approach_m_s=float(trim.x[0]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
                 touchdown_cg_height_m=h_td, lead_s=lead, speed_lead_s=speed_lead, flare_height_m=s.flare_height_m,
                 touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s, runway_slope=slope)
@@ -280,19 +288,21 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
             dt_s=s.dt_s, ground_speed_m_s=vg, filter_s=s.ils_filter_s, aim_point_m=s.aim_point_m, glide_slope_rad=gamma,
             touchdown_cg_height_m=h_td, flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
             x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
-    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor)
+    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor, premises)
 
 
-def closed_loop_lead(bundle: AutolandDesign, x_ts: np.ndarray) -> tuple[float, float]:
+def closed_loop_lead(bundle: AutolandDesign, x_ts: np.ndarray, premises=None) -> tuple[float, float]:
     """(L_hh, L_uh) [s]: the h and u rows of the h column of the frozen closed loop's ramp
-    lag (:func:`tsdesign.lmi.analysis.ramp_lag`) at the TS state ``x_ts`` (the run's trim):
+    lag (:func:`tsdesign.lmi.analysis.ramp_lag`) at the TS state ``x_ts`` (the run's trim),
+    its weights at ``premises(x_ts)`` (None: the TS model's premise map):
     a reference led by L ḣ on a steady descent at ḣ puts h on the path and holds u."""
     from ..lmi import model_reference
     from ..lmi.analysis import ramp_lag
 
     ts = bundle.ts_model
     aug = model_reference(ts, bundle.reference, outputs=bundle.outputs)
-    L = ramp_lag(bundle.design, aug, ts.weights(ts.premises(x_ts), outside="clamp"))
+    p = ts.premises(x_ts) if premises is None else premises(x_ts)
+    L = ramp_lag(bundle.design, aug, ts.weights(p, outside="clamp"))
     iu, ih = bundle.outputs.index("u"), bundle.outputs.index("h")
     return float(L[ih, ih]), float(L[iu, ih])
 
@@ -314,15 +324,21 @@ def _not_flown(out: dict[str, Any], exc: Exception, t0: float, lateral: bool = F
     return out
 
 
-def outside_fraction(ts_model, plant, x: np.ndarray) -> float | None:
+def outside_fraction(ts_model, plant, x: np.ndarray, air_wind: np.ndarray | None = None) -> float | None:
     """The share of the output samples ``x`` (plant states, (T, n)) at which a premise of
     ``ts_model`` lies outside its validity box (the law's weights are then clamped to the
     box's edge and its certificate does not cover the flight); None when the premises are
-    not plant states."""
+    not plant states.  ``air_wind``: the premises the law reads are air-relative, with
+    this mean wind (the plant's components; :class:`~.air_data.AirRelativePremises`)."""
     names = ts_model.premise_states
     if names is None or any(n not in plant.state_names for n in names):
         return None
-    p = np.asarray(x, dtype=float)[:, [plant.state_names.index(n) for n in names]]
+    x = np.asarray(x, dtype=float)
+    if air_wind is not None:
+        p = AirRelativePremises(ts_model, np.broadcast_to(air_wind, (x.shape[0], air_wind.size)),
+                                plant.state_names)(x)
+    else:
+        p = x[:, [plant.state_names.index(n) for n in names]]
     return float(np.mean(ts_model.outside(p).any(axis=1)))
 
 
@@ -340,7 +356,9 @@ def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturat
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
     out["saturated_fraction"] = saturated_fraction  # time with any input on a limit
     out["lead_s"], out["speed_lead_s"] = ap.guide.lead_s, ap.guide.speed_lead_s  # the guidance's leads
-    out["outside_fraction"] = None if ts_model is None else outside_fraction(ts_model, ap.plant, res.x)
+    out["outside_fraction"] = (None if ts_model is None else
+                               outside_fraction(ts_model, ap.plant, res.x, None if ap.premises is None else ap.wind))
+    out["premises"] = s.premises
     lateral = isinstance(ap.plant, A310RunwayApproach)
     out["verdicts"] = {r.name: (None if r.lateral and not lateral else
                                 (out["status"] == "touched down" and r.met(out[r.quantity])))
@@ -364,7 +382,7 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
     out: dict[str, Any] = {**params}
     try:
         ap = _approach(bundle, params)
-        law = PDCLaw(bundle.design, bundle.ts_model, offset=ap.offset, name="autoland")
+        law = PDCLaw(bundle.design, bundle.ts_model, offset=ap.offset, name="autoland", premises=ap.premises)
         plant = ap.plant
 
         def on_ground(t: float, x: np.ndarray) -> str | None:
@@ -464,7 +482,9 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
         aps = [a for _, a in ready]
         plant = _BatchPlant([a.plant for a in aps])
         law = BatchPDCLaw(bundle.design, bundle.ts_model, np.array([a.offset[0] for a in aps]),
-                          np.array([a.offset[1] for a in aps]), name="autoland")
+                          np.array([a.offset[1] for a in aps]), name="autoland",
+                          premises=None if s.premises == "ground-relative" else
+                          AirRelativePremises(bundle.ts_model, np.array([a.wind for a in aps])))
         guide = (RunwayPathBatch if bundle.channel == "runway" else GlidePathBatch).of([a.guide for a in aps])
         loop = BatchLoop(plant, law, guide, np.array([a.trim.x for a in aps]),
                          np.array([a.trim.u for a in aps]), np.array([a.t_final_s for a in aps]),

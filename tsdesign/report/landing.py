@@ -152,14 +152,15 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                    worst: list[dict[str, Any]] | None = None, baseline: dict[str, Any] | None = None,
                    law_info: dict[str, Any] | None = None, turbulence: str = "none",
                    ils_noise_ua: tuple[float, float] | None = None, ils_filter_s: float = 0.0,
-                   lead: str = "reference-model") -> Path:
+                   lead: str = "reference-model", premises: str = "ground-relative") -> Path:
     """Write the campaign's HTML report; ``worst``: runs re-flown with ``keep_trajectory``
     (:func:`worst_runs`), shown with their trajectories; ``baseline``: the gain-scheduled
     baseline's campaign (results.json's "baseline"), compared requirement by requirement;
     ``law_info``: the landing bundle's info (its ``weights`` are listed with the certificate);
     ``turbulence``: the campaign's Dryden intensity (``landing.turbulence``); ``ils_noise_ua``,
     ``ils_filter_s``: the ILS beam noise and complementary filter (None: true positions); ``lead``:
-    the guidance's lead (``landing.lead``; the leads each nominal landing flew are in its record)."""
+    the guidance's lead (``landing.lead``; the leads each nominal landing flew are in its record);
+    ``premises``: where the law evaluates its weights (``landing.premises``)."""
     runs = campaign["runs"]
     rep = HtmlReport(title)
     rep.heading("Summary")
@@ -168,8 +169,9 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     shares = [r["outside_fraction"] for r in runs if r.get("outside_fraction") is not None]
     if shares:
         left = sum(1 for v in shares if v > 0)
-        rows.append(["runs with a premise outside the TS model's domain (weights clamped: not covered by the "
-                     "certificate)", f"{left} of {len(shares)}; at most {max(shares):.0%} of an approach"])
+        rows.append([f"runs with a premise ({premises}) outside the TS model's domain (weights clamped: not "
+                     "covered by the certificate)", f"{left} of {len(shares)}; at most {max(shares):.0%} of an "
+                     "approach"])
     rows += [["workers / scheduler", f"{campaign['workers']} / {campaign['scheduler'] or '-'}"],
              ["batch size", campaign["batch_size"]]]
     rep.table(["item", "value"], rows)
@@ -181,7 +183,8 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                           ", without turbulence" if turbulence == "none" else
                           f" plus {turbulence} Dryden turbulence (MIL-F-8785C low-altitude model, each run's own "
                           "seed; the field along the nominal path)") +
-                      ". " + _sensing(ils_noise_ua, ils_filter_s) + " " + _lead(lead, nominal) +
+                      ". " + _sensing(ils_noise_ua, ils_filter_s) + " " + _lead(lead, nominal) + " " +
+                      _premises(premises) +
                       " A run that does not touch down (or whose integration does not converge) counts as "
                       "violating every requirement.", cls="note")
     else:
@@ -256,6 +259,14 @@ def _lead(lead: str, nominal: list[dict[str, Any]]) -> str:
         return ("The guidance leads its references by the frozen closed loop's ramp lag at each run's trim"
                 f"{values}, so the aircraft itself is on the glide path.")
     return f"The guidance leads the height reference by the reference model's time constant{values}."
+
+
+def _premises(premises: str) -> str:
+    """Where the law evaluates its TS weights, in one sentence."""
+    if premises == "air-relative":
+        return ("The law evaluates its TS weights at air-relative body velocities (the state's less the run's "
+                "mean wind: air data; the polytope's trims are still-air ones).")
+    return "The law evaluates its TS weights at the flight model's (ground-relative) body velocities."
 
 
 def _sensing(ils_noise_ua: tuple[float, float] | None, ils_filter_s: float) -> str:

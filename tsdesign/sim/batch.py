@@ -91,23 +91,27 @@ def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
 class BatchPDCLaw:
     """u = u0 + K(β)[x − x0; x_m − x_m0; e_i] + N(β)(r − y0) per run, K(β) = Σβ_j K_j
     (or F(β)X(β)⁻¹ of a non-PDC design), β from the TS model's weights held at
-    the box edge outside it; x0 (R, n_ts), u0 (R, m): each run's fixed offsets."""
+    the box edge outside it; x0 (R, n_ts), u0 (R, m): each run's fixed offsets;
+    ``premises``: None (the TS model's premise map) or a per-run map xs (R, n_ts) ->
+    p (R, P) with ``take(idx)`` (as :class:`~tsdesign.sim.laws.PDCLaw`'s)."""
 
-    def __init__(self, design, ts_model, x0: np.ndarray, u0: np.ndarray, *, name: str = "PDC"):
+    def __init__(self, design, ts_model, x0: np.ndarray, u0: np.ndarray, *, name: str = "PDC", premises=None):
         self.design, self.ts, self.name = design, ts_model, name
         self.state_names = tuple(ts_model.state_names)
         self.premise_names = tuple(ts_model.premise_names)
         self.x0, self.u0 = np.atleast_2d(np.asarray(x0, float)), np.atleast_2d(np.asarray(u0, float))
+        self.premises = premises
 
     def take(self, idx: np.ndarray) -> BatchPDCLaw:
-        return BatchPDCLaw(self.design, self.ts, self.x0[idx], self.u0[idx], name=self.name)
+        return BatchPDCLaw(self.design, self.ts, self.x0[idx], self.u0[idx], name=self.name,
+                           premises=None if self.premises is None else self.premises.take(idx))
 
     def schedule(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(K (R, m, n_ξ), N (R, m, n_r), outside (R,)) at the TS states xs (R, n_ts)."""
         ts = self.ts
         R = xs.shape[0]
         if ts.modes:
-            p = ts.premises(xs)
+            p = ts.premises(xs) if self.premises is None else self.premises(xs)
             out = ts.outside(p).any(axis=1)
             beta = ts.weights(p, outside="clamp")
         else:

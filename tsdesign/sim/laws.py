@@ -70,21 +70,26 @@ class PDCLaw:
         a model without offsets).  A pair: fixed offsets (an LTI design about
         a trim).  A callable, e.g. :class:`TrimOffsets`: equilibria scheduled
         on the slow variables, as classical gain scheduling does.
+    premises : None or callable x_ts -> p
+        Where the weights are evaluated: None, the TS model's premise map; a
+        callable, e.g. the landing's air-relative premises
+        (:class:`tsdesign.landing.air_data.AirRelativePremises`).
     """
 
     def __init__(self, gains: GainBlend | Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], ts_model, *,
-                 name: str = "PDC", offset=None):
+                 name: str = "PDC", offset=None, premises: Callable[[np.ndarray], np.ndarray] | None = None):
         self.name = name
         self._gains: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] = gains if callable(gains) else gains.gains
         self.ts = ts_model
         self.state_names = ts_model.state_names
         self.premise_names = tuple(ts_model.premise_names)
         self._offset = offset
+        self._premises = premises if premises is not None else ts_model.premises
 
     def schedule(self, x_ts: np.ndarray, x_m: np.ndarray | None = None) -> Schedule:
         ts = self.ts
         if ts.modes:
-            p = ts.premises(x_ts)
+            p = self._premises(x_ts)
             out = bool(ts.outside(p).any())
             beta = ts.weights(p, outside="clamp")
         else:
