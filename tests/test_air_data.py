@@ -74,3 +74,19 @@ def test_bad_premise_settings_are_refused():
         AirRelativePremises(_ts(("u", "w", "h")), np.zeros(3))
     with pytest.raises(InvalidInput, match="mean wind must be"):
         AirRelativePremises(_ts(("u", "w", "theta", "h")), np.zeros(4))
+
+
+def test_outside_fraction_reads_the_premises_the_law_reads():
+    """With air-relative premises a run 8 m/s faster over the ground than the box allows, in
+    an 8 m/s tailwind, is inside it (theta = 0: the body wind is the NED one)."""
+    from tsdesign.landing.flight import outside_fraction
+    from tsdesign.polytope import GridWeights, TSModel
+
+    ts = TSModel(np.zeros((4, 2, 2)), np.zeros((4, 2, 1)),
+                 [GridWeights(s, np.array(b), np.eye(2)) for s, b in (("u", [55.0, 75.0]), ("h", [0.0, 300.0]))],
+                 ("u", "h"), ("de",), premise_states=("u", "h"))
+    plant = SimpleNamespace(state_names=("u", "w", "q", "theta", "h"))
+    x = np.array([[80.0, 0.0, 0.0, 0.0, 100.0], [70.0, 0.0, 0.0, 0.0, 100.0], [62.0, 0.0, 0.0, 0.0, 100.0]])
+    assert outside_fraction(ts, plant, x) == pytest.approx(1 / 3)
+    assert outside_fraction(ts, plant, x, np.array([8.0, 0.0])) == pytest.approx(1 / 3)  # 62 - 8 = 54: below
+    assert outside_fraction(ts, plant, x[:2], np.array([8.0, 0.0])) == 0.0
