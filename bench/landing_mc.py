@@ -5,8 +5,9 @@ Designs synthesis/a310_autoland.toml, then flies the same N landings (default
 
 * ``single``: one after the other by the single-run runtime (one process);
 * ``batched``: as (runs, states) batches of ``--batch-size`` (default N) in one
-  process (:mod:`tsdesign.sim.batch`, ROS2 with up to three step halvings; runs
-  it cannot converge are re-flown by the single-run runtime, and are counted);
+  process (:mod:`tsdesign.sim.batch`, ROS2 at two steps per output interval with
+  up to two step halvings, tsdesign.landing.flight's BATCH_* constants; runs it
+  cannot converge are re-flown by the single-run runtime, and are counted);
 * ``batched_dask``: the same batches on a Dask LocalCluster of 2 workers
   (``--no-dask`` skips it).
 
