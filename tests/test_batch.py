@@ -175,6 +175,19 @@ def test_the_a310_batch_plant_is_the_one_aircraft_model_per_run(rng, channel):
     sub = batch.take(np.array([4, 1]))
     np.testing.assert_allclose(sub.derivatives(np.zeros(2), X[[4, 1]], U[[4, 1]], W[[4, 1]]), one[[4, 1]],
                                rtol=1e-13, atol=1e-12)
+    # a run that cannot be evaluated (NaN state; no airspeed) gives NaN rows, the others their numbers
+    # (the one-aircraft model raises there: one diverging run must not stop its batch)
+    Xb = X.copy()
+    Xb[1, 0] = np.nan
+    Xb[3, :3] = 0.0
+    W0 = W.copy()
+    W0[3] = 0.0
+    with pytest.raises(ValueError, match="airspeed must be positive"):
+        plants[3].derivatives(0.0, Xb[3], U[3], W0[3])
+    full = batch.derivatives(np.zeros(5), X, U, W0)
+    got = batch.derivatives(np.zeros(5), Xb, U, W0)
+    assert np.all(np.isnan(got[[1, 3]]))
+    np.testing.assert_array_equal(got[[0, 2, 4]], full[[0, 2, 4]])
 
 
 # -- ROS2: the batch's stiff method -------------------------------------------------------------

@@ -38,7 +38,7 @@ from ..aircraft import load_aircraft
 from ..aircraft.a310 import A310Model
 from ..aircraft.a310_longitudinal import A310Approach
 from ..aircraft.a310_runway import A310RunwayApproach
-from ..errors import InvalidInput, TsdesignError
+from ..errors import InvalidInput, OutOfValidityDomain, TsdesignError
 from ..polytope.actuators import POSITION_SUFFIX
 from ..sim.closed_loop import IntegrationSettings, closed_loop
 from ..sim.closed_loop_result import RunStatus
@@ -426,7 +426,25 @@ class _BatchPlant:
         return _BatchPlant([self.plants[i] for i in idx])
 
     def derivatives(self, t: np.ndarray, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None) -> np.ndarray:
-        return self.model.derivatives(0.0, x, u, wind)
+        """Every run's dx/dt; NaN for the runs whose state, input or wind cannot be evaluated
+        (non-finite, or no airspeed: the one-aircraft model raises there), so that one diverging
+        run stops alone (the batch marks it non-finite) instead of stopping its batch.  The
+        other rows are the same numbers either way (each row's arithmetic is its own)."""
+        try:
+            with np.errstate(all="ignore"):
+                return self.model.derivatives(0.0, x, u, wind)
+        except OutOfValidityDomain:
+            pass
+        out = np.full(np.shape(x), np.nan)
+        w = None if wind is None else np.broadcast_to(wind, (x.shape[0], np.shape(wind)[-1]))
+        for i in range(x.shape[0]):
+            one = self.take(np.array([i]))
+            try:
+                with np.errstate(all="ignore"):
+                    out[i] = one.model.derivatives(0.0, x[i:i + 1], u[i:i + 1], None if w is None else w[i:i + 1])[0]
+            except OutOfValidityDomain:
+                pass
+        return out
 
     def ground_clearance_m(self, x: np.ndarray) -> np.ndarray:
         return self.model.ground_clearance_m(x)
