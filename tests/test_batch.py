@@ -396,3 +396,25 @@ def test_ros2_takes_the_time_derivative_from_the_winds_rate_and_the_jacobian():
     rows = np.array([2, 0])
     Jr, Jwr = batch_module._jacobian(rhs, t, z, free=False, wind_columns=2, rows=rows)
     assert np.array_equal(Jr, J[rows]) and np.array_equal(Jwr, Jw[rows])
+
+
+@pytest.mark.parametrize("method", ["rk4", "ros2"])
+def test_a_run_that_diverges_stops_alone_and_leaves_its_batch_unchanged(method):
+    """One run's plant is violently unstable (+400 /s).  RK4 (steps from the spectral radius)
+    follows it until its state overflows inside a step, its inputs on their limits under
+    back-calculation: the run ends non-finite, never as an exception.  ROS2 at 20 ms would damp
+    that mode (L-stability: both halvings agree on a decay): the run is stopped as unresolved,
+    not converged.  Every other run is bitwise what it is in a batch without it."""
+    plant, ts, d, A, refs, t_final = _case(runs=3)
+    A = A.copy()
+    A[1] = A[1] + 400.0 * np.eye(A.shape[1])
+    kw = dict(outputs=["x1", "x2"], dt=0.02, method=method,
+              integration=IntegrationSettings(method="rk4", max_refinements=1, max_substeps=100000))
+    runs = closed_loop_batch(_batch(ts, d, A, plant.B, refs, t_final), REF, **kw)
+    assert runs[1].status in (RunStatus.NUMERICALLY_UNSTABLE, RunStatus.NOT_CONVERGED)
+    assert ("non-finite" if method == "rk4" else "faster than ROS2 resolves") in runs[1].message
+    keep = np.array([0, 2])
+    alone = closed_loop_batch(_batch(ts, d, A[keep], plant.B, [refs[i] for i in keep], t_final[keep]), REF, **kw)
+    for j, i in enumerate(keep):
+        assert runs[i].status == RunStatus.FLOWN
+        assert np.array_equal(runs[i].x, alone[j].x) and runs[i].integration == alone[j].integration

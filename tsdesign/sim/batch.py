@@ -41,7 +41,12 @@ wind is the only time dependence and gives its rate (``wind.rate(t)``),
 ∂ż/∂t is (∂ż/∂w)·ẇ(t) with ∂ż/∂w from the Jacobian's evaluation (k more
 columns): no extra evaluation per step, and the order is kept (a W-method's
 A, time column included, may be any matrix; docs/integration.md §3).  The same
-step-halving check decides convergence.  (Measured on 64 dispersed A310
+step-halving check decides convergence, with one guard: an L-stable step
+damps a *growing* mode it does not resolve, and both halvings could then
+agree on a decay where the loop diverges; so a run whose Jacobian has a
+growing eigenvalue with |λ|h > :data:`ROS2_MAX_GROWING_LH` stops there as not
+converged (no verdict; the landing campaign re-flies it by the single-run
+runtime).  (Measured on 64 dispersed A310
 landings: renewing A at every substep and adding ∂ż/∂t there cost 1.6×
 the time and converged no more runs.)  This is the method for stiff loops (the A310 autoland law
 designed with its actuator lags: frozen poles of hundreds of rad/s, where
@@ -244,7 +249,14 @@ class _Rhs:
     def __call__(self, t, z, free: bool = False, wind_offset: np.ndarray | None = None):
         """(ż, u_cmd, r, outside) at times t (R,) and states z (R, n_z); ``free``:
         position limits removed (the spectral radius of the unsaturated loop);
-        ``wind_offset`` (R, k): added to the wind (the Jacobian's wind columns)."""
+        ``wind_offset`` (R, k): added to the wind (the Jacobian's wind columns).  Rows whose
+        z is not finite (a run diverging inside a step) get NaN ż and u_cmd, the others
+        their own numbers, so that the batch stops that run alone."""
+        bad = ~np.all(np.isfinite(z), axis=1)
+        if bad.any():  # a diverged run (inside a step): evaluated at its start, returned as NaN
+            zd, u_cmd, r, out = self(t, np.where(bad[:, None], self.z0, z), free, wind_offset)
+            zd[bad], u_cmd[bad] = np.nan, np.nan
+            return zd, u_cmd, r, out
         n, m, nm = self.n, self.m, self.nm
         lo, hi = (np.full_like(self.lo, -np.inf), np.full_like(self.hi, np.inf)) if free else (self.lo, self.hi)
         x, d, xm = z[:, :n], z[:, n:n + m], z[:, n + m:n + m + nm]
@@ -357,6 +369,28 @@ def ros2_step(f, t: np.ndarray, z: np.ndarray, h: np.ndarray, M: np.ndarray,
     return z + hh * (1.5 * k1 + 0.5 * k2)
 
 
+# ROS2's stability function on a growing mode: R(λh) against e^{λh} for real λh = 0.1, 0.2, 0.3 is
+# 1.103/1.105, 1.19/1.22, 1.16/1.35, with a pole at 1/γ ≈ 0.59, and it damps a growing mode whose |λ|h
+# is large (L-stability) — so the step-halving check could agree on a decay where the loop diverges.
+ROS2_MAX_GROWING_LH = 0.2
+
+
+def _unresolved_growth(J: np.ndarray, h: np.ndarray) -> list[complex | None]:
+    """Per row, the fastest growing eigenvalue of J (R, n, n) that a ROS2 step h (R,) does not
+    resolve (Re λ > 1e-6 + 1e-3|λ| and |λ|h > :data:`ROS2_MAX_GROWING_LH`), or None."""
+    out: list[complex | None] = [None] * J.shape[0]
+    good = np.all(np.isfinite(J), axis=(1, 2))
+    if not good.any():
+        return out
+    lam = np.full((J.shape[0], J.shape[1]), 0.0 + 0.0j)
+    lam[good] = np.linalg.eigvals(J[good])
+    growing = (lam.real > 1e-6 + 1e-3 * np.abs(lam)) & (np.abs(lam) * h[:, None] > ROS2_MAX_GROWING_LH)
+    for i in np.flatnonzero(growing.any(axis=1)):
+        cand = np.where(growing[i], np.abs(lam[i]), -1.0)
+        out[i] = complex(lam[i, int(np.argmax(cand))])
+    return out
+
+
 def _limit_pattern(rhs: _Rhs, z: np.ndarray, u_cmd: np.ndarray) -> np.ndarray:
     """(R, 4m) bool: each input commanded above/below its position limit, or on its rate limit up/down."""
     return rhs.act.limit_pattern(z[:, rhs.n:rhs.n + rhs.m], u_cmd, rhs.lo, rhs.hi)
@@ -444,6 +478,14 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
                             else:
                                 J = _jacobian(rhs, tq, z, free=False, rows=f)
                             M[f] = np.linalg.inv(np.eye(nz)[None] - ROS2_GAMMA * h[f, None, None] * J)
+                            for i, lam in zip(f, _unresolved_growth(J, h[f]), strict=True):
+                                if lam is not None:  # ROS2 would damp what grows: no verdict from it
+                                    how[i] = "unresolved"
+                                    msg[i] = (f"stopped at t = {k * dt:.3f} s: a mode grows (eigenvalue "
+                                              f"{lam.real:.3g}{lam.imag:+.3g}j /s of the loop's Jacobian) "
+                                              f"faster than ROS2 resolves at h = {h[i]:.3g} s (|λ|h > "
+                                              f"{ROS2_MAX_GROWING_LH:g})")
+                                    active[i] = go[i] = False
                             pattern[f], h_of_M[f] = now[f], h[f]
                     ft_now = None
                     if nw:
@@ -563,9 +605,12 @@ def _run(rhs: _Rhs, res: dict[str, Any], j: int, dt: float, converged: bool, che
         message = (f"not converged: with {len(checks)} refinement(s) the answer still changes "
                    f"({checks[-1]['why']}); finest run: {message or 'completed'}")
     else:
-        status = {"completed": RunStatus.FLOWN, "ended": RunStatus.ENDED}.get(how, RunStatus.NUMERICALLY_UNSTABLE)
+        status = {"completed": RunStatus.FLOWN, "ended": RunStatus.ENDED,
+                  "unresolved": RunStatus.NOT_CONVERGED}.get(how, RunStatus.NUMERICALLY_UNSTABLE)
         if status == RunStatus.NUMERICALLY_UNSTABLE:
             message = f"numerically unstable: {message}"
+        elif status == RunStatus.NOT_CONVERGED:
+            message = f"not converged: {message}"
     kd = int(res["k_done"][j])
     sl = slice(0, kd + 1)
     Z = res["Z"][j, sl]
