@@ -249,7 +249,8 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     assert "ramp lag at each run" in html and saved["nominal"][0]["lead_s"] > 5.0
     # each run records how much of its flight left the TS model's domain, and the report counts them
     assert all(0.0 <= r["outside_fraction"] <= 1.0 for r in saved["nominal"] + saved["campaign"])
-    assert "runs with a premise outside the TS model" in html
+    assert "runs with a premise (air-relative) outside the TS model" in html  # the recipe's premises, named
+    assert "weights at air-relative body velocities" in html and saved["approach"]["premises"] == "air-relative"
     assert all(0.0 <= float(r["outside_fraction"]) <= 1.0 for r in rows)
     assert "input_weights {&#x27;da&#x27;: 0.1, &#x27;dr&#x27;: 0.1}" in html
     assert saved["design"]["weights"]["effort_weight"] == 100.0
