@@ -501,7 +501,7 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
         plant = _BatchPlant([a.plant for a in aps])
         law = BatchPDCLaw(bundle.design, bundle.ts_model, np.array([a.offset[0] for a in aps]),
                           np.array([a.offset[1] for a in aps]), name="autoland",
-                          premises=None if s.premises == "ground-relative" else
+                          premises=None if aps[0].premises is None else  # each run's map, stacked
                           AirRelativePremises(bundle.ts_model, np.array([a.wind for a in aps])))
         guide = (RunwayPathBatch if bundle.channel == "runway" else GlidePathBatch).of([a.guide for a in aps])
         loop = BatchLoop(plant, law, guide, np.array([a.trim.x for a in aps]),
