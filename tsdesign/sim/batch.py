@@ -337,12 +337,17 @@ _WIND_STEP = 1e-6  # m/s: the forward-difference step of the Jacobian's wind col
 
 def _spectral_radius(rhs: _Rhs, t: np.ndarray, z: np.ndarray) -> np.ndarray:
     """ρ of each run's forward-difference Jacobian of ż(z), position limits removed."""
-    J = _jacobian(rhs, t, z, free=True)
-    rho = np.full(z.shape[0], math.inf)
+    lam = _eigenvalues(_jacobian(rhs, t, z, free=True))
+    return np.where(np.all(np.isfinite(lam), axis=1), np.max(np.abs(lam), axis=1), math.inf)
+
+
+def _eigenvalues(J: np.ndarray) -> np.ndarray:
+    """Each row's eigenvalues (R, n) of J (R, n, n); NaN for a row whose J is not finite."""
+    lam = np.full(J.shape[:2], np.nan + 0.0j)
     good = np.all(np.isfinite(J), axis=(1, 2))
     if good.any():
-        rho[good] = np.max(np.abs(np.linalg.eigvals(J[good])), axis=1)
-    return rho
+        lam[good] = np.linalg.eigvals(J[good])
+    return lam
 
 
 def ros2_step(f, t: np.ndarray, z: np.ndarray, h: np.ndarray, M: np.ndarray,
@@ -379,12 +384,9 @@ def _unresolved_growth(J: np.ndarray, h: np.ndarray) -> list[complex | None]:
     """Per row, the fastest growing eigenvalue of J (R, n, n) that a ROS2 step h (R,) does not
     resolve (Re λ > 1e-6 + 1e-3|λ| and |λ|h > :data:`ROS2_MAX_GROWING_LH`), or None."""
     out: list[complex | None] = [None] * J.shape[0]
-    good = np.all(np.isfinite(J), axis=(1, 2))
-    if not good.any():
-        return out
-    lam = np.full((J.shape[0], J.shape[1]), 0.0 + 0.0j)
-    lam[good] = np.linalg.eigvals(J[good])
-    growing = (lam.real > 1e-6 + 1e-3 * np.abs(lam)) & (np.abs(lam) * h[:, None] > ROS2_MAX_GROWING_LH)
+    lam = _eigenvalues(J)  # NaN rows compare False: no verdict from this guard there
+    with np.errstate(invalid="ignore"):
+        growing = (lam.real > 1e-6 + 1e-3 * np.abs(lam)) & (np.abs(lam) * h[:, None] > ROS2_MAX_GROWING_LH)
     for i in np.flatnonzero(growing.any(axis=1)):
         cand = np.where(growing[i], np.abs(lam[i]), -1.0)
         out[i] = complex(lam[i, int(np.argmax(cand))])
