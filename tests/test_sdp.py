@@ -116,3 +116,65 @@ def test_synthesize_with_ipm_agrees_with_clarabel(condition):
     assert a.status is DesignStatus.VERIFIED and b.status is DesignStatus.VERIFIED
     assert b.solver == "TSDESIGN_IPM"
     assert b.gamma == pytest.approx(a.gamma, rel=1e-4)
+
+
+def _full_max_step(Li, dZ):
+    """The step-length definition, every block's eigenvalues computed."""
+    amax = np.inf
+    for Lg, dg in zip(Li, dZ, strict=True):
+        T = Lg @ dg @ Lg.transpose(0, 2, 1)
+        lam = np.linalg.eigvalsh(0.5 * (T + T.transpose(0, 2, 1)))[:, 0].min()
+        if lam < 0:
+            amax = min(amax, -1.0 / lam)
+    return amax
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_step_length_search_equals_the_full_eigenvalue_computation(seed):
+    """sdp._max_step skips blocks whose eigenvalue bound cannot decide; the
+    answer, clipped where its callers clip it, is bitwise the full
+    computation's, and its bound is a true lower bound."""
+    from tsdesign.lmi.sdp import _lower_bounds, _max_step
+
+    rng = np.random.default_rng(seed)
+    groups = []
+    for nb, s in ((1, 1), (3, 5), (200, 12)):
+        G = rng.standard_normal((nb, s, s))
+        Z = G @ G.transpose(0, 2, 1) + 0.1 * np.eye(s)
+        Li = np.linalg.inv(np.linalg.cholesky(Z))
+        # most blocks far from limiting the step, a few close (as near an optimum)
+        D = rng.standard_normal((nb, s, s)) * rng.choice([0.01, 0.1, 3.0], size=(nb, 1, 1), p=[0.7, 0.25, 0.05])
+        groups.append((Li, 0.5 * (D + D.transpose(0, 2, 1)) * 10.0 ** rng.uniform(-2, 2)))
+    Li, dZ = [g[0] for g in groups], [g[1] for g in groups]
+    full = _full_max_step(Li, dZ)
+    assert _max_step(Li, dZ) == full
+    for frac in (1.0, 0.9, 0.99):
+        assert min(1.0, frac * _max_step(Li, dZ, cap=1.0 / frac)) == min(1.0, frac * full)
+    for Lg, dg in zip(Li, dZ, strict=True):
+        T = Lg @ dg @ Lg.transpose(0, 2, 1)
+        T = 0.5 * (T + T.transpose(0, 2, 1))
+        assert np.all(_lower_bounds(T) <= np.linalg.eigvalsh(T)[:, 0])
+    # a positive definite direction never limits the step
+    assert _max_step([Li[2]], [np.broadcast_to(np.eye(12), (200, 12, 12)).copy()]) == np.inf
+
+
+def test_step_length_search_on_a_mutated_bound_is_caught():
+    """Mutation: a lower bound that is not one (here the diagonal's least entry)
+    prunes the block that limits the step, and the answer moves."""
+    import tsdesign.lmi.sdp as sdp
+
+    rng = np.random.default_rng(7)
+    s, nb = 6, 50
+    Li = np.broadcast_to(np.eye(s), (nb, s, s)).copy()
+    D = rng.standard_normal((nb, s, s))
+    D = 0.5 * (D + D.transpose(0, 2, 1))
+    D[:, np.arange(s), np.arange(s)] = 1.0  # positive diagonals, indefinite blocks
+    full = _full_max_step([Li], [D])
+    assert np.isfinite(full)
+    orig = sdp._lower_bounds
+    try:
+        sdp._lower_bounds = lambda T: np.min(np.diagonal(T, axis1=1, axis2=2), axis=1)
+        assert sdp._max_step([Li], [D]) != full
+    finally:
+        sdp._lower_bounds = orig
+    assert sdp._max_step([Li], [D]) == full

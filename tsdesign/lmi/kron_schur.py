@@ -43,11 +43,14 @@ class _Operand:
     """One contraction operand: entries of [P; Q] of the padded blocks at
     ``index`` (flat), times ``scale``, shaped (nd, C, x·y)."""
 
-    index: np.ndarray   # (nd, C·x·y) flat indices into PQ
-    scale: np.ndarray   # the same shape
+    index: np.ndarray         # (nd, C·x·y) flat indices into PQ
+    scale: np.ndarray | None  # the same shape; None: all ones
 
     def take(self, PQflat: np.ndarray) -> np.ndarray:
-        return PQflat.take(self.index) * self.scale
+        out = PQflat.take(self.index)
+        if self.scale is not None:
+            out *= self.scale  # in place: a second large temporary costs more than the product
+        return out
 
 
 @dataclass
@@ -262,7 +265,8 @@ def _operand(rows: np.ndarray, cols: np.ndarray, q_first: bool, rows_of_b: bool,
     scale = sigma[bb, Rw[None, None, None]] * sigma[bb, Cw[None, None, None]]
     nd = blk.shape[0]
     # (int64: numpy converts narrower indices on every take, measured 25 % slower with int32)
-    return _Operand(index.reshape(nd, -1), np.broadcast_to(scale, index.shape).reshape(nd, -1).copy())
+    full = np.broadcast_to(scale, index.shape).reshape(nd, -1)
+    return _Operand(index.reshape(nd, -1), None if np.all(full == 1.0) else full.copy())
 
 
 def _decision(vidx: dict[int, np.ndarray], v: int, patterns) -> np.ndarray:

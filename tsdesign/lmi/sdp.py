@@ -317,15 +317,47 @@ def _inverse_factors(Z: list[np.ndarray]) -> list[np.ndarray]:
     return [np.linalg.inv(np.linalg.cholesky(Zg)) for Zg in Z]
 
 
-def _max_step(Li: list[np.ndarray], dZ: list[np.ndarray]) -> float:
-    """Largest α ≤ ∞ with Z + α dZ ⪰ 0 (Z = L Lᵀ ≻ 0, ``Li`` = L⁻¹)."""
-    amax = math.inf
+STEP_CHUNK = 32  # blocks per eigvalsh call of the step-length search
+
+
+def _lower_bounds(T: np.ndarray) -> np.ndarray:
+    """A lower bound on λ_min of each symmetric block of T: the larger of −‖T‖_F and
+    Gershgorin's min_i (T_ii − Σ_{j≠i} |T_ij|), less a round-off margin."""
+    fro = np.sqrt(np.einsum("bij,bij->b", T, T))
+    d = np.diagonal(T, axis1=1, axis2=2)
+    gersh = np.min(d + np.abs(d) - np.sum(np.abs(T), axis=2), axis=1)  # T_ii − Σ_{j≠i} |T_ij|
+    return np.maximum(-fro, gersh) - 1e-12 * (1.0 + fro)
+
+
+def _max_step(Li: list[np.ndarray], dZ: list[np.ndarray], cap: float = math.inf) -> float:
+    """Largest α ≤ ∞ with Z + α dZ ⪰ 0 (Z = L Lᵀ ≻ 0, ``Li`` = L⁻¹), or ∞ when it is
+    beyond ``cap`` (the caller clips there).
+
+    α = −1/λ* with λ* the least eigenvalue over the blocks of T = L⁻¹ dZ L⁻ᵀ
+    (when λ* < 0).  Eigenvalues are computed only where they can decide: a
+    block whose lower bound (:func:`_lower_bounds`) is at or above the least
+    eigenvalue found so far, or above −1/cap, cannot hold λ*; the blocks are
+    visited in the order of their bounds.  The result equals the full
+    computation's (each block's eigenvalues come from the same LAPACK call);
+    on the F-16 r = 54 problem about 6 % of the blocks need one."""
+    # λ at or above this gives α beyond cap (with a margin, so the caller's clip is unchanged)
+    best = -(1.0 - 1e-9) / cap if math.isfinite(cap) else 0.0
+    found = False
     for Lg, dg in zip(Li, dZ, strict=True):
         T = np.matmul(np.matmul(Lg, dg), Lg.transpose(0, 2, 1))
-        lam = np.linalg.eigvalsh(0.5 * (T + T.transpose(0, 2, 1)))[:, 0].min()
-        if lam < 0:
-            amax = min(amax, -1.0 / lam)
-    return amax
+        T = 0.5 * (T + T.transpose(0, 2, 1))
+        lb = _lower_bounds(T)
+        cand = np.flatnonzero(lb < best)
+        cand = cand[np.argsort(lb[cand], kind="stable")]
+        for start in range(0, cand.size, STEP_CHUNK):
+            idx = cand[start:start + STEP_CHUNK]
+            idx = idx[lb[idx] < best]
+            if idx.size == 0:
+                break
+            lam = float(np.linalg.eigvalsh(T[idx])[:, 0].min())
+            if lam < best:
+                best, found = lam, True
+    return -1.0 / best if found else math.inf
 
 
 @dataclass
@@ -406,16 +438,16 @@ def _newton_step(prob: BlockSDP, X: list[np.ndarray], S: list[np.ndarray], x: np
 
     # predictor
     dx_a, dnu_a, dX_a, dS_a = direction(0.0, None)
-    ap = min(1.0, _max_step(LXi, dX_a))
-    ad = min(1.0, _max_step(LSi, dS_a))
+    ap = min(1.0, _max_step(LXi, dX_a, cap=1.0))
+    ad = min(1.0, _max_step(LSi, dS_a, cap=1.0))
     mu_aff = _inner([xg + ap * d for xg, d in zip(X, dX_a, strict=True)],
                     [sg + ad * d for sg, d in zip(S, dS_a, strict=True)]) / ntot
     sigma = min(1.0, max(0.0, (mu_aff / mu) ** 3)) if mu > 0 else 0.0
     corr = [np.matmul(np.matmul(dxa, dsa), sg) for dxa, dsa, sg in zip(dX_a, dS_a, Sinv, strict=True)]
     dx, dnu, dX, dS = direction(sigma * mu, corr)
     frac = step_fraction if step_fraction > 0 else 0.9 + 0.09 * min(ap, ad)
-    ap = min(1.0, frac * _max_step(LXi, dX))
-    ad = min(1.0, frac * _max_step(LSi, dS))
+    ap = min(1.0, frac * _max_step(LXi, dX, cap=1.0 / frac))
+    ad = min(1.0, frac * _max_step(LSi, dS, cap=1.0 / frac))
     X_new = [xg + ap * d for xg, d in zip(X, dX, strict=True)]
     # the dual step: x, S together keep B − A*(x) − S on its linear path
     S_new = [sg + ad * d for sg, d in zip(S, dS, strict=True)]
@@ -454,7 +486,7 @@ def solve_block_sdp(prob: BlockSDP, *, threads: int | None = BLAS_THREADS, facto
 
 def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 1e-8, max_iter: int = 100,
                      step_fraction: float = 0.0, x0_scale: float = 1e-2,
-                     stall_iterations: int = 6, loose_factor: float = 1e3,
+                     stall_iterations: int = 6, converged_window: int = 2, loose_factor: float = 1e3,
                      feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False,
                      factor_threads: int | None = None) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
@@ -553,8 +585,10 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
             feasible = {"pobj": pobj, "iter": it, "x": x.copy(), "X": [xg.copy() for xg in X], "nu": nu.copy(),
                         "stats": history[-1]}
             pobj_hist.append(pobj)
-            if (len(pobj_hist) > stall_iterations
-                    and pobj_hist[-1 - stall_iterations] - pobj <= 1e-7 * (1.0 + abs(pobj))):
+            # with the gap within tol_gap, two iterations without progress in c'x are enough
+            window = converged_window if relgap <= tol_gap else stall_iterations
+            if (len(pobj_hist) > window
+                    and pobj_hist[-1 - window] - pobj <= 1e-7 * (1.0 + abs(pobj))):
                 status = "Stalled"
                 break
         try:
