@@ -139,8 +139,11 @@ def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int,
     for q, (_B, cols, A) in enumerate(items):
         A = sp.csr_array(A)
         A.eliminate_zeros()
-        used = np.flatnonzero(np.diff(A.indptr))
-        flat = sp.csr_array(A[used])
+        counts = np.diff(A.indptr)
+        used = np.flatnonzero(counts)
+        # the rows that touch the block (dropping empty rows moves no entry)
+        flat = sp.csr_array((A.data, A.indices, np.concatenate([[0], np.cumsum(counts[used])])),
+                            shape=(used.size, A.shape[1]))
         blk = _Block(cols[used], flat, size)
         st = structs[q] if structs is not None and size > 1 else None
         if st is not None and st[0]:
@@ -150,10 +153,9 @@ def _group(size: int, items: list[tuple[np.ndarray, np.ndarray, Any]], n: int,
             blk.rest = np.flatnonzero(~inside)
             factored.append((q, pieces, vidx))
         blocks.append(blk)
-        coo = flat.tocoo()
-        rr.append(q * size * size + coo.col)
-        cc.append(cols[used][coo.row])
-        vv.append(coo.data)
+        rr.append(q * size * size + flat.indices)
+        cc.append(np.repeat(cols[used], counts[used]))
+        vv.append(flat.data)
     nb = len(items)
     rows = sp.csr_array((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))), shape=(nb * size * size, n))
     rest = [(q, blocks[q].active, blocks[q].flat, blocks[q].rest) for q, _p, _v in factored
