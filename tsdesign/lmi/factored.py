@@ -11,7 +11,7 @@ with U, V constant and π_k a monomial in the parameters (μ, ρ, 1/ρ).  The
 coefficient of the entry Y_kl is then u_k v_lᵀ (or u_l v_kᵀ), and the
 interior-point solver's Schur matrix M_ij = tr(A_i X A_j Z) between two such
 entries is a product of two entries of the small matrices Hᵀ X G and
-Hᵀ Z G (:meth:`tsdesign.lmi.sdp._Kron.add_schur`; docs/lmi_solver.md §4)
+Hᵀ Z G (:meth:`tsdesign.lmi.kron_schur.KronGroup.add_schur`; docs/lmi_solver.md §3)
 instead of a sum over the s × s block.
 
 :class:`Factored` is the fourth back-end of the condition code (beside
