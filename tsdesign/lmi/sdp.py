@@ -488,7 +488,7 @@ def solve_block_sdp(prob: BlockSDP, *, threads: int | None = BLAS_THREADS, facto
 
 def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float = 1e-8, max_iter: int = 100,
                      step_fraction: float = 0.0, x0_scale: float = 1e-2,
-                     stall_iterations: int = 6, converged_window: int = 2, loose_factor: float = 1e3,
+                     stall_iterations: int = 6, loose_factor: float = 1e3,
                      feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False,
                      factor_threads: int | None = None) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
@@ -587,10 +587,8 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
             feasible = {"pobj": pobj, "iter": it, "x": x.copy(), "X": [xg.copy() for xg in X], "nu": nu.copy(),
                         "stats": history[-1]}
             pobj_hist.append(pobj)
-            # with the gap within tol_gap, two iterations without progress in c'x are enough
-            window = converged_window if relgap <= tol_gap else stall_iterations
-            if (len(pobj_hist) > window
-                    and pobj_hist[-1 - window] - pobj <= 1e-7 * (1.0 + abs(pobj))):
+            if (len(pobj_hist) > stall_iterations
+                    and pobj_hist[-1 - stall_iterations] - pobj <= 1e-7 * (1.0 + abs(pobj))):
                 status = "Stalled"
                 break
         try:
