@@ -460,6 +460,38 @@ def test_a_loop_with_1000_rad_s_poles_is_integrated_stably_at_a_20_ms_output_int
     np.testing.assert_allclose(res.x, sol.y.T, atol=1e-5)
 
 
+@pytest.mark.parametrize("method", ["auto", "lsoda", "rk4"])
+def test_a_growing_mode_beside_a_stiff_one_is_resolved_not_damped(method):
+    """A closed loop with a -1001 rad/s mode and a +3 /s one: the adaptive
+    integrator (chosen by "auto": the loop is stiff) must follow the growth
+    e^{3t} as a stiff reference solver does, so an unstable loop is never
+    shown as one that holds (what the batch's growing-mode guard catches for
+    the L-stable ROS2 step, tsdesign.sim.batch)."""
+    from tsdesign.sim import IntegrationSettings, RunStatus
+
+    A = np.array([[3.0, 0.0], [0.0, -1.0]])
+    plant = LinearPlant(A, np.eye(2))
+    ts = TSModel.from_lti(A, np.eye(2), state_names=plant.state_names, input_names=plant.input_names)
+    K = np.zeros((2, 6))
+    K[1, 1] = -1000.0
+    N = np.diag([1.0, 1000.0])
+    law = PDCLaw(lambda beta: (K, N), ts, offset=(np.zeros(2), np.zeros(2)), name="growing")
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 5.0), Command(0.1, 1, -0.5, 5.0)])
+    res = closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=2.0,
+                      dt=0.02, anti_windup=False, integration=IntegrationSettings(method=method))
+    assert res.status == RunStatus.FLOWN and res.integration["converged"]
+    assert ("LSODA" in res.integration["method"]) == (method != "rk4")
+
+    def rhs(t, x):
+        return (A + K[:, :2]) @ x + N @ ref(t)
+
+    sol = solve_ivp(rhs, (0.0, 2.0), np.zeros(2), method="Radau", t_eval=res.t, rtol=1e-10, atol=1e-12,
+                    max_step=0.005)
+    assert sol.y[0, -1] > 100.0  # e^{3t}: the mode grows by e^6 over the run
+    np.testing.assert_allclose(res.x[:, 0], sol.y[0], rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(res.x[:, 1], sol.y[1], atol=1e-5)
+
+
 def test_a_run_whose_answer_changes_under_step_halving_is_reported_not_converged():
     from tsdesign.sim import IntegrationSettings, RunStatus
 
