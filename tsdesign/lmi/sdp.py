@@ -349,6 +349,8 @@ def _max_step(Li: list[np.ndarray], dZ: list[np.ndarray], cap: float = math.inf)
         T = np.matmul(np.matmul(Lg, dg), Lg.transpose(0, 2, 1))
         T = 0.5 * (T + T.transpose(0, 2, 1))
         lb = _lower_bounds(T)
+        if not np.all(np.isfinite(lb)):  # a non-finite direction: every block, as the definition does
+            lb = np.full(lb.shape, -np.inf)
         cand = np.flatnonzero(lb < best)
         cand = cand[np.argsort(lb[cand], kind="stable")]
         for start in range(0, cand.size, STEP_CHUNK):
