@@ -144,3 +144,29 @@ def test_pole_region_and_variants_are_read():
     v = {x.name: x for x in baseline_spec(r).variants}
     q = v["quadratic, poles within 10 rad/s, V 1.2, h 2"]
     assert q.pole_region.max_radius == 10.0 and q.output_weights == {"V": 1.2, "h": 2.0}
+
+
+def test_a_variant_with_output_weights_keeps_the_recipes_input_weights(tmp_path):
+    """A [[baselines.variants]] entry replaces the output weights only: the
+    [lmi] input weights (here 3 on the throttle) stay in its design model."""
+    import numpy as np
+
+    from tsdesign.design import augmented_model, build_polytope
+    from tsdesign.lmi import ReferenceModel
+    from tsdesign.recipe import reference_spec
+
+    text = load_recipe("f16_gs_vs_pdc").path.read_text()
+    assert text.count("\neffort_weight = 10.0\n") == 1
+    path = tmp_path / "weighted.toml"
+    weighted = "\neffort_weight = 10.0\ninput_weights = { throttle = 3.0 }\n"
+    path.write_text(text.replace("\neffort_weight = 10.0\n", weighted))
+    rec = load_recipe(path)
+    step = build_polytope(rec, progress=False)
+    rs = reference_spec(rec)
+    ref = ReferenceModel(rs.A_m, rs.B_m, rs.C_m)
+    base, variant = augmented_model(rec, step, ref), augmented_model(rec, step, ref, output_weights=[1.5, 1.0])
+    n_y = len(rs.outputs)
+    np.testing.assert_array_equal(variant.Dzu[n_y:], base.Dzu[n_y:])  # the effort rows: W_u unchanged
+    thr, elev = (step.ts_model.input_names.index(u) for u in ("throttle", "elevator"))
+    assert base.Dzu[n_y + thr, thr] == 3.0 * base.Dzu[n_y + elev, elev]
+    np.testing.assert_allclose(variant.Cz[:n_y], np.diag([1.5, 1.0]) @ base.Cz[:n_y])  # the output rows reweighted

@@ -178,7 +178,7 @@ class DesignRun:
 
 def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | None = None):
     """(AugmentedTS, Design) of the recipe's [reference] and [lmi]."""
-    from .lmi import ReferenceModel, model_reference, synthesize
+    from .lmi import ReferenceModel, synthesize
     from .recipe import lmi_spec, reference_spec
 
     rs = reference_spec(recipe)
@@ -188,15 +188,28 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
     if missing:
         raise ModelDefinitionError(f"{recipe.path.name}: reference.outputs {missing} are not states of the TS "
                                    f"model {step.ts_model.state_names}")
-    aug = model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
-                          output_weights=_output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi"),
-                          input_weights=_output_weights(ls.input_weights, step.ts_model.input_names, recipe.path.name,
-                                                        "lmi", "input_weights", "inputs"))
+    aug = augmented_model(recipe, step, ref)
     bounds = input_bounds_for(ls.input_bounds, step.ts_model, ref.n_states, rs.outputs, step.plant, recipe.path.name)
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
                         relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
                         input_bounds=bounds)
     return ref, aug, design
+
+
+def augmented_model(recipe: Recipe, step: PolytopeStep, ref, output_weights: list[float] | None = None):
+    """The recipe's augmented TS model (its [lmi] effort, output and input weights);
+    ``output_weights`` (in the order of the tracked outputs) replaces the recipe's
+    output weights, as a ``[[baselines.variants]]`` entry does; the input weights stay."""
+    from .lmi import model_reference
+    from .recipe import lmi_spec, reference_spec
+
+    rs, ls = reference_spec(recipe), lmi_spec(recipe)
+    if output_weights is None:
+        output_weights = _output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi")
+    return model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
+                           output_weights=output_weights,
+                           input_weights=_output_weights(ls.input_weights, step.ts_model.input_names,
+                                                         recipe.path.name, "lmi", "input_weights", "inputs"))
 
 
 def _output_weights(weights: dict[str, float] | None, outputs, source: str, where: str, key: str = "output_weights",
@@ -555,11 +568,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
         extra = [(c, c, None, None) for c in bs.conditions] + [
             (v.name, v.condition, v.pole_region, variant_bounds[v.name]) for v in bs.variants]
-        from .lmi import model_reference
-
         augs = [aug if variant_weights.get(name) is None else
-                model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
-                                output_weights=variant_weights[name]) for name, *_ in extra]
+                augmented_model(recipe, step, ref, output_weights=variant_weights[name]) for name, *_ in extra]
         jobs = [(a, cond, dict(mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi, solver=ls.solver,
                                relaxation=ls.relaxation, pole_region=region, input_bounds=bounds))
                 for a, (_, cond, region, bounds) in zip(augs, extra, strict=True)]
