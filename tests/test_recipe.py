@@ -170,3 +170,36 @@ def test_a_variant_with_output_weights_keeps_the_recipes_input_weights(tmp_path)
     thr, elev = (step.ts_model.input_names.index(u) for u in ("throttle", "elevator"))
     assert base.Dzu[n_y + thr, thr] == 3.0 * base.Dzu[n_y + elev, elev]
     np.testing.assert_allclose(variant.Cz[:n_y], np.diag([1.5, 1.0]) @ base.Cz[:n_y])  # the output rows reweighted
+
+
+def test_a_variant_can_price_its_inputs_itself(tmp_path):
+    """``input_weights`` in a variant replaces the [lmi] ones for that design only;
+    an unknown input name is refused with the field named."""
+    import numpy as np
+
+    from tsdesign.design import augmented_model, build_polytope
+    from tsdesign.lmi import ReferenceModel
+    from tsdesign.recipe import baseline_spec, reference_spec
+
+    text = load_recipe("f16_gs_vs_pdc").path.read_text()
+    anchor = 'name = "T1-Q, poles within 10 rad/s"\n'
+    assert text.count(anchor) == 1
+    path = tmp_path / "priced.toml"
+    path.write_text(text.replace(anchor, anchor + "input_weights = { throttle = 2.0 }\n"))
+    rec = load_recipe(path)
+    v = {x.name: x for x in baseline_spec(rec).variants}
+    assert v["T1-Q, poles within 10 rad/s"].input_weights == {"throttle": 2.0}
+    assert v["T1-Q, poles within 10 rad/s, V weighted 1.5"].input_weights is None
+    step = build_polytope(rec, progress=False)
+    rs = reference_spec(rec)
+    ref = ReferenceModel(rs.A_m, rs.B_m, rs.C_m)
+    names = step.ts_model.input_names
+    w = [2.0 if u == "throttle" else 1.0 for u in names]
+    base, priced = augmented_model(rec, step, ref), augmented_model(rec, step, ref, input_weights=w)
+    n_y = len(rs.outputs)
+    np.testing.assert_allclose(priced.Dzu[n_y:], np.diag(w) @ base.Dzu[n_y:])
+    np.testing.assert_array_equal(priced.Cz, base.Cz)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace(anchor, anchor + "input_weights = { thrust = 2.0 }\n"))
+    assert main(["compare", str(bad), "--out", str(tmp_path / "out")]) != 0
+    assert not (tmp_path / "out").exists()

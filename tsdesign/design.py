@@ -196,20 +196,23 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
     return ref, aug, design
 
 
-def augmented_model(recipe: Recipe, step: PolytopeStep, ref, output_weights: list[float] | None = None):
+def augmented_model(recipe: Recipe, step: PolytopeStep, ref, output_weights: list[float] | None = None,
+                    input_weights: list[float] | None = None):
     """The recipe's augmented TS model (its [lmi] effort, output and input weights);
-    ``output_weights`` (in the order of the tracked outputs) replaces the recipe's
-    output weights, as a ``[[baselines.variants]]`` entry does; the input weights stay."""
+    ``output_weights`` (in the order of the tracked outputs) and ``input_weights``
+    (in the order of the inputs) replace the recipe's, as a ``[[baselines.variants]]``
+    entry does; what is not given stays the recipe's."""
     from .lmi import model_reference
     from .recipe import lmi_spec, reference_spec
 
     rs, ls = reference_spec(recipe), lmi_spec(recipe)
     if output_weights is None:
         output_weights = _output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi")
+    if input_weights is None:
+        input_weights = _output_weights(ls.input_weights, step.ts_model.input_names, recipe.path.name, "lmi",
+                                        "input_weights", "inputs")
     return model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
-                           output_weights=output_weights,
-                           input_weights=_output_weights(ls.input_weights, step.ts_model.input_names,
-                                                         recipe.path.name, "lmi", "input_weights", "inputs"))
+                           output_weights=output_weights, input_weights=input_weights)
 
 
 def _output_weights(weights: dict[str, float] | None, outputs, source: str, where: str, key: str = "output_weights",
@@ -522,8 +525,10 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     timings["polytope"] = time.perf_counter() - t0
     variant_bounds = {v.name: input_bounds_for(v.input_bounds, step.ts_model, len(rs.A_m), rs.outputs, step.plant,
                                                recipe.path.name) for v in bs.variants}  # checked before any LMI
-    variant_weights = {v.name: _output_weights(v.output_weights, rs.outputs, recipe.path.name, "baselines.variants")
-                       for v in bs.variants}
+    variant_weights = {v.name: (_output_weights(v.output_weights, rs.outputs, recipe.path.name, "baselines.variants"),
+                                _output_weights(v.input_weights, step.ts_model.input_names, recipe.path.name,
+                                                "baselines.variants", "input_weights", "inputs"))
+                       for v in bs.variants}  # (output, input) weights, checked before any LMI
     t1 = time.perf_counter()
     ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
     timings["lmi"] = time.perf_counter() - t1
@@ -568,8 +573,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
         extra = [(c, c, None, None) for c in bs.conditions] + [
             (v.name, v.condition, v.pole_region, variant_bounds[v.name]) for v in bs.variants]
-        augs = [aug if variant_weights.get(name) is None else
-                augmented_model(recipe, step, ref, output_weights=variant_weights[name]) for name, *_ in extra]
+        augs = [aug if variant_weights.get(name, (None, None)) == (None, None) else
+                augmented_model(recipe, step, ref, *variant_weights[name]) for name, *_ in extra]
         jobs = [(a, cond, dict(mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi, solver=ls.solver,
                                relaxation=ls.relaxation, pole_region=region, input_bounds=bounds))
                 for a, (_, cond, region, bounds) in zip(augs, extra, strict=True)]
@@ -578,8 +583,11 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         for (name, _, region, bounds), d2 in zip(extra, extra_done, strict=True):
             baselines[name] = d2.as_dict()
             what = d2.certifies + (f"; poles of every frozen loop in {region!r}" if region is not None else "")
-            if variant_weights.get(name) is not None:
-                what += f"; output weights {dict(zip(rs.outputs, variant_weights[name], strict=True))}"
+            w_out, w_in = variant_weights.get(name, (None, None))
+            if w_out is not None:
+                what += f"; output weights {dict(zip(rs.outputs, w_out, strict=True))}"
+            if w_in is not None:
+                what += f"; input weights {dict(zip(step.ts_model.input_names, w_in, strict=True))}"
             if bounds is not None:
                 what += (f"; |u - u_trim| within {dict(bounds.limits)} (SI) from the initial box "
                          f"{dict(bounds.initial_box)} (SI), reference held")

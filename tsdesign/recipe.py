@@ -371,13 +371,15 @@ class BaselineSpec:
 
 @dataclass(frozen=True)
 class VariantSpec:
-    """``[[baselines.variants]]``: an extra LMI design (name, condition, optional pole region)."""
+    """``[[baselines.variants]]``: an extra LMI design (name, condition, optional pole region,
+    input bounds, output and input weights; the weights given replace the [lmi] ones)."""
 
     name: str
     condition: str
     pole_region: Any = None
     input_bounds: Any = None  # InputBoundsSpec or None
     output_weights: dict[str, float] | None = None
+    input_weights: dict[str, float] | None = None  # replace [lmi] input_weights for this design
 
 
 def output_weights_spec(t: TableReader, key: str = "output_weights") -> dict[str, float]:
@@ -594,7 +596,8 @@ def baseline_spec(recipe: Recipe) -> BaselineSpec:
         region = pole_region_spec(v.table("pole_region"), cond) if v.has("pole_region") else None
         bounds = input_bounds_spec(v.table("input_bounds")) if v.has("input_bounds") else None
         weights = output_weights_spec(v) if v.has("output_weights") else None
-        variants.append(VariantSpec(v.string("name"), cond, region, bounds, weights))
+        in_weights = output_weights_spec(v, "input_weights") if v.has("input_weights") else None
+        variants.append(VariantSpec(v.string("name"), cond, region, bounds, weights, in_weights))
         v.finish()
     names = [v.name for v in variants]
     if len(set(names)) != len(names):
