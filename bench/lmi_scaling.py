@@ -28,6 +28,7 @@ Modes:
   --assembly  r = 16 T1-Q one μ with direct assembly and with cvxpy (same solver)
   --r64       r = 64 T1-Q one μ only (TP build time reported separately)
   --r54       the same for the 54-vertex model
+  --mu M      with --r64 or --r54: that μ instead of 0.1 (r = 64 is infeasible at 0.1)
   --a310      an A310-size instance: a random 16-rule TS plant with 16 states and
               4 inputs tracking 2 outputs (augmented state 20), T1-Q one μ
   --search    the r = 16 T1-Q automatic μ search only
@@ -161,7 +162,8 @@ def main() -> None:
         t0 = time.perf_counter()
         aug = model_reference(plant(model, r), REF, outputs=["V", "h"])
         out[f"r{r}_tp_build_s"] = round(time.perf_counter() - t0, 1)
-        rec = one(aug, "T1-Q", "TSDESIGN_IPM")
+        mu = float(sys.argv[sys.argv.index("--mu") + 1]) if "--mu" in sys.argv else 0.1
+        rec = one(aug, "T1-Q", "TSDESIGN_IPM", mu=mu)
         rec["r"] = r
         out[f"r{r}"] = rec
         out["load_after"] = os.getloadavg()
