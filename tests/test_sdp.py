@@ -178,3 +178,30 @@ def test_step_length_search_on_a_mutated_bound_is_caught():
     finally:
         sdp._lower_bounds = orig
     assert sdp._max_step([Li], [D]) == full
+
+
+def test_the_solver_path_is_the_full_step_length_computations(monkeypatch):
+    """End to end: a 9-rule T1-Q design (45 Θ_ij blocks) solved with the pruned
+    step-length search and with every block's eigenvalues gives the same
+    iterations, the same γ and the same gains, bit for bit."""
+    import tsdesign.lmi.sdp as sdp
+    from tsdesign.lmi import ReferenceModel, model_reference
+    from tsdesign.polytope import GridWeights, TSModel
+
+    rng = np.random.default_rng(11)
+    n, m = 3, 1
+    A0, B0 = rng.standard_normal((n, n)), rng.standard_normal((n, m))
+    A0 -= (np.max(np.linalg.eigvals(A0).real) + 0.5) * np.eye(n)
+    A = np.stack([A0 + 0.1 * rng.standard_normal((n, n)) for _ in range(9)])
+    B = np.stack([B0 + 0.1 * rng.standard_normal((n, m)) for _ in range(9)])
+    w = [GridWeights(p, np.linspace(-1.0, 1.0, 3), np.eye(3)) for p in ("x1", "x2")]
+    ts = TSModel(A, B, w, ("x1", "x2", "x3"), ("u",), premise_states=("x1", "x2"))
+    aug = model_reference(ts, ReferenceModel([[-0.5]], [[0.5]], [[1.0]]), outputs=["x1"])
+    pruned = synthesize(aug, condition="T1-Q", mu=0.3, solver="TSDESIGN-IPM")
+    monkeypatch.setattr(sdp, "_max_step", lambda Li, dZ, cap=np.inf: _full_max_step(Li, dZ))
+    full = synthesize(aug, condition="T1-Q", mu=0.3, solver="TSDESIGN-IPM")
+    assert pruned.status is DesignStatus.VERIFIED and full.status is DesignStatus.VERIFIED
+    assert pruned.n_lmis == 46 and pruned.iterations == full.iterations
+    assert pruned.gamma == full.gamma
+    for Kp, Kf in zip(pruned.K, full.K, strict=True):
+        np.testing.assert_array_equal(Kp, Kf)
