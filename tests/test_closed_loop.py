@@ -226,6 +226,28 @@ def test_gain_schedule_interpolates_multilinearly():
     assert s.outside and s.K[0, 0] == pytest.approx(2.0)  # held at the V = 160 edge
 
 
+def test_gain_schedule_prices_errors_and_inputs_as_the_ts_design_does():
+    """With output and input weights, every gain-schedule point is the LTI design
+    of model_reference with those weights (the baseline of a weighted recipe
+    is designed on the same terms as its TS laws)."""
+    import tsdesign
+    from tsdesign.lmi.gain_scheduling import _lti_design, gain_schedule
+
+    plant = tsdesign.load_aircraft("f16").model()
+    ref = ReferenceModel(-0.2 * np.eye(2), 0.2 * np.eye(2), np.eye(2))
+    kw = dict(output_weights=[2.0, 1.0], input_weights=[3.0, 1.0])
+    gs = gain_schedule(plant, ref, outputs=["V", "h"], airspeeds_m_s=[120.0, 140.0], altitudes_m=[2500.0, 3500.0],
+                       effort_weight=10.0, margin=None, **kw)
+    tr = plant.trim(airspeed_m_s=140.0, altitude_m=2500.0)
+    A, B = plant.linearize(tr.x, tr.u)
+    direct = _lti_design(A, B, plant.state_names, plant.input_names, ref, ["V", "h"], 10.0, None, "CLARABEL", "",
+                         kw["output_weights"], kw["input_weights"])
+    plain = _lti_design(A, B, plant.state_names, plant.input_names, ref, ["V", "h"], 10.0, None, "CLARABEL", "")
+    np.testing.assert_allclose(gs.K[1, 0], direct.K[0], rtol=1e-6, atol=1e-9)
+    assert gs.gamma[1, 0] == pytest.approx(direct.gamma, rel=1e-9)
+    assert not np.allclose(direct.K[0], plain.K[0], rtol=1e-2)  # the weights matter
+
+
 def test_metrics_on_a_known_response():
     plant, ts, aug, d = _plant_and_design()
     law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))

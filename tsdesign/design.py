@@ -206,13 +206,21 @@ def augmented_model(recipe: Recipe, step: PolytopeStep, ref, output_weights: lis
     from .recipe import lmi_spec, reference_spec
 
     rs, ls = reference_spec(recipe), lmi_spec(recipe)
-    if output_weights is None:
-        output_weights = _output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi")
-    if input_weights is None:
-        input_weights = _output_weights(ls.input_weights, step.ts_model.input_names, recipe.path.name, "lmi",
-                                        "input_weights", "inputs")
+    own = recipe_weights(recipe, step)
     return model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
-                           output_weights=output_weights, input_weights=input_weights)
+                           output_weights=own["output_weights"] if output_weights is None else output_weights,
+                           input_weights=own["input_weights"] if input_weights is None else input_weights)
+
+
+def recipe_weights(recipe: Recipe, step: PolytopeStep) -> dict[str, list[float] | None]:
+    """The recipe's [lmi] output and input weights, in the order of its tracked
+    outputs and of the design model's inputs (None where not given)."""
+    from .recipe import lmi_spec, reference_spec
+
+    rs, ls = reference_spec(recipe), lmi_spec(recipe)
+    return {"output_weights": _output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi"),
+            "input_weights": _output_weights(ls.input_weights, step.ts_model.input_names, recipe.path.name, "lmi",
+                                             "input_weights", "inputs")}
 
 
 def _output_weights(weights: dict[str, float] | None, outputs, source: str, where: str, key: str = "output_weights",
@@ -552,9 +560,11 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         from .lmi.gain_scheduling import gain_schedule, vertex_blend
 
         t1 = time.perf_counter()
+        own_weights = recipe_weights(recipe, step)  # the baselines price errors and inputs as the design does
         if bs.gs_airspeeds_m_s is not None:
             gs = gain_schedule(plant, ref, outputs=list(rs.outputs), airspeeds_m_s=bs.gs_airspeeds_m_s,
-                               altitudes_m=bs.gs_altitudes_m, effort_weight=ls.effort_weight, progress=progress)
+                               altitudes_m=bs.gs_altitudes_m, effort_weight=ls.effort_weight, progress=progress,
+                               **own_weights)
             gs_law = GainScheduledLaw.from_schedule(gs, offset=_plant_offsets(cs.offsets, offset, trim),
                                                     name="gain scheduling")
             laws["gain scheduling"] = gs_law
@@ -565,7 +575,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                         "interpolation; frozen points only",
                 "cost": f"{gs.gamma.size} LTI designs, {gs.wall_time_s:.1f} s"}
         if bs.vertex_blend:
-            vb = vertex_blend(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight)
+            vb = vertex_blend(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
+                              **own_weights)
             laws["vertex blend"] = PDCLaw(vb, step.ts_model, offset=offset, name="vertex blend")
             extra_designs["vertex blend"] = vb
             baselines["vertex blend"] = {"gamma": vb.gamma, "wall_time_s": vb.wall_time_s}

@@ -91,8 +91,12 @@ class GainSchedule:
 
 def gain_schedule(plant, reference: ReferenceModel, *, outputs: Sequence[str], airspeeds_m_s: Sequence[float],
                   altitudes_m: Sequence[float], effort_weight: float = 0.1, margin: float | None = 0.05,
-                  solver: str = "CLARABEL", progress: bool | None = None) -> GainSchedule:
-    """Classical gain schedule: level trims and LTI H∞ designs on a (V, h) grid.
+                  solver: str = "CLARABEL", progress: bool | None = None,
+                  output_weights: Sequence[float] | None = None,
+                  input_weights: Sequence[float] | None = None) -> GainSchedule:
+    """Classical gain schedule: level trims and LTI H∞ designs on a (V, h) grid
+    (the weights as in :func:`~tsdesign.lmi.model_reference`, so a comparison
+    prices errors and inputs as its TS designs do).
 
     Raises :class:`~tsdesign.errors.InfeasibleDesign` naming the grid point
     if a local design fails.
@@ -110,7 +114,7 @@ def gain_schedule(plant, reference: ReferenceModel, *, outputs: Sequence[str], a
             tr = plant.trim(airspeed_m_s=float(V), altitude_m=float(h))
             A, B = plant.linearize(tr.x, tr.u)
             d = _lti_design(A, B, plant.state_names, plant.input_names, reference, outputs, effort_weight, margin,
-                            solver, f"gain schedule point V = {V} m/s, h = {h} m")
+                            solver, f"gain schedule point V = {V} m/s, h = {h} m", output_weights, input_weights)
             Ks.append(d.K[0])
             Ns.append(d.N[0])
             X0.append(tr.x)
