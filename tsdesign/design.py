@@ -212,14 +212,17 @@ def augmented_model(recipe: Recipe, step: PolytopeStep, ref, output_weights: lis
                            input_weights=own["input_weights"] if input_weights is None else input_weights)
 
 
-def recipe_weights(recipe: Recipe, step: PolytopeStep) -> dict[str, list[float] | None]:
-    """The recipe's [lmi] output and input weights, in the order of its tracked
-    outputs and of the design model's inputs (None where not given)."""
+def recipe_weights(recipe: Recipe, step: PolytopeStep, spec: Any = None,
+                   where: str = "lmi") -> dict[str, list[float] | None]:
+    """The output and input weights of ``spec`` (the recipe's [lmi] when None, or a
+    ``[[baselines.variants]]`` entry, named ``where`` in errors), in the order of the
+    tracked outputs and of the design model's inputs (None where not given)."""
     from .recipe import lmi_spec, reference_spec
 
-    rs, ls = reference_spec(recipe), lmi_spec(recipe)
-    return {"output_weights": _output_weights(ls.output_weights, rs.outputs, recipe.path.name, "lmi"),
-            "input_weights": _output_weights(ls.input_weights, step.ts_model.input_names, recipe.path.name, "lmi",
+    rs = reference_spec(recipe)
+    spec = lmi_spec(recipe) if spec is None else spec
+    return {"output_weights": _output_weights(spec.output_weights, rs.outputs, recipe.path.name, where),
+            "input_weights": _output_weights(spec.input_weights, step.ts_model.input_names, recipe.path.name, where,
                                              "input_weights", "inputs")}
 
 
@@ -533,10 +536,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     timings["polytope"] = time.perf_counter() - t0
     variant_bounds = {v.name: input_bounds_for(v.input_bounds, step.ts_model, len(rs.A_m), rs.outputs, step.plant,
                                                recipe.path.name) for v in bs.variants}  # checked before any LMI
-    variant_weights = {v.name: (_output_weights(v.output_weights, rs.outputs, recipe.path.name, "baselines.variants"),
-                                _output_weights(v.input_weights, step.ts_model.input_names, recipe.path.name,
-                                                "baselines.variants", "input_weights", "inputs"))
-                       for v in bs.variants}  # (output, input) weights, checked before any LMI
+    variant_weights = {v.name: recipe_weights(recipe, step, v, "baselines.variants")
+                       for v in bs.variants}  # checked before any LMI
     t1 = time.perf_counter()
     ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
     timings["lmi"] = time.perf_counter() - t1
@@ -584,8 +585,9 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
         extra = [(c, c, None, None) for c in bs.conditions] + [
             (v.name, v.condition, v.pole_region, variant_bounds[v.name]) for v in bs.variants]
-        augs = [aug if variant_weights.get(name, (None, None)) == (None, None) else
-                augmented_model(recipe, step, ref, *variant_weights[name]) for name, *_ in extra]
+        none = {"output_weights": None, "input_weights": None}
+        augs = [aug if variant_weights.get(name, none) == none else
+                augmented_model(recipe, step, ref, **variant_weights[name]) for name, *_ in extra]
         jobs = [(a, cond, dict(mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi, solver=ls.solver,
                                relaxation=ls.relaxation, pole_region=region, input_bounds=bounds))
                 for a, (_, cond, region, bounds) in zip(augs, extra, strict=True)]
@@ -594,7 +596,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         for (name, _, region, bounds), d2 in zip(extra, extra_done, strict=True):
             baselines[name] = d2.as_dict()
             what = d2.certifies + (f"; poles of every frozen loop in {region!r}" if region is not None else "")
-            w_out, w_in = variant_weights.get(name, (None, None))
+            w_out, w_in = variant_weights.get(name, none).values()
             if w_out is not None:
                 what += f"; output weights {dict(zip(rs.outputs, w_out, strict=True))}"
             if w_in is not None:
