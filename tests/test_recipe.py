@@ -144,6 +144,9 @@ def test_pole_region_and_variants_are_read():
     v = {x.name: x for x in baseline_spec(r).variants}
     q = v["quadratic, poles within 10 rad/s, V 1.2, h 2"]
     assert q.pole_region.max_radius == 10.0 and q.output_weights == {"V": 1.2, "h": 2.0}
+    t = v["T1-Q, poles within 8 rad/s, V 2.5, h 3, throttle 3"]
+    assert t.pole_region.max_radius == 8.0 and t.output_weights == {"V": 2.5, "h": 3.0}
+    assert t.input_weights == {"throttle": 3.0, "elevator": 1.0}
 
 
 def test_a_variant_with_output_weights_keeps_the_recipes_input_weights(tmp_path):
@@ -189,7 +192,7 @@ def test_a_variant_can_price_its_inputs_itself(tmp_path):
     rec = load_recipe(path)
     v = {x.name: x for x in baseline_spec(rec).variants}
     assert v["T1-Q, poles within 10 rad/s"].input_weights == {"throttle": 2.0}
-    assert v["T1-Q, poles within 10 rad/s, V weighted 1.5"].input_weights is None
+    assert v["quadratic, poles within 10 rad/s, V 1.2, h 2"].input_weights is None
     step = build_polytope(rec, progress=False)
     rs = reference_spec(rec)
     ref = ReferenceModel(rs.A_m, rs.B_m, rs.C_m)
