@@ -175,6 +175,15 @@ def test_the_a310_batch_plant_is_the_one_aircraft_model_per_run(rng, channel):
     sub = batch.take(np.array([4, 1]))
     np.testing.assert_allclose(sub.derivatives(np.zeros(2), X[[4, 1]], U[[4, 1]], W[[4, 1]]), one[[4, 1]],
                                rtol=1e-13, atol=1e-12)
+    # take() indexes the stacked parameters: bit for bit the plant built from those runs
+    # (repeats and takes of takes included, as the batch's tiled Jacobians use them)
+    idx = np.array([4, 1, 4, 0])
+    built = _BatchPlant([plants[i] for i in idx])
+    taken = batch.take(np.array([4, 1, 0])).take(np.array([0, 1, 0, 2]))
+    np.testing.assert_array_equal(taken.derivatives(np.zeros(4), X[idx], U[idx], W[idx]),
+                                  built.derivatives(np.zeros(4), X[idx], U[idx], W[idx]))
+    same = batch.take(np.array([2, 2]))  # one run twice: its parameters are floats again, as when built
+    assert same.model.full.params == _BatchPlant([plants[2], plants[2]]).model.full.params
     # a run that cannot be evaluated (NaN state; no airspeed) gives NaN rows, the others their numbers
     # (the one-aircraft model raises there: one diverging run must not stop its batch)
     Xb = X.copy()

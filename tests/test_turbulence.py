@@ -111,6 +111,16 @@ def test_the_batch_is_each_runs_field_row_for_row():
         np.testing.assert_array_equal(batch(np.array([t, t])), np.array([f(t) for f in fields]))
     part = batch.take(np.array([1]))
     np.testing.assert_array_equal(part(np.array([2.2])), fields[1](2.2)[None])
+    # take() re-indexes the shared series (repeats and takes of takes included): the same
+    # winds and rates as a batch built from those runs' fields
+    idx = np.array([1, 0, 1, 1])
+    again = batch.take(np.array([1, 0])).take(np.array([0, 1, 0, 0]))
+    built = TurbulenceBatch.of([fields[i] for i in idx])
+    assert again.samples is batch.samples and again.runs == 4
+    for t in (0.0, 0.7, 3.99, 9.0, 20.0):
+        tt = np.full(4, t)
+        np.testing.assert_array_equal(again(tt), built(tt))
+        np.testing.assert_array_equal(again.rate(tt), built.rate(tt))
     lon = TurbulenceBatch.of(fields, columns=(0, 2))
     np.testing.assert_array_equal(lon(np.array([1.0, 1.0])), batch(np.array([1.0, 1.0]))[:, [0, 2]])
 

@@ -408,22 +408,28 @@ class _BatchPlant:
     (R,) and the model's formulas broadcast over them (the same arithmetic per
     run as the one-aircraft model: ``tests/test_landing.py``)."""
 
-    def __init__(self, plants: list[A310Approach] | list[A310RunwayApproach]):
+    def __init__(self, plants: list[A310Approach] | list[A310RunwayApproach],
+                 values: dict[str, np.ndarray] | None = None):
         self.plants = plants
+        ps0 = plants[0].full.params
+        if values is None:  # every float parameter, one value per run
+            ps = [p.full.params for p in plants]
+            values = {f.name: np.array([getattr(p, f.name) for p in ps]) for f in dataclasses.fields(ps0)
+                      if isinstance(getattr(ps0, f.name), float)}
+        self._values = values
+        # the parameters that differ between these runs become arrays; the others stay floats
+        vary = {k: v for k, v in values.items() if np.any(v != v[0])}
+        stacked = dataclasses.replace(ps0, **vary) if vary else ps0
         full = plants[0].full
-        ps = [p.full.params for p in plants]
-        vary = {}
-        for f in dataclasses.fields(ps[0]):
-            vals = [getattr(p, f.name) for p in ps]
-            if isinstance(vals[0], float) and any(v != vals[0] for v in vals):
-                vary[f.name] = np.array(vals)
-        stacked = dataclasses.replace(ps[0], **vary) if vary else ps[0]
         self.model = type(plants[0])(A310Model(stacked, attitude=full.attitude, aero_axes=full.aero_axes))
         self.state_names, self.input_names = plants[0].state_names, plants[0].input_names
         self.actuators = plants[0].actuators
 
     def take(self, idx: np.ndarray) -> _BatchPlant:
-        return _BatchPlant([self.plants[i] for i in idx])
+        """Runs ``idx``: the parameter arrays indexed (the batch's Jacobians take subsets
+        and tiled copies many times per landing), the same model as built from those runs."""
+        idx = np.asarray(idx)
+        return _BatchPlant([self.plants[i] for i in idx], {k: v[idx] for k, v in self._values.items()})
 
     def derivatives(self, t: np.ndarray, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None) -> np.ndarray:
         """Every run's dx/dt; NaN for the runs whose state, input or wind cannot be evaluated

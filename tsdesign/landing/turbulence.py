@@ -244,12 +244,16 @@ class TurbulenceBatch:
     """The winds of R runs for :mod:`tsdesign.sim.batch`: ``wind(t (R,)) -> (R, 3)``, each
     row the run's :class:`Turbulence` (the same arithmetic), with ``take(idx)``;
     ``columns`` picks the components the plant takes ((0, 2): north and down for the
-    plane of symmetry; None: all three)."""
+    plane of symmetry; None: all three).  ``rows`` (R,): which series of ``samples``
+    each run reads (None: run i reads series i).  ``take`` only re-indexes ``rows``
+    and shares ``samples``: the batch's Jacobians take subsets and tiled copies of
+    the runs many times per landing, and copying every series each time cost ~1 ms."""
 
     mean_ned_m_s: np.ndarray  # (R, 3)
-    samples: np.ndarray       # (R, K + 1, 3), held after each run's last sample
+    samples: np.ndarray       # (S, K + 1, 3), held after each series' last sample
     dt_s: float
     columns: tuple[int, ...] | None = None
+    rows: np.ndarray | None = None  # (R,) int: run i's series in samples
 
     time_varying = True
 
@@ -265,12 +269,16 @@ class TurbulenceBatch:
     def runs(self) -> int:
         return self.mean_ned_m_s.shape[0]
 
+    def _series(self) -> np.ndarray:
+        return np.arange(self.samples.shape[0]) if self.rows is None else self.rows
+
     def take(self, idx: np.ndarray) -> TurbulenceBatch:
-        return TurbulenceBatch(self.mean_ned_m_s[idx], self.samples[idx], self.dt_s, self.columns)
+        idx = np.asarray(idx)
+        return TurbulenceBatch(self.mean_ned_m_s[idx], self.samples, self.dt_s, self.columns, self._series()[idx])
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         k, a = interpolate_cell(np.asarray(t, dtype=float), self.dt_s, self.samples.shape[1])
-        rows = np.arange(self.samples.shape[0])
+        rows = self._series()
         w = self.mean_ned_m_s + (1.0 - a)[:, None] * self.samples[rows, k] + a[:, None] * self.samples[rows, k + 1]
         return w if self.columns is None else w[:, list(self.columns)]
 
@@ -281,7 +289,7 @@ class TurbulenceBatch:
         t = np.asarray(t, dtype=float)
         n = self.samples.shape[1]
         k, _ = interpolate_cell(t, self.dt_s, n)
-        rows = np.arange(self.samples.shape[0])
+        rows = self._series()
         inside = (t / self.dt_s < n - 1.0 - 1e-9)[:, None]
         d = np.where(inside, (self.samples[rows, k + 1] - self.samples[rows, k]) / self.dt_s, 0.0)
         return d if self.columns is None else d[:, list(self.columns)]

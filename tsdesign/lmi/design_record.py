@@ -105,18 +105,22 @@ class Design:
         beta = np.asarray(beta, dtype=float)
         st = self._stacks()
         R = beta.shape[0]
-
-        def blend(name: str) -> np.ndarray:
-            flat, shape = st[name]
-            out = beta[:, 0, None] * flat[0]  # rule by rule, elementwise: no temporary of (R, r, ·)
-            for j in range(1, flat.shape[0]):
-                out += beta[:, j, None] * flat[j]
-            return out.reshape((R,) + shape)
-
+        names = ("F", "X", "N") if "F" in st else ("K", "N")
+        flat = st["rows:" + "".join(names)]  # the matrices side by side, (r, Σ rows·cols)
+        out = beta[:, 0, None] * flat[0]  # rule by rule, elementwise: no temporary of (R, r, ·)
+        tmp = np.empty_like(out)
+        for j in range(1, flat.shape[0]):
+            out += np.multiply(beta[:, j, None], flat[j], out=tmp)
+        parts, start = {}, 0
+        for name in names:
+            shape = st[name][1]
+            size = math.prod(shape)
+            parts[name] = out[:, start:start + size].reshape((R,) + shape)
+            start += size
         if "F" in st:
-            F, X = blend("F"), blend("X")
-            return np.swapaxes(np.linalg.solve(np.swapaxes(X, 1, 2), np.swapaxes(F, 1, 2)), 1, 2), blend("N")
-        return blend("K"), blend("N")
+            F, X = parts["F"], parts["X"]
+            return np.swapaxes(np.linalg.solve(np.swapaxes(X, 1, 2), np.swapaxes(F, 1, 2)), 1, 2), parts["N"]
+        return parts["K"], parts["N"]
 
     def _stacks(self) -> dict[str, tuple[np.ndarray, tuple[int, ...]]]:
         """The rule matrices stacked once as (r, rows·cols) with their shape
@@ -131,6 +135,9 @@ class Design:
             st = {"K": flat(self.K), "N": flat(self.N)}
             if self.F is not None and self.X is not None:
                 st["F"], st["X"] = flat(self.F), flat(self.X)
+            for names in (("K", "N"), ("F", "X", "N")):  # gains_rows blends them in one pass
+                if all(k in st for k in names):
+                    st["rows:" + "".join(names)] = np.concatenate([st[k][0] for k in names], axis=1)
             cache = (key, st)
             self.__dict__["_stack_cache"] = cache
         return cache[1]

@@ -66,6 +66,14 @@ class GridWeights:
     def n_functions(self) -> int:
         return self.values.shape[1]
 
+    def _steps(self) -> tuple[np.ndarray, np.ndarray]:
+        """(grid[k+1] − grid[k], values[k+1] − values[k]) for every cell, computed once."""
+        c = self.__dict__.get("_step_cache")
+        if c is None:
+            c = (self.grid[1:] - self.grid[:-1], self.values[1:] - self.values[:-1])
+            self.__dict__["_step_cache"] = c
+        return c
+
     @property
     def bounds(self) -> tuple[float, float]:
         return float(self.grid[0]), float(self.grid[-1])
@@ -90,9 +98,9 @@ class GridWeights:
             return np.array(self.at(float(p.reshape(())))).reshape(p.shape + (self.values.shape[1],))
         pc = np.minimum(np.maximum(p, g[0]), g[-1])  # np.clip's values, without its dispatch cost
         k = np.minimum(np.maximum(np.searchsorted(g, pc, side="right") - 1, 0), g.size - 2)
-        f = (pc - g[k]) / (g[k + 1] - g[k])
-        v = self.values
-        return v[k] + f[..., None] * (v[k + 1] - v[k])
+        dg, dv = self._steps()  # g[k + 1] − g[k] and v[k + 1] − v[k], the same numbers
+        f = (pc - g[k]) / dg[k]
+        return self.values[k] + f[..., None] * dv[k]
 
 
 @dataclass(frozen=True)

@@ -90,7 +90,7 @@ ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # ROS2's γ: L-stable (Verwer et al. 19
 def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Row-wise A x for A (R, a, b) or (a, b) and x (R, b): an explicit sum over b
     (the same per row whatever R is; module docstring)."""
-    return (A * x[:, None, :]).sum(axis=-1)
+    return np.add.reduce(A * x[:, None, :], axis=-1)  # what .sum(axis=-1) calls, without its wrappers
 
 
 class BatchPDCLaw:
@@ -218,11 +218,23 @@ class _Rhs:
         self._args = (reference_model, outputs, anti_windup, tracking_time_s)
         self._tiled: dict[int, _Rhs] = {}
 
+    def take(self, idx: np.ndarray) -> _Rhs:
+        """The right-hand side of runs ``idx`` (repeats allowed): the loop's ``take`` and this
+        one's per-run arrays indexed — what ``_Rhs(loop.take(idx), ...)`` computes, row by
+        row, without redoing the per-run limits and reference-model trims."""
+        new = object.__new__(_Rhs)
+        new.__dict__.update(self.__dict__)
+        new.loop = self.loop.take(idx)
+        for k in ("lo", "hi", "y0", "xm0", "z0"):
+            setattr(new, k, getattr(self, k)[idx])
+        new._tiled = {}
+        return new
+
     def tiled(self, copies: int) -> _Rhs:
         """The same runs ``copies`` times over (copy c, run i at row c·R + i): one call evaluates
         every forward difference of every run's Jacobian (built once per count, then kept)."""
         if copies not in self._tiled:
-            self._tiled[copies] = _Rhs(self.loop.take(np.tile(np.arange(self.z0.shape[0]), copies)), *self._args)
+            self._tiled[copies] = self.take(np.tile(np.arange(self.z0.shape[0]), copies))
         return self._tiled[copies]
 
     def seen(self, t, z):
@@ -313,7 +325,7 @@ def _jacobian(rhs: _Rhs, t: np.ndarray, z: np.ndarray, free: bool, wind_columns:
     numbers, at the cost of the rows asked for (a Jacobian renewed where one run's
     actuator limits changed need not evaluate the batch)."""
     if rows is not None and rows.size < z.shape[0]:
-        rhs, t, z = _Rhs(rhs.loop.take(rows), *rhs._args), t[rows], z[rows]
+        rhs, t, z = rhs.take(rows), t[rows], z[rows]
     R, nz = z.shape
     nw = wind_columns
     step = 1e-7 * np.maximum(1.0, np.abs(z))  # (R, n_z): the step of column k of run i
