@@ -119,3 +119,44 @@ def test_region_arguments_are_checked():
             PoleRegion(**kw)
     assert not PoleRegion().active
     assert math.isclose(-movable_A(random_lti_aug(0), PoleRegion(1.0, 3.0))[0, 3, 3], 2.0)
+
+
+def _scalar_aug(a: float, b: float, rho: float):
+    """ẋ = a x + b u + w, z = [x; ρu]: one state, no reference model (n_m = n_y = 0), so
+    every LMI with one Lyapunov matrix is exact and the optimum is known in closed form."""
+    from tsdesign.lmi import ReferenceModel
+    from tsdesign.lmi.reference import AugmentedTS
+    from tsdesign.polytope import TSModel
+
+    return AugmentedTS(A=np.array([[[a]]]), Bu=np.array([[[b]]]), Bw0=np.array([[[1.0]]]),
+                       Cz=np.array([[1.0], [0.0]]), Dzu=np.array([[0.0], [rho]]), Er=np.zeros((0, 1)),
+                       C=np.zeros((0, 1)), Du=np.zeros((0, 1)), n=1, n_m=0, n_y=0,
+                       ts_model=TSModel.from_lti(np.array([[a]]), np.array([[b]])),
+                       reference=ReferenceModel([[-1.0]], [[1.0]], [[1.0]]),  # unused: n_m = 0
+                       effort_weight=rho, output_names=())
+
+
+_SCALAR_REGIONS = [
+    (None, -2.0),                                # the unconstrained optimum q* = |a| + b²/(ρ²|a|)
+    (PoleRegion(min_decay=4.0), -4.0),           # the decay rate binds: the pole moves to −α
+    (PoleRegion(max_radius=1.5), -1.5),          # the disk binds: the pole moves to −ρ_max
+    (PoleRegion(max_angle_deg=30.0), -2.0),      # a real pole is inside every sector: no cost
+]
+
+
+@pytest.mark.parametrize("condition, region, pole",
+                         [(c, r, p) for c in ("lti", "quadratic", "T1-Q") for r, p in _SCALAR_REGIONS
+                          if not (c == "T1-Q" and r is not None and r.max_angle_deg is not None)])  # no sector in T1-Q
+def test_a_scalar_plant_gets_its_known_optimal_pole_and_gamma(condition, region, pole):
+    """u = kx on ẋ = −x + u + w, z = [x; u]: the closed loop s + q (q = 1 − k) has
+    ‖T_zw‖∞ = √(1 + (q − 1)²)/q (at ω = 0), least at q* = 2 (γ = 1/√2) and increasing
+    beyond it, so a decay rate α > 2 or a radius below 2 puts the optimal pole on the
+    region's boundary, and a sector costs nothing.  With one state every condition's
+    Lyapunov matrix is a scalar and the region LMIs are exact: γ is the optimum."""
+    aug = _scalar_aug(-1.0, 1.0, 1.0)
+    d = synthesize(aug, condition=condition, pole_region=region, **({"mu": 0.1} if condition == "T1-Q" else {}))
+    assert d.ok
+    q = -pole
+    optimum = math.sqrt(1.0 + (q - 1.0) ** 2) / q
+    assert optimum * (1 - 1e-9) <= d.gamma <= optimum * (1 + 1e-4)
+    assert -1.0 + d.K[0][0, 0] == pytest.approx(pole, abs=2e-3 * q)
