@@ -289,3 +289,51 @@ def test_conditions_outside_the_factored_form_fall_back_to_the_general_formula(m
     plain = synthesize(aug, **kw)
     assert ref.ok and plain.ok
     assert plain.gamma == pytest.approx(ref.gamma, rel=1e-6)
+
+
+def _same_sdp(a: BlockSDP, b: BlockSDP) -> None:
+    """Two solver data sets entry for entry (and their Schur matrices at random iterates)."""
+    np.testing.assert_array_equal(a.c, b.c)
+    assert a.n_blocks == b.n_blocks and len(a.groups) == len(b.groups)
+    for x, y in ((a.A_eq, b.A_eq), (a.b_eq, b.b_eq)):
+        assert (x is None) == (y is None)
+        if x is not None:
+            np.testing.assert_array_equal(x, y)
+    for ga, gb in zip(a.groups, b.groups, strict=True):
+        assert ga.size == gb.size
+        np.testing.assert_array_equal(ga.B, gb.B)
+        assert (ga.rows != gb.rows).nnz == 0 and ga.rows.shape == gb.rows.shape
+        for ba, bb in zip(ga.blocks, gb.blocks, strict=True):
+            np.testing.assert_array_equal(ba.active, bb.active)
+            assert (ba.flat != bb.flat).nnz == 0
+            assert (ba.rest is None) == (bb.rest is None)
+            if ba.rest is not None:
+                np.testing.assert_array_equal(ba.rest, bb.rest)
+    X, Z = a.random_iterates(5)
+    np.testing.assert_array_equal(a.schur(X, Z), b.schur(X, Z))
+
+
+@pytest.mark.parametrize("condition,extra", STRUCTURE_CASES)
+@pytest.mark.parametrize("mode", [{"diagnose": True}, {"margin_delta": 2.0}])
+def test_margin_problems_from_the_design_problem_are_the_ones_built_alone(condition, extra, mode):
+    """DirectProblem.with_margin (the diagnosis of a failed design, the back-off of a
+    verified one) gives the solver exactly the data of the problem assembled on its own."""
+    from tsdesign.lmi.conditions import make_condition
+    from tsdesign.lmi.direct import DirectProblem
+
+    extra = dict(extra)
+    aug = double_integrator() if "input_bounds" in extra else _four_rule_aug() if extra.pop("r4", False) else (
+        random_ts_aug(2))
+    cond = make_condition(condition, phi=extra.pop("phi", None)).with_region(extra.pop("pole_region", None))
+    if "input_bounds" in extra:
+        cond = cond.with_input_bounds(extra.pop("input_bounds").resolve(aug))
+    alone = DirectProblem(aug, cond, 1e-6, "TSDESIGN_IPM", {}, **mode)
+    design = DirectProblem(aug, cond, 1e-6, "TSDESIGN_IPM", {})
+    derived = design.with_margin(**mode)
+    for p in (alone, derived):
+        p.mu.value = 0.3
+    _same_sdp(alone.block_sdp(), derived.block_sdp())
+    with pytest.raises(InvalidInput, match="already has a margin"):
+        derived.with_margin(diagnose=True)
+    with pytest.raises(InvalidInput, match="not both"):
+        design.with_margin(margin_delta=1.0, diagnose=True)

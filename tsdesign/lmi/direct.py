@@ -115,6 +115,17 @@ class _Leaves:
         return vals
 
 
+def _with_margin_column(s: int, var_cols: np.ndarray, terms: dict, t: int) -> tuple[np.ndarray, dict]:
+    """A strict block's columns and terms with the common margin t: S = ∓F − tI, so
+    A_t = I (in the parameter-free term)."""
+    var_cols = np.append(var_cols, t)
+    terms = {k: (Bk, sp.csr_array(sp.vstack([Ak, sp.csr_array((1, s * s))]))) for k, (Bk, Ak) in terms.items()}
+    eye = sp.csr_array((np.ones(s), ([var_cols.size - 1] * s, np.arange(s) * (s + 1))), shape=(var_cols.size, s * s))
+    B0, A0 = terms.get((), (np.zeros((s, s)), sp.csr_array((var_cols.size, s * s))))
+    terms[()] = (B0, sp.csr_array(A0 + eye))
+    return var_cols, terms
+
+
 class DirectProblem(ProblemInfo):
     """One of the three problems of :class:`~tsdesign.lmi.problem.Problem` (design:
     min δ; back-off with ``margin_delta``; ``diagnose``) of ``condition`` on
@@ -128,8 +139,6 @@ class DirectProblem(ProblemInfo):
     def __init__(self, aug: AugmentedTS, condition: Condition, eps: float, solver: str,
                  solver_opts: dict[str, Any], *, margin_delta: float | None = None, diagnose: bool = False):
         import cvxpy as cp
-
-        from .problem import DIAG_BOX
 
         if solver != SOLVER_NAME:
             raise InvalidInput(f"direct assembly is for {SOLVER_NAME}, got solver {solver!r}")
@@ -168,20 +177,10 @@ class DirectProblem(ProblemInfo):
                 Ak = sp.csr_array((sign * coo.data, (pos[coo.row], coo.col)), shape=(var_cols.size, s * s))
                 terms[k] = (Bk, Ak)
             strict = x.sense in ("<", ">")
-            if self._margin_mode and strict:  # margin t: S = ∓F − tI, so A_t = I (parameter-free)
-                var_cols = np.append(var_cols, self._t)
-                terms = {k: (Bk, sp.csr_array(sp.vstack([Ak, sp.csr_array((1, s * s))])))
-                         for k, (Bk, Ak) in terms.items()}
-                eye = sp.csr_array((np.ones(s), ([var_cols.size - 1] * s, np.arange(s) * (s + 1))),
-                                   shape=(var_cols.size, s * s))
-                B0, A0 = terms.get((), (np.zeros((s, s)), sp.csr_array((var_cols.size, s * s))))
-                terms[()] = (B0, sp.csr_array(A0 + eye))
-                margin = 0.0
-            elif diagnose:
-                margin = 0.0
-            else:
-                margin = imposed_margin(x.sense, eps)
-            self._blocks.append((s, margin, var_cols, terms))
+            if self._margin_mode and strict:
+                self._blocks.append((s, 0.0, *_with_margin_column(s, var_cols, terms, self._t)))
+                continue
+            self._blocks.append((s, 0.0 if diagnose else imposed_margin(x.sense, eps), var_cols, terms))
         self._pieces = self._factor(lm)
         self._eq = []
         for e in condition.equalities(aug, VA):
@@ -189,16 +188,54 @@ class DirectProblem(ProblemInfo):
                 raise InvalidInput("direct assembly: an equality that is not an affine '=='")
             self._eq.append(e.expr)
         self._delta = int(index[id(self.V["delta"])].ravel()[0])
-        # linear inequalities B − a·x ≥ 0 as (B, column, a): t ≤ 1 and the diagnosis box
+        self._n = self._n_affine = n  # decision entries; the Affine data's constant column
+        self._finish(margin_delta, diagnose)
+
+    def _finish(self, margin_delta: float | None, diagnose: bool) -> None:
+        """The linear inequalities B − a·x ≥ 0 as (B, column, a) — t ≤ 1 and the diagnosis
+        box |x_i| ≤ DIAG_BOX — and the back-off's fixed δ."""
+        import cvxpy as cp
+
+        from .problem import DIAG_BOX
+
         self._linear: list[tuple[float, int, float]] = []
         if self._t is not None:
             self._linear.append((1.0, self._t, 1.0))
         if diagnose:
-            for j in range(n):
+            for j in range(self._n):
                 if j != self._t:
                     self._linear += [(DIAG_BOX, j, 1.0), (DIAG_BOX, j, -1.0)]
         self.delta_fixed = cp.Parameter(nonneg=True, value=margin_delta) if margin_delta is not None else None
         self.structured = True  # the structured Schur complement where the pieces allow (False: general formula)
+
+    def with_margin(self, *, margin_delta: float | None = None, diagnose: bool = False) -> DirectProblem:
+        """The back-off (``margin_delta``) or diagnosis problem of this design problem,
+        from its assembled blocks: the same solver data as ``DirectProblem(...,
+        margin_delta=..., diagnose=...)`` builds (``tests/test_direct.py`` compares them
+        entry by entry), without assembling the condition again (≈ 20 s of the failed
+        r = 64 design's diagnosis).  The margin t is the last decision entry; the
+        parameters (μ, the input-bound level) are this problem's, shared."""
+        import cvxpy as cp
+
+        if self._margin_mode:
+            raise InvalidInput("with_margin: this problem already has a margin variable")
+        if (margin_delta is None) == (not diagnose):
+            raise InvalidInput("with_margin: give margin_delta (back-off) or diagnose=True, not both")
+        new = object.__new__(DirectProblem)
+        new.__dict__.update(self.__dict__)  # the condition's data, shared read-only
+        new.solver_opts = dict(self.solver_opts)
+        new._margin_mode = True
+        new.t = cp.Variable(name="t")
+        new._t, new._n = self._n, self._n + 1
+        new._index = {**self._index, id(new.t): np.array([new._t])}
+        new._blocks = []
+        for (_name, sense, _s), (s, margin, var_cols, terms) in zip(self.names, self._blocks, strict=True):
+            if sense in ("<", ">"):
+                new._blocks.append((s, 0.0, *_with_margin_column(s, var_cols, terms, new._t)))
+            else:
+                new._blocks.append((s, 0.0 if diagnose else margin, var_cols, terms))
+        new._finish(margin_delta, diagnose)
+        return new
 
     def _factor(self, lm: list) -> list[PieceGroups] | None:
         """Per LMI: its matrix-variable pieces (signed like A_i), without the
@@ -224,7 +261,7 @@ class DirectProblem(ProblemInfo):
     def block_sdp(self) -> BlockSDP:
         """The solver's data at the current parameter values."""
         pv = self._leaves.param_values()
-        n = self._leaves.n
+        n, na = self._n, self._n_affine
 
         cache: dict[tuple[int, ...], float] = {}
 
@@ -255,13 +292,14 @@ class DirectProblem(ProblemInfo):
             structs.setdefault(s, []).append(st)
         A_eq = b_eq = None
         if self._eq:
-            Aeq = np.zeros((sum(e.size for e in self._eq), n + 1))
+            Aeq = np.zeros((sum(e.size for e in self._eq), na + 1))  # column na: the Affine constant
             row = 0
             for expr in self._eq:
                 for k, (cols, D) in expr.terms.items():
                     Aeq[row:row + expr.size, cols] += coef(k) * D.reshape(cols.size, expr.size).T
                 row += expr.size
-            A_eq, b_eq = Aeq[:, :n], -Aeq[:, n]
+            A_eq, b_eq = np.zeros((Aeq.shape[0], n)), -Aeq[:, na]
+            A_eq[:, :na] = Aeq[:, :na]  # a margin added later (with_margin) is a zero column
         if self.delta_fixed is not None:  # δ = the fixed value (back-off)
             row = np.zeros((1, n))
             row[0, self._delta] = 1.0

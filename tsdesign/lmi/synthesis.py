@@ -200,7 +200,7 @@ def synthesize(
     if not verified:
         last_check = outcomes[trials[-1]["mu"]][4]
         design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check, level,
-                          assembly)
+                          assembly, base=prob)
         if throw:
             if design.status in (DesignStatus.SOLVER_FAILED, DesignStatus.ITERATION_LIMIT):
                 raise SolverFailed(design.diagnostics)
@@ -212,7 +212,8 @@ def synthesize(
     backoff = None
     if margin is not None:
         t1 = time.perf_counter()
-        mprob = _problem(aug, cond, strictness, solver, opts, assembly, margin_delta=(1.0 + margin) * gamma**2)
+        mprob = _problem(aug, cond, strictness, solver, opts, assembly, margin_delta=(1.0 + margin) * gamma**2,
+                         base=prob)
         if level is not None:
             mprob.set_level(level)
         timing["compile"] += time.perf_counter() - t1
@@ -240,9 +241,12 @@ ASSEMBLIES = ("auto", "direct", "cvxpy")
 
 
 def _problem(aug: AugmentedTS, cond: Condition, strictness: float, solver: str, opts: dict[str, Any],
-             assembly: str, **mode: Any) -> Problem | DirectProblem:
+             assembly: str, base: Problem | DirectProblem | None = None, **mode: Any) -> Problem | DirectProblem:
     """The design (or back-off, diagnosis: ``mode``) problem, assembled directly
-    where that applies (``assembly``)."""
+    where that applies (``assembly``); a back-off or diagnosis problem of a directly
+    assembled design problem ``base`` reuses its blocks (:meth:`DirectProblem.with_margin`)."""
+    if isinstance(base, DirectProblem) and mode and not base._margin_mode:
+        return base.with_margin(**mode)
     if assembly not in ASSEMBLIES:
         raise InvalidInput(f"assembly must be one of {ASSEMBLIES}, got {assembly!r}")
     if assembly == "direct" and not direct_supported(cond, solver):
@@ -263,7 +267,7 @@ def _constraints(cond: Condition, bounds: InputBounds | None, level: float | Non
 
 
 def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check: str,
-             level: float | None, assembly: str = "auto") -> Design:
+             level: float | None, assembly: str = "auto", base: Problem | DirectProblem | None = None) -> Design:
     """The Design of a search without a verified point, with the diagnosis
     of the bounded phase-1 problem at the last μ tried."""
     last = trials[-1]
@@ -274,7 +278,7 @@ def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, l
         msg += f"; last verification: {last_check}"
     diag_mu = mus[-1]
     t1 = time.perf_counter()
-    dprob = _problem(aug, cond, strictness, solver, opts, assembly, diagnose=True)
+    dprob = _problem(aug, cond, strictness, solver, opts, assembly, base=base, diagnose=True)
     if level is not None:
         dprob.set_level(level)
     dres = dprob.solve(diag_mu)
