@@ -225,13 +225,8 @@ STRUCTURE_CASES = CASES + [
 ]
 
 
-@pytest.mark.parametrize("condition,extra", STRUCTURE_CASES)
-@pytest.mark.parametrize("mode", [{}, {"diagnose": True}, {"margin_delta": 2.0}])
-def test_structured_schur_complement_equals_the_general_formula(condition, extra, mode):
-    """Every built-in condition and option, in the design, diagnosis and
-    back-off problems: the pieces reproduce the coefficient data exactly
-    (the Schur matrices agree to round-off), and the matrix variables of
-    every LMI block go through the structured path (only scalars remain)."""
+def _structure_case(condition: str, extra: dict):
+    """(aug, condition) of one STRUCTURE_CASES entry."""
     from tsdesign.lmi.conditions import make_condition
 
     extra = dict(extra)
@@ -240,6 +235,17 @@ def test_structured_schur_complement_equals_the_general_formula(condition, extra
     cond = make_condition(condition, phi=extra.pop("phi", None)).with_region(extra.pop("pole_region", None))
     if "input_bounds" in extra:
         cond = cond.with_input_bounds(extra.pop("input_bounds").resolve(aug))
+    return aug, cond
+
+
+@pytest.mark.parametrize("condition,extra", STRUCTURE_CASES)
+@pytest.mark.parametrize("mode", [{}, {"diagnose": True}, {"margin_delta": 2.0}])
+def test_structured_schur_complement_equals_the_general_formula(condition, extra, mode):
+    """Every built-in condition and option, in the design, diagnosis and
+    back-off problems: the pieces reproduce the coefficient data exactly
+    (the Schur matrices agree to round-off), and the matrix variables of
+    every LMI block go through the structured path (only scalars remain)."""
+    aug, cond = _structure_case(condition, extra)
     fast, M, ref = _structured_vs_general(aug, cond, **mode)
     np.testing.assert_allclose(M, ref, rtol=1e-11, atol=1e-11 * np.abs(ref).max())
     for g in fast.groups:
@@ -318,15 +324,9 @@ def _same_sdp(a: BlockSDP, b: BlockSDP) -> None:
 def test_margin_problems_from_the_design_problem_are_the_ones_built_alone(condition, extra, mode):
     """DirectProblem.with_margin (the diagnosis of a failed design, the back-off of a
     verified one) gives the solver exactly the data of the problem assembled on its own."""
-    from tsdesign.lmi.conditions import make_condition
     from tsdesign.lmi.direct import DirectProblem
 
-    extra = dict(extra)
-    aug = double_integrator() if "input_bounds" in extra else _four_rule_aug() if extra.pop("r4", False) else (
-        random_ts_aug(2))
-    cond = make_condition(condition, phi=extra.pop("phi", None)).with_region(extra.pop("pole_region", None))
-    if "input_bounds" in extra:
-        cond = cond.with_input_bounds(extra.pop("input_bounds").resolve(aug))
+    aug, cond = _structure_case(condition, extra)
     alone = DirectProblem(aug, cond, 1e-6, "TSDESIGN_IPM", {}, **mode)
     design = DirectProblem(aug, cond, 1e-6, "TSDESIGN_IPM", {})
     derived = design.with_margin(**mode)
