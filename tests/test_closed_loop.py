@@ -351,6 +351,9 @@ def test_cli_compare_end_to_end(tmp_path, capsys):
     assert {"PDC T1-Q", "gain scheduling", "vertex blend", "quadratic", variant} <= laws
     assert res["design"]["status"] == "verified"
     assert res["baselines"][variant]["constraints"]["pole_region"]["max_radius_rad_s"] == 10.0
+    cost = res["baselines"][variant]["constraint_cost"]  # what the region costs in γ, against the main design
+    assert cost["against"] == "PDC T1-Q" and cost["gamma_without"] == res["design"]["gamma"]
+    assert cost["gamma"] == res["baselines"][variant]["gamma"] and cost["ratio"] > 1.0 - 1e-4
     for law in laws:
         m = next(iter(res["manoeuvres"].values()))[law]
         assert m["status"] in ("flown", "left the envelope", "numerically unstable", "not converged")

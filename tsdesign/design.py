@@ -344,6 +344,34 @@ def fly_one(plant, law, ref, outputs, trim, reference, t_final, dt, sample_time,
                        progress=progress)
 
 
+def _constraint_costs(extra, done, variant_weights, design, ls, comparison, baselines) -> None:
+    """What each constrained variant of a comparison costs in γ: its γ against the
+    design of the same condition and weights without constraints, when the
+    comparison has one (the main design, or an extra condition); recorded as
+    ``baselines[name]["constraint_cost"]`` and in the comparison's text."""
+    none = {"output_weights": None, "input_weights": None}
+    plain: dict[str, tuple[str, Any]] = {}
+    if ls.pole_region is None and ls.input_bounds is None and design.ok:
+        plain[design.condition] = (f"PDC {design.condition}", design)
+    for (name, cond, region, bounds), d2 in zip(extra, done, strict=True):
+        if region is None and bounds is None and variant_weights.get(name, none) == none and d2.ok:
+            plain.setdefault(cond, (name, d2))
+    for (name, cond, region, bounds), d2 in zip(extra, done, strict=True):
+        if region is None and bounds is None:
+            continue
+        against = plain.get(cond) if variant_weights.get(name, none) == none else None
+        if against is None or not d2.ok:
+            baselines[name]["constraint_cost"] = {
+                "against": None, "note": "no verified design of the same condition and weights without the "
+                                         "constraints in this comparison"}
+            continue
+        g0, g = against[1].gamma, d2.gamma
+        baselines[name]["constraint_cost"] = {"against": against[0], "gamma_without": g0, "gamma": g,
+                                              "ratio": g / g0}
+        comparison[name]["what"] += f"; the constraints cost gamma {g0:.4g} -> {g:.4g} (x{g / g0:.3g}, against " \
+                                    f"'{against[0]}')"
+
+
 def design_one(aug, condition: str, kwargs: dict[str, Any]):
     """One extra LMI design of a comparison (module-level: it runs on worker processes)."""
     from .lmi import synthesize
@@ -609,6 +637,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
             if d2.ok:
                 laws[name] = PDCLaw(d2, step.ts_model, offset=offset, name=name)
                 extra_designs[name] = d2
+        _constraint_costs(extra, extra_done, variant_weights, design, ls, comparison, baselines)
         timings["baselines"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     runs = fly_recipe(recipe, step, ref, laws, trim=trim, progress=progress, t_final_scale=t_final_scale,
