@@ -335,5 +335,6 @@ def test_margin_problems_from_the_design_problem_are_the_ones_built_alone(condit
     _same_sdp(alone.block_sdp(), derived.block_sdp())
     with pytest.raises(InvalidInput, match="already has a margin"):
         derived.with_margin(diagnose=True)
-    with pytest.raises(InvalidInput, match="not both"):
-        design.with_margin(margin_delta=1.0, diagnose=True)
+    for wrong in ({"margin_delta": 1.0, "diagnose": True}, {}):
+        with pytest.raises(InvalidInput, match="exactly one of margin_delta"):
+            design.with_margin(**wrong)

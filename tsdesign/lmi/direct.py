@@ -220,7 +220,7 @@ class DirectProblem(ProblemInfo):
         if self._margin_mode:
             raise InvalidInput("with_margin: this problem already has a margin variable")
         if (margin_delta is None) == (not diagnose):
-            raise InvalidInput("with_margin: give margin_delta (back-off) or diagnose=True, not both")
+            raise InvalidInput("with_margin: give exactly one of margin_delta (the back-off) and diagnose=True")
         new = object.__new__(DirectProblem)
         new.__dict__.update(self.__dict__)  # the condition's data, shared read-only
         new.solver_opts = dict(self.solver_opts)
