@@ -344,22 +344,22 @@ def fly_one(plant, law, ref, outputs, trim, reference, t_final, dt, sample_time,
                        progress=progress)
 
 
-def _constraint_costs(extra, done, variant_weights, design, ls, comparison, baselines) -> None:
+def _constraint_costs(extra, done, reweighted: set[str], design, ls, comparison, baselines) -> None:
     """What each constrained variant of a comparison costs in γ: its γ against the
     design of the same condition and weights without constraints, when the
     comparison has one (the main design, or an extra condition); recorded as
-    ``baselines[name]["constraint_cost"]`` and in the comparison's text."""
-    none = {"output_weights": None, "input_weights": None}
+    ``baselines[name]["constraint_cost"]`` and in the comparison's text; ``reweighted``:
+    the variants with weights of their own."""
     plain: dict[str, tuple[str, Any]] = {}
     if ls.pole_region is None and ls.input_bounds is None and design.ok:
         plain[design.condition] = (f"PDC {design.condition}", design)
     for (name, cond, region, bounds), d2 in zip(extra, done, strict=True):
-        if region is None and bounds is None and variant_weights.get(name, none) == none and d2.ok:
+        if region is None and bounds is None and name not in reweighted and d2.ok:
             plain.setdefault(cond, (name, d2))
     for (name, cond, region, bounds), d2 in zip(extra, done, strict=True):
         if region is None and bounds is None:
             continue
-        against = plain.get(cond) if variant_weights.get(name, none) == none else None
+        against = None if name in reweighted else plain.get(cond)
         if against is None or not d2.ok:
             baselines[name]["constraint_cost"] = {
                 "against": None, "note": "no verified design of the same condition and weights without the "
@@ -613,9 +613,9 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
                                           "cost": f"{len(vb.gamma)} LTI designs, {vb.wall_time_s:.1f} s"}
         extra = [(c, c, None, None) for c in bs.conditions] + [
             (v.name, v.condition, v.pole_region, variant_bounds[v.name]) for v in bs.variants]
-        none = {"output_weights": None, "input_weights": None}
-        augs = [aug if variant_weights.get(name, none) == none else
-                augmented_model(recipe, step, ref, **variant_weights[name]) for name, *_ in extra]
+        reweighted = {name for name, w in variant_weights.items() if any(v is not None for v in w.values())}
+        augs = [augmented_model(recipe, step, ref, **variant_weights[name]) if name in reweighted else aug
+                for name, *_ in extra]
         jobs = [(a, cond, dict(mu=design.mu if REGISTRY[cond].uses_mu else None, phi=ls.phi, solver=ls.solver,
                                relaxation=ls.relaxation, pole_region=region, input_bounds=bounds))
                 for a, (_, cond, region, bounds) in zip(augs, extra, strict=True)]
@@ -624,7 +624,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         for (name, _, region, bounds), d2 in zip(extra, extra_done, strict=True):
             baselines[name] = d2.as_dict()
             what = d2.certifies + (f"; poles of every frozen loop in {region!r}" if region is not None else "")
-            w_out, w_in = variant_weights.get(name, none).values()
+            w_out, w_in = variant_weights.get(name, {"output_weights": None, "input_weights": None}).values()
             if w_out is not None:
                 what += f"; output weights {dict(zip(rs.outputs, w_out, strict=True))}"
             if w_in is not None:
@@ -637,7 +637,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
             if d2.ok:
                 laws[name] = PDCLaw(d2, step.ts_model, offset=offset, name=name)
                 extra_designs[name] = d2
-        _constraint_costs(extra, extra_done, variant_weights, design, ls, comparison, baselines)
+        _constraint_costs(extra, extra_done, reweighted, design, ls, comparison, baselines)
         timings["baselines"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     runs = fly_recipe(recipe, step, ref, laws, trim=trim, progress=progress, t_final_scale=t_final_scale,
