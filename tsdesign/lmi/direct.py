@@ -31,6 +31,7 @@ import scipy.sparse as sp
 
 from ..errors import InvalidInput
 from .affine import Affine, Equality, _csr
+from .certificate import infeasibility_certificate
 from .conditions.base import Condition
 from .factored import Factored, NotFactored, PieceGroups
 from .problem import ProblemInfo, values_of
@@ -340,6 +341,9 @@ class DirectProblem(ProblemInfo):
         values = self._values(x)
         if self.t is not None:
             self.t.value = None if x is None else float(x[self._t])
+        # a design the solver found infeasible: its certificate, checked (None when a check fails)
+        cert = (infeasibility_certificate(self, prob, res, mu)
+                if status == "infeasible" and not self._margin_mode else None)
         return {"status": status, "error": "" if status != "solver_error" else f"{SOLVER_NAME}: {res.status}",
                 "values": values, "compile_s": t1 - t0, "solve_s": res.solve_time,
-                "wall_s": time.perf_counter() - t0, "iters": res.iterations}
+                "wall_s": time.perf_counter() - t0, "iters": res.iterations, "certificate": cert}

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import InfeasibleDesign, InvalidInput, SolverFailed
 from ..progress import progress_bar
+from .certificate import Certificate
 from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition
 from .design_record import Design, DesignStatus
 from .direct import DirectProblem, direct_supported
@@ -200,7 +201,7 @@ def synthesize(
     if not verified:
         last_check = outcomes[trials[-1]["mu"]][4]
         design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check, level,
-                          assembly, base=prob)
+                          assembly, base=prob, certificate={m: o[5].get("certificate") for m, o in outcomes.items()})
         if throw:
             if design.status in (DesignStatus.SOLVER_FAILED, DesignStatus.ITERATION_LIMIT):
                 raise SolverFailed(design.diagnostics)
@@ -267,9 +268,12 @@ def _constraints(cond: Condition, bounds: InputBounds | None, level: float | Non
 
 
 def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check: str,
-             level: float | None, assembly: str = "auto", base: Problem | DirectProblem | None = None) -> Design:
-    """The Design of a search without a verified point, with the diagnosis
-    of the bounded phase-1 problem at the last μ tried."""
+             level: float | None, assembly: str = "auto", base: Problem | DirectProblem | None = None,
+             certificate: dict[Any, Certificate | None] | None = None) -> Design:
+    """The Design of a search without a verified point, with its diagnosis at the
+    last μ of the list: the solver's infeasibility certificate there where it
+    passed its checks and bounds the phase-1 margin below 0
+    (:mod:`tsdesign.lmi.certificate`), else the bounded phase-1 problem solved."""
     last = trials[-1]
     st = DesignStatus(last["status"])
     msg = (f"{cond.name}: no verified design; attempts: "
@@ -277,6 +281,13 @@ def _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, l
     if last_check:
         msg += f"; last verification: {last_check}"
     diag_mu = mus[-1]
+    cert = certificate.get(diag_mu) if certificate else None
+    if cert is not None and cert.margin_bound < 0:  # the solver's certificate, checked, decides: no second solve
+        msg += "; " + cert.describe()
+        return Design(status=DesignStatus.INFEASIBLE, gamma=math.inf, K=[], N=[], mu=diag_mu, margins={},
+                      min_margin=-math.inf, cond_R=None, solver_status=str(last["solver_status"]),
+                      iterations=last["iterations"], compile_time_s=timing["compile"],
+                      solve_time_s=timing["solve"], diagnostics=msg, **common)
     t1 = time.perf_counter()
     dprob = _problem(aug, cond, strictness, solver, opts, assembly, base=base, diagnose=True)
     if level is not None:
