@@ -638,3 +638,26 @@ def test_f16_recipe_with_the_elevator_lag_in_the_design_model(tmp_path):
     assert ts["state_names"][-1] == "elevator_position" and len(ts["state_names"]) == 6
     assert main(["simulate", str(recipe), str(out), "--time-scale", "0.05"]) == 0
 
+
+
+def test_more_halvings_allowed_only_decide_more_runs():
+    """The step-halving check stops at its first agreement: a run decided at the
+    third halving is the same run, bit for bit, whether three or five are allowed
+    (what raising the landings' max_refinements relies on), and with two it is
+    not converged."""
+    from tsdesign.sim import IntegrationSettings, RunStatus
+
+    plant, law, _, _ = _stiff_loop()
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 5.0)])
+
+    def fly(k):
+        return closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=0.5,
+                           dt=0.02, anti_windup=False,
+                           integration=IntegrationSettings(method="rk4", rtol=3e-13, max_refinements=k))
+
+    two, three, five = fly(2), fly(3), fly(5)
+    assert two.status == RunStatus.NOT_CONVERGED
+    assert three.status == five.status == RunStatus.FLOWN
+    assert [c["refine"] for c in three.integration["checks"]] == [c["refine"] for c in five.integration["checks"]] \
+        == [2, 4, 8]
+    np.testing.assert_array_equal(three.x, five.x)

@@ -275,6 +275,9 @@ def test_the_report_compares_the_baseline_on_the_same_runs(tmp_path):
     ('turbulence = "light"', 'turbulence = "light"\nils_filter_s = -5.0', "ils_filter_s"),
     ('lead = "closed-loop"', 'lead = "model"', "field 'landing.lead' must be one of ('reference-model', "
                                                "'closed-loop'), got 'model'"),
+    ('lead = "closed-loop"', 'lead = "closed-loop"\nmax_refinements = 2.5',
+     "field 'landing.max_refinements' must be an integer in [1, 8], got 2.5"),
+    ('lead = "closed-loop"', 'lead = "closed-loop"\nmax_refinements = 12', "max_refinements"),
 ])
 def test_the_6dof_landing_recipe_refuses_bad_fields_when_loaded(tmp_path, old, new, fragment):
     """Each new field of synthesis/a310_autoland.toml is checked when the recipe loads, before any design."""

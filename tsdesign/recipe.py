@@ -240,6 +240,13 @@ def landing_spec(recipe: Recipe):
     kw = {k: t.number(k, low=0.0, low_open=True, default=getattr(d, k))
           for k in ("start_gear_height_m", "aim_point_m", "flare_height_m", "touchdown_sink_m_s", "dt_s",
                     "extra_time_s", "check_rtol")}
+    from .landing.flight import MAX_REFINEMENTS
+
+    refinements = t.number("max_refinements", low=1, high=MAX_REFINEMENTS, default=d.max_refinements)
+    if refinements != int(refinements):
+        raise ModelDefinitionError(f"{t.source}: field 'landing.max_refinements' must be an integer in "
+                                   f"[1, {MAX_REFINEMENTS}], got {refinements:g}")
+    kw["max_refinements"] = int(refinements)
     kw["fade_s"] = t.number("fade_s", low=0.0, default=d.fade_s)
     kw["decrab_height_m"] = t.number("decrab_height_m", low=0.0, default=d.decrab_height_m)
     kw["ils_filter_s"] = t.number("ils_filter_s", low=0.0, default=d.ils_filter_s)

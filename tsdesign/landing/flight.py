@@ -71,6 +71,9 @@ BATCH_JACOBIAN_INTERVAL_S = 1.0
 LEADS = ("reference-model", "closed-loop")
 
 
+MAX_REFINEMENTS = 8  # a landing's step-halving check: at most 2^8 times the first run's steps
+
+
 @dataclass(frozen=True)
 class LandingSettings:
     """The approach flown (recipe ``[landing]``; SI)."""
@@ -98,17 +101,24 @@ class LandingSettings:
     dt_s: float = 0.05
     extra_time_s: float = 40.0  # flown beyond the nominal time to the aiming point before giving up
     # The convergence check of a landing: step-halved runs agree to 2 % of the peak tracking error, up to
-    # three halvings.  Measured on a dispersed run with the EPR on its idle limit: RK4 converges at first
+    # five halvings.  Measured on a dispersed run with the EPR on its idle limit: RK4 converges at first
     # order through the actuator limits (differences 0.024, 0.018 of the tracking error at 2x, 4x), so the
-    # comparison's 1 % is out of reach there at any affordable step; 2 % is reached at 8x.
+    # comparison's 1 % is out of reach there at any affordable step; 2 % is reached at 8x.  Five, not
+    # three: run 940 of the 6-DOF campaign (seed 0), whose loop diverges laterally in the last metres, is
+    # still moving at 8x (its touchdown 0.2 s later) and agrees within five halvings; the check stops at its first
+    # agreement, so a run decided within three halvings is the same run with five.
     check_rtol: float = 0.02
-    max_refinements: int = 3
+    max_refinements: int = 5
 
     def __post_init__(self) -> None:
         for k in ("start_gear_height_m", "flare_height_m", "touchdown_sink_m_s", "dt_s", "extra_time_s", "check_rtol"):
             v = getattr(self, k)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidInput(f"landing.{k} must be a number > 0, got {v!r}")
+        if isinstance(self.max_refinements, bool) or not isinstance(self.max_refinements, int) or not (
+                1 <= self.max_refinements <= MAX_REFINEMENTS):
+            raise InvalidInput(f"landing.max_refinements must be an integer in [1, {MAX_REFINEMENTS}], "
+                               f"got {self.max_refinements!r}")
         for k in ("fade_s", "decrab_height_m", "ils_filter_s"):
             v = getattr(self, k)
             if not (math.isfinite(v) and v >= 0):
