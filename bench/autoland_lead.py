@@ -5,6 +5,8 @@ c.g., still air) on runways of slope -0.8 %, 0 and +0.8 % with three guidance se
 the reference model's lead with a 12 m flare (the previous recipe), the frozen closed
 loop's ramp lag (``[landing] lead = "closed-loop"``) with a 12 m flare, and with the
 recipe's 24 m flare.  Single-run runtime with the recipe's convergence check.
+``--longitudinal``: the same on synthesis/a310_autoland_longitudinal.toml (its recipe:
+the reference model's lead with a 12 m flare, the first setting).
 
 Prints JSON per setting and slope: the outcome, touchdown point and sink rate, and on
 the steady part of the descent (after 40 s, more than 60 m above the touchdown height)
@@ -26,10 +28,11 @@ from tsdesign.autoland import design_autoland
 from tsdesign.landing.benchmark import nominal
 from tsdesign.landing.flight import _approach, fly_landing
 
-RECIPE = Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland.toml"
+SYNTHESIS = Path(__file__).resolve().parents[1] / "synthesis"
+RECIPE = SYNTHESIS / "a310_autoland.toml"
 SETTINGS = {"reference-model lead, 12 m flare": ("reference-model", 12.0),
             "closed-loop lead, 12 m flare": ("closed-loop", 12.0),
-            "closed-loop lead, 24 m flare (the recipe)": ("closed-loop", 24.0)}
+            "closed-loop lead, 24 m flare": ("closed-loop", 24.0)}
 SLOPES_PERCENT = (-0.8, 0.0, 0.8)
 
 
@@ -45,7 +48,7 @@ def _fly(bundle, slope_percent: float) -> dict[str, object]:
     high = h[steady] - np.array([ap.guide.path_height(v) for v in x[steady]])
     return {"status": r["status"][:80], "converged": r["converged"], "integration": r["integration"],
             "touchdown_x_m": round(r["touchdown_x_m"], 1), "sink_rate_m_s": round(r["sink_rate_m_s"], 3),
-            "every_requirement_met": all(r["verdicts"].values()),
+            "every_requirement_met": all(v for v in r["verdicts"].values() if v is not None),  # (None: not evaluated)
             "above_glide_path_m": round(float(np.median(high)), 2),
             "speed_error_m_s": round(float(np.median(u[steady]) - ap.guide.u_approach_m_s), 2),
             "lead_s": round(ap.guide.lead_s, 3), "speed_lead_s": round(ap.guide.speed_lead_s, 3),
@@ -53,15 +56,20 @@ def _fly(bundle, slope_percent: float) -> dict[str, object]:
 
 
 def main() -> None:
+    import sys
+
     load0 = os.getloadavg()
-    bundle, _ = design_autoland(RECIPE, progress=False)
+    recipe = SYNTHESIS / "a310_autoland_longitudinal.toml" if "--longitudinal" in sys.argv[1:] else RECIPE
+    bundle, _ = design_autoland(recipe, progress=False)
     out: dict[str, object] = {}
     for name, (lead, flare) in SETTINGS.items():
         b = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, turbulence="none", lead=lead,
                                                                      flare_height_m=flare))
         out[name] = {f"slope {s:+.1f} %": _fly(b, s) for s in SLOPES_PERCENT}
         print(json.dumps({name: out[name]}), flush=True)
-    print(json.dumps({"settings": out, "gamma": bundle.design.gamma, "load_before": load0,
+    print(json.dumps({"recipe": recipe.name, "recipe_settings": {"lead": bundle.settings.lead,
+                                                                 "flare_height_m": bundle.settings.flare_height_m},
+                      "settings": out, "gamma": bundle.design.gamma, "load_before": load0,
                       "load_after": os.getloadavg()}, indent=1))
 
 

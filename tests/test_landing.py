@@ -145,10 +145,10 @@ def _shortened(bundle, start_m: float, extra_s: float):
 @pytest.fixture(scope="module")
 def short_bundle(autoland_bundle):
     """The longitudinal autoland recipe's design, flown from 100 m (shorter runs for the tests).
-    Measured on the nominal landing: from 40, 60 and 100 m it touches down at
-    0.68–0.69 m/s, 559–563 m past the threshold (the law designed without the
-    actuator lags needed about 15 s of approach to settle and did not land from
-    40 or 60 m)."""
+    Measured on the nominal landing with the recipe's closed-loop lead and 24 m flare: from 40,
+    60 and 100 m it touches down 520, 511 and 584 m past the threshold at 0.81, 0.81 and
+    0.74 m/s (the law designed without the actuator lags needed about 15 s of approach to
+    settle and did not land from 40 or 60 m)."""
     return _shortened(autoland_bundle, 100.0, 20.0)
 
 
