@@ -5,6 +5,8 @@ checks, which must reject a certificate of the wrong data."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from test_lmi import random_ts_aug
@@ -67,20 +69,26 @@ def test_certificate_of_other_data_is_rejected():
     assert infeasibility_certificate(dp, prob, res, 0.1) is None
 
 
-def test_failed_design_is_diagnosed_from_the_certificate_without_a_second_solve(monkeypatch):
-    """synthesize: the certificate decides INFEASIBLE and names its LMIs; the
-    phase-1 problem is neither built nor solved."""
+@pytest.mark.parametrize("seed,condition,first", [(0, "quadratic", "Xi["), (2, "T1-Q", "Theta[")])
+def test_failed_design_is_diagnosed_from_the_certificate_without_a_second_solve(monkeypatch, seed, condition, first):
+    """synthesize (T1-Q: the automatic μ search, diagnosed at the grid's last μ): the
+    certificate decides INFEASIBLE and names its LMIs; the phase-1 problem is neither
+    built nor solved."""
     from tsdesign.lmi import direct
+    from tsdesign.lmi.mu_search import MU_GRID
 
     def refuse(*_a, **_k):
         raise AssertionError("the phase-1 problem was built")
 
     monkeypatch.setattr(direct.DirectProblem, "with_margin", refuse)
-    d = synthesize(random_ts_aug(0, spread=5.0), condition="quadratic", solver="TSDESIGN-IPM", throw=False,
+    d = synthesize(random_ts_aug(seed, spread=5.0), condition=condition, solver="TSDESIGN-IPM", throw=False,
                    pole_region=PoleRegion(max_radius=0.05))
     assert d.status is DesignStatus.INFEASIBLE
-    assert "infeasibility certificate" in d.diagnostics and "t* <= -0.1" in d.diagnostics
-    assert "LMIs carrying the certificate Xi[" in d.diagnostics
+    assert "infeasibility certificate" in d.diagnostics
+    assert float(re.search(r"t\* <= (-?[0-9.e+-]+) with", d.diagnostics).group(1)) < -0.05
+    assert f"LMIs carrying the certificate {first}" in d.diagnostics
+    if condition == "T1-Q":
+        assert d.mu == MU_GRID[-1] and f"certificate at mu={MU_GRID[-1]}" in d.diagnostics
 
 
 def test_without_a_certificate_the_phase1_problem_decides():
