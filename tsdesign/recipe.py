@@ -233,15 +233,13 @@ def validate_recipe(recipe: Recipe) -> None:
 
 def landing_spec(recipe: Recipe):
     """``[landing]``: the approach of ``tsdesign landing`` (:class:`tsdesign.landing.LandingSettings`)."""
-    from .landing.flight import LandingSettings
+    from .landing.flight import MAX_REFINEMENTS, LandingSettings
 
     t = _need(recipe, "landing")
     d = LandingSettings()
     kw = {k: t.number(k, low=0.0, low_open=True, default=getattr(d, k))
           for k in ("start_gear_height_m", "aim_point_m", "flare_height_m", "touchdown_sink_m_s", "dt_s",
                     "extra_time_s", "check_rtol")}
-    from .landing.flight import MAX_REFINEMENTS
-
     refinements = t.number("max_refinements", low=1, high=MAX_REFINEMENTS, default=d.max_refinements)
     if refinements != int(refinements):
         raise ModelDefinitionError(f"{t.source}: field 'landing.max_refinements' must be an integer in "
