@@ -661,3 +661,43 @@ def test_more_halvings_allowed_only_decide_more_runs():
     assert [c["refine"] for c in three.integration["checks"]] == [c["refine"] for c in five.integration["checks"]] \
         == [2, 4, 8]
     np.testing.assert_array_equal(three.x, five.x)
+
+
+def test_auto_hands_a_run_rk4_never_decides_to_lsoda(monkeypatch):
+    """method="auto": when RK4 (the automatic choice for a non-stiff loop) never agrees
+    with itself, LSODA with its own check decides the run — the same result as
+    method="lsoda" — and the record keeps RK4's checks.  RK4 is made to disagree by
+    moving each of its runs' states by an amount that grows with the refinement."""
+    import importlib
+
+    from tsdesign.sim import IntegrationSettings, RunStatus
+
+    cl = importlib.import_module("tsdesign.sim.closed_loop")  # (the package exports the function of that name)
+
+    A = np.array([[-1.0, 0.5], [0.0, -2.0]])
+    plant = LinearPlant(A, np.eye(2))
+    ts = TSModel.from_lti(A, np.eye(2), state_names=plant.state_names, input_names=plant.input_names)
+    K = np.zeros((2, 6))
+    K[:, :2] = -2.0 * np.eye(2)
+    law = PDCLaw(lambda beta: (K, 2.0 * np.eye(2)), ts, offset=(np.zeros(2), np.zeros(2)), name="slow")
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 5.0)])
+    real = cl._fly
+
+    def drifting(loop, times, hold_steps, settings, refine, schedule, bar):
+        out = real(loop, times, hold_steps, settings, refine, schedule, bar)
+        out["Z"] = out["Z"] + 1e-2 * refine
+        return out
+
+    def fly(method):
+        settings = IntegrationSettings(method=method, max_refinements=2)
+        return closed_loop(plant, law, REF, outputs=["x1", "x2"], trim=_trim(plant), reference=ref, t_final=1.0,
+                           dt=0.02, anti_windup=False, integration=settings)
+
+    monkeypatch.setattr(cl, "_fly", drifting)
+    assert fly("rk4").status == RunStatus.NOT_CONVERGED
+    res, lsoda = fly("auto"), fly("lsoda")
+    assert res.status == RunStatus.FLOWN and res.integration["converged"]
+    assert res.integration["method"].startswith("LSODA")
+    assert "after RK4 did not converge in 2 halvings" in res.integration["method"]
+    assert [c.get("method") for c in res.integration["checks"]][:2] == ["rk4", "rk4"]
+    np.testing.assert_array_equal(res.x, lsoda.x)

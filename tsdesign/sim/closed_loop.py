@@ -38,8 +38,11 @@ so a loop with 1000 rad/s poles is integrated stably at any ``dt``.  Every
 run is then repeated with every step halved; it is reported only when the
 two agree (outputs within ``rtol`` of the peak tracking error, or the same
 envelope exit within two output intervals).  Otherwise the steps are halved
-again, up to ``max_refinements`` times, and a run that never agrees is
-reported as ``not converged``.  The law is evaluated at every RK4 stage
+again, up to ``max_refinements`` times.  When RK4 was the automatic choice
+(``method="auto"``, a continuous law) and its halvings never agree, the run is
+flown again by LSODA with its own check (a tenth of the tolerance per
+refinement); a run that never agrees either way is reported as
+``not converged``.  The law is evaluated at every RK4 stage
 (continuous) or at the sample instants (ZOH, ``sample_time``): the sample
 period belongs to the controller, the integration step to the solver.
 
@@ -557,6 +560,23 @@ def closed_loop(
     bar = progress_bar(steps * 3, progress, unit="step", desc=f"closed loop ({law.name})")
     checks: list[dict[str, Any]] = []
     converged = False
+
+    def with_lsoda():
+        rt = settings.lsoda_rtol
+        runs = [_fly_lsoda(loop, times, rt, settings, 1, bar)]
+        checks, ok = [], False
+        for level in range(1, settings.max_refinements + 1):
+            runs.append(_fly_lsoda(loop, times, rt * 10.0**-level, settings, 2**level, bar))
+            ok, worst, why = _agreement(loop, runs[-2], runs[-1], settings.rtol, dt)
+            checks.append({"lsoda_rtol": rt * 10.0**-level, "agree": ok,
+                           "difference": worst if math.isfinite(worst) else None, "why": why})
+            if ok:
+                break
+        described = (f"LSODA (scipy), law inside the right-hand side, rtol {rt:g} (RK4 substeps where it "
+                     f"chatters: {runs[-1]['rk4_intervals']} output intervals); check: re-run at a tenth of the "
+                     f"tolerance and half the RK4 steps (rtol {settings.rtol} of the tracking error)")
+        return runs, checks, ok, described
+
     if method == "rk4":
         runs = [_fly(loop, times, hold_steps, settings, 1, schedule, bar)]
         for level in range(1, settings.max_refinements + 1):
@@ -569,26 +589,24 @@ def closed_loop(
                 break
         described = (f"rk4, substeps from the closed loop's spectral radius (safety {settings.safety}), "
                      f"step-halving check (rtol {settings.rtol})")
+        if not converged and settings.method == "auto" and not hold_steps:
+            # RK4 was the automatic choice and its halvings never agreed (a loop riding its limits
+            # through noise): LSODA with its own check decides, and the record keeps RK4's checks
+            rk4_checks = checks
+            runs, checks, converged, described = with_lsoda()
+            described += f"; after RK4 did not converge in {len(rk4_checks)} halvings"
+            checks = [{**c, "method": "rk4"} for c in rk4_checks] + checks
     else:
-        rt = settings.lsoda_rtol
-        runs = [_fly_lsoda(loop, times, rt, settings, 1, bar)]
-        for level in range(1, settings.max_refinements + 1):
-            runs.append(_fly_lsoda(loop, times, rt * 10.0**-level, settings, 2**level, bar))
-            ok, worst, why = _agreement(loop, runs[-2], runs[-1], settings.rtol, dt)
-            checks.append({"lsoda_rtol": rt * 10.0**-level, "agree": ok,
-                           "difference": worst if math.isfinite(worst) else None, "why": why})
-            if ok:
-                converged = True
-                break
-        described = (f"LSODA (scipy), law inside the right-hand side, rtol {rt:g} (RK4 substeps where it "
-                     f"chatters: {runs[-1]['rk4_intervals']} output intervals); check: re-run at a tenth of the "
-                     f"tolerance and half the RK4 steps (rtol {settings.rtol} of the tracking error)")
+        runs, checks, converged, described = with_lsoda()
     if bar is not None:
         bar.close()
     fine = runs[-1]
     if not converged:
         status = RunStatus.NOT_CONVERGED
-        message = (f"not converged: with {len(checks)} refinement(s) the answer still changes "
+        n_rk4 = sum(c.get("method") == "rk4" for c in checks)
+        tried = (f"{n_rk4} RK4 and {len(checks) - n_rk4} LSODA refinement(s)" if n_rk4
+                 else f"{len(checks)} refinement(s)")
+        message = (f"not converged: with {tried} the answer still changes "
                    f"({checks[-1]['why']}); finest run: {fine['message'] or 'completed'}")
     elif fine["how"] == "completed":
         status, message = RunStatus.FLOWN, ""
