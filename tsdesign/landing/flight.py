@@ -358,6 +358,8 @@ def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturat
     out["converged"] = bool(res.integration.get("converged"))
     out["integration"] = method
     out["integration_check"] = f"step halving up to {s.max_refinements}x, rtol {s.check_rtol} of the tracking error"
+    if "after RK4 did not converge" in str(res.integration.get("method", "")):
+        out["integration_check"] += "; RK4 never agreed, LSODA with a tenth of the tolerance per refinement decided"
     if res.status == RunStatus.ENDED:
         out["status"] = "touched down"
         out.update(touchdown(res, ap.plant, (ap.field or ap.wind) if ap.wind.size == 3 else None))
