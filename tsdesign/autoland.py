@@ -185,7 +185,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                        design=bundle.design, timings=timings, seed=seed, worst=worst, baseline=baseline,
                        law_info=bundle.info, turbulence=bundle.settings.turbulence,
                        ils_noise_ua=bundle.settings.ils_noise_ua, ils_filter_s=bundle.settings.ils_filter_s,
-                       lead=bundle.settings.lead, premises=bundle.settings.premises)
+                       lead=bundle.settings.lead, premises=bundle.settings.premises,
+                       wind_profile=bundle.settings.wind_profile)
         (tmp / "results.json").write_text(dumps(results))
     return results
 

@@ -255,6 +255,13 @@ def landing_spec(recipe: Recipe):
         if kw["turbulence"] not in INTENSITIES_W20_M_S:
             raise ModelDefinitionError(f"{t.source}: field 'landing.turbulence' must be one of "
                                        f"{tuple(INTENSITIES_W20_M_S)}, got {kw['turbulence']!r}")
+    if t.has("wind_profile"):
+        from .landing.wind_profile import WIND_PROFILES
+
+        kw["wind_profile"] = t.string("wind_profile")
+        if kw["wind_profile"] not in WIND_PROFILES:
+            raise ModelDefinitionError(f"{t.source}: field 'landing.wind_profile' must be one of {WIND_PROFILES}, "
+                                       f"got {kw['wind_profile']!r}")
     if t.has("lead"):
         from .landing.flight import LEADS
 

@@ -18,7 +18,10 @@ to the run's mean wind, as air data would give them (the scheduling does not
 see the turbulence: the mean wind is the air mass the law's polytope
 describes, and a quadratic certificate holds for any weight trajectory, so
 the choice changes which vertex mix is used, not what is certified).  In
-still air it is the TS model's own premise map.  The body components follow
+still air it is the TS model's own premise map.  With ``wind_shear`` the mean
+wind is the logarithmic profile's at the state's c.g. height h
+(:mod:`.wind_profile`; the TS state has no along-track position, so the height
+is taken above the threshold's level, not above a sloped runway's surface).  The body components follow
 the flight model's convention exactly (``tsdesign/aircraft/a310.py``, eq. (16):
 V_a = V − R_{v→b} W with R from :func:`~tsdesign.aircraft.rotations.euler_to_dcm`).
 """
@@ -31,6 +34,7 @@ import numpy as np
 
 from ..aircraft.rotations import euler_to_dcm
 from ..errors import InvalidInput
+from .wind_profile import log_profile_factor
 
 __all__ = ["PREMISE_FRAMES", "AirRelativePremises"]
 
@@ -51,9 +55,11 @@ class AirRelativePremises:
         Each run's mean wind, m/s.
     state_names : the layout of the states x this map reads (default the TS model's);
         φ and ψ are taken as 0 when absent (the plane of symmetry).
+    wind_shear : bool
+        The mean wind given at 33 ft, varying with the height h by the logarithmic profile.
     """
 
-    def __init__(self, ts_model, wind_ned_m_s, state_names: Sequence[str] | None = None):
+    def __init__(self, ts_model, wind_ned_m_s, state_names: Sequence[str] | None = None, wind_shear: bool = False):
         names = tuple(ts_model.state_names if state_names is None else state_names)
         prem = ts_model.premise_states
         if prem is None or any(n not in names for n in prem):
@@ -66,14 +72,17 @@ class AirRelativePremises:
         if w.shape[-1] != 3 or w.ndim > 2:
             raise InvalidInput(f"the mean wind must be (north, east, down) or (north, down) m/s per run, "
                                f"got shape {w.shape}")
-        self._ts, self._names, self.wind = ts_model, names, w
+        if wind_shear and "h" not in names:
+            raise InvalidInput(f"a sheared mean wind needs the height h among the states {names}")
+        self._ts, self._names, self.wind, self.wind_shear = ts_model, names, w, wind_shear
+        self._h = names.index("h") if wind_shear else None
         self._index = [names.index(n) for n in prem]
         self._att = tuple(names.index(a) if a in names else None for a in ("phi", "theta", "psi"))
         self._body = [(col, _BODY[n]) for col, n in enumerate(prem) if n in _BODY]
 
     def take(self, idx: np.ndarray) -> AirRelativePremises:
         """The map of runs ``idx`` (a batch's rows)."""
-        return AirRelativePremises(self._ts, np.atleast_2d(self.wind)[idx], self._names)
+        return AirRelativePremises(self._ts, np.atleast_2d(self.wind)[idx], self._names, self.wind_shear)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Premises (P,) at one state x (n,) — the wind (3,) — or (R, P) at states (R, n) — one wind row per run."""
@@ -85,7 +94,8 @@ class AirRelativePremises:
         if x.ndim == 1:
             phi, theta, psi = float(phi), float(theta), float(psi)
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = euler_to_dcm(phi, theta, psi)
-        wn, we, wd = self.wind[..., 0], self.wind[..., 1], self.wind[..., 2]
+        wind = self.wind if self._h is None else self.wind * log_profile_factor(x[..., self._h])[..., None]
+        wn, we, wd = wind[..., 0], wind[..., 1], wind[..., 2]
         body = (r11 * wn + r21 * we + r31 * wd, r12 * wn + r22 * we + r32 * wd, r13 * wn + r23 * we + r33 * wd)
         for col, k in self._body:
             p[..., col] = p[..., col] - body[k]

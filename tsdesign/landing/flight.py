@@ -14,7 +14,9 @@ The plant is the recipe's channel:
   the crab that the mean crosswind asks for, flown with the localizer and
   the decrab (:class:`~.guidance.RunwayPath`); every requirement is evaluated.
 
-Wind: each run's mean wind, constant with height, plus — with
+Wind: each run's mean wind (at 33 ft), constant with height or, with
+``LandingSettings.wind_profile = "log"``, growing with height by the
+logarithmic profile of MIL-F-8785C (:mod:`.wind_profile`), plus — with
 ``LandingSettings.turbulence`` other than "none" — the run's own seeded
 Dryden turbulence (:mod:`.turbulence`, from its ``disturbance_seed``).
 Sensing: with ``LandingSettings.ils_noise_ua`` the law and the guidance see
@@ -48,6 +50,7 @@ from .benchmark import REQUIREMENTS
 from .guidance import GlidePath, RunwayPath, north_speed
 from .ils import ILSReceiver
 from .turbulence import INTENSITIES_W20_M_S, Turbulence, TurbulenceBatch
+from .wind_profile import WIND_PROFILES, ShearedPlant, WindShear, log_profile_factor
 
 __all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "fly_landing", "fly_landings", "touchdown"]
 
@@ -94,6 +97,9 @@ class LandingSettings:
     premises: str = "ground-relative"
     decrab_height_m: float = 6.0  # the 6-DOF approach's heading goes from the crab to the runway axis below it
     turbulence: str = "none"  # Dryden turbulence's intensity (turbulence.INTENSITIES_W20_M_S), each run seeded
+    # the mean wind's variation with height (wind_profile.WIND_PROFILES): "constant", the run's mean wind at every
+    # height; "log", MIL-F-8785C's logarithmic profile through the run's mean wind at 33 ft
+    wind_profile: str = "constant"
     # the ILS beam noise's standard deviations (localizer, glide slope) in uA: the law then flies from the
     # ILS-derived positions (ils.ILSReceiver); None: from the true positions
     ils_noise_ua: tuple[float, float] | None = None
@@ -131,6 +137,8 @@ class LandingSettings:
             raise InvalidInput(f"landing.lead must be one of {LEADS}, got {self.lead!r}")
         if self.premises not in PREMISE_FRAMES:
             raise InvalidInput(f"landing.premises must be one of {PREMISE_FRAMES}, got {self.premises!r}")
+        if self.wind_profile not in WIND_PROFILES:
+            raise InvalidInput(f"landing.wind_profile must be one of {WIND_PROFILES}, got {self.wind_profile!r}")
         if self.turbulence not in INTENSITIES_W20_M_S:
             raise InvalidInput(f"landing.turbulence must be one of {tuple(INTENSITIES_W20_M_S)}, "
                                f"got {self.turbulence!r}")
@@ -191,13 +199,15 @@ def sink_rate_of(x: np.ndarray, state_names) -> np.ndarray:
     return -np.sin(th) * u + np.sin(phi) * np.cos(th) * v + np.cos(phi) * np.cos(th) * w
 
 
-def touchdown(res, plant: A310Approach | A310RunwayApproach, wind: np.ndarray | None = None) -> dict[str, float]:
+def touchdown(res, plant: A310Approach | A310RunwayApproach, wind: np.ndarray | None = None,
+              shear: WindShear | None = None) -> dict[str, float]:
     """Touchdown values interpolated to zero gear height between the last two
     output samples: x [m], sink rate [m/s, positive down], pitch [rad],
     ground speed along the runway [m/s], time [s]; for the 6-DOF plant also the
     lateral deviation y [m], bank φ [rad] and the sideslip β [rad] of the air
     velocity (``wind``: NED m/s, or a function of time such as
-    :class:`~.turbulence.Turbulence`), NaN for the plane of symmetry."""
+    :class:`~.turbulence.Turbulence`; ``shear``: its change with height, added at the
+    touchdown state), NaN for the plane of symmetry."""
     X = res.x
     clear = plant.ground_clearance_m(X[-2:])
     c0, c1 = float(clear[0]), float(clear[1])
@@ -212,6 +222,8 @@ def touchdown(res, plant: A310Approach | A310RunwayApproach, wind: np.ndarray | 
         X12, _ = plant.embed(xk[:11], np.zeros(4))
         t_td = out["touchdown_t_s"]
         W = np.zeros(3) if wind is None else np.asarray(wind(t_td) if callable(wind) else wind, dtype=float)
+        if shear is not None:
+            W = W + shear.increment(xk)
         out.update(ground_speed_m_s=float(north_speed(xk)), lateral_deviation_m=float(xk[names.index("y")]),
                    bank_rad=float(xk[names.index("phi")]),
                    sideslip_rad=float(plant.full.air_data(X12, W)["beta"]),
@@ -235,6 +247,12 @@ class _Approach:
     field: Turbulence | None = None  # the mean wind plus the run's turbulence (NED), None without turbulence
     sensor: ILSReceiver | None = None  # the ILS-derived positions the law sees, None: the true ones
     premises: AirRelativePremises | None = None  # where the law evaluates its weights (None: the TS model's map)
+    shear: WindShear | None = None  # the mean wind's change with height (None: constant with height)
+
+    @property
+    def flown_plant(self):
+        """The plant the runtime integrates: with the wind's shear when there is one."""
+        return self.plant if self.shear is None else ShearedPlant(self.plant, self.shear)
 
     def wind_at(self, t: float) -> np.ndarray:
         """The wind (the plant's components) at time t."""
@@ -255,30 +273,45 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
     # NED: a headwind blows from the north; a positive crosswind blows to the east (from the left)
     wind_ned = (-params["headwind_m_s"], params["crosswind_m_s"] if runway else 0.0, 0.0)
     h_index = plant.state_names.index("h")
-    probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m, wind_ned_m_s=wind_ned)
     slope = float(params.get("runway_slope", 0.0))
+    sheared = s.wind_profile == "log"
+    # with the log profile the trim flies in the mean wind at its start height (the probe's: about 300 m)
+    start = float(log_profile_factor(s.start_gear_height_m)) if sheared else 1.0
+    probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m,
+                       wind_ned_m_s=tuple(start * w for w in wind_ned))
     # the c.g. height with the gear on a flat runway (the probe's trim is at x = 0, where the surface is at 0)
     h_td = float(probe.x[h_index] - plant.ground_clearance_m(probe.x))
     h0 = float(probe.x[h_index]) + params["beam_offset_m"]
     # on the beam at the probe height (the beam passes h_td + s·x_aim over the aiming point)
     x0 = s.aim_point_m - (float(probe.x[h_index]) - h_td - slope * s.aim_point_m) / math.tan(-gamma)
+    if sheared:
+        start = float(log_profile_factor(h0 - slope * x0))
+    wind_start = tuple(start * w for w in wind_ned)
     if runway:
-        trim = plant.crab_trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
+        trim = plant.crab_trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_start, x_m=x0)
         vg = float(north_speed(trim.x))
     else:
-        trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_ned, x_m=x0)
+        trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_start, x_m=x0)
         vg = float(trim.x[0] * math.cos(trim.x[3]) + trim.x[1] * math.sin(trim.x[3]))
     values = dict(zip(plant.state_names, trim.x, strict=True))
     values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
     offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
     wind = np.array(wind_ned) if runway else np.array([wind_ned[0], 0.0])  # the plant's components
-    premises = AirRelativePremises(bundle.ts_model, wind) if s.premises == "air-relative" else None
+    names = plant.state_names
+    shear = WindShear(wind, h_index, names.index("x"), slope) if sheared else None
+    premises = (AirRelativePremises(bundle.ts_model, wind, wind_shear=sheared) if s.premises == "air-relative"
+                else None)
     lead, speed_lead = float(-1.0 / bundle.reference.A_m[1, 1]), 0.0
     if s.lead == "closed-loop":
         lead, speed_lead = closed_loop_lead(bundle, offset[0], premises)
     path = dict(u_approach_m_s=float(trim.x[0]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
                 touchdown_cg_height_m=h_td, lead_s=lead, speed_lead_s=speed_lead, flare_height_m=s.flare_height_m,
                 touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s, runway_slope=slope)
+    if sheared:
+        # hold the trim's airspeed: the body-x component of the mean wind (W_ref) at the trim's attitude
+        theta0, psi0 = float(trim.x[names.index("theta")]), float(trim.x[8]) if runway else 0.0
+        path.update(wind_shear=True, shear_start_factor=start,
+                    shear_speed_m_s=math.cos(theta0) * (math.cos(psi0) * wind_ned[0] + math.sin(psi0) * wind_ned[1]))
     guide = (RunwayPath(crab_rad=float(trim.x[8]), decrab_height_m=s.decrab_height_m, **path) if runway
              else GlidePath(**path))
     t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
@@ -287,18 +320,17 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
         # the field along the nominal path: the c.g. height above the runway falls at the glide path's rate
         field = Turbulence.along_approach(np.array(wind_ned), intensity=s.turbulence,
                                           seed=int(params.get("disturbance_seed", 0)), duration_s=t_final + s.dt_s,
-                                          dt_s=s.dt_s, airspeed_m_s=_airspeed(plant, trim.x, wind),
+                                          dt_s=s.dt_s, airspeed_m_s=_airspeed(plant, trim.x, start * wind),
                                           start_height_m=h0, sink_rate_m_s=vg * math.tan(-gamma),
                                           floor_height_m=h_td)
     sensor = None
     if s.ils_noise_ua is not None:
-        names = plant.state_names
         sensor = ILSReceiver.along_approach(
             seed=int(params.get("disturbance_seed", 0)), sigma_ua=tuple(s.ils_noise_ua), duration_s=t_final + s.dt_s,
             dt_s=s.dt_s, ground_speed_m_s=vg, filter_s=s.ils_filter_s, aim_point_m=s.aim_point_m, glide_slope_rad=gamma,
             touchdown_cg_height_m=h_td, flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
             x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
-    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor, premises)
+    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor, premises, shear)
 
 
 def closed_loop_lead(bundle: AutolandDesign, x_ts: np.ndarray, premises=None) -> tuple[float, float]:
@@ -334,19 +366,21 @@ def _not_flown(out: dict[str, Any], exc: Exception, t0: float, lateral: bool = F
     return out
 
 
-def outside_fraction(ts_model, plant, x: np.ndarray, air_wind: np.ndarray | None = None) -> float | None:
+def outside_fraction(ts_model, plant, x: np.ndarray, air_wind: np.ndarray | None = None,
+                     wind_shear: bool = False) -> float | None:
     """The share of the output samples ``x`` (plant states, (T, n)) at which a premise of
     ``ts_model`` lies outside its validity box (the law's weights are then clamped to the
     box's edge and its certificate does not cover the flight); None when the premises are
     not plant states.  ``air_wind``: the premises the law reads are air-relative, with
-    this mean wind (the plant's components; :class:`~.air_data.AirRelativePremises`)."""
+    this mean wind (the plant's components; :class:`~.air_data.AirRelativePremises`; ``wind_shear``:
+    with its logarithmic profile)."""
     names = ts_model.premise_states
     if names is None or any(n not in plant.state_names for n in names):
         return None
     x = np.asarray(x, dtype=float)
     if air_wind is not None:
         p = AirRelativePremises(ts_model, np.broadcast_to(air_wind, (x.shape[0], air_wind.size)),
-                                plant.state_names)(x)
+                                plant.state_names, wind_shear=wind_shear)(x)
     else:
         p = x[:, [plant.state_names.index(n) for n in names]]
     return float(np.mean(ts_model.outside(p).any(axis=1)))
@@ -362,15 +396,17 @@ def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturat
         out["integration_check"] += "; RK4 never agreed, LSODA with a tenth of the tolerance per refinement decided"
     if res.status == RunStatus.ENDED:
         out["status"] = "touched down"
-        out.update(touchdown(res, ap.plant, (ap.field or ap.wind) if ap.wind.size == 3 else None))
+        out.update(touchdown(res, ap.plant, (ap.field or ap.wind) if ap.wind.size == 3 else None, ap.shear))
     else:
         out["status"] = f"{res.status}: {res.message}" if res.message else str(res.status)
         out.update({r.quantity: math.nan for r in REQUIREMENTS})
     out["saturated_fraction"] = saturated_fraction  # time with any input on a limit
     out["lead_s"], out["speed_lead_s"] = ap.guide.lead_s, ap.guide.speed_lead_s  # the guidance's leads
     out["outside_fraction"] = (None if ts_model is None else
-                               outside_fraction(ts_model, ap.plant, res.x, None if ap.premises is None else ap.wind))
+                               outside_fraction(ts_model, ap.plant, res.x, None if ap.premises is None else ap.wind,
+                                                ap.shear is not None))
     out["premises"] = s.premises
+    out["wind_profile"] = s.wind_profile
     lateral = isinstance(ap.plant, A310RunwayApproach)
     out["verdicts"] = {r.name: (None if r.lateral and not lateral else
                                 (out["status"] == "touched down" and r.met(out[r.quantity])))
@@ -395,7 +431,7 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
     try:
         ap = _approach(bundle, params)
         law = PDCLaw(bundle.design, bundle.ts_model, offset=ap.offset, name="autoland", premises=ap.premises)
-        plant = ap.plant
+        plant = ap.flown_plant
 
         def on_ground(t: float, x: np.ndarray) -> str | None:
             return "main gear on the runway" if float(plant.ground_clearance_m(x)) <= 0.0 else None
@@ -421,8 +457,8 @@ class _BatchPlant:
     run as the one-aircraft model: ``tests/test_landing.py``)."""
 
     def __init__(self, plants: list[A310Approach] | list[A310RunwayApproach],
-                 values: dict[str, np.ndarray] | None = None):
-        self.plants = plants
+                 values: dict[str, np.ndarray] | None = None, shear: WindShear | None = None):
+        self.plants, self.shear = plants, shear
         ps0 = plants[0].full.params
         if values is None:  # every float parameter, one value per run
             ps = [p.full.params for p in plants]
@@ -441,13 +477,18 @@ class _BatchPlant:
         """Runs ``idx``: the parameter arrays indexed (the batch's Jacobians take subsets
         and tiled copies many times per landing), the same model as built from those runs."""
         idx = np.asarray(idx)
-        return _BatchPlant([self.plants[i] for i in idx], {k: v[idx] for k, v in self._values.items()})
+        return _BatchPlant([self.plants[i] for i in idx], {k: v[idx] for k, v in self._values.items()},
+                           None if self.shear is None else self.shear.take(idx))
 
     def derivatives(self, t: np.ndarray, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None) -> np.ndarray:
         """Every run's dx/dt; NaN for the runs whose state, input or wind cannot be evaluated
         (non-finite, or no airspeed: the one-aircraft model raises there), so that one diverging
         run stops alone (the batch marks it non-finite) instead of stopping its batch.  The
-        other rows are the same numbers either way (each row's arithmetic is its own)."""
+        other rows are the same numbers either way (each row's arithmetic is its own).  With a
+        ``shear``, each run's wind gets the mean wind's change with its height (wind_profile.py)."""
+        if self.shear is not None:
+            inc = self.shear.increment(x)
+            wind = inc if wind is None else wind + inc
         try:
             with np.errstate(all="ignore"):
                 return self.model.derivatives(0.0, x, u, wind)
@@ -516,11 +557,13 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
             _not_flown(outs[k], exc, t0, bundle.channel == "runway")
     if ready:
         aps = [a for _, a in ready]
-        plant = _BatchPlant([a.plant for a in aps])
+        plant = _BatchPlant([a.plant for a in aps],
+                            shear=None if aps[0].shear is None else WindShear.of([a.shear for a in aps]))
         law = BatchPDCLaw(bundle.design, bundle.ts_model, np.array([a.offset[0] for a in aps]),
                           np.array([a.offset[1] for a in aps]), name="autoland",
                           premises=None if aps[0].premises is None else  # each run's map, stacked
-                          AirRelativePremises(bundle.ts_model, np.array([a.wind for a in aps])))
+                          AirRelativePremises(bundle.ts_model, np.array([a.wind for a in aps]),
+                                              wind_shear=aps[0].shear is not None))
         guide = (RunwayPathBatch if bundle.channel == "runway" else GlidePathBatch).of([a.guide for a in aps])
         loop = BatchLoop(plant, law, guide, np.array([a.trim.x for a in aps]),
                          np.array([a.trim.u for a in aps]), np.array([a.t_final_s for a in aps]),

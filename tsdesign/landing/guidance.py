@@ -60,6 +60,7 @@ import numpy as np
 
 from ..errors import InvalidInput
 from ..sim.references import StateReference
+from .wind_profile import log_profile_factor
 
 __all__ = ["GlidePath", "GlidePathBatch", "RunwayPath", "RunwayPathBatch", "north_speed"]
 
@@ -78,6 +79,13 @@ class GlidePath(StateReference):
     speed_lead_s: float = 0.0       # L_uh: the speed reference led by this times the commanded vertical rate
     fade_s: float = 0.0             # the lead faded in as 1 - exp(-t / fade_s); 0: applied from the start
     runway_slope: float = 0.0       # dh/dx of the runway (uphill positive): heights in the flare count from it
+    # the mean wind's logarithmic profile (wind_profile.py): with wind_shear the speed reference holds the
+    # start trim's airspeed, r_u += shear_speed_m_s (W(h)/W_ref - shear_start_factor), where shear_speed_m_s
+    # is the body-x component of the reference mean wind at the trim's attitude and shear_start_factor
+    # W(h0)/W_ref; the 6-DOF path's crab follows the wind too (RunwayPath)
+    wind_shear: bool = False
+    shear_start_factor: float = 1.0
+    shear_speed_m_s: float = 0.0
 
     uses_state = True
 
@@ -119,7 +127,11 @@ class GlidePath(StateReference):
         else:
             tau = self.flare_time_constant(vg)
             fade, rate, base = 1.0, self.runway_slope * vg - (above + tau * self.touchdown_sink_m_s) / tau, h
-        return self.u_approach_m_s + fade * self.speed_lead_s * rate, base + fade * self.lead_s * rate
+        r_u = self.u_approach_m_s + fade * self.speed_lead_s * rate
+        if self.wind_shear:
+            r_u += self.shear_speed_m_s * (float(log_profile_factor(h - self.runway_slope * xpos))
+                                           - self.shear_start_factor)
+        return r_u, base + fade * self.lead_s * rate
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         u, w, theta, h, xpos = float(x[0]), float(x[1]), float(x[3]), float(x[4]), float(x[5])
@@ -156,7 +168,9 @@ class RunwayPath(GlidePath):
       height to 0 at half of it — the decrab: holding y on the centreline with the
       nose on the axis takes the wing into the wind (a sideslip).  A step in ψ_ref
       instead was measured to drive the aileron to 55° and the bank to 9° (the
-      law's feed-forward passes the step straight to the surfaces)."""
+      law's feed-forward passes the step straight to the surfaces).  With
+      ``wind_shear`` the crab is the start's, ``crab_rad``, scaled with the crosswind's
+      profile: sin ψ_c(h) = sin(crab_rad) · W(h)/W(h0) (wind_profile.py, eq. (1))."""
 
     crab_rad: float = 0.0
     decrab_height_m: float = 6.0
@@ -176,7 +190,11 @@ class RunwayPath(GlidePath):
         h, xpos = float(x[9]), float(x[11])
         vg = float(north_speed(np.asarray(x, dtype=float)))
         above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
-        psi_ref = self.crab_rad * self.crab_fraction(above)
+        crab = self.crab_rad
+        if self.wind_shear:
+            crab = math.asin(math.sin(crab) * float(log_profile_factor(h - self.runway_slope * xpos))
+                             / self.shear_start_factor)
+        psi_ref = crab * self.crab_fraction(above)
         return np.array([*self.references(t, h, xpos, vg), 0.0, psi_ref])
 
 
@@ -195,12 +213,17 @@ class GlidePathBatch:
     fade_s: np.ndarray
     runway_slope: np.ndarray
     speed_lead_s: np.ndarray
+    wind_shear: np.ndarray           # bool
+    shear_start_factor: np.ndarray
+    shear_speed_m_s: np.ndarray
 
     @classmethod
     def of(cls, paths: list[GlidePath]) -> GlidePathBatch:
         names = ("u_approach_m_s", "glide_slope_rad", "aim_point_m", "touchdown_cg_height_m", "lead_s",
-                 "flare_height_m", "touchdown_sink_m_s", "fade_s", "runway_slope", "speed_lead_s")
-        return cls(**{k: np.array([getattr(p, k) for p in paths], dtype=float) for k in names})
+                 "flare_height_m", "touchdown_sink_m_s", "fade_s", "runway_slope", "speed_lead_s",
+                 "shear_start_factor", "shear_speed_m_s")
+        return cls(**{k: np.array([getattr(p, k) for p in paths], dtype=float) for k in names},
+                   wind_shear=np.array([p.wind_shear for p in paths], dtype=bool))
 
     @property
     def time_varying(self) -> bool:
@@ -233,7 +256,11 @@ class GlidePathBatch:
         rate = np.where(on_path, -vg * slope, rs * vg - (above + tau * self.touchdown_sink_m_s) / tau)
         base = np.where(on_path, self.touchdown_cg_height_m + rs * self.aim_point_m
                         + (self.aim_point_m - xpos) * slope, h)
-        return self.u_approach_m_s + fade * self.speed_lead_s * rate, base + fade * self.lead_s * rate
+        r_u = self.u_approach_m_s + fade * self.speed_lead_s * rate
+        if self.wind_shear.any():
+            r_u = r_u + np.where(self.wind_shear, self.shear_speed_m_s * (log_profile_factor(h - rs * xpos)
+                                                                          - self.shear_start_factor), 0.0)
+        return r_u, base + fade * self.lead_s * rate
 
 
 @dataclass
@@ -255,6 +282,10 @@ class RunwayPathBatch(GlidePathBatch):
     def __call__(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         h, xpos = x[:, 9], x[:, 11]
         above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
-        psi_ref = self.crab_rad * crab_fraction(above, self.decrab_height_m)
+        crab = self.crab_rad
+        if self.wind_shear.any():
+            crab = np.where(self.wind_shear, np.arcsin(np.sin(crab) * log_profile_factor(h - self.runway_slope * xpos)
+                                                       / self.shear_start_factor), crab)
+        psi_ref = crab * crab_fraction(above, self.decrab_height_m)
         r_u, r_h = self.references(t, h, xpos, north_speed(x))
         return np.stack([r_u, r_h, 0.0 * h, psi_ref], axis=1)

@@ -152,7 +152,8 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                    worst: list[dict[str, Any]] | None = None, baseline: dict[str, Any] | None = None,
                    law_info: dict[str, Any] | None = None, turbulence: str = "none",
                    ils_noise_ua: tuple[float, float] | None = None, ils_filter_s: float = 0.0,
-                   lead: str = "reference-model", premises: str = "ground-relative") -> Path:
+                   lead: str = "reference-model", premises: str = "ground-relative",
+                   wind_profile: str = "constant") -> Path:
     """Write the campaign's HTML report; ``worst``: runs re-flown with ``keep_trajectory``
     (:func:`worst_runs`), shown with their trajectories; ``baseline``: the gain-scheduled
     baseline's campaign (results.json's "baseline"), compared requirement by requirement;
@@ -160,7 +161,8 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     ``turbulence``: the campaign's Dryden intensity (``landing.turbulence``); ``ils_noise_ua``,
     ``ils_filter_s``: the ILS beam noise and complementary filter (None: true positions); ``lead``:
     the guidance's lead (``landing.lead``; the leads each nominal landing flew are in its record);
-    ``premises``: where the law evaluates its weights (``landing.premises``)."""
+    ``premises``: where the law evaluates its weights (``landing.premises``); ``wind_profile``: the
+    mean wind's variation with height (``landing.wind_profile``)."""
     runs = campaign["runs"]
     rep = HtmlReport(title)
     rep.heading("Summary")
@@ -179,7 +181,7 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
         rep.paragraph("Plant: the A310's 6-DOF model in the runway frame, trimmed in the crab of each run's mean "
                       "crosswind and flown with glide path, localizer, flare and decrab guidance; every requirement "
                       "is evaluated. Each run's runway slope is flown (gear height, ground effect, glide path and "
-                      "flare); the wind is each run's mean wind" + (
+                      "flare); the wind is each run's mean wind" + _profile(wind_profile) + (
                           ", without turbulence" if turbulence == "none" else
                           f" plus {turbulence} Dryden turbulence (MIL-F-8785C low-altitude model, each run's own "
                           "seed; the field along the nominal path)") +
@@ -193,6 +195,7 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                       "but not flown (its runway slope is flown)" + (
                           "" if turbulence == "none" else
                           f"; {turbulence} Dryden turbulence is flown in the plane of symmetry (north and down)") +
+                      "; the headwind" + _profile(wind_profile) +
                       ". A run that does not touch down (or whose integration does not converge) counts as "
                       "violating every evaluated requirement.", cls="note")
     rep.heading("Nominal landings")
@@ -259,6 +262,14 @@ def _lead(lead: str, nominal: list[dict[str, Any]]) -> str:
         return ("The guidance leads its references by the frozen closed loop's ramp lag at each run's trim"
                 f"{values}, so the aircraft itself is on the glide path.")
     return f"The guidance leads the height reference by the reference model's time constant{values}."
+
+
+def _profile(wind_profile: str) -> str:
+    """How the mean wind varies with height, for the report's plant note."""
+    if wind_profile == "log":
+        return (" at 33 ft, growing with height by MIL-F-8785C's logarithmic profile (1.63 times it at 300 m, "
+                "0.87 times at 5 m; the trim, the crab and the speed reference follow it)")
+    return ", constant with height"
 
 
 def _premises(premises: str) -> str:
