@@ -178,7 +178,8 @@ def test_a_bad_wind_profile_is_refused_in_the_recipe_and_the_settings(tmp_path):
 
     text = (Path(__file__).resolve().parents[1] / "synthesis" / "a310_autoland.toml").read_text()
     path = tmp_path / "bad.toml"
-    path.write_text(text.replace('lead = "closed-loop"', 'lead = "closed-loop"\nwind_profile = "power"', 1))
+    assert 'wind_profile = "log"' in text
+    path.write_text(text.replace('wind_profile = "log"', 'wind_profile = "power"', 1))
     with pytest.raises(ModelDefinitionError, match=re.escape("field 'landing.wind_profile' must be one of "
                                                              "('constant', 'log'), got 'power'")):
         load_recipe(path)
