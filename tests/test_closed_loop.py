@@ -453,15 +453,20 @@ def test_simulate_names_the_missing_controller_files(tmp_path, capsys):
 
 # -- the integration chooses its own steps and checks them ------------------------------------
 
-def _stiff_loop():
-    """A 2-state plant under u = -1000 (x - r): closed-loop poles near -1001 and -1002 rad/s."""
+def _gain_loop(gain: float, name: str):
+    """A 2-state plant under u = -gain (x - r): closed-loop poles near -1 - gain and -2 - gain rad/s."""
     A = np.array([[-1.0, 0.5], [0.0, -2.0]])
     plant = LinearPlant(A, np.eye(2))
     ts = TSModel.from_lti(A, np.eye(2), state_names=plant.state_names, input_names=plant.input_names)
     K = np.zeros((2, 6))
-    K[:, :2] = -1000.0 * np.eye(2)
-    law = PDCLaw(lambda beta: (K, 1000.0 * np.eye(2)), ts, offset=(np.zeros(2), np.zeros(2)), name="stiff")
+    K[:, :2] = -gain * np.eye(2)
+    law = PDCLaw(lambda beta: (K, gain * np.eye(2)), ts, offset=(np.zeros(2), np.zeros(2)), name=name)
     return plant, law, A, K
+
+
+def _stiff_loop():
+    """A 2-state plant under u = -1000 (x - r): closed-loop poles near -1001 and -1002 rad/s."""
+    return _gain_loop(1000.0, "stiff")
 
 
 @pytest.mark.parametrize("method", ["auto", "rk4", "lsoda"])
@@ -674,12 +679,7 @@ def test_auto_hands_a_run_rk4_never_decides_to_lsoda(monkeypatch):
 
     cl = importlib.import_module("tsdesign.sim.closed_loop")  # (the package exports the function of that name)
 
-    A = np.array([[-1.0, 0.5], [0.0, -2.0]])
-    plant = LinearPlant(A, np.eye(2))
-    ts = TSModel.from_lti(A, np.eye(2), state_names=plant.state_names, input_names=plant.input_names)
-    K = np.zeros((2, 6))
-    K[:, :2] = -2.0 * np.eye(2)
-    law = PDCLaw(lambda beta: (K, 2.0 * np.eye(2)), ts, offset=(np.zeros(2), np.zeros(2)), name="slow")
+    plant, law, _, _ = _gain_loop(2.0, "slow")
     ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 5.0)])
     real = cl._fly
 
