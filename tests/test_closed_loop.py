@@ -644,7 +644,6 @@ def test_f16_recipe_with_the_elevator_lag_in_the_design_model(tmp_path):
     assert main(["simulate", str(recipe), str(out), "--time-scale", "0.05"]) == 0
 
 
-
 def test_more_halvings_allowed_only_decide_more_runs():
     """The step-halving check stops at its first agreement: a run decided at the
     third halving is the same run, bit for bit, whether three or five are allowed

@@ -233,7 +233,10 @@ def validate_recipe(recipe: Recipe) -> None:
 
 def landing_spec(recipe: Recipe):
     """``[landing]``: the approach of ``tsdesign landing`` (:class:`tsdesign.landing.LandingSettings`)."""
-    from .landing.flight import MAX_REFINEMENTS, LandingSettings
+    from .landing.air_data import PREMISE_FRAMES
+    from .landing.flight import LEADS, MAX_REFINEMENTS, LandingSettings
+    from .landing.turbulence import INTENSITIES_W20_M_S
+    from .landing.wind_profile import WIND_PROFILES
 
     t = _need(recipe, "landing")
     d = LandingSettings()
@@ -248,34 +251,13 @@ def landing_spec(recipe: Recipe):
     kw["fade_s"] = t.number("fade_s", low=0.0, default=d.fade_s)
     kw["decrab_height_m"] = t.number("decrab_height_m", low=0.0, default=d.decrab_height_m)
     kw["ils_filter_s"] = t.number("ils_filter_s", low=0.0, default=d.ils_filter_s)
-    if t.has("turbulence"):
-        from .landing.turbulence import INTENSITIES_W20_M_S
-
-        kw["turbulence"] = t.string("turbulence")
-        if kw["turbulence"] not in INTENSITIES_W20_M_S:
-            raise ModelDefinitionError(f"{t.source}: field 'landing.turbulence' must be one of "
-                                       f"{tuple(INTENSITIES_W20_M_S)}, got {kw['turbulence']!r}")
-    if t.has("wind_profile"):
-        from .landing.wind_profile import WIND_PROFILES
-
-        kw["wind_profile"] = t.string("wind_profile")
-        if kw["wind_profile"] not in WIND_PROFILES:
-            raise ModelDefinitionError(f"{t.source}: field 'landing.wind_profile' must be one of {WIND_PROFILES}, "
-                                       f"got {kw['wind_profile']!r}")
-    if t.has("lead"):
-        from .landing.flight import LEADS
-
-        kw["lead"] = t.string("lead")
-        if kw["lead"] not in LEADS:
-            raise ModelDefinitionError(f"{t.source}: field 'landing.lead' must be one of {LEADS}, "
-                                       f"got {kw['lead']!r}")
-    if t.has("premises"):
-        from .landing.air_data import PREMISE_FRAMES
-
-        kw["premises"] = t.string("premises")
-        if kw["premises"] not in PREMISE_FRAMES:
-            raise ModelDefinitionError(f"{t.source}: field 'landing.premises' must be one of {PREMISE_FRAMES}, "
-                                       f"got {kw['premises']!r}")
+    for key, allowed in (("turbulence", tuple(INTENSITIES_W20_M_S)), ("wind_profile", WIND_PROFILES),
+                         ("lead", LEADS), ("premises", PREMISE_FRAMES)):
+        if t.has(key):
+            kw[key] = t.string(key)
+            if kw[key] not in allowed:
+                raise ModelDefinitionError(f"{t.source}: field 'landing.{key}' must be one of {allowed}, "
+                                           f"got {kw[key]!r}")
     noise = [t.optional_number(k, low=0.0)
              for k in ("ils_localizer_noise_uA", "ils_glide_slope_noise_uA")]
     if (noise[0] is None) != (noise[1] is None):
