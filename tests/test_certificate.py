@@ -12,7 +12,7 @@ import pytest
 from test_lmi import random_ts_aug
 
 from tsdesign.lmi import DesignStatus, PoleRegion, synthesize
-from tsdesign.lmi.certificate import infeasibility_certificate
+from tsdesign.lmi.certificate import EARLY_RADIUS, EarlyInfeasibility, infeasibility_certificate
 from tsdesign.lmi.conditions import make_condition
 from tsdesign.lmi.direct import DirectProblem
 from tsdesign.lmi.problem import DIAG_BOX, balanced, default_solver_options
@@ -43,10 +43,50 @@ def test_certificate_bounds_the_phase1_margin_from_above(seed, condition, region
     t_star = float(diag.t.value)
     assert t_star <= cert.margin_bound + 1e-6 * abs(t_star)  # the phase-1 solve meets its gap tolerance
     assert cert.margin_bound < 0
-    assert cert.margin_bound == pytest.approx(t_star, rel=0.05)
-    assert cert.radius > 1e8  # the solver's stopping rule: ‖r‖ / d < 1e-8
+    # the solver stops at the first iterate that proves it (EARLY_RADIUS), where the bound is
+    # 4-10 % above t* on these cases (1-2 % at the later iterate of the old stopping rule)
+    assert cert.margin_bound == pytest.approx(t_star, rel=0.12)
+    assert cert.radius >= EARLY_RADIUS
     assert sum(w for _n, w in cert.shares) == pytest.approx(1.0)
     assert cert.probe_error < 1e-12
+
+
+@pytest.mark.parametrize("seed,condition,region", CASES[::3])
+def test_early_stop_decides_what_the_stopping_rule_decided_in_fewer_iterations(seed, condition, region):
+    """The solver stops at the first iterate that certifies the infeasibility
+    (EarlyInfeasibility); without that test it runs on to the old rule (‖r‖/d < 1e-8).
+    Same verdict, fewer iterations; the early certificate's (C2) bound, recomputed
+    here from its blocks and per-LMI margins, is negative; and the test never fires
+    on a feasible design (a well-posed plant, seed 1, no pole region)."""
+    dp = _design_problem(seed, condition, region)
+    dp.mu.value = 0.1
+    prob = dp.block_sdp()
+    test = EarlyInfeasibility(dp, prob)
+    early = solve_block_sdp(prob, **dp.solver_opts, infeasible_test=test)
+    full = solve_block_sdp(prob, **dp.solver_opts)
+    assert early.status == full.status == "PrimalInfeasible"
+    assert early.iterations < full.iterations
+    r = prob.adjoint(early.X) + (prob.A_eq.T @ early.nu if prob.A_eq is not None else 0.0)
+    d = -sum(float(np.sum(g.B * X)) for g, X in zip(prob.groups, early.X, strict=True)) - (
+        float(prob.b_eq @ early.nu) if prob.A_eq is not None else 0.0)
+    tr = {}  # each LMI's tr X_q: the blocks of one size are in the order of the LMIs
+    for k, g in enumerate(prob.groups):
+        if g.size > 1:
+            of_size = [q for q, blk in enumerate(dp._blocks) if blk[0] == g.size]
+            tr.update({q: float(np.trace(early.X[k][b])) for b, q in enumerate(of_size)})
+    margins = sum(dp._blocks[q][1] * t for q, t in tr.items())
+    strict = sum(t for q, t in tr.items() if dp.names[q][1] in ("<", ">"))
+    assert (-d + margins + DIAG_BOX * np.abs(r).sum()) / strict < 0
+    assert d / np.linalg.norm(r) >= EARLY_RADIUS
+    feasible = DirectProblem(balanced(random_ts_aug(1))[0], make_condition(condition), 1e-6, "TSDESIGN_IPM",
+                             default_solver_options("TSDESIGN_IPM"))
+    calls: list[bool] = []
+    feasible.mu.value = 0.1
+    fprob = feasible.block_sdp()
+    ftest = EarlyInfeasibility(feasible, fprob)
+    res = solve_block_sdp(fprob, **feasible.solver_opts,
+                          infeasible_test=lambda X, r, d: calls.append(ftest(X, r, d)) or calls[-1])
+    assert res.status in ("Solved", "AlmostSolved") and not any(calls)
 
 
 def test_certificate_of_other_data_is_rejected():

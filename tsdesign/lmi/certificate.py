@@ -49,9 +49,14 @@ if TYPE_CHECKING:  # pragma: no cover
     from .direct import DirectProblem
     from .sdp import BlockSDP, IPMResult
 
-__all__ = ["Certificate", "infeasibility_certificate", "PROBE_RTOL"]
+__all__ = ["Certificate", "EARLY_RADIUS", "EarlyInfeasibility", "infeasibility_certificate", "PROBE_RTOL"]
 
 PROBE_RTOL = 1e-8  # (C1) at the probes: |numpy − assembled| ≤ PROBE_RTOL · Σ_q |⟨S_q, X_q⟩|
+# The solver may stop at an iterate whose (C2) bound is already negative once its radius is at
+# least this (ten times the diagnosis box, so a design whose every feasible point lies beyond
+# it, γ² ≥ 1e7, is the only one this can call infeasible; the recipes' largest δ is 1.16e6):
+# docs/lmi_solver.md §5, measured there (r = 64: 45 iterations instead of 66).
+EARLY_RADIUS = 1e7
 
 
 @dataclass(frozen=True)
@@ -112,6 +117,42 @@ def _probe(dp: DirectProblem, prob: BlockSDP, X: list[np.ndarray], owner: dict[i
     return abs(total - assembled) / max(scale, 1e-300)
 
 
+class EarlyInfeasibility:
+    """The exact test the solver applies at each iterate with d > 0 (``infeasible_test``
+    of :func:`tsdesign.lmi.sdp.solve_block_sdp`): True when the iterate's blocks,
+    read as a certificate, already give a negative (C2) bound and a radius of at
+    least :data:`EARLY_RADIUS`.  The iterates are interior (X ≻ 0), so (C2) holds
+    for them exactly, whatever the iteration; the certificate the solver then
+    returns is checked as every other (:func:`infeasibility_certificate`)."""
+
+    def __init__(self, dp: DirectProblem, prob: BlockSDP):
+        owner = _owners(dp)
+        strict = {q for q, (_name, sense, _s) in enumerate(dp.names) if sense in ("<", ">")}
+        self.ok = [len(owner.get(g.size, [])) for g in prob.groups] == [g.B.shape[0] for g in prob.groups]
+        # per group: each block's imposed margin, and whether it is a strict LMI (1 × 1 linear blocks: 0, no)
+        self.margin = [np.array([0.0 if q is None else dp._blocks[q][1] for q in owner.get(g.size, [])])
+                       for g in prob.groups]
+        self.strict = [np.array([q is not None and q in strict for q in owner.get(g.size, [])], dtype=bool)
+                       for g in prob.groups]
+
+    def bound(self, X: list[np.ndarray], r: np.ndarray, d: float) -> float:
+        """(C2)'s right side for blocks X ⪰ 0, residual r and d."""
+        from .problem import DIAG_BOX
+
+        tr = [np.trace(Xg, axis1=1, axis2=2) for Xg in X]
+        t_strict = sum(float(t[s].sum()) for t, s in zip(tr, self.strict, strict=True))
+        if not t_strict > 0:
+            return math.inf
+        margins = sum(float(t @ m) for t, m in zip(tr, self.margin, strict=True))
+        return (-d + margins + DIAG_BOX * float(np.sum(np.abs(r)))) / t_strict
+
+    def __call__(self, X: list[np.ndarray], r: np.ndarray, d: float) -> bool:
+        if not (self.ok and d > 0):
+            return False
+        rnorm = float(np.linalg.norm(r))
+        return d >= EARLY_RADIUS * rnorm and self.bound(X, r, d) < 0
+
+
 def infeasibility_certificate(dp: DirectProblem, prob: BlockSDP, res: IPMResult, mu: float | None,
                               seed: int = 0) -> Certificate | None:
     """The checked certificate of a design problem the solver found primal
@@ -120,7 +161,8 @@ def infeasibility_certificate(dp: DirectProblem, prob: BlockSDP, res: IPMResult,
 
     X, nu = res.X, res.nu
     owner = _owners(dp)
-    if [len(owner.get(g.size, [])) for g in prob.groups] != [g.B.shape[0] for g in prob.groups]:
+    reading = EarlyInfeasibility(dp, prob)
+    if not reading.ok:
         return None  # the block layout is not the one this reading assumes
     for Xg in X:
         if not np.all(np.isfinite(Xg)) or float(np.min(np.linalg.eigvalsh(0.5 * (Xg + Xg.transpose(0, 2, 1))))) < 0:
@@ -136,12 +178,9 @@ def infeasibility_certificate(dp: DirectProblem, prob: BlockSDP, res: IPMResult,
         return None
     tr = {q: float(np.trace(Xg[b])) for g, Xg in zip(prob.groups, X, strict=True)
           for b, q in enumerate(owner[g.size]) if q is not None}
-    strict = [q for q, (_name, sense, _s) in enumerate(dp.names) if sense in ("<", ">")]
-    t_strict = sum(tr[q] for q in strict)
-    if not t_strict > 0:
+    bound = reading.bound(X, r, d)
+    if not math.isfinite(bound):
         return None
-    margins = sum(dp._blocks[q][1] * tr[q] for q in tr)
-    bound = (-d + margins + DIAG_BOX * float(np.sum(np.abs(r)))) / t_strict
     total = sum(tr.values())
     shares = tuple(sorted(((dp.names[q][0], tr[q] / total) for q in tr), key=lambda kv: -kv[1]))
     rnorm = float(np.linalg.norm(r))

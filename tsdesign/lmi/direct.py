@@ -31,7 +31,7 @@ import scipy.sparse as sp
 
 from ..errors import InvalidInput
 from .affine import Affine, Equality, _csr
-from .certificate import infeasibility_certificate
+from .certificate import EarlyInfeasibility, infeasibility_certificate
 from .conditions.base import Condition
 from .factored import Factored, NotFactored, PieceGroups
 from .problem import ProblemInfo, values_of
@@ -335,7 +335,9 @@ class DirectProblem(ProblemInfo):
         t0 = time.perf_counter()
         prob = self.block_sdp()
         t1 = time.perf_counter()
-        res = solve_block_sdp(prob, **self.solver_opts)
+        # a design problem stops as soon as an iterate certifies its infeasibility (certificate.py)
+        early = {} if self._margin_mode else {"infeasible_test": EarlyInfeasibility(self, prob)}
+        res = solve_block_sdp(prob, **self.solver_opts, **early)
         status = _STATUS.get(res.status, "solver_error")
         x = res.x if status in _HAS_POINT and res.x is not None else None
         values = self._values(x)

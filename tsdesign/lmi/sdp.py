@@ -492,7 +492,7 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
                      step_fraction: float = 0.0, x0_scale: float = 1e-2,
                      stall_iterations: int = 6, loose_factor: float = 1e3,
                      feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False,
-                     factor_threads: int | None = None) -> IPMResult:
+                     factor_threads: int | None = None, infeasible_test: Any = None) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
 
     Stops ("Solved") when the relative gap |c'x − dual| / (1 + |c'x| + |dual|)
@@ -507,6 +507,12 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
     optimum); the same happens when c'x of such iterates stops decreasing.
     Iterates are interior (S ≻ 0): once the primal residual is at round-off,
     every iterate is a feasible point and c'x an upper bound.
+
+    Stops "PrimalInfeasible" when an iterate with d = −⟨B, X⟩ − b_eqᵀν > 0 has
+    ‖r‖/d < tol_feas (r = A(X) + A_eqᵀν) and d > 1e8 (1 + ‖c‖), or earlier when
+    ``infeasible_test(X, r, d)`` (a caller's exact test that the interior iterate
+    already certifies what it needs: :class:`tsdesign.lmi.certificate.EarlyInfeasibility`)
+    returns True.
     """
     t0 = time.perf_counter()
     n = prob.n
@@ -569,8 +575,10 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
             break
         # primal infeasibility certificate: X ⪰ 0, A(X) + A_eqᵀν ≈ 0, dual objective → +∞
         if dobj > 0:
-            res = float(np.linalg.norm(AX + (A_eq.T @ nu if neq else 0.0)))
-            if res / dobj < tol_feas and dobj > 1e8 * (1.0 + normc):
+            r_cert = AX + (A_eq.T @ nu if neq else 0.0)
+            res = float(np.linalg.norm(r_cert))
+            if (res / dobj < tol_feas and dobj > 1e8 * (1.0 + normc)) or (
+                    infeasible_test is not None and infeasible_test(X, r_cert, dobj)):
                 status = "PrimalInfeasible"
                 break
         merit = max(relgap / tol_gap, pinf / tol_feas, dinf / tol_feas)
