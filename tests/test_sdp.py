@@ -205,3 +205,34 @@ def test_the_solver_path_is_the_full_step_length_computations(monkeypatch):
     assert pruned.gamma == full.gamma
     for Kp, Kf in zip(pruned.K, full.K, strict=True):
         np.testing.assert_array_equal(Kp, Kf)
+
+
+def test_a_round_off_plateau_of_the_feasible_objective_stops_the_solve(monkeypatch):
+    """The solver's own steps to a near-optimal feasible iterate, then steps that
+    leave X, S alone and raise c'x by 1e-13 each (c'x moving at round-off, never
+    a new minimum, as on the 54-vertex F-16 problem): with the tolerances out of
+    reach, the solve stops 3 stall_iterations after the last real decrease of
+    the feasible c'x, returning the lowest feasible iterate, instead of running
+    to the iteration limit."""
+    import tsdesign.lmi.sdp as sdp_mod
+
+    prob, _ = _random_problem(7)
+    data, _, _ = prob.get_problem_data(TsdesignIPM())
+    d = data["dims"]
+    sdp = BlockSDP.from_conic(data["c"], data["A"], data["b"], d.zero, d.nonneg, list(d.psd))
+    real_steps = solve_block_sdp(sdp).iterations  # the default tolerances' solve
+    real, calls = sdp_mod._newton_step, []
+    drift = 1e-13 * sdp.c / float(sdp.c @ sdp.c)
+
+    def step(prob_, X, S, x, nu, *args, **kwargs):
+        calls.append(1)
+        if len(calls) <= real_steps:
+            return real(prob_, X, S, x, nu, *args, **kwargs)
+        return X, x + drift, nu, S, 1.0, 1.0, 0.0
+
+    monkeypatch.setattr(sdp_mod, "_newton_step", step)
+    res = solve_block_sdp(sdp, tol_gap=1e-15, loose_dual=0.0, max_iter=200)
+    assert res.status == "AlmostSolved"
+    assert res.iterations <= real_steps + 1 + 3 * 6 < 200
+    feasible = [h["pobj"] for h in res.history if h["pinf"] <= 1e-8 and h["relgap"] <= 1e-4]
+    assert feasible and res.primal_objective == min(feasible)

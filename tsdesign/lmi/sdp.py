@@ -504,7 +504,9 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
     iterate is returned, "AlmostSolved" if its merit is ≤ ``loose_factor``,
     or else the best primal-feasible iterate (residual ≤ tol_feas) whose
     relative gap is ≤ ``feasible_gap`` (so c'x is within that of the
-    optimum); the same happens when c'x of such iterates stops decreasing.
+    optimum); the same happens when c'x of such iterates stops decreasing
+    (over ``stall_iterations`` new minima, or for 3 ``stall_iterations``
+    iterations when it only moves at round-off).
     Iterates are interior (S ≻ 0): once the primal residual is at round-off,
     every iterate is a feasible point and c'x an upper bound.
 
@@ -542,6 +544,7 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
     best: dict[str, Any] = {"merit": math.inf, "iter": 0}
     feasible: dict[str, Any] | None = None
     pobj_hist: list[float] = []
+    drop: tuple[int, float] | None = None  # (iteration, c'x) of the last real decrease of the feasible c'x
     it = 0
     gram = False  # the Schur formula: fast (F2) until it fails, then the Gram form
 
@@ -601,6 +604,13 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
                     and pobj_hist[-1 - stall_iterations] - pobj <= 1e-7 * (1.0 + abs(pobj))):
                 status = "Stalled"
                 break
+            if drop is None or drop[1] - pobj > 1e-7 * (1.0 + abs(pobj)):
+                drop = (it, pobj)  # the last iterate that lowered the feasible c'x by more than round-off
+        # the same stall when the feasible iterates' c'x only moves at round-off, up and down (so
+        # few of them are new minima for the rule above): 3 stall_iterations without a drop
+        if drop is not None and it - drop[0] >= 3 * stall_iterations:
+            status = "Stalled"
+            break
         try:
             X, x, nu, S, ap, ad, sigma = _newton_step(prob, X, S, x, nu, Rp, req, mu, ntot, step_fraction, gram,
                                                           factor_threads)
