@@ -252,7 +252,48 @@ def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     assert "runs with a premise (air-relative) outside the TS model" in html  # the recipe's premises, named
     assert "weights at air-relative body velocities" in html and saved["approach"]["premises"] == "air-relative"
     assert all(0.0 <= float(r["outside_fraction"]) <= 1.0 for r in rows)
-    assert "input_weights {&#x27;da&#x27;: 0.1, &#x27;dr&#x27;: 0.1}" in html
+    # the recipe's input prices, as the recipe gives them, named in the report
+    prices = re.search(r"^input_weights = \{ da = ([0-9.]+), dr = ([0-9.]+) \}", text, flags=re.M)
+    assert prices is not None
+    assert f"input_weights {{&#x27;da&#x27;: {float(prices[1])}, &#x27;dr&#x27;: {float(prices[2])}}}" in html
     assert saved["design"]["weights"]["effort_weight"] == 100.0
     assert len(saved["worst_runs_reflown"]) == 2 and saved["baseline"] is None
     assert {w["run"] for w in saved["worst_runs_reflown"]} == {0, 1}
+
+
+@pytest.mark.slow
+def test_on_dask_a_run_the_batch_cannot_converge_is_reflown_as_its_own_task(tiny_bundle, monkeypatch):
+    """Runs the batched integration leaves unconverged (forced here: every run of every
+    batch) come back marked from their batch and are flown by the single-run runtime as
+    tasks of their own (the scheduler's task stream: two batches, two re-flights); their
+    records are the ones the serial campaign (which re-flies inside the batch) writes.  An
+    in-process cluster, so that the forcing reaches its workers."""
+    import json
+
+    from dask.distributed import Client, LocalCluster, get_task_stream
+
+    import tsdesign.landing.campaign as campaign_mod
+    import tsdesign.sim.batch as batch_mod
+    from tsdesign.sim.closed_loop_result import RunStatus
+
+    real = batch_mod.closed_loop_batch
+
+    def unconverged(loop, *args, **kwargs):
+        runs = real(loop, *args, **kwargs)
+        for r in runs:
+            r.status = RunStatus.NOT_CONVERGED
+        return runs
+
+    monkeypatch.setattr(batch_mod, "closed_loop_batch", unconverged)
+
+    def strip(c):
+        return json.dumps([{k: v for k, v in r.items() if k != "wall_s"} for r in c["runs"]], sort_keys=True)
+
+    serial = campaign_mod.run_campaign(tiny_bundle, 2, seed=3, batch_size=2)
+    with (LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster,
+          Client(cluster) as client, get_task_stream(client) as stream):
+        dask = campaign_mod.run_campaign(tiny_bundle, 2, seed=3, scheduler=cluster.scheduler_address)
+    keys = [str(t["key"]) for t in stream.data]
+    assert sum("refly_landing" in k for k in keys) == 2 and sum("fly_batch" in k for k in keys) == 2
+    assert strip(dask) == strip(serial)
+    assert all("did not converge" in r["integration"] and "refly" not in r for r in dask["runs"])

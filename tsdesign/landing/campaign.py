@@ -12,9 +12,11 @@ are identical whatever the batch size and the number of workers
 
 A batch is flown as arrays of shape (runs, states)
 (:func:`~tsdesign.landing.flight.fly_landings`, :mod:`tsdesign.sim.batch`);
-a run the batched RK4 cannot converge is re-flown by the single-run
-runtime.  Both depend on the run alone, so the batching changes the wall
-time, never a result.
+a run the batched integration cannot converge is re-flown by the
+single-run runtime (on Dask as its own task, so that the hard runs of one
+batch spread over the workers instead of holding up one of them).  Both
+depend on the run alone, so the batching changes the wall time, never a
+result.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from typing import Any
 from ..errors import InvalidInput
 from ..progress import progress_bar
 from .benchmark import draw_runs
-from .flight import AutolandDesign, fly_landing, fly_landings
+from .flight import AutolandDesign, fly_landing, fly_landings, refly_landing
 
 __all__ = ["DEFAULT_BATCH_SIZE", "run_campaign", "fly_batch"]
 
@@ -36,12 +38,13 @@ __all__ = ["DEFAULT_BATCH_SIZE", "run_campaign", "fly_batch"]
 DEFAULT_BATCH_SIZE = 250
 
 
-def fly_batch(bundle: AutolandDesign, params: list[dict[str, Any]], *, vectorised: bool = True
-              ) -> list[dict[str, Any]]:
+def fly_batch(bundle: AutolandDesign, params: list[dict[str, Any]], *, vectorised: bool = True,
+              refly: bool = True) -> list[dict[str, Any]]:
     """Fly the landings of one batch (a module-level function: Dask ships it to workers):
     as one (runs, states) batch, or one after the other (``vectorised=False``, the
-    single-run runtime throughout)."""
-    return fly_landings(bundle, params) if vectorised else [fly_landing(bundle, p) for p in params]
+    single-run runtime throughout).  ``refly=False``: the runs the batch cannot converge
+    come back marked ``"refly"`` (:func:`~tsdesign.landing.flight.fly_landings`)."""
+    return fly_landings(bundle, params, refly=refly) if vectorised else [fly_landing(bundle, p) for p in params]
 
 
 def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int = 1, scheduler: str | None = None,
@@ -62,10 +65,12 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
         batch_size = min(batch_size, max(1, -(-len(params) // max(workers, 2))))
     batches = [params[k:k + batch_size] for k in range(0, len(params), batch_size)]
     t0 = time.perf_counter()
-    bar = progress_bar(len(batches), progress, unit="batch", desc=f"landings ({runs} runs)")
+    on_dask = workers > 1 or scheduler is not None
+    bar = progress_bar(len(batches), progress, unit="task" if on_dask else "batch",
+                       desc=f"landings ({runs} runs{': batches, then runs re-flown' if on_dask else ''})")
     results: list[list[dict[str, Any]]] = [[] for _ in batches]
     try:
-        if workers == 1 and scheduler is None:
+        if not on_dask:
             for k, b in enumerate(batches):
                 results[k] = fly_batch(bundle, b, vectorised=vectorised)
                 if bar is not None:
@@ -78,10 +83,23 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
             try:
                 with Client(scheduler if scheduler is not None else cluster) as client:
                     shared = client.scatter(bundle, broadcast=True)
-                    futures = {client.submit(fly_batch, shared, b, vectorised=vectorised, pure=False): k
-                               for k, b in enumerate(batches)}
-                    for f in as_completed(futures):
-                        results[futures[f]] = f.result()
+                    futures = {client.submit(fly_batch, shared, b, vectorised=vectorised, refly=False, pure=False):
+                               (k, None) for k, b in enumerate(batches)}
+                    done = as_completed(futures)
+                    for f in done:
+                        k, i = futures[f]
+                        if i is not None:  # a re-flown run
+                            results[k][i] = f.result()
+                        else:
+                            results[k] = f.result()
+                            for j, r in enumerate(results[k]):  # each run to re-fly as its own task
+                                if r.pop("refly", False):
+                                    g = client.submit(refly_landing, shared, batches[k][j], pure=False)
+                                    futures[g] = (k, j)
+                                    done.add(g)
+                                    if bar is not None:
+                                        bar.total += 1
+                                        bar.refresh()
                         if bar is not None:
                             bar.update(1)
             finally:

@@ -52,7 +52,7 @@ from .ils import ILSReceiver
 from .turbulence import INTENSITIES_W20_M_S, Turbulence, TurbulenceBatch
 from .wind_profile import WIND_PROFILES, ShearedPlant, WindShear, log_profile_factor
 
-__all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "fly_landing", "fly_landings", "touchdown"]
+__all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "fly_landing", "fly_landings", "refly_landing", "touchdown"]
 
 # How a campaign's batches are integrated (tsdesign.sim.batch): ROS2, L-stable (the law designed
 # with the actuator lags has frozen poles of tens to hundreds of rad/s, where RK4 needs tens of
@@ -530,7 +530,16 @@ def _batch_wind(aps: list[_Approach]):
     return TurbulenceBatch.of([a.field for a in aps], columns=columns)
 
 
-def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list[dict[str, Any]]:
+def refly_landing(bundle: AutolandDesign, params: dict[str, float]) -> dict[str, Any]:
+    """A run the batched integration did not converge, flown by the single-run runtime
+    (:func:`fly_landing`), its record saying so."""
+    out = fly_landing(bundle, params)
+    out["integration"] += f" (the batched {BATCH_METHOD.upper()} did not converge)"
+    return out
+
+
+def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refly: bool = True
+                 ) -> list[dict[str, Any]]:
     """Fly the landings ``params`` as one batch, every array of shape (runs, states)
     (:func:`~tsdesign.sim.batch.closed_loop_batch`: each run's steps and check are its
     own, so a run's result does not depend on the batch); the same records as
@@ -542,7 +551,9 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
     :data:`BATCH_REFINEMENTS` halving(s) is flown again by the single-run runtime
     (:func:`fly_landing`: LSODA where the loop is stiff), which decides its verdict;
     ``integration`` says which one did (the constants' comment gives the measurement
-    behind them)."""
+    behind them).  ``refly=False`` leaves those runs to the caller: their records are the
+    run's parameters with ``"refly": True`` (a Dask campaign flies each as its own task,
+    :func:`refly_landing`, so that one batch's hard runs do not hold up its worker)."""
     from ..sim.batch import BatchLoop, BatchPDCLaw, closed_loop_batch
     from .guidance import GlidePathBatch, RunwayPathBatch
 
@@ -579,8 +590,10 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]]) -> list
                                  method=BATCH_METHOD)
         for (k, a), res in zip(ready, runs, strict=True):
             if res.status == RunStatus.NOT_CONVERGED:
-                outs[k] = fly_landing(bundle, params[k])
-                outs[k]["integration"] += f" (the batched {BATCH_METHOD.upper()} did not converge)"
+                if refly:
+                    outs[k] = refly_landing(bundle, params[k])
+                else:
+                    outs[k]["refly"] = True
                 continue
             _judged(outs[k], res, a, s, res.saturated_fraction, f"{BATCH_METHOD} (batched)", bundle.ts_model)
             outs[k]["integration_check"] = (f"step halving up to {BATCH_REFINEMENTS}x, rtol {s.check_rtol} of the "
