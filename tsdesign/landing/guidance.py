@@ -25,7 +25,7 @@ constant τ_m per channel: ẏ_m = (r − y_m)/τ_m).  The guidance feeds it
 * the lead, more generally (``lead_s``, ``speed_lead_s``): r = r_path + L ḣ_c with
   L the frozen closed loop's ramp lag (:func:`tsdesign.lmi.analysis.ramp_lag`; the
   recipe's ``[landing] lead = "closed-loop"``).  τ_m alone puts y_m on the path,
-  but the law lags y_m too: the 6-DOF recipe's law (γ 135) by 4.4 s more
+  but the law lags y_m too: the 6-DOF recipe's law (γ 135 then) by 4.4 s more
   (L_hh = 9.4 s), so the aircraft flew 14.5 m above the glide path, and its
   speed-from-height coupling (L_uh = −0.83 s) left it 2.7 m/s slow — the two
   steady errors measured on the nominal landing, predicted by L to 0.1 m and
