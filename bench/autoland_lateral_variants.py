@@ -5,7 +5,7 @@ taken out one at a time, and flies the 15 kt crosswind landing (150 t, 21 %
 c.g., wind from the left, in still air) with the single-run runtime (converged
 integration):
 
-* ``recipe``: input weights 0.1 on aileron and rudder, heading weight 10, every
+* ``recipe``: input weights 0.3 on aileron and rudder (0.1 before 2026-12-22), heading weight 10, every
   frozen pole within 30 rad/s;
 * ``disk 400 rad/s``: the previous recipe's disk (in still air it lands as well;
   in turbulence it does not: bench/autoland_turbulence.py);
@@ -54,9 +54,18 @@ VARIANTS = {
     "recipe": lambda s: s,
     "disk 400 rad/s": _disk(400.0),
     "no pole region": _disk(None),
-    "no input or output weights, no pole region": lambda s: _disk(None)(s).replace(
-        "input_weights = { da = 0.1, dr = 0.1 }\n", "").replace("output_weights = { psi = 10.0 }\n", ""),
+    "no input or output weights, no pole region": lambda s: _without(_disk(None)(s), "input_weights", "output_weights"),
 }
+
+
+def _without(s: str, *keys: str) -> str:
+    """The recipe text without its ``key = {...}`` lines (whatever their values)."""
+    for key in keys:
+        line = re.compile(rf"^{key} = \{{[^}}]*\}}\n", re.M)
+        if not line.search(s):
+            raise SystemExit(f"the recipe has no '{key} = {{ ... }}' line to remove")
+        s = line.sub("", s)
+    return s
 
 
 def _fastest_poles(bundle) -> list[float]:
