@@ -42,6 +42,7 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -492,7 +493,9 @@ def _solve_block_sdp(prob: BlockSDP, *, tol_gap: float = 1e-8, tol_feas: float =
                      step_fraction: float = 0.0, x0_scale: float = 1e-2,
                      stall_iterations: int = 6, loose_factor: float = 1e3,
                      feasible_gap: float = 1e-4, loose_dual: float = 1e-5, verbose: bool = False,
-                     factor_threads: int | None = None, infeasible_test: Any = None) -> IPMResult:
+                     factor_threads: int | None = None,
+                     infeasible_test: Callable[[list[np.ndarray], np.ndarray, float], bool] | None = None
+                     ) -> IPMResult:
     """Solve a :class:`BlockSDP` by the HKM predictor–corrector method.
 
     Stops ("Solved") when the relative gap |c'x − dual| / (1 + |c'x| + |dual|)
