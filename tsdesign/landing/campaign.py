@@ -61,11 +61,11 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
     if not (isinstance(workers, int) and workers >= 1):
         raise InvalidInput(f"workers must be an integer >= 1, got {workers!r}")
     params = draw_runs(runs, seed)
-    if workers > 1 or scheduler is not None:  # every worker gets a batch: batch_size is an upper bound
+    on_dask = workers > 1 or scheduler is not None
+    if on_dask:  # every worker gets a batch: batch_size is an upper bound
         batch_size = min(batch_size, max(1, -(-len(params) // max(workers, 2))))
     batches = [params[k:k + batch_size] for k in range(0, len(params), batch_size)]
     t0 = time.perf_counter()
-    on_dask = workers > 1 or scheduler is not None
     bar = progress_bar(len(batches), progress, unit="task" if on_dask else "batch",
                        desc=f"landings ({runs} runs{': batches, then runs re-flown' if on_dask else ''})")
     results: list[list[dict[str, Any]]] = [[] for _ in batches]
