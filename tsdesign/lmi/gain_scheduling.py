@@ -152,7 +152,7 @@ class VertexBlend:
         depend on the batch)."""
         beta = np.asarray(beta, dtype=float)
         K, N = np.stack(self.K), np.stack(self.N)
-        return ((beta[:, :, None, None] * K[None]).sum(axis=1), (beta[:, :, None, None] * N[None]).sum(axis=1))
+        return np.einsum("rj,jab->rab", beta, K), np.einsum("rj,jab->rab", beta, N)
 
     def as_dict(self) -> dict[str, Any]:
         return {"kind": "vertex blend (independent LTI designs)", "gamma": [float(g) for g in self.gamma],

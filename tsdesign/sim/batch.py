@@ -60,9 +60,8 @@ the plant must return numbers, not raise, for states of any run (the A310
 model does; the F-16 model raises outside its envelope and is flown by the
 single-run runtime).
 
-Every matrix–vector product here is an explicit broadcast sum over the last
-axis, not a BLAS call, so that a row's result cannot depend on how many rows
-the call has.
+Every matrix–vector product here is numpy's einsum loop (:func:`matvec`), not a
+BLAS call, so that a row's result cannot depend on how many rows the call has.
 """
 
 from __future__ import annotations
@@ -88,9 +87,11 @@ ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # ROS2's γ: L-stable (Verwer et al. 19
 
 
 def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Row-wise A x for A (R, a, b) or (a, b) and x (R, b): an explicit sum over b
-    (the same per row whatever R is; module docstring)."""
-    return np.add.reduce(A * x[:, None, :], axis=-1)  # what .sum(axis=-1) calls, without its wrappers
+    """Row-wise A x for A (R, a, b) or (a, b) and x (R, b): numpy's own einsum loop, a sum
+    over b per output element (the same per row whatever R is and wherever the row sits
+    in memory, module docstring; no BLAS).  3-4x faster than the broadcast product and
+    sum it replaced (no (R, a, b) temporary; measured on (250, 27, 27) and (250, 4, 23))."""
+    return np.einsum("rij,rj->ri" if A.ndim == 3 else "ij,rj->ri", A, x)
 
 
 class BatchPDCLaw:
@@ -410,6 +411,13 @@ def _limit_pattern(rhs: _Rhs, z: np.ndarray, u_cmd: np.ndarray) -> np.ndarray:
     return rhs.act.limit_pattern(z[:, rhs.n:rhs.n + rhs.m], u_cmd, rhs.lo, rhs.hi)
 
 
+# _fly evaluates only the rows of the runs still flying: when the flying runs are at most this share of
+# the rows, the ended ones are dropped (each row's arithmetic is its own, so this changes no number;
+# a landing batch's runs end over a spread of ~1.5-3 min, and at R = 250 the batch had spent a third of
+# its evaluations on runs already on the ground)
+COMPACT_FRACTION = 0.9
+
+
 def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings, refine: int,
          schedule: np.ndarray, method: str = "rk4") -> dict[str, Any]:
     """RK4 or ROS2 of every run over its own output grid with refine·k_i substeps per
@@ -418,6 +426,7 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
     R, nz = rhs.z0.shape
     n, m = rhs.n, rhs.m
     kmax = int(steps.max())
+    g = np.arange(R)  # the run (row of the outputs) of each row of rhs, z, M, ...: compacted as runs end
     every, h_cap = settings.cadence(dt)
     ros2 = method == "ros2"
     k_ros2 = max(1, math.ceil(dt / h_cap - 1e-9))
@@ -446,30 +455,36 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
     rows = np.arange(R)
     with np.errstate(all="ignore"):
         for k in range(kmax + 1):
-            t = np.full(R, k * dt)
+            if 0 < active.sum() <= COMPACT_FRACTION * g.size:  # drop the rows of the runs that ended
+                keep = rows[active]
+                rhs, g, z, M, pattern, h_of_M, Jw = (rhs.take(keep), g[keep], z[keep], M[keep], pattern[keep],
+                                                     h_of_M[keep], Jw[keep])
+                wind, active, rows = rhs.loop.wind, np.ones(keep.size, dtype=bool), np.arange(keep.size)
+            t = np.full(g.size, k * dt)
             f0, u_cmd, r, _ = rhs(t, z)  # also the first RK4 stage of this interval's first substep
             a = rows[active]
-            Z[a, k], U_cmd[a, k], Rr[a, k] = z[a], u_cmd[a], r[a]
-            U[a, k] = rhs.act.output(z[a, n:n + m], u_cmd[a], rhs.lo[a], rhs.hi[a])
-            SAT[a, k] = (u_cmd[a] > rhs.hi[a]) | (u_cmd[a] < rhs.lo[a])
-            k_done[a] = k
-            active &= k < steps
+            ga = g[a]
+            Z[ga, k], U_cmd[ga, k], Rr[ga, k] = z[a], u_cmd[a], r[a]
+            U[ga, k] = rhs.act.output(z[a, n:n + m], u_cmd[a], rhs.lo[a], rhs.hi[a])
+            SAT[ga, k] = (u_cmd[a] > rhs.hi[a]) | (u_cmd[a] < rhs.lo[a])
+            k_done[ga] = k
+            active &= k < steps[g]
             if not active.any():
                 break
-            need = active & (schedule[:, k] == 0)
+            need = active & (schedule[g, k] == 0)
             if need.any():
                 if ros2:
-                    schedule[need, k] = k_ros2
+                    schedule[g[need], k] = k_ros2
                 elif k % every == 0 or k == 0:
                     rho = _spectral_radius(rhs, t, z)
-                    schedule[need, k] = [substeps_for(float(rho[i]), dt, h_cap, settings) for i in rows[need]]
+                    schedule[g[need], k] = [substeps_for(float(rho[i]), dt, h_cap, settings) for i in rows[need]]
                 else:
-                    schedule[need, k] = schedule[need, k - 1]
-            sub = refine * schedule[:, k]
+                    schedule[g[need], k] = schedule[g[need], k - 1]
+            sub = refine * schedule[g, k]
             stiff = active & (sub > settings.max_substeps)
             for i in rows[stiff]:
-                how[i] = "too stiff"
-                msg[i] = (f"stopped at t = {k * dt:.3f} s: the loop needs {sub[i]} substeps per {dt:g} s "
+                how[g[i]] = "too stiff"
+                msg[g[i]] = (f"stopped at t = {k * dt:.3f} s: the loop needs {sub[i]} substeps per {dt:g} s "
                           f"(more than {settings.max_substeps})")
             active &= ~stiff
             h = dt / np.maximum(sub, 1)
@@ -494,8 +509,8 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
                             M[f] = np.linalg.inv(np.eye(nz)[None] - ROS2_GAMMA * h[f, None, None] * J)
                             for i, lam in zip(f, _unresolved_growth(J, h[f]), strict=True):
                                 if lam is not None:  # ROS2 would damp what grows: no verdict from it
-                                    how[i] = "unresolved"
-                                    msg[i] = (f"stopped at t = {k * dt:.3f} s: a mode grows (eigenvalue "
+                                    how[g[i]] = "unresolved"
+                                    msg[g[i]] = (f"stopped at t = {k * dt:.3f} s: a mode grows (eigenvalue "
                                               f"{lam.real:.3g}{lam.imag:+.3g}j /s of the loop's Jacobian) "
                                               f"faster than ROS2 resolves at h = {h[i]:.3g} s (|λ|h > "
                                               f"{ROS2_MAX_GROWING_LH:g})")
@@ -507,7 +522,7 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
                     elif timed:  # ∂ż/∂t now, by a forward difference (the reference's ramps)
                         dtf = 1e-7 * np.maximum(1.0, np.abs(tq))
                         ft_now = (rhs(tq + dtf, z)[0] - k1) / dtf[:, None]
-                    z = np.where(go[:, None], ros2_step(lambda tt, zz: rhs(tt, zz)[0], tq, z, h, M, k1=k1,
+                    z = np.where(go[:, None], ros2_step(lambda tt, zz, f=rhs: f(tt, zz)[0], tq, z, h, M, k1=k1,
                                                         ft=ft_now), z)
                     continue
                 k2 = rhs(tq + 0.5 * h, z + 0.5 * hh * k1)[0]
@@ -516,19 +531,20 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
                 z = np.where(go[:, None], z + hh * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0, z)
             bad = active & ~np.all(np.isfinite(z), axis=1)
             for i in rows[bad]:
-                how[i], msg[i] = "non-finite", f"stopped at t = {k * dt:.3f} s: non-finite state"
-                z[i] = Z[i, k]  # keep a finite state in the batch (the run is stopped)
+                how[g[i]], msg[g[i]] = "non-finite", f"stopped at t = {k * dt:.3f} s: non-finite state"
+                z[i] = Z[g[i], k]  # keep a finite state in the batch (the run is stopped)
             active &= ~bad
             if rhs.loop.end is not None:
-                ended = active & rhs.loop.end(np.full(R, (k + 1) * dt), z[:, :n])
+                ended = active & rhs.loop.end(np.full(g.size, (k + 1) * dt), z[:, :n])
                 if ended.any():
                     e = rows[ended]
-                    _, u_end, r_end, _ = rhs(np.full(R, (k + 1) * dt), z)
-                    Z[e, k + 1], U_cmd[e, k + 1], Rr[e, k + 1] = z[e], u_end[e], r_end[e]
-                    U[e, k + 1] = rhs.act.output(z[e, n:n + m], u_end[e], rhs.lo[e], rhs.hi[e])
-                    SAT[e, k + 1] = (u_end[e] > rhs.hi[e]) | (u_end[e] < rhs.lo[e])
-                    k_done[e] = k + 1
-                    for i in e:
+                    ge = g[e]
+                    _, u_end, r_end, _ = rhs(np.full(g.size, (k + 1) * dt), z)
+                    Z[ge, k + 1], U_cmd[ge, k + 1], Rr[ge, k + 1] = z[e], u_end[e], r_end[e]
+                    U[ge, k + 1] = rhs.act.output(z[e, n:n + m], u_end[e], rhs.lo[e], rhs.hi[e])
+                    SAT[ge, k + 1] = (u_end[e] > rhs.hi[e]) | (u_end[e] < rhs.lo[e])
+                    k_done[ge] = k + 1
+                    for i in ge:
                         how[i] = "ended"
                         msg[i] = f"ended at t = {(k + 1) * dt:.3f} s: {rhs.loop.end_reason}"
                     active &= ~ended
