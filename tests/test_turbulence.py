@@ -125,6 +125,49 @@ def test_the_batch_is_each_runs_field_row_for_row():
     np.testing.assert_array_equal(lon(np.array([1.0, 1.0])), batch(np.array([1.0, 1.0]))[:, [0, 2]])
 
 
+def test_fields_drawn_together_are_each_runs_field_alone():
+    """along_approaches steps every run's recursions at once (unit_processes_batch): each run's
+    samples are, bit for bit, the ones it draws alone, whatever its length, stream, intensity,
+    sample interval or neighbours; and a run's own samples are not another's."""
+    kw = dict(airspeed_m_s=66.0, sink_rate_m_s=3.5, floor_height_m=4.0)
+    runs = [dict(mean_ned_m_s=[-3.0, 2.0, 0.0], intensity="light", seed=1, duration_s=30.0, dt_s=0.05,
+                 start_height_m=120.0, **kw),
+            dict(mean_ned_m_s=[0.0, 0.0, 0.0], intensity="severe", seed=2, duration_s=4.0, dt_s=0.05,
+                 start_height_m=20.0, **kw),
+            dict(mean_ned_m_s=[1.0, 0.0, 0.0], intensity="none", seed=3, duration_s=8.0, dt_s=0.05,
+                 start_height_m=50.0, **kw),
+            dict(mean_ned_m_s=[0.0, 4.0, 0.0], intensity="moderate", seed=4, duration_s=6.0, dt_s=0.02,
+                 start_height_m=60.0, **kw),
+            dict(mean_ned_m_s=[-3.0, 2.0, 0.0], intensity="light", seed=5, duration_s=0.05, dt_s=0.05,
+                 start_height_m=120.0, **kw)]
+    together = Turbulence.along_approaches(runs)
+    for r, f in zip(runs, together, strict=True):
+        alone = Turbulence.along_approach(**r)
+        assert f.dt_s == alone.dt_s and f.samples.shape == alone.samples.shape
+        np.testing.assert_array_equal(f.samples, alone.samples)
+        np.testing.assert_array_equal(f.mean_ned_m_s, alone.mean_ned_m_s)
+    assert not np.allclose(together[0].samples[:80], together[4].samples[:1].repeat(80, axis=0))
+    first = Turbulence.along_approaches([runs[0], {**runs[0], "seed": 9}])
+    assert np.array_equal(first[0].samples, together[0].samples)
+    assert not np.allclose(first[1].samples, first[0].samples)
+    # the batched recursion against the recursion written out for one run in Python floats
+    T = np.linspace(0.2, 1.5, 41)[:, None] * np.array([1.0, 1.3, 0.7])
+    xi = np.random.default_rng(11).standard_normal((41, 5))
+    x = [float(xi[0, 0])]
+    a = np.exp(-0.05 / T[:-1, 0])
+    for k in range(40):
+        x.append(float(a[k]) * x[-1] + math.sqrt(1.0 - float(a[k]) ** 2) * float(xi[k + 1, 0]))
+    u = unit_processes(T, 0.05, np.random.default_rng(11))
+    np.testing.assert_allclose(u[:, 0], x, rtol=1e-14, atol=1e-15)
+    Phi, Q = _discretise_dryden(T[:-1, 2], 0.05)
+    s = np.array([xi[0, 3] / (2.0 * T[0, 2] ** 0.5), xi[0, 4] / (2.0 * T[0, 2] ** 1.5)])
+    w = [float(_second_order(T[:1, 2])[2][0] @ s)]
+    for k in range(40):
+        s = Phi[k] @ s + np.linalg.cholesky(Q[k]) @ xi[k + 1, 3:5]
+        w.append(float(_second_order(T[k + 1:k + 2, 2])[2][0] @ s))
+    np.testing.assert_allclose(u[:, 2], w, rtol=1e-10, atol=1e-12)
+
+
 def test_a_batch_driven_by_a_time_varying_wind_flies_as_the_single_run_runtime():
     """A linear loop ẋ = Ax + Bu + E w(t) with a turbulent w: the batched RK4 equals the
     single-run runtime's RK4 to round-off, and the batched ROS2 (which then carries ∂ż/∂t)

@@ -248,6 +248,7 @@ class _Approach:
     sensor: ILSReceiver | None = None  # the ILS-derived positions the law sees, None: the true ones
     premises: AirRelativePremises | None = None  # where the law evaluates its weights (None: the TS model's map)
     shear: WindShear | None = None  # the mean wind's change with height (None: constant with height)
+    field_spec: dict[str, Any] | None = None  # the turbulent field still to build (_approach's build_field=False)
 
     @property
     def flown_plant(self):
@@ -262,10 +263,12 @@ class _Approach:
         return w if self.wind.size == 3 else w[[0, 2]]
 
 
-def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
+def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: bool = True) -> _Approach:
     """The run's aircraft trimmed on the glide path at the start height (raises
     :class:`~tsdesign.errors.TsdesignError` when it cannot start, e.g. no trim).
-    The 6-DOF plant starts in the crab of the run's mean crosswind, on the centreline."""
+    The 6-DOF plant starts in the crab of the run's mean crosswind, on the centreline.
+    ``build_field=False``: a turbulent run's field is left to the caller (``field_spec``,
+    :meth:`~.turbulence.Turbulence.along_approach`'s keywords; a batch builds its runs' fields at once)."""
     s = bundle.settings
     plant = _plant(bundle.aircraft, params, bundle.channel)
     runway = isinstance(plant, A310RunwayApproach)
@@ -315,14 +318,15 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
     guide = (RunwayPath(crab_rad=float(trim.x[8]), decrab_height_m=s.decrab_height_m, **path) if runway
              else GlidePath(**path))
     t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
-    field = None
+    field, field_spec = None, None
     if s.turbulence != "none":
         # the field along the nominal path: the c.g. height above the runway falls at the glide path's rate
-        field = Turbulence.along_approach(np.array(wind_ned), intensity=s.turbulence,
-                                          seed=int(params.get("disturbance_seed", 0)), duration_s=t_final + s.dt_s,
-                                          dt_s=s.dt_s, airspeed_m_s=_airspeed(plant, trim.x, start * wind),
-                                          start_height_m=h0, sink_rate_m_s=vg * math.tan(-gamma),
-                                          floor_height_m=h_td)
+        field_spec = dict(mean_ned_m_s=np.array(wind_ned), intensity=s.turbulence,
+                          seed=int(params.get("disturbance_seed", 0)), duration_s=t_final + s.dt_s, dt_s=s.dt_s,
+                          airspeed_m_s=_airspeed(plant, trim.x, start * wind), start_height_m=h0,
+                          sink_rate_m_s=vg * math.tan(-gamma), floor_height_m=h_td)
+        if build_field:
+            field, field_spec = Turbulence.along_approach(**field_spec), None
     sensor = None
     if s.ils_noise_ua is not None:
         sensor = ILSReceiver.along_approach(
@@ -330,7 +334,7 @@ def _approach(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
             dt_s=s.dt_s, ground_speed_m_s=vg, filter_s=s.ils_filter_s, aim_point_m=s.aim_point_m, glide_slope_rad=gamma,
             touchdown_cg_height_m=h_td, flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
             x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
-    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor, premises, shear)
+    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor, premises, shear, field_spec)
 
 
 def closed_loop_lead(bundle: AutolandDesign, x_ts: np.ndarray, premises=None) -> tuple[float, float]:
@@ -563,11 +567,14 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refl
     ready: list[tuple[int, _Approach]] = []
     for k, p in enumerate(params):
         try:
-            ready.append((k, _approach(bundle, p)))
+            ready.append((k, _approach(bundle, p, build_field=False)))
         except TsdesignError as exc:
             _not_flown(outs[k], exc, t0, bundle.channel == "runway")
     if ready:
         aps = [a for _, a in ready]
+        pending = [a for a in aps if a.field_spec is not None]  # the runs' turbulence, drawn together
+        for a, f in zip(pending, Turbulence.along_approaches([a.field_spec for a in pending]), strict=True):
+            a.field, a.field_spec = f, None
         plant = _BatchPlant([a.plant for a in aps],
                             shear=None if aps[0].shear is None else WindShear.of([a.shear for a in aps]))
         law = BatchPDCLaw(bundle.design, bundle.ts_model, np.array([a.offset[0] for a in aps]),

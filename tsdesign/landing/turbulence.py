@@ -41,8 +41,8 @@ from ..errors import InvalidInput
 from .benchmark import FT_M, KT_M_S
 
 __all__ = ["INTENSITIES_W20_M_S", "Turbulence", "TurbulenceBatch", "dryden_scales", "dryden_series",
-           "dryden_correlation", "gauss_markov", "interpolate_cell",
-           "stack_held"]
+           "dryden_correlation", "gauss_markov", "interpolate_cell", "stack_held", "unit_processes",
+           "unit_processes_batch"]
 
 # MIL-F-8785C §3.7.2.3: the wind speed at 20 ft of each intensity (0: no turbulence)
 INTENSITIES_W20_M_S = {"none": 0.0, "light": 15.0 * KT_M_S, "moderate": 30.0 * KT_M_S, "severe": 45.0 * KT_M_S}
@@ -148,28 +148,51 @@ def gauss_markov(a: np.ndarray, xi: np.ndarray) -> np.ndarray:
 def unit_processes(T: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
     """Samples (K + 1, 3) of the three unit-variance Dryden processes (u, v, w) whose
     scales T (K + 1, 3) [s] hold over each sample interval (module docstring)."""
-    T = np.asarray(T, dtype=float)
-    K = T.shape[0] - 1
-    xi = rng.standard_normal((K + 1, 5))  # per sample: u, then two per second-order process
-    out = np.empty((K + 1, 3))
-    out[:, 0] = gauss_markov(np.exp(-dt / T[:-1, 0]), xi[:, 0])
-    # the recursions in Python floats: K steps of 2×2 arithmetic (numpy's per-call cost would dominate)
-    e = xi.tolist()
+    return unit_processes_batch([T], dt, [rng])[0]
+
+
+def unit_processes_batch(T_runs: list[np.ndarray], dt: float, rngs: list[np.random.Generator]) -> list[np.ndarray]:
+    """:func:`unit_processes` of several runs, run i from its scales ``T_runs[i]`` (K_i + 1, 3)
+    and its own stream ``rngs[i]``: the recursions step every run at once (arrays of shape
+    (runs,) per sample, each run held after its last sample), with the same floating-point
+    operations in the same order per run as alone, so a run's samples do not depend on the
+    runs beside it (tests/test_turbulence.py).  A campaign's batch draws its fields so (a
+    Python loop per run had cost ~25 ms of set-up per landing)."""
+    Ts = [np.asarray(T, dtype=float) for T in T_runs]
+    Ks = [T.shape[0] - 1 for T in Ts]
+    R, K = len(Ts), max(Ks)
+    Tp = stack_held(Ts)  # (R, K + 1, 3)
+    xi = np.zeros((R, K + 1, 5))  # per sample: u, then two per second-order process
+    for i, (rng, k) in enumerate(zip(rngs, Ks, strict=True)):
+        xi[i, :k + 1] = rng.standard_normal((k + 1, 5))
+    e = np.ascontiguousarray(xi.transpose(1, 2, 0))  # (K + 1, 5, R): one sample of every run contiguous
+    out = np.empty((R, K + 1, 3))
+    # u: x₀ = ξ₀, x_{k+1} = a_k x_k + √(1 − a_k²) ξ_{k+1} (gauss_markov, every run at once)
+    a = np.exp(-dt / Tp[:, :-1, 0])
+    av, bv = np.ascontiguousarray(a.T), np.ascontiguousarray(np.sqrt(1.0 - a * a).T)
+    x = e[0, 0]
+    U = [x]
+    for k in range(K):
+        x = av[k] * x + bv[k] * e[k + 1, 0]
+        U.append(x)
+    out[:, :, 0] = np.array(U).T
     for j, c0 in ((1, 1), (2, 3)):
-        C = _second_order(T[:, j])[2]
-        Phi, Q = _discretise_dryden(T[:-1, j], dt)
-        L = _chol2(Q)
+        C = _second_order(Tp[:, :, j].reshape(-1))[2].reshape(R, K + 1, 2)
+        Phi, Q = _discretise_dryden(Tp[:, :-1, j].reshape(-1), dt)
+        ph = np.ascontiguousarray(Phi.reshape(R, K, 4).transpose(1, 2, 0))  # (K, 4, R)
+        lo = np.ascontiguousarray(_chol2(Q).reshape(R, K, 4).transpose(1, 2, 0))
         # the stationary covariance at the start, A P + P Aᵀ + BBᵀ = 0: P = diag(1/(4T), 1/(4T³))
-        s1, s2 = xi[0, c0] / (2.0 * T[0, j] ** 0.5), xi[0, c0 + 1] / (2.0 * T[0, j] ** 1.5)
-        ph, lo = Phi.reshape(K, 4).tolist(), L.reshape(K, 4).tolist()
-        states = [(s1, s2)]
+        # (each run's scalars as numpy scalars, as one run alone computes them)
+        s1 = np.array([xi[i, 0, c0] / (2.0 * Tp[i, 0, j] ** 0.5) for i in range(R)])
+        s2 = np.array([xi[i, 0, c0 + 1] / (2.0 * Tp[i, 0, j] ** 1.5) for i in range(R)])
+        S1, S2 = [s1], [s2]
         for k in range(K):
-            p, q, n1, n2 = ph[k], lo[k], e[k + 1][c0], e[k + 1][c0 + 1]
+            p, q, n1, n2 = ph[k], lo[k], e[k + 1, c0], e[k + 1, c0 + 1]
             s1, s2 = p[0] * s1 + p[1] * s2 + q[0] * n1, p[2] * s1 + p[3] * s2 + q[2] * n1 + q[3] * n2
-            states.append((s1, s2))
-        S = np.array(states)
-        out[:, j] = C[:, 0] * S[:, 0] + C[:, 1] * S[:, 1]
-    return out
+            S1.append(s1)
+            S2.append(s2)
+        out[:, :, j] = C[:, :, 0] * np.array(S1).T + C[:, :, 1] * np.array(S2).T
+    return [out[i, :k + 1] for i, k in enumerate(Ks)]
 
 
 def dryden_series(rng: np.random.Generator, *, duration_s: float, dt_s: float, airspeed_m_s: float,
@@ -181,9 +204,14 @@ def dryden_series(rng: np.random.Generator, *, duration_s: float, dt_s: float, a
     h = np.asarray(height_m, dtype=float)
     if h.shape != (K + 1,):
         raise InvalidInput(f"dryden_series: height_m must have {K + 1} samples (one per t_k), got {h.shape}")
-    L_u, L_v, L_w, s_u, s_v, s_w = dryden_scales(h, w20_m_s)
-    T = np.stack([L_u, L_v, L_w], axis=1) / airspeed_m_s
-    return unit_processes(T, dt_s, rng) * np.stack([s_u, s_v, s_w], axis=1)
+    T, sigma = _scales_along(h, w20_m_s, airspeed_m_s)
+    return unit_processes(T, dt_s, rng) * sigma
+
+
+def _scales_along(height_m: np.ndarray, w20_m_s: float, airspeed_m_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(T = L/V, σ), each (K + 1, 3) for u, v, w, at the heights of a path flown at ``airspeed_m_s``."""
+    L_u, L_v, L_w, s_u, s_v, s_w = dryden_scales(height_m, w20_m_s)
+    return np.stack([L_u, L_v, L_w], axis=1) / airspeed_m_s, np.stack([s_u, s_v, s_w], axis=1)
 
 
 @dataclass(frozen=True)
@@ -204,22 +232,48 @@ class Turbulence:
         stream ``seed``, heights falling from ``start_height_m`` at ``sink_rate_m_s`` to
         ``floor_height_m`` (the nominal path, module docstring); u_g along the mean
         wind's horizontal direction (the runway axis, north, in still air)."""
-        if intensity not in INTENSITIES_W20_M_S:
-            raise InvalidInput(f"turbulence intensity must be one of {tuple(INTENSITIES_W20_M_S)}, got {intensity!r}")
-        if not (duration_s > 0 and dt_s > 0):
-            raise InvalidInput(f"turbulence: duration_s and dt_s must be > 0, got {duration_s!r}, {dt_s!r}")
-        mean = np.asarray(mean_ned_m_s, dtype=float)
-        K = math.ceil(duration_s / dt_s - 1e-9)
-        if intensity == "none":
-            return cls(mean, np.zeros((K + 1, 3)), dt_s)
-        t = np.arange(K + 1) * dt_s
-        h = np.maximum(start_height_m - sink_rate_m_s * t, floor_height_m)
-        g = dryden_series(np.random.default_rng(seed), duration_s=duration_s, dt_s=dt_s, airspeed_m_s=airspeed_m_s,
-                          height_m=h, w20_m_s=INTENSITIES_W20_M_S[intensity])
-        chi = math.atan2(mean[1], mean[0]) if math.hypot(mean[0], mean[1]) > 0.1 else 0.0
-        c, s = math.cos(chi), math.sin(chi)
-        ned = np.stack([c * g[:, 0] - s * g[:, 1], s * g[:, 0] + c * g[:, 1], g[:, 2]], axis=1)
-        return cls(mean, ned, dt_s)
+        return cls.along_approaches([dict(mean_ned_m_s=mean_ned_m_s, intensity=intensity, seed=seed,
+                                          duration_s=duration_s, dt_s=dt_s, airspeed_m_s=airspeed_m_s,
+                                          start_height_m=start_height_m, sink_rate_m_s=sink_rate_m_s,
+                                          floor_height_m=floor_height_m)])[0]
+
+    @classmethod
+    def along_approaches(cls, runs: list[dict]) -> list[Turbulence]:
+        """:meth:`along_approach` of several runs (its keywords, one dict per run), their
+        Dryden recursions stepped together (:func:`unit_processes_batch`): each run's field
+        is the one it gets alone."""
+        plans, todo = [], []
+        for r in runs:
+            intensity, duration_s, dt_s = r["intensity"], r["duration_s"], r["dt_s"]
+            if intensity not in INTENSITIES_W20_M_S:
+                raise InvalidInput(f"turbulence intensity must be one of {tuple(INTENSITIES_W20_M_S)}, "
+                                   f"got {intensity!r}")
+            if not (duration_s > 0 and dt_s > 0):
+                raise InvalidInput(f"turbulence: duration_s and dt_s must be > 0, got {duration_s!r}, {dt_s!r}")
+            mean = np.asarray(r["mean_ned_m_s"], dtype=float)
+            K = math.ceil(duration_s / dt_s - 1e-9)
+            if intensity == "none":
+                plans.append((mean, np.zeros((K + 1, 3)), dt_s))
+                continue
+            t = np.arange(K + 1) * dt_s
+            h = np.maximum(r["start_height_m"] - r["sink_rate_m_s"] * t, r["floor_height_m"])
+            T, sigma = _scales_along(h, INTENSITIES_W20_M_S[intensity], r["airspeed_m_s"])
+            todo.append((len(plans), T, sigma, int(r["seed"])))
+            plans.append((mean, None, dt_s))
+        by_dt: dict[float, list] = {}
+        for item, r in ((item, runs[item[0]]) for item in todo):
+            by_dt.setdefault(r["dt_s"], []).append(item)
+        for dt_s, items in by_dt.items():
+            units = unit_processes_batch([T for _, T, _, _ in items], dt_s,
+                                         [np.random.default_rng(seed) for *_, seed in items])
+            for (i, _, scale, _), unit in zip(items, units, strict=True):
+                mean = plans[i][0]
+                g = unit * scale
+                chi = math.atan2(mean[1], mean[0]) if math.hypot(mean[0], mean[1]) > 0.1 else 0.0
+                c, s = math.cos(chi), math.sin(chi)
+                plans[i] = (mean, np.stack([c * g[:, 0] - s * g[:, 1], s * g[:, 0] + c * g[:, 1], g[:, 2]], axis=1),
+                            dt_s)
+        return [cls(*p) for p in plans]
 
     def __call__(self, t: float) -> np.ndarray:
         k, a = interpolate_cell(np.asarray(t, dtype=float), self.dt_s, self.samples.shape[0])
