@@ -14,7 +14,8 @@ Designs synthesis/a310_autoland.toml, then flies the same N landings (default
 Prints JSON: the wall times, the batched path's speed-up over the loop of
 single runs, the per-landing times, the outcomes, how many runs fell back, and
 the machine load before and after.  ``--batched-only`` skips the single-run
-loop (large N).
+loop (large N); ``--dask-only`` runs the Dask path alone (the issue's target:
+``--runs 1000 --dask-only``, two batches of 500).
 """
 
 from __future__ import annotations
@@ -48,12 +49,15 @@ def main() -> None:
     bundle, _ = design_autoland("a310_autoland", progress=False)
     res: dict[str, object] = {"target": "1000 landings <= 60 s on 2 cores", "runs": runs, "batch_size": batch,
                               "design_s": round(time.perf_counter() - t0, 1)}
-    batched = run_campaign(bundle, runs, seed=0, batch_size=batch, progress=False)
-    res["batched_s"] = round(batched["wall_s"], 1)
-    res["batched_per_landing_s"] = round(batched["wall_s"] / runs, 2)
-    res["fell_back_to_single_run"] = sum("did not converge" in str(r.get("integration", "")) for r in batched["runs"])
-    res["outcomes_batched"] = _outcomes(batched)
-    if "--batched-only" not in sys.argv:
+    dask_only = "--dask-only" in sys.argv
+    if not dask_only:
+        batched = run_campaign(bundle, runs, seed=0, batch_size=batch, progress=False)
+        res["batched_s"] = round(batched["wall_s"], 1)
+        res["batched_per_landing_s"] = round(batched["wall_s"] / runs, 2)
+        res["fell_back_to_single_run"] = sum("did not converge" in str(r.get("integration", ""))
+                                             for r in batched["runs"])
+        res["outcomes_batched"] = _outcomes(batched)
+    if "--batched-only" not in sys.argv and not dask_only:
         single = run_campaign(bundle, runs, seed=0, batch_size=batch, progress=False, vectorised=False)
         res["single_s"] = round(single["wall_s"], 1)
         res["single_per_landing_s"] = round(single["wall_s"] / runs, 2)
@@ -62,7 +66,11 @@ def main() -> None:
     if "--no-dask" not in sys.argv:
         dask = run_campaign(bundle, runs, seed=0, workers=2, batch_size=max(1, batch // 2), progress=False)
         res["batched_dask_2_workers_s"] = round(dask["wall_s"], 1)
-        res["projected_1000_s_on_2_workers"] = round(1000 * dask["wall_s"] / runs, 0)
+        res["batched_dask_batch_size"] = dask["batch_size"]
+        res["outcomes_dask"] = _outcomes(dask)
+        res["dask_re_flown"] = sum("did not converge" in str(r.get("integration", "")) for r in dask["runs"])
+        if runs != 1000:
+            res["projected_1000_s_on_2_workers"] = round(1000 * dask["wall_s"] / runs, 0)
     res.update(load_before=load0, load_after=os.getloadavg())
     print(json.dumps(res, indent=1))
 

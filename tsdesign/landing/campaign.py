@@ -32,10 +32,12 @@ from .flight import AutolandDesign, fly_landing, fly_landings, refly_landing
 __all__ = ["DEFAULT_BATCH_SIZE", "run_campaign", "fly_batch"]
 
 
-# Landings per batch: a batched right-hand side costs ~0.8 ms plus ~3 us per run, so bigger
-# batches pay (measured with the ROS2 batch: 2.2 s per landing in batches of 64,
-# python bench/landing_mc.py --runs 64; 1.3 s in batches of 250, the README's 1000-run campaign).
-DEFAULT_BATCH_SIZE = 250
+# Landings per batch: a batched right-hand side costs ~0.7 ms whatever the batch (numpy's per-call
+# overhead: ~25 s per batch over a landing's ~3000 output intervals) plus ~1.7 us per run flying, so
+# bigger batches pay.  Measured on campaign 0 (one process): 0.24 s per landing in a batch of 250,
+# 0.19 s in a batch of 500; on Dask with 2 workers, 1000 landings took 160 s in batches of 250 and
+# 129 s in batches of 500.  A batch of 500 holds ~0.7 GB of trajectories.
+DEFAULT_BATCH_SIZE = 500
 
 
 def fly_batch(bundle: AutolandDesign, params: list[dict[str, Any]], *, vectorised: bool = True,
