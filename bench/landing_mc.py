@@ -69,8 +69,6 @@ def main() -> None:
         res["batched_dask_batch_size"] = dask["batch_size"]
         res["outcomes_dask"] = _outcomes(dask)
         res["dask_re_flown"] = sum("did not converge" in str(r.get("integration", "")) for r in dask["runs"])
-        if runs != 1000:
-            res["projected_1000_s_on_2_workers"] = round(1000 * dask["wall_s"] / runs, 0)
     res.update(load_before=load0, load_after=os.getloadavg())
     print(json.dumps(res, indent=1))
 
