@@ -117,6 +117,45 @@ def test_a_runs_result_does_not_depend_on_its_batch():
             assert part[j].integration == whole[i].integration
 
 
+def test_matvec_is_the_product_and_each_rows_own(rng):
+    """matvec against numpy's @, and each row's bits the same alone, among 300 copies of
+    itself, in a strided view and from a 2-D matrix (what makes a run independent of its batch)."""
+    for a, b_ in ((27, 27), (4, 23), (4, 4), (1, 9)):
+        A, x, A2 = rng.standard_normal((37, a, b_)), rng.standard_normal((37, b_)), rng.standard_normal((a, b_))
+        y, y2 = matvec(A, x), matvec(A2, x)
+        np.testing.assert_allclose(y, (A @ x[:, :, None])[:, :, 0], rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(y2, x @ A2.T, rtol=1e-13, atol=1e-13)
+        for i in (0, 5, 36):
+            assert np.array_equal(matvec(A[i:i + 1], x[i:i + 1])[0], y[i])
+            assert np.all(matvec(np.repeat(A[i:i + 1], 300, axis=0), np.repeat(x[i:i + 1], 300, axis=0)) == y[i])
+            assert np.array_equal(matvec(A2, x[i:i + 1])[0], y2[i])
+        assert np.array_equal(matvec(A[::3], x[::3]), y[::3])
+
+
+@pytest.mark.parametrize("method", ["rk4", "ros2"])
+def test_dropping_the_rows_of_ended_runs_changes_no_number(monkeypatch, method):
+    """The batch drops the rows of the runs that ended (COMPACT_FRACTION); with it and with
+    no dropping at all every run's trajectory and integration record are bit for bit the
+    same, runs ending at their end condition and at their own durations."""
+    import tsdesign.sim.batch as batch
+
+    plant, ts, d, A, refs, t_final = _case(runs=6, seed=5)
+    level = np.array([0.3, 9.0, 0.5, 9.0, 0.4, 9.0])
+    kw = dict(outputs=["x1", "x2"], dt=0.02, method=method,
+              integration=IntegrationSettings(rtol=1e-3, max_step_s=0.01))
+    takes = []
+    real_take = batch._Rhs.take
+    monkeypatch.setattr(batch._Rhs, "take", lambda self, idx: takes.append(len(idx)) or real_take(self, idx))
+    dropped = closed_loop_batch(_batch(ts, d, A, plant.B, refs, t_final, end=_Above(level)), REF, **kw)
+    assert any(k < 6 for k in takes)  # the batch did drop rows
+    monkeypatch.setattr(batch, "COMPACT_FRACTION", 0.0)
+    kept = closed_loop_batch(_batch(ts, d, A, plant.B, refs, t_final, end=_Above(level)), REF, **kw)
+    assert sum(r.status == RunStatus.ENDED for r in dropped) >= 2 and len({r.t.size for r in dropped}) >= 4
+    for a, b in zip(dropped, kept, strict=True):
+        assert a.status == b.status and a.message == b.message and a.integration == b.integration
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u) and np.array_equal(a.u_command, b.u_command)
+
+
 def test_batch_verdicts_ended_and_not_converged():
     plant, ts, d, A, refs, t_final = _case()
     level = np.array([0.3, 0.5, 9.0, 0.4])  # run 2 never gets there
