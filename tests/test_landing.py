@@ -186,6 +186,24 @@ def test_campaign_results_do_not_depend_on_batches_or_workers(tiny_bundle):
     assert [r["run"] for r in dask["runs"]] == [0, 1]
 
 
+def test_the_campaigns_workers_run_without_the_profiler_and_with_the_rest_of_dasks_configuration():
+    """worker_config() is this process's whole ``distributed`` section (the Nanny merges a worker's
+    configuration one level deep: a partial section had left the workers without
+    distributed.admin, and they failed to start) with the workers' profiler off; this process's
+    own configuration is untouched."""
+    import dask.config
+
+    from tsdesign.landing.campaign import worker_config
+
+    before = dask.config.get("distributed.worker.profile.enabled")
+    cfg = worker_config()["distributed"]
+    assert cfg["worker"]["profile"]["enabled"] is False
+    assert cfg["admin"] == dask.config.get("distributed.admin")
+    assert cfg["worker"]["profile"]["interval"] == dask.config.get("distributed.worker.profile.interval")
+    assert set(cfg) == set(dask.config.get("distributed"))
+    assert dask.config.get("distributed.worker.profile.enabled") == before
+
+
 @pytest.mark.slow
 def test_tsdesign_landing_writes_its_report_results_and_per_run_table(tmp_path):
     """The command end to end with the 6-DOF recipe on a short approach (from 30 m): the folder

@@ -39,6 +39,20 @@ __all__ = ["DEFAULT_BATCH_SIZE", "run_campaign", "fly_batch"]
 # 129 s in batches of 500.  A batch of 500 holds ~0.7 GB of trajectories.
 DEFAULT_BATCH_SIZE = 500
 
+# The LocalCluster's workers run without Dask's statistical profiler (a stack sample of the task's
+# thread every 10 ms): a batch's right-hand sides are thousands of small numpy calls, and with it a
+# batch of 250 took 74-82 s inside a worker against 70-77 s without (pairs run back to back).
+# Given to each worker's Nanny as its configuration (worker_config), not set in this process.
+WORKER_PROFILE_OFF = {"worker": {"profile": {"enabled": False}}}
+
+
+def worker_config() -> dict[str, Any]:
+    """This process's ``distributed`` configuration with the workers' profiler off.  The Nanny
+    merges its ``config`` one level deep only, so the whole ``distributed`` section is given."""
+    import dask.config
+
+    return {"distributed": dask.config.merge(dask.config.get("distributed"), WORKER_PROFILE_OFF)}
+
 
 def fly_batch(bundle: AutolandDesign, params: list[dict[str, Any]], *, vectorised: bool = True,
               refly: bool = True) -> list[dict[str, Any]]:
@@ -81,7 +95,8 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
             from dask.distributed import Client, LocalCluster, as_completed
 
             cluster = None if scheduler is not None else LocalCluster(n_workers=workers, threads_per_worker=1,
-                                                                     processes=True, dashboard_address=None)
+                                                                     processes=True, dashboard_address=None,
+                                                                     config=worker_config())
             try:
                 with Client(scheduler if scheduler is not None else cluster) as client:
                     shared = client.scatter(bundle, broadcast=True)
