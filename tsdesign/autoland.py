@@ -19,6 +19,7 @@ from typing import Any
 
 from ._json import dumps
 from ._outputs import check_destination, output_folder
+from ._parallel import map_tasks
 from .design import _lags, _output_weights, build_polytope, synthesize_recipe
 from .errors import ModelDefinitionError
 from .landing.baseline import height_grid_model
@@ -118,6 +119,17 @@ def _design(recipe_path: str | Path, progress: bool | None) -> tuple[AutolandDes
     return bundle, recipe, step
 
 
+def _fly_case(bundle: AutolandDesign, params: dict[str, Any], turbulence: str) -> dict[str, Any]:
+    """A nominal case: the landing ``params`` with the recipe's approach at ``turbulence``."""
+    settings = dataclasses.replace(bundle.settings, turbulence=turbulence)
+    return fly_landing(dataclasses.replace(bundle, settings=settings), params)
+
+
+def _fly_kept(bundle: AutolandDesign, params: dict[str, Any]) -> dict[str, Any]:
+    """A landing re-flown with its trajectory (the report's worst runs)."""
+    return fly_landing(bundle, params, keep_trajectory=True)
+
+
 def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, seed: int = 0, workers: int = 1,
                 scheduler: str | None = None, batch_size: int = DEFAULT_BATCH_SIZE,
                 progress: bool | None = None) -> dict[str, Any]:
@@ -135,11 +147,14 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
     bundle, recipe, step = _design(recipe_path, progress)
     timings["design"] = time.perf_counter() - t0
     t1 = time.perf_counter()
-    nom = []
-    for case, p, level in nominal_cases(bundle.channel, bundle.settings.turbulence):
-        r = fly_landing(dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, turbulence=level)), p)
+    # the nominal cases and the worst runs are independent single-run flights: on the campaign's
+    # local workers when it has them (spawned processes; the same records in the same order)
+    local = workers if scheduler is None else 1
+    cases = nominal_cases(bundle.channel, bundle.settings.turbulence)
+    nom = map_tasks(_fly_case, [(bundle, p, level) for _, p, level in cases], workers=local, progress=progress,
+                    desc="nominal landings", names=[c for c, _, _ in cases])
+    for r, (case, _, level) in zip(nom, cases, strict=True):
         r["case"], r["turbulence"] = case, level
-        nom.append(r)
     timings["nominal"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     camp = run_campaign(bundle, runs, seed, workers=workers, scheduler=scheduler, batch_size=batch_size,
@@ -147,8 +162,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
     timings["campaign"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     drawn = set(nominal()) | {"run"}  # a run's parameters (its record also holds its outcome)
-    worst = [fly_landing(bundle, {k: v for k, v in r.items() if k in drawn}, keep_trajectory=True)
-             for r in worst_runs(camp["runs"])]
+    again = [(bundle, {k: v for k, v in r.items() if k in drawn}) for r in worst_runs(camp["runs"])]
+    worst = map_tasks(_fly_kept, again, workers=local, progress=progress, desc="worst runs re-flown")
     timings["worst runs re-flown"] = time.perf_counter() - t1
     baseline = None
     t1 = time.perf_counter()
