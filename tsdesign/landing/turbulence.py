@@ -135,8 +135,15 @@ def _chol2(Q: np.ndarray) -> np.ndarray:
 def gauss_markov(a: np.ndarray, xi: np.ndarray) -> np.ndarray:
     """The unit-variance first-order Gauss–Markov samples x₀ = ξ₀,
     x_{k+1} = a_k x_k + √(1 − a_k²) ξ_{k+1} (a (K,), ξ (K + 1,) standard normal): with
-    a = e^{−Δt/T} the exact samples of 1/(1 + Ts) white noise scaled to unit variance."""
-    av, bv, e = a.tolist(), np.sqrt(1.0 - a * a).tolist(), xi.tolist()
+    a = e^{−Δt/T} the exact samples of 1/(1 + Ts) white noise scaled to unit variance.
+    a (K, R) and ξ (K + 1, R): R independent series (a batch's runs), each the same
+    numbers as alone."""
+    a, xi = np.asarray(a, dtype=float), np.asarray(xi, dtype=float)
+    b = np.sqrt(1.0 - a * a)
+    if a.ndim == 1:  # one series: the recursion on Python floats (numpy's per-call cost would dominate)
+        av, bv, e = a.tolist(), b.tolist(), xi.tolist()
+    else:  # a batch: one contiguous row of every series per step
+        av, bv, e = np.ascontiguousarray(a), np.ascontiguousarray(b), np.ascontiguousarray(xi)
     x = e[0]
     out = [x]
     for k in range(len(av)):
@@ -167,15 +174,7 @@ def unit_processes_batch(T_runs: list[np.ndarray], dt: float, rngs: list[np.rand
         xi[i, :k + 1] = rng.standard_normal((k + 1, 5))
     e = np.ascontiguousarray(xi.transpose(1, 2, 0))  # (K + 1, 5, R): one sample of every run contiguous
     out = np.empty((R, K + 1, 3))
-    # u: x₀ = ξ₀, x_{k+1} = a_k x_k + √(1 − a_k²) ξ_{k+1} (gauss_markov, every run at once)
-    a = np.exp(-dt / Tp[:, :-1, 0])
-    av, bv = np.ascontiguousarray(a.T), np.ascontiguousarray(np.sqrt(1.0 - a * a).T)
-    x = e[0, 0]
-    U = [x]
-    for k in range(K):
-        x = av[k] * x + bv[k] * e[k + 1, 0]
-        U.append(x)
-    out[:, :, 0] = np.array(U).T
+    out[:, :, 0] = gauss_markov(np.exp(-dt / Tp[:, :-1, 0]).T, e[:, 0]).T  # u, every run at once
     for j, c0 in ((1, 1), (2, 3)):
         C = _second_order(Tp[:, :, j].reshape(-1))[2].reshape(R, K + 1, 2)
         Phi, Q = _discretise_dryden(Tp[:, :-1, j].reshape(-1), dt)
