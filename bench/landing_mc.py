@@ -41,6 +41,11 @@ def _outcomes(camp) -> dict[str, int]:
     return out
 
 
+def _re_flown(camp) -> int:
+    """How many runs the batched integration left to the single-run runtime."""
+    return sum("did not converge" in str(r.get("integration", "")) for r in camp["runs"])
+
+
 def main() -> None:
     runs = _arg("--runs", 16)
     batch = _arg("--batch-size", runs)
@@ -54,8 +59,7 @@ def main() -> None:
         batched = run_campaign(bundle, runs, seed=0, batch_size=batch, progress=False)
         res["batched_s"] = round(batched["wall_s"], 1)
         res["batched_per_landing_s"] = round(batched["wall_s"] / runs, 2)
-        res["fell_back_to_single_run"] = sum("did not converge" in str(r.get("integration", ""))
-                                             for r in batched["runs"])
+        res["fell_back_to_single_run"] = _re_flown(batched)
         res["outcomes_batched"] = _outcomes(batched)
     if "--batched-only" not in sys.argv and not dask_only:
         single = run_campaign(bundle, runs, seed=0, batch_size=batch, progress=False, vectorised=False)
@@ -68,7 +72,7 @@ def main() -> None:
         res["batched_dask_2_workers_s"] = round(dask["wall_s"], 1)
         res["batched_dask_batch_size"] = dask["batch_size"]
         res["outcomes_dask"] = _outcomes(dask)
-        res["dask_re_flown"] = sum("did not converge" in str(r.get("integration", "")) for r in dask["runs"])
+        res["dask_re_flown"] = _re_flown(dask)
     res.update(load_before=load0, load_after=os.getloadavg())
     print(json.dumps(res, indent=1))
 
