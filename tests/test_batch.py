@@ -144,8 +144,8 @@ def test_dropping_the_rows_of_ended_runs_changes_no_number(monkeypatch, method):
     kw = dict(outputs=["x1", "x2"], dt=0.02, method=method,
               integration=IntegrationSettings(rtol=1e-3, max_step_s=0.01))
     takes = []
-    real_take = batch._Rhs.take
-    monkeypatch.setattr(batch._Rhs, "take", lambda self, idx: takes.append(len(idx)) or real_take(self, idx))
+    real_take = batch.BatchRhs.take
+    monkeypatch.setattr(batch.BatchRhs, "take", lambda self, idx: takes.append(len(idx)) or real_take(self, idx))
     dropped = closed_loop_batch(_batch(ts, d, A, plant.B, refs, t_final, end=_Above(level)), REF, **kw)
     assert any(k < 6 for k in takes)  # the batch did drop rows
     monkeypatch.setattr(batch, "COMPACT_FRACTION", 0.0)
@@ -434,7 +434,7 @@ def test_ros2_takes_the_time_derivative_from_the_winds_rate_and_the_jacobian():
         err_diff = np.max(np.abs(by_difference[i].x - sol.y.T))
         assert by_rate[i].status == RunStatus.FLOWN and by_rate[i].integration["converged"]
         assert err_rate < 1e-3 * np.max(np.abs(sol.y)) and err_rate < 2.0 * err_diff + 1e-12
-    rhs = batch_module._Rhs(loop(True), REF, ["x1", "x2"], "none", 1.0)
+    rhs = batch_module.BatchRhs(loop(True), REF, ["x1", "x2"], "none", 1.0)
     z = rng.standard_normal(rhs.z0.shape)
     t = np.full(3, 0.4)
     J, Jw = batch_module._jacobian(rhs, t, z, free=False, wind_columns=2)

@@ -542,8 +542,8 @@ def refly_landing(bundle: AutolandDesign, params: dict[str, float]) -> dict[str,
     return out
 
 
-def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refly: bool = True
-                 ) -> list[dict[str, Any]]:
+def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refly: bool = True,
+                 compiled: bool = True) -> list[dict[str, Any]]:
     """Fly the landings ``params`` as one batch, every array of shape (runs, states)
     (:func:`~tsdesign.sim.batch.closed_loop_batch`: each run's steps and check are its
     own, so a run's result does not depend on the batch); the same records as
@@ -557,8 +557,11 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refl
     ``integration`` says which one did (the constants' comment gives the measurement
     behind them).  ``refly=False`` leaves those runs to the caller: their records are the
     run's parameters with ``"refly": True`` (a Dask campaign flies each as its own task,
-    :func:`refly_landing`, so that one batch's hard runs do not hold up its worker)."""
+    :func:`refly_landing`, so that one batch's hard runs do not hold up its worker).  ``compiled``: the
+    right-hand side evaluated by :mod:`.compiled` where it covers the loop (the 6-DOF channel; the
+    same equations, round-off apart); False: by numpy (:class:`~tsdesign.sim.batch.BatchRhs`)."""
     from ..sim.batch import BatchLoop, BatchPDCLaw, closed_loop_batch
+    from .compiled import landing_rhs_factory
     from .guidance import GlidePathBatch, RunwayPathBatch
 
     t0 = time.perf_counter()
@@ -594,7 +597,7 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refl
         runs = closed_loop_batch(loop, bundle.reference, outputs=bundle.outputs, dt=s.dt_s,
                                  anti_windup=bundle.anti_windup,
                                  tracking_time_s=bundle.tracking_time_s, integration=batch_settings,
-                                 method=BATCH_METHOD)
+                                 method=BATCH_METHOD, rhs_factory=landing_rhs_factory(loop) if compiled else None)
         for (k, a), res in zip(ready, runs, strict=True):
             if res.status == RunStatus.NOT_CONVERGED:
                 if refly:

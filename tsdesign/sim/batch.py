@@ -79,8 +79,8 @@ from ..polytope.actuators import POSITION_SUFFIX
 from .closed_loop import ANTI_WINDUP, IntegrationSettings, _agreement, substeps_for
 from .closed_loop_result import RunStatus
 
-__all__ = ["BATCH_METHODS", "BatchLoop", "BatchPDCLaw", "BatchRun", "ROS2_GAMMA", "closed_loop_batch", "matvec",
-           "ros2_step"]
+__all__ = ["BATCH_METHODS", "BatchLoop", "BatchPDCLaw", "BatchRhs", "BatchRun", "ROS2_GAMMA", "closed_loop_batch",
+           "matvec", "ros2_step"]
 
 BATCH_METHODS = ("rk4", "ros2")
 ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # ROS2's γ: L-stable (Verwer et al. 1999, §2)
@@ -194,7 +194,7 @@ class BatchRun:
         return float(np.mean(np.any(self.saturated, axis=1)))
 
 
-class _Rhs:
+class BatchRhs:
     """ż of every run on z = [x, d, x_m, e_i] (the layout of the single-run runtime)."""
 
     def __init__(self, loop: BatchLoop, reference_model, outputs: Sequence[str], anti_windup: str,
@@ -217,13 +217,13 @@ class _Rhs:
         self.anti_windup, self.tt = anti_windup, tracking_time_s
         self.z0 = np.concatenate([loop.x_trim, loop.u_trim, self.xm0, np.zeros((loop.runs, self.ny))], axis=1)
         self._args = (reference_model, outputs, anti_windup, tracking_time_s)
-        self._tiled: dict[int, _Rhs] = {}
+        self._tiled: dict[int, BatchRhs] = {}
 
-    def take(self, idx: np.ndarray) -> _Rhs:
+    def take(self, idx: np.ndarray) -> BatchRhs:
         """The right-hand side of runs ``idx`` (repeats allowed): the loop's ``take`` and this
-        one's per-run arrays indexed — what ``_Rhs(loop.take(idx), ...)`` computes, row by
+        one's per-run arrays indexed — what ``BatchRhs(loop.take(idx), ...)`` computes, row by
         row, without redoing the per-run limits and reference-model trims."""
-        new = object.__new__(_Rhs)
+        new = object.__new__(type(self))
         new.__dict__.update(self.__dict__)
         new.loop = self.loop.take(idx)
         for k in ("lo", "hi", "y0", "xm0", "z0"):
@@ -231,7 +231,7 @@ class _Rhs:
         new._tiled = {}
         return new
 
-    def tiled(self, copies: int) -> _Rhs:
+    def tiled(self, copies: int) -> BatchRhs:
         """The same runs ``copies`` times over (copy c, run i at row c·R + i): one call evaluates
         every forward difference of every run's Jacobian (built once per count, then kept)."""
         if copies not in self._tiled:
@@ -315,7 +315,7 @@ def _least_squares_rows(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def _jacobian(rhs: _Rhs, t: np.ndarray, z: np.ndarray, free: bool, wind_columns: int = 0,
+def _jacobian(rhs: BatchRhs, t: np.ndarray, z: np.ndarray, free: bool, wind_columns: int = 0,
               rows: np.ndarray | None = None):
     """Each run's forward-difference Jacobian ∂ż/∂z (R, n_z, n_z); ``free``: position limits
     removed.  All n_z + 1 evaluations in one call of the tiled right-hand side (a row's
@@ -348,7 +348,7 @@ def _jacobian(rhs: _Rhs, t: np.ndarray, z: np.ndarray, free: bool, wind_columns:
 _WIND_STEP = 1e-6  # m/s: the forward-difference step of the Jacobian's wind columns
 
 
-def _spectral_radius(rhs: _Rhs, t: np.ndarray, z: np.ndarray) -> np.ndarray:
+def _spectral_radius(rhs: BatchRhs, t: np.ndarray, z: np.ndarray) -> np.ndarray:
     """ρ of each run's forward-difference Jacobian of ż(z), position limits removed."""
     lam = _eigenvalues(_jacobian(rhs, t, z, free=True))
     return np.where(np.all(np.isfinite(lam), axis=1), np.max(np.abs(lam), axis=1), math.inf)
@@ -406,7 +406,7 @@ def _unresolved_growth(J: np.ndarray, h: np.ndarray) -> list[complex | None]:
     return out
 
 
-def _limit_pattern(rhs: _Rhs, z: np.ndarray, u_cmd: np.ndarray) -> np.ndarray:
+def _limit_pattern(rhs: BatchRhs, z: np.ndarray, u_cmd: np.ndarray) -> np.ndarray:
     """(R, 4m) bool: each input commanded above/below its position limit, or on its rate limit up/down."""
     return rhs.act.limit_pattern(z[:, rhs.n:rhs.n + rhs.m], u_cmd, rhs.lo, rhs.hi)
 
@@ -418,7 +418,7 @@ def _limit_pattern(rhs: _Rhs, z: np.ndarray, u_cmd: np.ndarray) -> np.ndarray:
 COMPACT_FRACTION = 0.9
 
 
-def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings, refine: int,
+def _fly(rhs: BatchRhs, dt: float, steps: np.ndarray, settings: IntegrationSettings, refine: int,
          schedule: np.ndarray, method: str = "rk4") -> dict[str, Any]:
     """RK4 or ROS2 of every run over its own output grid with refine·k_i substeps per
     interval; ``schedule`` (R, max steps) holds each run's k_i (0: not chosen yet;
@@ -507,7 +507,11 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
                             else:
                                 J = _jacobian(rhs, tq, z, free=False, rows=f)
                             M[f] = np.linalg.inv(np.eye(nz)[None] - ROS2_GAMMA * h[f, None, None] * J)
-                            for i, lam in zip(f, _unresolved_growth(J, h[f]), strict=True):
+                            # the guard on the refined passes only: a run's verdict always comes from
+                            # one of them (closed_loop_batch), and a first pass that damped a growing mode
+                            # disagrees with the refined pass that resolves it (or stops on it)
+                            growth = _unresolved_growth(J, h[f]) if refine > 1 else [None] * f.size
+                            for i, lam in zip(f, growth, strict=True):
                                 if lam is not None:  # ROS2 would damp what grows: no verdict from it
                                     how[g[i]] = "unresolved"
                                     msg[g[i]] = (f"stopped at t = {k * dt:.3f} s: a mode grows (eigenvalue "
@@ -554,7 +558,7 @@ def _fly(rhs: _Rhs, dt: float, steps: np.ndarray, settings: IntegrationSettings,
             "h_max": np.array([dt / (refine * u.min()) for u in used])}
 
 
-def _agree(rhs: _Rhs, coarse: dict[str, Any], fine: dict[str, Any], i: int, rtol: float,
+def _agree(rhs: BatchRhs, coarse: dict[str, Any], fine: dict[str, Any], i: int, rtol: float,
            dt: float) -> tuple[bool, float, str]:
     """Whether run i's two integrations tell the same story: the single-run runtime's
     ``_agreement`` on that run's rows."""
@@ -568,9 +572,12 @@ def _agree(rhs: _Rhs, coarse: dict[str, Any], fine: dict[str, Any], i: int, rtol
 
 def closed_loop_batch(loop: BatchLoop, reference_model, *, outputs: Sequence[str], dt: float,
                       anti_windup: str = "back-calculation", tracking_time_s: float = 1.0,
-                      integration: IntegrationSettings | None = None, method: str = "rk4") -> list[BatchRun]:
+                      integration: IntegrationSettings | None = None, method: str = "rk4",
+                      rhs_factory: type[BatchRhs] | None = None) -> list[BatchRun]:
     """Fly every run of ``loop`` (module docstring) by ``method`` (one of
-    :data:`BATCH_METHODS`); one :class:`BatchRun` per run, in order."""
+    :data:`BATCH_METHODS`); one :class:`BatchRun` per run, in order.  ``rhs_factory``:
+    a :class:`BatchRhs` subclass that evaluates the same right-hand side faster (e.g.
+    :class:`tsdesign.landing.compiled.CompiledLandingRhs`); default :class:`BatchRhs`."""
     settings = integration or IntegrationSettings()
     if method not in BATCH_METHODS:
         raise InvalidInput(f"closed_loop_batch: method must be one of {BATCH_METHODS}, got {method!r}")
@@ -599,7 +606,8 @@ def closed_loop_batch(loop: BatchLoop, reference_model, *, outputs: Sequence[str
     steps = np.ceil(tf / dt - 1e-9).astype(int)
     results: list[BatchRun | None] = [None] * R
     todo = np.arange(R)  # runs (indices into loop) still being refined
-    sub_loop, rhs = loop, _Rhs(loop, reference_model, outputs, anti_windup, tracking_time_s)
+    make = BatchRhs if rhs_factory is None else rhs_factory
+    sub_loop, rhs = loop, make(loop, reference_model, outputs, anti_windup, tracking_time_s)
     schedule = np.zeros((R, int(steps.max())), dtype=int)
     prev = _fly(rhs, dt, steps, settings, 1, schedule, method)
     checks: list[list[dict[str, Any]]] = [[] for _ in range(R)]
@@ -622,12 +630,12 @@ def closed_loop_batch(loop: BatchLoop, reference_model, *, outputs: Sequence[str
         sel = np.array(keep)
         todo = todo[sel]
         sub_loop = sub_loop.take(sel)
-        rhs = _Rhs(sub_loop, reference_model, outputs, anti_windup, tracking_time_s)
+        rhs = make(sub_loop, reference_model, outputs, anti_windup, tracking_time_s)
         prev = {k: (v[sel] if isinstance(v, np.ndarray) else v) for k, v in fine.items()}
     return [r for r in results if r is not None]
 
 
-def _run(rhs: _Rhs, res: dict[str, Any], j: int, dt: float, converged: bool, checks: list[dict[str, Any]],
+def _run(rhs: BatchRhs, res: dict[str, Any], j: int, dt: float, converged: bool, checks: list[dict[str, Any]],
          settings: IntegrationSettings, method: str) -> BatchRun:
     how, message = res["how"][j], res["message"][j]
     if not converged:

@@ -1,0 +1,146 @@
+"""The compiled right-hand side of the 6-DOF landing loop (tsdesign.landing.compiled) against
+the numpy one it re-implements (tsdesign.sim.batch.BatchRhs): every output at random and
+saturated states, with free limits, wind offsets, diverged rows and row subsets; its
+square solver against numpy's; and — slow — whole landings by both, and a campaign's
+results whatever the batch size on the compiled path."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from tsdesign.landing import draw_runs
+from tsdesign.landing.compiled import CompiledLandingRhs, _solve_square, landing_rhs_factory
+from tsdesign.sim import batch as batch_module
+
+
+@pytest.fixture(scope="module")
+def runway_bundle():
+    """The 6-DOF autoland recipe's design, flown from 40 m with 5 s to spare (short runs)."""
+    from tsdesign.autoland import design_autoland
+
+    bundle, _ = design_autoland("a310_autoland", progress=False)
+    s = dataclasses.replace(bundle.settings, start_gear_height_m=40.0, extra_time_s=5.0)
+    return dataclasses.replace(bundle, settings=s)
+
+
+def _loop(bundle, runs: int, seed: int, monkeypatch):
+    """The BatchLoop that fly_landings builds for ``runs`` dispersed landings (not flown)."""
+    from tsdesign.landing.flight import fly_landings
+
+    got = {}
+
+    def grab(loop, *args, **kw):
+        got["loop"] = loop
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as m:
+        m.setattr(batch_module, "closed_loop_batch", grab)
+        with pytest.raises(KeyboardInterrupt):
+            fly_landings(bundle, draw_runs(runs, seed))
+    return got["loop"]
+
+
+def _both(bundle, loop):
+    args = (loop, bundle.reference, bundle.outputs, bundle.anti_windup, bundle.tracking_time_s)
+    return batch_module.BatchRhs(*args), CompiledLandingRhs(*args)
+
+
+def _close(a, b, what):
+    """Equal to round-off: each column within 1e-11 of its own scale (or 1e-13 absolute)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape, what
+    assert np.array_equal(np.isnan(a), np.isnan(b)), what
+    scale = np.nanmax(np.abs(a), axis=0, keepdims=True) if a.ndim == 2 else np.nanmax(np.abs(a))
+    ok = np.isnan(a) | (np.abs(a - b) <= 1e-11 * scale + 1e-13)
+    assert ok.all(), f"{what}: worst {np.nanmax(np.abs(a - b))}"
+
+
+def test_the_compiled_right_hand_side_is_the_numpy_one(runway_bundle, monkeypatch):
+    """Six dispersed runs (turbulence, log wind profile, air-relative premises, back-calculation):
+    ż, u_cmd, r and the outside flag at states around the trims, and far enough from them that
+    inputs saturate (the back-calculation's solve), with and without position limits, with
+    wind offsets (the Jacobian's wind columns), with a diverged row, and for row subsets with
+    repeats (the Jacobians' tiled copies and takes of takes)."""
+    loop = _loop(runway_bundle, 6, 11, monkeypatch)
+    assert landing_rhs_factory(loop) is CompiledLandingRhs
+    ref, comp = _both(runway_bundle, loop)
+    rng = np.random.default_rng(0)
+    R = ref.z0.shape[0]
+    t = rng.uniform(0.0, 60.0, R)
+    saturated = 0
+    for spread in (0.0, 0.01, 0.2):
+        z = ref.z0 + spread * rng.normal(size=ref.z0.shape) * np.maximum(np.abs(ref.z0), 1.0)
+        for free in (False, True):
+            a, b = ref(t, z, free=free), comp(t, z, free=free)
+            for k, what in enumerate(("zdot", "u_cmd", "r", "outside")):
+                _close(a[k], b[k], f"{what} (spread {spread}, free {free})")
+            saturated += int(np.sum((a[1] > ref.hi) | (a[1] < ref.lo)))
+    assert saturated > 0  # the back-calculation was exercised
+    off = rng.normal(0.0, 1e-6, (R, 3))
+    _close(ref(t, z, wind_offset=off)[0], comp(t, z, wind_offset=off)[0], "zdot with a wind offset")
+    zb = z.copy()
+    zb[2, 5] = np.nan
+    a, b = ref(t, zb), comp(t, zb)
+    assert np.all(np.isnan(b[0][2])) and np.all(np.isnan(b[1][2]))
+    for k in range(4):
+        _close(a[k], b[k], f"output {k} with a diverged row")
+    idx = np.array([4, 1, 4, 0])
+    sub_ref, sub = ref.take(np.array([4, 1, 0])).take(np.array([0, 1, 0, 2])), comp.take(np.array([4, 1, 0]))
+    sub = sub.take(np.array([0, 1, 0, 2]))
+    for k in range(4):
+        _close(sub_ref(t[idx], z[idx])[k], sub(t[idx], z[idx])[k], f"output {k} of a take of a take")
+    # a row's numbers are its own: the subset's rows are bit for bit the full batch's
+    assert np.array_equal(sub(t[idx], z[idx])[0], comp(t, z)[0][idx])
+    # the lazily taken loop is the loop's own take
+    assert np.array_equal(sub.loop.x_trim, loop.x_trim[idx]) and np.array_equal(sub.z0, ref.z0[idx])
+    tiled = comp.tiled(3)
+    assert np.array_equal(tiled(np.tile(t, 3), np.tile(z, (3, 1)))[0], np.tile(comp(t, z)[0], (3, 1)))
+
+
+def test_what_the_kernel_does_not_cover_is_left_to_numpy(runway_bundle, monkeypatch):
+    loop = _loop(runway_bundle, 2, 1, monkeypatch)
+    assert landing_rhs_factory(dataclasses.replace(loop, sensor=lambda t, x: x)) is None
+    assert landing_rhs_factory(dataclasses.replace(loop, reference=lambda t, x: x[:, :4])) is None
+
+
+def test_the_square_solve_is_numpys_and_refuses_singular_systems():
+    rng = np.random.default_rng(3)
+    lu, x = np.empty((4, 5)), np.empty(4)
+    for _ in range(50):
+        A, b = rng.normal(size=(4, 4)), rng.normal(size=4)
+        assert _solve_square(A, b, x, lu)
+        np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-9, atol=1e-12)
+    A[3] = 2.0 * A[1]  # rank 3: the minimum-norm least-squares solution is not a solve
+    x[:] = 7.0
+    assert not _solve_square(A, b, x, lu) and np.all(x == 7.0)
+    assert not _solve_square(np.zeros((4, 4)), b, x, lu)
+
+
+@pytest.mark.slow
+def test_landings_by_the_compiled_and_numpy_right_hand_sides_agree(runway_bundle):
+    """Two dispersed 6-DOF landings by both paths: the same outcomes, touchdown values within
+    round-off's growth over a landing (the step-halving check's tolerance is 2 %)."""
+    from tsdesign.landing.flight import fly_landings
+
+    params = draw_runs(2, 5)
+    fast, slow = fly_landings(runway_bundle, params), fly_landings(runway_bundle, params, compiled=False)
+    for a, b in zip(fast, slow, strict=True):
+        assert a["status"] == b["status"] == "touched down" and a["verdicts"] == b["verdicts"]
+        for k in ("touchdown_x_m", "lateral_deviation_m", "sink_rate_m_s", "bank_rad", "sideslip_rad"):
+            assert abs(a[k] - b[k]) <= 1e-6 * max(1.0, abs(b[k])), k
+
+
+@pytest.mark.slow
+def test_a_6dof_campaign_does_not_depend_on_its_batches(runway_bundle):
+    """On the compiled path a run's record is the same alone and in a batch (bit for bit)."""
+    from tsdesign.landing.campaign import run_campaign
+
+    def strip(c):
+        return json.dumps([{k: v for k, v in r.items() if k != "wall_s"} for r in c["runs"]], sort_keys=True)
+
+    assert strip(run_campaign(runway_bundle, 3, seed=2, batch_size=1)) == strip(
+        run_campaign(runway_bundle, 3, seed=2, batch_size=3))

@@ -1,0 +1,636 @@
+"""The 6-DOF landing loop's right-hand side, compiled (numba).
+
+A batch of landings spends two thirds of its time in the closed loop's
+right-hand side (:class:`tsdesign.sim.batch.BatchRhs`): a few hundred numpy
+calls per evaluation, each over all rows, about 0.7 ms per call whatever the
+batch plus 1.7 µs per run (docs/integration.md §3).  :class:`CompiledLandingRhs`
+evaluates the same equations row by row in one compiled loop:
+
+* the A310 6-DOF model in the runway frame with Euler attitude and CALC's
+  stability-axes aerodynamic force — :mod:`tsdesign.aircraft.a310`
+  (``A310Model._evaluate``, [B24] eqs. (8)-(18)) and
+  :mod:`tsdesign.aircraft.a310_runway` — with each run's parameters;
+* the mean wind's logarithmic profile (:mod:`.wind_profile`, eq. (1)) and the
+  run's Dryden field interpolated in time (:class:`.turbulence.TurbulenceBatch`);
+* the glide path, flare, localizer and decrab references
+  (:class:`.guidance.RunwayPathBatch`);
+* the law's air-relative or state premises (:class:`.air_data.AirRelativePremises`),
+  the TS weights (:meth:`~tsdesign.polytope.ts_model.TSModel.weights`, held at
+  the box edge), the PDC blend of the rules' gains
+  (:meth:`~tsdesign.lmi.design_record.Design.gains_rows`) and
+  u = u0 + K(β)ξ + N(β)(r − y0) ([C] eq. (14));
+* the actuators' lags with position and rate limits
+  (:class:`~tsdesign.aircraft.actuators.ActuatorSet`), the reference model, the
+  output-error integrals and their anti-windup (back-calculation, clamping or none).
+
+It is a second implementation of those modules' batch formulas, written in
+the same order of operations; the numpy ones stay the reference.
+``tests/test_compiled.py`` checks it against them: every output of random
+states, tiled Jacobian evaluations, free limits, wind offsets and diverged
+rows to round-off, and whole landings to the step-halving check's tolerance.
+Each row is its own loop iteration, so a run's numbers do not depend on the
+batch around it (the property :mod:`tsdesign.sim.batch` rests on).
+
+numba, not hand-written C: it compiles this Python subset with LLVM, caches
+the machine code beside the module, and needs no compiler on the user's
+machine.  What the kernel does not cover (the plane-of-symmetry channel,
+quaternion attitude, ILS-sensed positions, non-PDC laws, premises that are not
+states) is flown by the numpy right-hand side: :func:`landing_rhs_factory`
+returns None there.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numba
+import numpy as np
+
+from ..sim.batch import BatchRhs
+from .air_data import AirRelativePremises
+from .guidance import RunwayPathBatch
+from .turbulence import TurbulenceBatch
+from .wind_profile import PROFILE_HEIGHTS_M, REFERENCE_HEIGHT_M, ROUGHNESS_M
+
+__all__ = ["CompiledLandingRhs", "landing_rhs_factory"]
+
+# the aircraft's parameters the kernel reads, per run (A310Parameters' fields), in this order
+PLANT_FIELDS = ("mass_kg", "Ixx_kg_m2", "Iyy_kg_m2", "Izz_kg_m2", "Ixz_kg_m2", "wing_area_m2", "mean_chord_m",
+                "engine_offset_z_m", "aero_center_x_m", "gear_x_m", "gear_z_m", "thrust_per_epr_N",
+                "thrust_offset_N", "density_kg_m3", "gravity_m_s2", "runway_slope")
+# the aerodynamic coefficients (A310Aero's fields, the same for every run), in this order
+AERO_FIELDS = ("CL0", "CL_alpha", "CL_q", "CL_de", "CL_H", "lambda_L_per_m", "CD0", "CD_alpha", "CD_alpha2",
+               "CY_beta", "CY_dr", "Cl_beta", "Cl_p", "Cl_r0", "Cl_r_alpha", "Cl_da", "Cl_dr", "Cm0", "Cm_alpha",
+               "Cm_q", "Cm_de", "Cm_H0", "Cm_H_alpha", "lambda_m_per_m", "Cn_beta0", "Cn_beta_alpha", "Cn_p0",
+               "Cn_p_alpha", "Cn_r", "Cn_da", "Cn_dr")
+# the guidance's fields per run (RunwayPathBatch), in this order
+GUIDANCE_FIELDS = ("u_approach_m_s", "glide_slope_rad", "aim_point_m", "touchdown_cg_height_m", "lead_s",
+                   "flare_height_m", "touchdown_sink_m_s", "fade_s", "runway_slope", "speed_lead_s", "wind_shear",
+                   "shear_start_factor", "shear_speed_m_s", "crab_rad", "decrab_height_m")
+ANTI_WINDUP_CODES = {"none": 0, "clamp": 1, "back-calculation": 2}
+
+_H_LO, _H_HI = PROFILE_HEIGHTS_M
+_Z0 = ROUGHNESS_M
+_LOG_REF = math.log(REFERENCE_HEIGHT_M / ROUGHNESS_M)
+_EPS = float(np.finfo(float).eps)
+
+
+@numba.njit(cache=True)
+def _log_factor(h):  # wind_profile.log_profile_factor, eq. (1)
+    if h < _H_LO:
+        h = _H_LO
+    elif h > _H_HI:
+        h = _H_HI
+    return math.log(h / _Z0) / _LOG_REF
+
+
+@numba.njit(cache=True)
+def _clip(v, lo, hi):  # np.minimum(np.maximum(v, lo), hi)
+    if v < lo:
+        v = lo
+    if v > hi:
+        v = hi
+    return v
+
+
+@numba.njit(cache=True)
+def _a310_runway_rates(x, u, wn, we, wd, P, A, out):
+    """A310RunwayApproach.derivatives of one run: x (12,) = (u, v, w, p, q, r, φ, θ, ψ, h, y, x_pos),
+    u (4,) = (EPR, δa, δe, δr), wind NED; ``out`` (12,) gets ẋ (NaN without airspeed, where the
+    one-aircraft model raises).  A310Model._evaluate (Euler, stability axes), term by term."""
+    ub, vb, wb, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
+    phi, theta, psi = x[6], x[7], x[8]
+    z_pos, x_pos = -x[9], x[11]
+    epr, da, de, dr = u[0], u[1], u[2], u[3]
+    mass, Ixx, Iyy, Izz, Ixz = P[0], P[1], P[2], P[3], P[4]
+    S, cbar, ez_eng, xa, gx, gz, tpe, toff, rho, grav, slope = (P[5], P[6], P[7], P[8], P[9], P[10], P[11],
+                                                               P[12], P[13], P[14], P[15])
+    # rotations.euler_to_dcm
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    r11 = ct * cp
+    r12 = sf * st * cp - cf * sp
+    r13 = cf * st * cp + sf * sp
+    r21 = ct * sp
+    r22 = sf * st * sp + cf * cp
+    r23 = cf * st * sp - sf * cp
+    r31 = -st
+    r32 = sf * ct
+    r33 = cf * ct
+    # eq. (16)
+    vax = ub - (r11 * wn + r21 * we + r31 * wd)
+    vay = vb - (r12 * wn + r22 * we + r32 * wd)
+    vaz = wb - (r13 * wn + r23 * we + r33 * wd)
+    va = math.sqrt(vax * vax + vay * vay + vaz * vaz)
+    if not va > 0.0:
+        for k in range(12):
+            out[k] = np.nan
+        return
+    alpha = math.atan2(vaz, vax)
+    beta = math.asin(_clip(vay / va, -1.0, 1.0))
+    h_lg = -(z_pos + r31 * gx + r33 * gz) - slope * (x_pos + r11 * gx + r13 * gz)
+    # ExactTerms.coefficients, eqs. (14)-(15)
+    k = cbar / va
+    CL = A[0] + A[1] * alpha + k * A[2] * q + A[3] * de + A[4] * math.exp(-A[5] * h_lg)
+    CY = A[9] * beta + A[10] * dr
+    CD = A[6] + A[7] * alpha + A[8] * alpha * alpha
+    Cl = A[11] * beta + k * (A[12] * p + (A[13] + A[14] * alpha) * r) + A[15] * da + A[16] * dr
+    Cm = A[17] + A[18] * alpha + k * A[19] * q + A[20] * de + (A[21] + A[22] * alpha) * math.exp(-A[23] * h_lg)
+    Cn = (A[24] + A[25] * alpha) * beta + k * (A[28] * r + (A[26] + A[27] * alpha) * p) + A[29] * da + A[30] * dr
+    # eqs. (11), (18), stability axes
+    qs = 0.5 * rho * va * va * S
+    cx, cz = -CD, -CL
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    fax = qs * (ca * cx + (-sa) * cz)
+    fay = qs * CY
+    faz = qs * (sa * cx + ca * cz)
+    # eqs. (9), (10)
+    thrust = tpe * epr + toff
+    mg = mass * grav
+    fx = fax + thrust + mg * r31
+    fy = fay + mg * r32
+    fz = faz + mg * r33
+    # eqs. (12)-(13)
+    qsc = qs * cbar
+    mx = qsc * Cl
+    my = qsc * Cm - xa * faz + ez_eng * thrust
+    mz = qsc * Cn + xa * fay
+    # eq. (8)
+    du = fx / mass - (q * wb - r * vb)
+    dv = fy / mass - (r * ub - p * wb)
+    dw = fz / mass - (p * vb - q * ub)
+    hx = Ixx * p + Ixz * r
+    hy = Iyy * q
+    hz = Ixz * p + Izz * r
+    ex = mx - (q * hz - r * hy)
+    ey = my - (r * hx - p * hz)
+    ez = mz - (p * hy - q * hx)
+    det = Ixx * Izz - Ixz**2
+    i11, i13, i33 = Izz / det, -Ixz / det, Ixx / det
+    # rotations.euler_rates
+    tt = math.tan(theta)
+    qs_rc = q * sf + r * cf
+    out[0], out[1], out[2] = du, dv, dw
+    out[3], out[4], out[5] = i11 * ex + i13 * ez, ey / Iyy, i13 * ex + i33 * ez
+    out[6], out[7], out[8] = p + tt * qs_rc, q * cf - r * sf, qs_rc / ct
+    # the runway frame: h = -z, y east, x north
+    out[9] = -(r31 * ub + r32 * vb + r33 * wb)
+    out[10] = r21 * ub + r22 * vb + r23 * wb
+    out[11] = r11 * ub + r12 * vb + r13 * wb
+
+
+@numba.njit(cache=True)
+def _references(t, x, G, r):
+    """RunwayPathBatch.__call__ of one run (G: its GUIDANCE_FIELDS): r (4,) = (u, h, y, ψ) references."""
+    u_app, gs, aim, tdh, lead, flare_h, sink, fs, rs, speed_lead = (G[0], G[1], G[2], G[3], G[4], G[5], G[6],
+                                                                     G[7], G[8], G[9])
+    sheared, ssf, ssp, crab, dh = G[10] != 0.0, G[11], G[12], G[13], G[14]
+    h, xpos = x[9], x[11]
+    above = h - tdh - rs * xpos
+    if sheared:
+        crab = math.asin(math.sin(crab) * _log_factor(h - rs * xpos) / ssf)
+    frac = _clip(2.0 * above / dh - 1.0, 0.0, 1.0) if dh > 0 else 1.0
+    psi_ref = crab * frac
+    # guidance.north_speed
+    cf, sf = math.cos(x[6]), math.sin(x[6])
+    ct, st = math.cos(x[7]), math.sin(x[7])
+    cp, sp = math.cos(x[8]), math.sin(x[8])
+    vg = ct * cp * x[0] + (sf * st * cp - cf * sp) * x[1] + (cf * st * cp + sf * sp) * x[2]
+    # GlidePathBatch.references
+    slope = math.tan(-gs)
+    fade = 1.0 - math.exp(-t / fs) if fs > 0 else 1.0
+    tau = flare_h / max(vg * (slope + rs) - sink, 0.1)
+    if above > flare_h:
+        rate = -vg * slope
+        base = tdh + rs * aim + (aim - xpos) * slope
+    else:
+        fade = 1.0
+        rate = rs * vg - (above + tau * sink) / tau
+        base = h
+    r_u = u_app + fade * speed_lead * rate
+    if sheared:
+        r_u = r_u + ssp * (_log_factor(h - rs * xpos) - ssf)
+    r[0] = r_u
+    r[1] = base + fade * lead * rate
+    r[2] = 0.0 * h
+    r[3] = psi_ref
+
+
+@numba.njit(cache=True)
+def _premises(xs, pidx, body_col, body_k, att, prem_h, wind, p):
+    """AirRelativePremises.__call__ (or the TS model's premise states, without body columns) of one run."""
+    for c in range(pidx.size):
+        p[c] = xs[pidx[c]]
+    if body_col.size == 0:
+        return
+    phi = xs[att[0]] if att[0] >= 0 else 0.0 * xs[att[1]]
+    theta = xs[att[1]]
+    psi = xs[att[2]] if att[2] >= 0 else 0.0 * xs[att[1]]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    r11, r12, r13 = ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp
+    r21, r22, r23 = ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp
+    r31, r32, r33 = -st, sf * ct, cf * ct
+    wn, we, wd = wind[0], wind[1], wind[2]
+    if prem_h >= 0:
+        f = _log_factor(xs[prem_h])
+        wn, we, wd = wn * f, we * f, wd * f
+    for j in range(body_col.size):
+        k = body_k[j]
+        if k == 0:
+            b = r11 * wn + r21 * we + r31 * wd
+        elif k == 1:
+            b = r12 * wn + r22 * we + r32 * wd
+        else:
+            b = r13 * wn + r23 * we + r33 * wd
+        p[body_col[j]] = p[body_col[j]] - b
+
+
+@numba.njit(cache=True)
+def _weights(p, grid, goff, vals, voff, rk, beta, work):
+    """TSModel.weights(p, outside="clamp") of one run: each mode's GridWeights interpolation
+    (clamped to its grid), then their product, the last mode's index running fastest."""
+    size = 1
+    beta[0] = 1.0
+    for k in range(p.size):
+        g0, n = goff[k], goff[k + 1] - goff[k]
+        pc = min(max(p[k], grid[g0]), grid[g0 + n - 1]) if p[k] == p[k] else p[k]
+        c = 0
+        for i in range(n):
+            if grid[g0 + i] <= pc:
+                c = i + 1
+        c = min(max(c - 1, 0), n - 2)
+        f = (pc - grid[g0 + c]) / (grid[g0 + c + 1] - grid[g0 + c])
+        r = rk[k]
+        v0, v1 = voff[k] + c * r, voff[k] + (c + 1) * r
+        for j in range(size):
+            work[j] = beta[j]
+        for i in range(size):
+            for j in range(r):
+                wk = vals[v0 + j] + f * (vals[v1 + j] - vals[v0 + j])
+                beta[i * r + j] = work[i] * wk if k > 0 else wk
+        size *= r
+
+
+# a square system is solved by elimination when its pivots stay above this share of the largest
+# (then its minimum-norm least-squares solution, numpy's lstsq, is that solution to round-off);
+# otherwise by lstsq (gelsd: a row-by-row LAPACK call, some 5-10 µs, for the rank-deficient case)
+_PIVOT_RATIO = 1e-10
+
+
+@numba.njit(cache=True)
+def _solve_square(A, b, x, lu):
+    """x = A⁻¹b for a square A (n, n) by Gaussian elimination with partial pivoting, in ``lu``
+    (n, n + 1); False (x untouched) when a pivot falls below _PIVOT_RATIO of the largest entry."""
+    n = A.shape[0]
+    big = 0.0
+    for i in range(n):
+        for j in range(n):
+            lu[i, j] = A[i, j]
+            big = max(big, abs(A[i, j]))
+        lu[i, n] = b[i]
+    if not big > 0.0:
+        return False
+    for c in range(n):
+        piv = c
+        for i in range(c + 1, n):
+            if abs(lu[i, c]) > abs(lu[piv, c]):
+                piv = i
+        if not abs(lu[piv, c]) > _PIVOT_RATIO * big:
+            return False
+        if piv != c:
+            for j in range(n + 1):
+                lu[c, j], lu[piv, j] = lu[piv, j], lu[c, j]
+        for i in range(c + 1, n):
+            f = lu[i, c] / lu[c, c]
+            for j in range(c, n + 1):
+                lu[i, j] -= f * lu[c, j]
+    for i in range(n - 1, -1, -1):
+        acc = lu[i, n]
+        for j in range(i + 1, n):
+            acc -= lu[i, j] * x[j]
+        x[i] = acc / lu[i, i]
+    return True
+
+
+@numba.njit(cache=True)
+def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x0, u0, xm0, y0, Am, Bm, Cm, Dm,
+              aw, tt, inv_tau, direct, rate_lim, P, A, wmode, wconst, wmean, samples, wrows, wdt, shear_on,
+              shear_mean, shear_slope, shear_h, shear_x, G, pidx, body_col, body_k, att, prem_h, prem_wind, tslo,
+              tshi, grid, goff, vals, voff, rk, nrules, flat, zd, ucmd, rr, outside):
+    R = z.shape[0]
+    nz = z.shape[1]
+    nxi = nts + nm + ny
+    nk = m * nxi
+    nflat = flat.shape[1]
+    gains = np.empty(nflat)
+    zi = np.empty(nz)
+    xs = np.empty(nts)
+    r = np.empty(ny)
+    p = np.empty(pidx.size)
+    beta = np.empty(nrules)
+    work = np.empty(nrules)
+    K = np.empty((m, nxi))
+    N = np.empty((m, ny))
+    xi = np.empty(nxi)
+    u = np.empty(m)
+    w = np.empty(3)
+    dx = np.empty(n)
+    lo = np.empty(m)
+    hi = np.empty(m)
+    Aw = np.empty((m, ny))
+    ex = np.empty(m)
+    de = np.empty(ny)
+    sol = np.empty(ny)
+    lu = np.empty((m, ny + 1))
+    ns = samples.shape[1]
+    for i in range(R):
+        bad = False
+        for k in range(nz):
+            if not math.isfinite(z[i, k]):
+                bad = True
+        for k in range(nz):
+            zi[k] = z0[i, k] if bad else z[i, k]
+        for c in range(m):
+            lo[c] = -np.inf if free else lo_all[i, c]
+            hi[c] = np.inf if free else hi_all[i, c]
+        # the law (BatchRhs._command): r, premises, weights, gains
+        for j in range(nts):
+            xs[j] = zi[ti[j]]
+        _references(t[i], zi, G[i], r)
+        _premises(xs, pidx, body_col, body_k, att, prem_h, prem_wind[i], p)
+        out = False
+        for c in range(p.size):
+            if not (p[c] >= tslo[c] and p[c] <= tshi[c]):
+                out = True
+        _weights(p, grid, goff, vals, voff, rk, beta, work)
+        # Design.gains_rows: Σ_j β_j K_j, each element summed rule by rule (j = 0, 1, ...), the
+        # rules in the outer loop so that the elements' sums run side by side
+        for k in range(nflat):
+            gains[k] = 0.0
+        for j in range(nrules):
+            b = beta[j]
+            for k in range(nflat):
+                gains[k] += b * flat[j, k]
+        for c in range(m):
+            for j in range(nxi):
+                K[c, j] = gains[c * nxi + j]
+            for j in range(ny):
+                N[c, j] = gains[nk + c * ny + j]
+        for j in range(nts):
+            xi[j] = xs[j] - x0[i, j]
+        for j in range(nm):
+            xi[nts + j] = zi[n + m + j] - xm0[i, j]
+        for j in range(ny):
+            xi[nts + nm + j] = zi[n + m + nm + j]
+        for c in range(m):
+            a = 0.0
+            for j in range(nxi):
+                a += K[c, j] * xi[j]
+            b = 0.0
+            for j in range(ny):
+                b += N[c, j] * (r[j] - y0[i, j])
+            ucmd[i, c] = u0[i, c] + a + b
+        # the actuators (ActuatorSet.output, .rates)
+        for c in range(m):
+            u[c] = _clip(ucmd[i, c], lo[c], hi[c]) if direct[c] else zi[n + c]
+            rate = (_clip(ucmd[i, c], lo[c], hi[c]) - zi[n + c]) * inv_tau[c]
+            zd[i, n + c] = min(max(rate, -rate_lim[c]), rate_lim[c])
+        # the wind: the mean or the run's turbulent field, an offset (the Jacobian's wind columns), the shear
+        if wmode == 0:
+            for c in range(3):
+                w[c] = 0.0
+        elif wmode == 1:
+            for c in range(3):
+                w[c] = wconst[i, c]
+        else:  # turbulence.interpolate_cell and TurbulenceBatch.__call__
+            s = min(max(t[i] / wdt, 0.0), ns - 1.0)
+            kc = min(int(math.floor(s + 1e-9)), ns - 2)
+            a = min(max(s - kc, 0.0), 1.0)
+            row = wrows[i]
+            for c in range(3):
+                w[c] = wmean[i, c] + (1.0 - a) * samples[row, kc, c] + a * samples[row, kc + 1, c]
+        if woff.shape[0] > 0:
+            for c in range(3):
+                w[c] = w[c] + woff[i, c]
+        if shear_on:  # WindShear.increment
+            f = _log_factor(zi[shear_h] - shear_slope[i] * zi[shear_x]) - 1.0
+            for c in range(3):
+                w[c] = w[c] + shear_mean[i, c] * f
+        _a310_runway_rates(zi[:n], u, w[0], w[1], w[2], P[i], A, dx)
+        for k in range(n):
+            zd[i, k] = dx[k]
+        # the reference model and the output-error integrals
+        for j in range(nm):
+            a = 0.0
+            for k in range(nm):
+                a += Am[j, k] * zi[n + m + k]
+            b = 0.0
+            for k in range(ny):
+                b += Bm[j, k] * r[k]
+            zd[i, n + m + j] = a + b
+        for j in range(ny):
+            a = 0.0
+            for k in range(nm):
+                a += Cm[j, k] * zi[n + m + k]
+            b = 0.0
+            for k in range(ny):
+                b += Dm[j, k] * r[k]
+            de[j] = zi[yi[j]] - (a + b)
+        if aw == 1:  # clamping: an integral frozen while it pushes a limited input further
+            for j in range(ny):
+                frozen = False
+                for c in range(m):
+                    push = K[c, nts + nm + j] * de[j]
+                    if (ucmd[i, c] > hi[c] and push > 0) or (ucmd[i, c] < lo[c] and push < 0):
+                        frozen = True
+                if frozen:
+                    de[j] = 0.0
+        elif aw == 2:  # back-calculation: the integrals that undo the excess, in tracking_time_s
+            anyx = False
+            for c in range(m):
+                ex[c] = _clip(ucmd[i, c], lo[c], hi[c]) - ucmd[i, c]
+                if ex[c] != 0.0:
+                    anyx = True
+            if anyx:
+                for c in range(m):
+                    for j in range(ny):
+                        Aw[c, j] = K[c, nts + nm + j]
+                solved = False
+                if m == 2 and ny == 2:  # batch._least_squares_rows: Cramer's rule away from round-off
+                    a0, c0, d0, e0 = Aw[0, 0], Aw[0, 1], Aw[1, 0], Aw[1, 1]
+                    det = a0 * e0 - c0 * d0
+                    if abs(det) > 1e-10 * (a0 * a0 + c0 * c0 + d0 * d0 + e0 * e0):
+                        de[0] = de[0] + (e0 * ex[0] - c0 * ex[1]) / det / tt
+                        de[1] = de[1] + (a0 * ex[1] - d0 * ex[0]) / det / tt
+                        solved = True
+                if not solved and m == ny:  # square: the solution itself where the system is well conditioned
+                    solved = _solve_square(Aw, ex, sol, lu)
+                    if solved:
+                        for j in range(ny):
+                            de[j] = de[j] + sol[j] / tt
+                if not solved:
+                    lsq = np.linalg.lstsq(Aw, ex, rcond=_EPS * max(m, ny))[0]
+                    for j in range(ny):
+                        de[j] = de[j] + lsq[j] / tt
+        for j in range(ny):
+            zd[i, n + m + nm + j] = de[j]
+        for k in range(ny):
+            rr[i, k] = r[k]
+        outside[i] = out
+        if bad:
+            for k in range(nz):
+                zd[i, k] = np.nan
+            for c in range(m):
+                ucmd[i, c] = np.nan
+
+
+class CompiledLandingRhs(BatchRhs):
+    """:class:`~tsdesign.sim.batch.BatchRhs` of a 6-DOF landing batch whose evaluation is the
+    compiled :func:`_rhs_rows` (module docstring); everything else (limits, trims, ``take``,
+    the loop the integrator reads) is the numpy class's.  Build it by :func:`landing_rhs_factory`."""
+
+    def __init__(self, loop, reference_model, outputs, anti_windup: str, tracking_time_s: float):
+        super().__init__(loop, reference_model, outputs, anti_windup, tracking_time_s)
+        self._pack()
+
+    def _pack(self) -> None:
+        loop, law = self.loop, self.loop.law
+        plant, guide, wind, prem, ts = loop.plant, loop.reference, loop.wind, law.premises, law.ts
+        R = self.z0.shape[0]
+        vals = plant._values
+        self.k_P = np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(vals[f], float), (R,))
+                                                  for f in PLANT_FIELDS], axis=1))
+        aero = plant.model.full.params.aero
+        self.k_A = np.array([float(getattr(aero, f)) for f in AERO_FIELDS])
+        self.k_G = np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(getattr(guide, f), float), (R,))
+                                                  for f in GUIDANCE_FIELDS], axis=1))
+        empty3 = np.zeros((R, 3))
+        if wind is None:
+            self.k_wind = (0, empty3, empty3, np.zeros((1, 2, 3)), np.zeros(R, dtype=np.int64), 1.0)
+        elif callable(wind):
+            self.k_wind = (2, empty3, np.ascontiguousarray(wind.mean_ned_m_s), wind.samples,
+                           np.ascontiguousarray(wind._series(), dtype=np.int64), float(wind.dt_s))
+        else:
+            self.k_wind = (1, np.ascontiguousarray(wind, dtype=float), empty3, np.zeros((1, 2, 3)),
+                           np.zeros(R, dtype=np.int64), 1.0)
+        sh = plant.shear
+        self.k_shear = ((True, np.ascontiguousarray(np.broadcast_to(sh.mean, (R, 3))),
+                         np.ascontiguousarray(np.broadcast_to(sh.slope, (R,))), sh.h_index, sh.x_index)
+                        if sh is not None else (False, empty3, np.zeros(R), 0, 0))
+        if prem is None:
+            names = ts.state_names
+            pidx = np.array([names.index(s) for s in ts.premise_states], dtype=np.int64)
+            body = np.zeros((0, 2), dtype=np.int64)
+            att, ph, pw = np.array([-1, 0, -1], dtype=np.int64), -1, empty3
+        else:
+            pidx = np.array(prem._index, dtype=np.int64)
+            body = np.array(prem._body, dtype=np.int64).reshape(-1, 2)
+            att = np.array([-1 if a is None else a for a in prem._att], dtype=np.int64)
+            ph = -1 if prem._h is None else prem._h
+            pw = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(prem.wind), (R, 3)))
+        self.k_prem = (pidx, np.ascontiguousarray(body[:, 0]), np.ascontiguousarray(body[:, 1]), att, ph, pw)
+        box = ts._cached()
+        modes = ts.modes
+        self.k_ts = (np.asarray(box["lo"], float), np.asarray(box["hi"], float),
+                     np.concatenate([md.grid for md in modes]),
+                     np.cumsum([0] + [md.grid.size for md in modes]).astype(np.int64),
+                     np.concatenate([md.values.ravel() for md in modes]),
+                     np.cumsum([0] + [md.values.size for md in modes]).astype(np.int64),
+                     np.array([md.values.shape[1] for md in modes], dtype=np.int64))
+        st = law.design._stacks()
+        self.k_flat = np.ascontiguousarray(st["rows:KN"])
+        self.k_rules = self.k_flat.shape[0]
+        act = self.act
+        self.k_act = (np.asarray(act._inv_tau, float), np.asarray(act._direct, bool), np.asarray(act._rate, float))
+        self.k_law = (np.ascontiguousarray(law.x0), np.ascontiguousarray(law.u0))
+
+    @property
+    def loop(self):
+        """The runs' :class:`~tsdesign.sim.batch.BatchLoop`, taken from the parent's when first
+        read: the kernel does not read it, and the Jacobians' row subsets never do (a loop's
+        ``take`` rebuilds the stacked aircraft model, ~0.2 ms)."""
+        if self._loop is None:
+            src, idx = self._loop_from
+            self._loop, self._loop_from = src.take(idx), None
+        return self._loop
+
+    @loop.setter
+    def loop(self, value) -> None:
+        self._loop, self._loop_from = value, None
+
+    def take(self, idx: np.ndarray) -> CompiledLandingRhs:
+        """:meth:`BatchRhs.take` with the loop taken lazily (:attr:`loop`) and the packed arrays indexed."""
+        idx = np.asarray(idx)
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        if self._loop is None:  # a take of a take: index the first loop once
+            src, first = self._loop_from
+            new._loop, new._loop_from = None, (src, first[idx])
+        else:
+            new._loop, new._loop_from = None, (self._loop, idx)
+        for k in ("lo", "hi", "y0", "xm0", "z0"):
+            setattr(new, k, getattr(self, k)[idx])
+        new._tiled = {}
+        new._take_packed(self, idx)
+        return new
+
+    def _take_packed(self, src: CompiledLandingRhs, idx: np.ndarray) -> None:
+        """The packed per-run arrays of runs ``idx`` of ``src`` (the shared ones kept)."""
+        self.k_P, self.k_G = src.k_P[idx], src.k_G[idx]
+        mode, wc, wm, smp, rows, dt = src.k_wind
+        self.k_wind = (mode, wc[idx], wm[idx], smp, rows[idx], dt)
+        on, mean, slope, hi_, xi_ = src.k_shear
+        self.k_shear = (on, mean[idx], slope[idx], hi_, xi_)
+        pidx, bc, bk, att, ph, pw = src.k_prem
+        self.k_prem = (pidx, bc, bk, att, ph, pw[idx])
+        self.k_ts, self.k_flat, self.k_rules, self.k_act = src.k_ts, src.k_flat, src.k_rules, src.k_act
+        self.k_law = (src.k_law[0][idx], src.k_law[1][idx])
+
+    def __call__(self, t, z, free: bool = False, wind_offset: np.ndarray | None = None):
+        """(ż, u_cmd, r, outside) as :meth:`BatchRhs.__call__`, by the compiled kernel."""
+        R, nz = z.shape
+        zd, ucmd = np.empty((R, nz)), np.empty((R, self.m))
+        rr, outside = np.empty((R, self.ny)), np.empty(R, dtype=np.bool_)
+        woff = np.zeros((0, 3)) if wind_offset is None else np.ascontiguousarray(wind_offset, dtype=float)
+        mode, wc, wm, smp, rows, dt = self.k_wind
+        on, mean, slope, sh_h, sh_x = self.k_shear
+        pidx, bc, bk, att, ph, pw = self.k_prem
+        lo, hi, grid, goff, vals, voff, rk = self.k_ts
+        inv_tau, direct, rate = self.k_act
+        x0, u0 = self.k_law
+        _rhs_rows(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(z, dtype=float), self.z0, bool(free),
+                  woff, self.n, self.m, self.nm, self.ny, self.nts, self.ti, self.yi, self.lo, self.hi, x0, u0,
+                  self.xm0, self.y0, self.Am, self.Bm, self.Cm, self.Dm, ANTI_WINDUP_CODES[self.anti_windup],
+                  float(self.tt), inv_tau, direct, rate, self.k_P, self.k_A, mode, wc, wm, smp, rows, dt, on, mean,
+                  slope, sh_h, sh_x, self.k_G, pidx, bc, bk, att, ph, pw, lo, hi, grid, goff, vals, voff, rk,
+                  self.k_rules, self.k_flat, zd, ucmd, rr, outside)
+        return zd, ucmd, rr, outside
+
+
+def landing_rhs_factory(loop) -> Any:
+    """:class:`CompiledLandingRhs` for a batch ``loop`` the kernel covers (module docstring),
+    as the ``rhs_factory`` of :func:`~tsdesign.sim.batch.closed_loop_batch`; None otherwise
+    (the numpy right-hand side flies it)."""
+    plant, law = loop.plant, loop.law
+    model = getattr(plant, "model", None)
+    full = getattr(model, "full", None)
+    if (full is None or full.attitude != "euler" or full.aero_axes != "stability"
+            or tuple(plant.state_names) != ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h", "y", "x")):
+        return None
+    if not isinstance(loop.reference, RunwayPathBatch) or loop.sensor is not None:
+        return None
+    if not (loop.wind is None or isinstance(loop.wind, TurbulenceBatch) and loop.wind.columns is None
+            or not callable(loop.wind) and np.shape(loop.wind)[-1] == 3):
+        return None
+    ts = law.ts
+    if not ts.modes or ts.premise_states is None or "rows:KN" not in law.design._stacks() or law.design.F is not None:
+        return None
+    if law.premises is not None and not isinstance(law.premises, AirRelativePremises):
+        return None
+    if plant.shear is not None and np.shape(plant.shear.mean)[-1] != 3:
+        return None
+    return CompiledLandingRhs
