@@ -9,6 +9,7 @@ the dotted key, the expectation and the value.  After parsing,
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import tomllib
 from collections.abc import Mapping
@@ -21,6 +22,15 @@ __all__ = ["TableReader", "load_toml", "apply_overrides"]
 
 
 def load_toml(path: Path) -> dict[str, Any]:
+    """The parsed document at ``path`` (a fresh copy the caller may change).  The parse is
+    kept per file version (path, modification time, size): a landing campaign loads the
+    aircraft file once per run with that run's overrides, and parsing it took 3 ms."""
+    st = Path(path).stat()
+    return copy.deepcopy(_parsed(str(path), st.st_mtime_ns, st.st_size))
+
+
+@functools.lru_cache(maxsize=32)
+def _parsed(path: str, mtime_ns: int, size: int) -> dict[str, Any]:
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)

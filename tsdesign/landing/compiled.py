@@ -574,7 +574,7 @@ class CompiledLandingRhs(BatchRhs):
             new._loop, new._loop_from = None, (self._loop, idx)
         for k in ("lo", "hi", "y0", "xm0", "z0"):
             setattr(new, k, getattr(self, k)[idx])
-        new._tiled = {}
+        new._tiled, new._kargs = {}, None
         new._take_packed(self, idx)
         return new
 
@@ -590,25 +590,34 @@ class CompiledLandingRhs(BatchRhs):
         self.k_ts, self.k_flat, self.k_rules, self.k_act = src.k_ts, src.k_flat, src.k_rules, src.k_act
         self.k_law = (src.k_law[0][idx], src.k_law[1][idx])
 
-    def __call__(self, t, z, free: bool = False, wind_offset: np.ndarray | None = None):
-        """(ż, u_cmd, r, outside) as :meth:`BatchRhs.__call__`, by the compiled kernel."""
-        R, nz = z.shape
-        zd, ucmd = np.empty((R, nz)), np.empty((R, self.m))
-        rr, outside = np.empty((R, self.ny)), np.empty(R, dtype=np.bool_)
-        woff = np.zeros((0, 3)) if wind_offset is None else np.ascontiguousarray(wind_offset, dtype=float)
+    def _kernel_args(self) -> tuple:
+        """The kernel's arguments after the wind offset, built once per instance."""
         mode, wc, wm, smp, rows, dt = self.k_wind
         on, mean, slope, sh_h, sh_x = self.k_shear
         pidx, bc, bk, att, ph, pw = self.k_prem
         lo, hi, grid, goff, vals, voff, rk = self.k_ts
         inv_tau, direct, rate = self.k_act
         x0, u0 = self.k_law
+        return (self.n, self.m, self.nm, self.ny, self.nts, self.ti, self.yi, self.lo, self.hi, x0, u0, self.xm0,
+                self.y0, self.Am, self.Bm, self.Cm, self.Dm, ANTI_WINDUP_CODES[self.anti_windup], float(self.tt),
+                inv_tau, direct, rate, self.k_P, self.k_A, mode, wc, wm, smp, rows, dt, on, mean, slope, sh_h, sh_x,
+                self.k_G, pidx, bc, bk, att, ph, pw, lo, hi, grid, goff, vals, voff, rk, self.k_rules, self.k_flat)
+
+    def __call__(self, t, z, free: bool = False, wind_offset: np.ndarray | None = None):
+        """(ż, u_cmd, r, outside) as :meth:`BatchRhs.__call__`, by the compiled kernel."""
+        R, nz = z.shape
+        zd, ucmd = np.empty((R, nz)), np.empty((R, self.m))
+        rr, outside = np.empty((R, self.ny)), np.empty(R, dtype=np.bool_)
+        woff = _NO_OFFSET if wind_offset is None else np.ascontiguousarray(wind_offset, dtype=float)
+        args = self.__dict__.get("_kargs")
+        if args is None:
+            args = self._kargs = self._kernel_args()
         _rhs_rows(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(z, dtype=float), self.z0, bool(free),
-                  woff, self.n, self.m, self.nm, self.ny, self.nts, self.ti, self.yi, self.lo, self.hi, x0, u0,
-                  self.xm0, self.y0, self.Am, self.Bm, self.Cm, self.Dm, ANTI_WINDUP_CODES[self.anti_windup],
-                  float(self.tt), inv_tau, direct, rate, self.k_P, self.k_A, mode, wc, wm, smp, rows, dt, on, mean,
-                  slope, sh_h, sh_x, self.k_G, pidx, bc, bk, att, ph, pw, lo, hi, grid, goff, vals, voff, rk,
-                  self.k_rules, self.k_flat, zd, ucmd, rr, outside)
+                  woff, *args, zd, ucmd, rr, outside)
         return zd, ucmd, rr, outside
+
+
+_NO_OFFSET = np.zeros((0, 3))
 
 
 def landing_rhs_factory(loop) -> Any:
