@@ -95,21 +95,20 @@ def _clip(v, lo, hi):  # np.minimum(np.maximum(v, lo), hi)
 
 
 @numba.njit(cache=True)
-def _a310_runway_rates(x, u, wn, we, wd, P, A, out):
+def _a310_runway_rates(x, u, wn, we, wd, P, A, trig, out):
     """A310RunwayApproach.derivatives of one run: x (12,) = (u, v, w, p, q, r, φ, θ, ψ, h, y, x_pos),
     u (4,) = (EPR, δa, δe, δr), wind NED; ``out`` (12,) gets ẋ (NaN without airspeed, where the
-    one-aircraft model raises).  A310Model._evaluate (Euler, stability axes), term by term."""
+    one-aircraft model raises).  A310Model._evaluate (Euler, stability axes), term by term;
+    ``trig`` holds (cos φ, sin φ, cos θ, sin θ, cos ψ, sin ψ) of x."""
     ub, vb, wb, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
-    phi, theta, psi = x[6], x[7], x[8]
+    theta = x[7]
     z_pos, x_pos = -x[9], x[11]
     epr, da, de, dr = u[0], u[1], u[2], u[3]
     mass, Ixx, Iyy, Izz, Ixz = P[0], P[1], P[2], P[3], P[4]
     S, cbar, ez_eng, xa, gx, gz, tpe, toff, rho, grav, slope = (P[5], P[6], P[7], P[8], P[9], P[10], P[11],
                                                                P[12], P[13], P[14], P[15])
     # rotations.euler_to_dcm
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
+    cf, sf, ct, st, cp, sp = trig[0], trig[1], trig[2], trig[3], trig[4], trig[5]
     r11 = ct * cp
     r12 = sf * st * cp - cf * sp
     r13 = cf * st * cp + sf * sp
@@ -182,7 +181,7 @@ def _a310_runway_rates(x, u, wn, we, wd, P, A, out):
 
 
 @numba.njit(cache=True)
-def _references(t, x, G, r):
+def _references(t, x, G, trig, r):
     """RunwayPathBatch.__call__ of one run (G: its GUIDANCE_FIELDS): r (4,) = (u, h, y, ψ) references."""
     u_app, gs, aim, tdh, lead, flare_h, sink, fs, rs, speed_lead = (G[0], G[1], G[2], G[3], G[4], G[5], G[6],
                                                                      G[7], G[8], G[9])
@@ -193,10 +192,8 @@ def _references(t, x, G, r):
         crab = math.asin(math.sin(crab) * _log_factor(h - rs * xpos) / ssf)
     frac = _clip(2.0 * above / dh - 1.0, 0.0, 1.0) if dh > 0 else 1.0
     psi_ref = crab * frac
-    # guidance.north_speed
-    cf, sf = math.cos(x[6]), math.sin(x[6])
-    ct, st = math.cos(x[7]), math.sin(x[7])
-    cp, sp = math.cos(x[8]), math.sin(x[8])
+    # guidance.north_speed (trig: _a310_runway_rates')
+    cf, sf, ct, st, cp, sp = trig[0], trig[1], trig[2], trig[3], trig[4], trig[5]
     vg = ct * cp * x[0] + (sf * st * cp - cf * sp) * x[1] + (cf * st * cp + sf * sp) * x[2]
     # GlidePathBatch.references
     slope = math.tan(-gs)
@@ -219,8 +216,9 @@ def _references(t, x, G, r):
 
 
 @numba.njit(cache=True)
-def _premises(xs, pidx, body_col, body_k, att, prem_h, wind, p):
-    """AirRelativePremises.__call__ (or the TS model's premise states, without body columns) of one run."""
+def _premises(xs, pidx, body_col, body_k, att, prem_h, wind, shared, trig, p):
+    """AirRelativePremises.__call__ (or the TS model's premise states, without body columns) of one run;
+    ``shared``: its φ, θ, ψ are the plant's, whose cosines and sines ``trig`` holds."""
     for c in range(pidx.size):
         p[c] = xs[pidx[c]]
     if body_col.size == 0:
@@ -228,9 +226,12 @@ def _premises(xs, pidx, body_col, body_k, att, prem_h, wind, p):
     phi = xs[att[0]] if att[0] >= 0 else 0.0 * xs[att[1]]
     theta = xs[att[1]]
     psi = xs[att[2]] if att[2] >= 0 else 0.0 * xs[att[1]]
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
+    if shared:
+        cf, sf, ct, st, cp, sp = trig[0], trig[1], trig[2], trig[3], trig[4], trig[5]
+    else:
+        cf, sf = math.cos(phi), math.sin(phi)
+        ct, st = math.cos(theta), math.sin(theta)
+        cp, sp = math.cos(psi), math.sin(psi)
     r11, r12, r13 = ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp
     r21, r22, r23 = ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp
     r31, r32, r33 = -st, sf * ct, cf * ct
@@ -319,8 +320,8 @@ def _solve_square(A, b, x, lu):
 @numba.njit(cache=True)
 def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x0, u0, xm0, y0, Am, Bm, Cm, Dm,
               aw, tt, inv_tau, direct, rate_lim, P, A, wmode, wconst, wmean, samples, wrows, wdt, shear_on,
-              shear_mean, shear_slope, shear_h, shear_x, G, pidx, body_col, body_k, att, prem_h, prem_wind, tslo,
-              tshi, grid, goff, vals, voff, rk, nrules, flat, zd, ucmd, rr, outside):
+              shear_mean, shear_slope, shear_h, shear_x, G, pidx, body_col, body_k, att, prem_h, prem_wind, prem_shared,
+              tslo, tshi, grid, goff, vals, voff, rk, nrules, flat, zd, ucmd, rr, outside):
     R = z.shape[0]
     nz = z.shape[1]
     nxi = nts + nm + ny
@@ -328,6 +329,7 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
     nflat = flat.shape[1]
     gains = np.empty(nflat)
     zi = np.empty(nz)
+    trig = np.empty(6)
     xs = np.empty(nts)
     r = np.empty(ny)
     p = np.empty(pidx.size)
@@ -360,8 +362,11 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
         # the law (BatchRhs._command): r, premises, weights, gains
         for j in range(nts):
             xs[j] = zi[ti[j]]
-        _references(t[i], zi, G[i], r)
-        _premises(xs, pidx, body_col, body_k, att, prem_h, prem_wind[i], p)
+        trig[0], trig[1] = math.cos(zi[6]), math.sin(zi[6])  # the attitude's, read three times below
+        trig[2], trig[3] = math.cos(zi[7]), math.sin(zi[7])
+        trig[4], trig[5] = math.cos(zi[8]), math.sin(zi[8])
+        _references(t[i], zi, G[i], trig, r)
+        _premises(xs, pidx, body_col, body_k, att, prem_h, prem_wind[i], prem_shared, trig, p)
         out = False
         for c in range(p.size):
             if not (p[c] >= tslo[c] and p[c] <= tshi[c]):
@@ -420,7 +425,7 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
             f = _log_factor(zi[shear_h] - shear_slope[i] * zi[shear_x]) - 1.0
             for c in range(3):
                 w[c] = w[c] + shear_mean[i, c] * f
-        _a310_runway_rates(zi[:n], u, w[0], w[1], w[2], P[i], A, dx)
+        _a310_runway_rates(zi[:n], u, w[0], w[1], w[2], P[i], A, trig, dx)
         for k in range(n):
             zd[i, k] = dx[k]
         # the reference model and the output-error integrals
@@ -533,6 +538,8 @@ class CompiledLandingRhs(BatchRhs):
             ph = -1 if prem._h is None else prem._h
             pw = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(prem.wind), (R, 3)))
         self.k_prem = (pidx, np.ascontiguousarray(body[:, 0]), np.ascontiguousarray(body[:, 1]), att, ph, pw)
+        # the premises' attitude is the plant's (z columns 6-8): the kernel reuses its cosines and sines
+        self.k_prem_shared = bool(np.all(att >= 0) and [int(self.ti[a]) for a in att] == [6, 7, 8])
         box = ts._cached()
         modes = ts.modes
         self.k_ts = (np.asarray(box["lo"], float), np.asarray(box["hi"], float),
@@ -601,7 +608,8 @@ class CompiledLandingRhs(BatchRhs):
         return (self.n, self.m, self.nm, self.ny, self.nts, self.ti, self.yi, self.lo, self.hi, x0, u0, self.xm0,
                 self.y0, self.Am, self.Bm, self.Cm, self.Dm, ANTI_WINDUP_CODES[self.anti_windup], float(self.tt),
                 inv_tau, direct, rate, self.k_P, self.k_A, mode, wc, wm, smp, rows, dt, on, mean, slope, sh_h, sh_x,
-                self.k_G, pidx, bc, bk, att, ph, pw, lo, hi, grid, goff, vals, voff, rk, self.k_rules, self.k_flat)
+                self.k_G, pidx, bc, bk, att, ph, pw, self.k_prem_shared, lo, hi, grid, goff, vals, voff, rk,
+                self.k_rules, self.k_flat)
 
     def __call__(self, t, z, free: bool = False, wind_offset: np.ndarray | None = None):
         """(ż, u_cmd, r, outside) as :meth:`BatchRhs.__call__`, by the compiled kernel."""
