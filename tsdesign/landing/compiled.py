@@ -34,9 +34,10 @@ batch around it (the property :mod:`tsdesign.sim.batch` rests on).
 numba, not hand-written C: it compiles this Python subset with LLVM, caches
 the machine code beside the module, and needs no compiler on the user's
 machine.  What the kernel does not cover (the plane-of-symmetry channel,
-quaternion attitude, ILS-sensed positions, non-PDC laws, premises that are not
-states) is flown by the numpy right-hand side: :func:`landing_rhs_factory`
-returns None there.
+quaternion attitude, ILS-sensed positions, non-PDC laws F(β)X(β)⁻¹, premises
+that are not states) is flown by the numpy right-hand side:
+:func:`landing_rhs_factory` returns None there.  The PDC design and the
+gain-scheduled baseline's vertex blend are both covered (u = Σβ_j(K_j ξ + N_j r)).
 """
 
 from __future__ import annotations
@@ -548,8 +549,9 @@ class CompiledLandingRhs(BatchRhs):
                      np.concatenate([md.values.ravel() for md in modes]),
                      np.cumsum([0] + [md.values.size for md in modes]).astype(np.int64),
                      np.array([md.values.shape[1] for md in modes], dtype=np.int64))
-        st = law.design._stacks()
-        self.k_flat = np.ascontiguousarray(st["rows:KN"])
+        d = law.design  # a PDC Design or a VertexBlend: u = Σ β_j (K_j ξ + N_j r)
+        self.k_flat = np.ascontiguousarray(np.concatenate([np.stack(d.K).reshape(len(d.K), -1),
+                                                           np.stack(d.N).reshape(len(d.N), -1)], axis=1))
         self.k_rules = self.k_flat.shape[0]
         act = self.act
         self.k_act = (np.asarray(act._inv_tau, float), np.asarray(act._direct, bool), np.asarray(act._rate, float))
@@ -644,7 +646,10 @@ def landing_rhs_factory(loop) -> Any:
             or not callable(loop.wind) and np.shape(loop.wind)[-1] == 3):
         return None
     ts = law.ts
-    if not ts.modes or ts.premise_states is None or "rows:KN" not in law.design._stacks() or law.design.F is not None:
+    design = law.design
+    if not ts.modes or ts.premise_states is None or getattr(design, "F", None) is not None:
+        return None  # no premises to weigh, a premise map that is not states, or a non-PDC law F(β)X(β)⁻¹
+    if not (isinstance(getattr(design, "K", None), list) and isinstance(getattr(design, "N", None), list)):
         return None
     if law.premises is not None and not isinstance(law.premises, AirRelativePremises):
         return None
