@@ -46,7 +46,8 @@ damps a *growing* mode it does not resolve, and both halvings could then
 agree on a decay where the loop diverges; so a run whose Jacobian has a
 growing eigenvalue with |λ|h > :data:`ROS2_MAX_GROWING_LH` stops there as not
 converged (no verdict; the landing campaign re-flies it by the single-run
-runtime).  (Measured on 64 dispersed A310
+runtime) — on the refined passes, whose results are the ones reported (the
+first pass is only compared with them).  (Measured on 64 dispersed A310
 landings: renewing A at every substep and adding ∂ż/∂t there cost 1.6×
 the time and converged no more runs.)  This is the method for stiff loops (the A310 autoland law
 designed with its actuator lags: frozen poles of hundreds of rad/s, where
