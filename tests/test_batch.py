@@ -10,7 +10,7 @@ from test_closed_loop import REF, LinearPlant, _plant_and_design
 
 from tsdesign.aircraft.base import Trim
 from tsdesign.sim import IntegrationSettings, PDCLaw, RunStatus, closed_loop
-from tsdesign.sim.batch import BatchLoop, BatchPDCLaw, closed_loop_batch, matvec
+from tsdesign.sim.batch import BatchLoop, BatchPDCLaw, closed_loop_batch, matvec, matvec_transposed
 from tsdesign.sim.references import Command, RampSequence
 
 
@@ -130,6 +130,16 @@ def test_matvec_is_the_product_and_each_rows_own(rng):
             assert np.all(matvec(np.repeat(A[i:i + 1], 300, axis=0), np.repeat(x[i:i + 1], 300, axis=0)) == y[i])
             assert np.array_equal(matvec(A2, x[i:i + 1])[0], y2[i])
         assert np.array_equal(matvec(A[::3], x[::3]), y[::3])
+        # the compiled product from each row's transpose (ROS2's W-matrices in the batch): the same
+        # product, and a row's bits its own alone, among copies and in a strided view
+        At = A.transpose(0, 2, 1)
+        yt = matvec_transposed(At, x)
+        np.testing.assert_allclose(yt, y, rtol=1e-13, atol=1e-13)
+        for i in (0, 5, 36):
+            assert np.array_equal(matvec_transposed(At[i:i + 1], x[i:i + 1])[0], yt[i])
+            assert np.all(matvec_transposed(np.repeat(At[i:i + 1], 300, axis=0),
+                                            np.repeat(x[i:i + 1], 300, axis=0)) == yt[i])
+        assert np.array_equal(matvec_transposed(At[::3], x[::3]), yt[::3])
 
 
 @pytest.mark.parametrize("method", ["rk4", "ros2"])

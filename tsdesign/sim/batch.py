@@ -61,7 +61,8 @@ the plant must return numbers, not raise, for states of any run (the A310
 model does; the F-16 model raises outside its envelope and is flown by the
 single-run runtime).
 
-Every matrix–vector product here is numpy's einsum loop (:func:`matvec`), not a
+Every matrix–vector product here is numpy's einsum loop (:func:`matvec`) or, for
+ROS2's W-matrices, a compiled loop over the rows (:func:`matvec_transposed`), not a
 BLAS call, so that a row's result cannot depend on how many rows the call has.
 """
 
@@ -73,6 +74,7 @@ from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Any
 
+import numba
 import numpy as np
 
 from ..errors import InvalidInput
@@ -81,7 +83,7 @@ from .closed_loop import ANTI_WINDUP, IntegrationSettings, _agreement, substeps_
 from .closed_loop_result import RunStatus
 
 __all__ = ["BATCH_METHODS", "BatchLoop", "BatchPDCLaw", "BatchRhs", "BatchRun", "ROS2_GAMMA", "closed_loop_batch",
-           "matvec", "ros2_step"]
+           "matvec", "matvec_transposed", "ros2_step"]
 
 BATCH_METHODS = ("rk4", "ros2")
 ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # ROS2's γ: L-stable (Verwer et al. 1999, §2)
@@ -93,6 +95,29 @@ def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     in memory, module docstring; no BLAS).  3-4x faster than the broadcast product and
     sum it replaced (no (R, a, b) temporary; measured on (250, 27, 27) and (250, 4, 23))."""
     return np.einsum("rij,rj->ri" if A.ndim == 3 else "ij,rj->ri", A, x)
+
+
+@numba.njit(cache=True)
+def _matvec_transposed(At: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    R, n = x.shape
+    m = At.shape[2]
+    for r in range(R):
+        for i in range(m):
+            out[r, i] = 0.0
+        for j in range(n):
+            xj = x[r, j]
+            for i in range(m):
+                out[r, i] += At[r, j, i] * xj
+
+
+def matvec_transposed(At: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Row-wise A x from At (R, b, a) = each row's Aᵀ and x (R, b): every element summed over
+    b in order, in a compiled loop over the rows (so a row's result is its own whatever R is).
+    The batch keeps ROS2's W-matrices transposed for it: the loop then reads each row's
+    memory in order, 3-5x faster than :func:`matvec` on (500, 24, 24)."""
+    out = np.empty((x.shape[0], At.shape[2]))
+    _matvec_transposed(np.ascontiguousarray(At, dtype=float), np.ascontiguousarray(x, dtype=float), out)
+    return out
 
 
 class BatchPDCLaw:
@@ -365,7 +390,8 @@ def _eigenvalues(J: np.ndarray) -> np.ndarray:
 
 
 def ros2_step(f, t: np.ndarray, z: np.ndarray, h: np.ndarray, M: np.ndarray,
-              k1: np.ndarray | None = None, ft: np.ndarray | None = None) -> np.ndarray:
+              k1: np.ndarray | None = None, ft: np.ndarray | None = None, *,
+              transposed: bool = False) -> np.ndarray:
     r"""One ROS2 step of every row (Verwer, Spee, Blom & Hundsdorfer 1999, §2):
 
     .. math::  (I - γhA) k_1 = f(t, z), \quad (I - γhA) k_2 = f(t + h, z + h k_1) - 2 k_1,
@@ -379,12 +405,14 @@ def ros2_step(f, t: np.ndarray, z: np.ndarray, h: np.ndarray, M: np.ndarray,
     +γh·ft to the first stage's right-hand side and −γh·ft to the second's — what a
     stiff loop that tracks a time-varying reference needs (without it the stiff
     components lag the reference by O(h) until |λ|h < 1: measured on a 1000 rad/s loop
-    tracking ramps at h = 20 ms, 2e-4 against 7e-2 off a Radau solution, tests/test_batch.py)."""
+    tracking ramps at h = 20 ms, 2e-4 against 7e-2 off a Radau solution, tests/test_batch.py).
+    ``transposed``: ``M`` holds each row's matrix transposed (:func:`matvec_transposed`)."""
     hh = h[:, None]
     f0 = f(t, z) if k1 is None else k1
     g = 0.0 if ft is None else ROS2_GAMMA * hh * ft
-    k1 = matvec(M, f0 + g)
-    k2 = matvec(M, f(t + h, z + hh * k1) - 2.0 * k1 - g)
+    mv = matvec_transposed if transposed else matvec
+    k1 = mv(M, f0 + g)
+    k2 = mv(M, f(t + h, z + hh * k1) - 2.0 * k1 - g)
     return z + hh * (1.5 * k1 + 0.5 * k2)
 
 
@@ -431,7 +459,7 @@ def _fly(rhs: BatchRhs, dt: float, steps: np.ndarray, settings: IntegrationSetti
     every, h_cap = settings.cadence(dt)
     ros2 = method == "ros2"
     k_ros2 = max(1, math.ceil(dt / h_cap - 1e-9))
-    M = np.zeros((R, nz, nz))  # ROS2: each run's (I − γhA)⁻¹, A its Jacobian at the last evaluation
+    M = np.zeros((R, nz, nz))  # ROS2: each run's (I − γhA)⁻¹ transposed, A its Jacobian at the last evaluation
     pattern = np.zeros((R, 4 * m), dtype=bool)
     h_of_M = np.zeros(R)
     # ż depends on t itself: through the reference, a time-varying wind or a sensor's noise
@@ -507,7 +535,8 @@ def _fly(rhs: BatchRhs, dt: float, steps: np.ndarray, settings: IntegrationSetti
                                 J, Jw[f] = _jacobian(rhs, tq, z, free=False, wind_columns=nw, rows=f)
                             else:
                                 J = _jacobian(rhs, tq, z, free=False, rows=f)
-                            M[f] = np.linalg.inv(np.eye(nz)[None] - ROS2_GAMMA * h[f, None, None] * J)
+                            M[f] = np.linalg.inv(np.eye(nz)[None] - ROS2_GAMMA * h[f, None, None] * J
+                                                 ).transpose(0, 2, 1)
                             # the guard on the refined passes only: a run's verdict always comes from
                             # one of them (closed_loop_batch), and a first pass that damped a growing mode
                             # disagrees with the refined pass that resolves it (or stops on it)
@@ -528,7 +557,7 @@ def _fly(rhs: BatchRhs, dt: float, steps: np.ndarray, settings: IntegrationSetti
                         dtf = 1e-7 * np.maximum(1.0, np.abs(tq))
                         ft_now = (rhs(tq + dtf, z)[0] - k1) / dtf[:, None]
                     z = np.where(go[:, None], ros2_step(lambda tt, zz, f=rhs: f(tt, zz)[0], tq, z, h, M, k1=k1,
-                                                        ft=ft_now), z)
+                                                        ft=ft_now, transposed=True), z)
                     continue
                 k2 = rhs(tq + 0.5 * h, z + 0.5 * hh * k1)[0]
                 k3 = rhs(tq + 0.5 * h, z + 0.5 * hh * k2)[0]
