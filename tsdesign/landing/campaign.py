@@ -32,11 +32,12 @@ from .flight import AutolandDesign, fly_landing, fly_landings, refly_landing
 __all__ = ["DEFAULT_BATCH_SIZE", "run_campaign", "fly_batch"]
 
 
-# Landings per batch: a batched right-hand side costs ~0.7 ms whatever the batch (numpy's per-call
-# overhead: ~25 s per batch over a landing's ~3000 output intervals) plus ~1.7 us per run flying, so
-# bigger batches pay.  Measured on campaign 0 (one process): 0.24 s per landing in a batch of 250,
-# 0.19 s in a batch of 500; on Dask with 2 workers, 1000 landings took 160 s in batches of 250 and
-# 129 s in batches of 500.  A batch of 500 holds ~0.7 GB of trajectories.
+# Landings per batch: the integrator's own numpy calls (W-matrices, masks, the guard's eigenvalues)
+# cost per call whatever the batch, so bigger batches pay.  Measured on campaign 0 with the numpy
+# right-hand side (~0.7 ms per call plus ~1.7 us per run): 0.24 s per landing in a batch of 250, 0.19 s
+# in a batch of 500 (one process); on Dask with 2 workers 1000 landings took 160 s in batches of 250
+# and 129 s in batches of 500.  With the compiled right-hand side (landing/compiled.py: ~30 us per
+# call) a batch of 500 takes ~0.11 s per landing.  A batch of 500 holds ~0.7 GB of trajectories.
 DEFAULT_BATCH_SIZE = 500
 
 # The LocalCluster's workers run without Dask's statistical profiler (a stack sample of the task's
