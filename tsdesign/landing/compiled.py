@@ -254,26 +254,29 @@ def _premises(xs, pidx, body_col, body_k, att, prem_h, wind, shared, trig, p):
 @numba.njit(cache=True)
 def _weights(p, grid, goff, vals, voff, rk, beta, work):
     """TSModel.weights(p, outside="clamp") of one run: each mode's GridWeights interpolation
-    (clamped to its grid), then their product, the last mode's index running fastest."""
+    (clamped to its grid; the cell of np.searchsorted(side="right") − 1, held to the grid's
+    cells), then their product, the last mode's index running fastest."""
     size = 1
     beta[0] = 1.0
     for k in range(p.size):
         g0, n = goff[k], goff[k + 1] - goff[k]
-        pc = min(max(p[k], grid[g0]), grid[g0 + n - 1]) if p[k] == p[k] else p[k]
+        pc = _clip(p[k], grid[g0], grid[g0 + n - 1])
         c = 0
-        for i in range(n):
-            if grid[g0 + i] <= pc:
-                c = i + 1
-        c = min(max(c - 1, 0), n - 2)
+        while c < n - 2 and grid[g0 + c + 1] <= pc:
+            c += 1
         f = (pc - grid[g0 + c]) / (grid[g0 + c + 1] - grid[g0 + c])
         r = rk[k]
-        v0, v1 = voff[k] + c * r, voff[k] + (c + 1) * r
-        for j in range(size):
-            work[j] = beta[j]
-        for i in range(size):
+        v0 = voff[k] + c * r
+        for j in range(r):
+            work[j] = vals[v0 + j] + f * (vals[v0 + r + j] - vals[v0 + j])
+        if k == 0:
             for j in range(r):
-                wk = vals[v0 + j] + f * (vals[v1 + j] - vals[v0 + j])
-                beta[i * r + j] = work[i] * wk if k > 0 else wk
+                beta[j] = work[j]
+        else:  # in place, from the end: beta[i·r + j] = beta[i]·w_k[j]
+            for i in range(size - 1, -1, -1):
+                b = beta[i]
+                for j in range(r - 1, -1, -1):
+                    beta[i * r + j] = b * work[j]
         size *= r
 
 

@@ -470,7 +470,7 @@ def _fly(rhs: BatchRhs, dt: float, steps: np.ndarray, settings: IntegrationSetti
     # ż depends on t only through a wind with a known rate: ∂ż/∂t = (∂ż/∂w)·ẇ(t), ∂ż/∂w from the
     # Jacobian's evaluation (ros2_step's time column; module docstring), no extra evaluation per step
     nw = int(np.shape(wind(np.zeros(R)))[1]) if ros2 and timed and not by_reference and hasattr(wind, "rate") else 0
-    Jw = np.zeros((R, nz, nw))
+    Jw = np.zeros((R, nw, nz))  # each run's ∂ż/∂w transposed (matvec_transposed)
     Z = np.zeros((R, kmax + 1, nz))
     U_cmd = np.zeros((R, kmax + 1, m))
     U = np.zeros((R, kmax + 1, m))
@@ -532,7 +532,8 @@ def _fly(rhs: BatchRhs, dt: float, steps: np.ndarray, settings: IntegrationSetti
                         if fresh.any():
                             f = rows[fresh]
                             if nw:
-                                J, Jw[f] = _jacobian(rhs, tq, z, free=False, wind_columns=nw, rows=f)
+                                J, jw = _jacobian(rhs, tq, z, free=False, wind_columns=nw, rows=f)
+                                Jw[f] = jw.transpose(0, 2, 1)
                             else:
                                 J = _jacobian(rhs, tq, z, free=False, rows=f)
                             M[f] = np.linalg.inv(np.eye(nz)[None] - ROS2_GAMMA * h[f, None, None] * J
@@ -552,7 +553,7 @@ def _fly(rhs: BatchRhs, dt: float, steps: np.ndarray, settings: IntegrationSetti
                             pattern[f], h_of_M[f] = now[f], h[f]
                     ft_now = None
                     if nw:
-                        ft_now = matvec(Jw, wind.rate(tq))
+                        ft_now = matvec_transposed(Jw, wind.rate(tq))
                     elif timed:  # ∂ż/∂t now, by a forward difference (the reference's ramps)
                         dtf = 1e-7 * np.maximum(1.0, np.abs(tq))
                         ft_now = (rhs(tq + dtf, z)[0] - k1) / dtf[:, None]
