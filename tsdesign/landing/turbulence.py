@@ -78,8 +78,12 @@ def _second_order(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     A[:, 1, 1] = -2.0 / T
     B = np.zeros((K, 2))
     B[:, 1] = 1.0 / T**2
-    C = np.sqrt(T)[:, None] * np.stack([np.ones_like(T), math.sqrt(3.0) * T], axis=1)
-    return A, B, C
+    return A, B, _output_map(T)
+
+
+def _output_map(T: np.ndarray) -> np.ndarray:
+    """C (K, 2) of :func:`_second_order`, y = √T (x₁ + √3 T x₂) (the series need only it)."""
+    return np.sqrt(T)[:, None] * np.stack([np.ones_like(T), math.sqrt(3.0) * T], axis=1)
 
 
 def _discretise(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -116,9 +120,10 @@ def _discretise_dryden(T: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray
     i1 = (1.0 - ex * (1.0 + x)) / b**2
     i2 = (2.0 - ex * (2.0 + 2.0 * x + x * x)) / b**3
     Q = np.empty_like(Phi)
-    Q[..., 0, 0] = i2 / T**4
-    Q[..., 0, 1] = Q[..., 1, 0] = i1 / T**4 - i2 / T**5
-    Q[..., 1, 1] = i0 / T**4 - 2.0 * i1 / T**5 + i2 / T**6
+    T4, T5 = T**4, T**5  # each power once (the same numbers as written out three and two times)
+    Q[..., 0, 0] = i2 / T4
+    Q[..., 0, 1] = Q[..., 1, 0] = i1 / T4 - i2 / T5
+    Q[..., 1, 1] = i0 / T4 - 2.0 * i1 / T5 + i2 / T**6
     return Phi, Q
 
 
@@ -176,7 +181,7 @@ def unit_processes_batch(T_runs: list[np.ndarray], dt: float, rngs: list[np.rand
     out = np.empty((R, K + 1, 3))
     out[:, :, 0] = gauss_markov(np.exp(-dt / Tp[:, :-1, 0]).T, e[:, 0]).T  # u, every run at once
     for j, c0 in ((1, 1), (2, 3)):
-        C = _second_order(Tp[:, :, j].reshape(-1))[2].reshape(R, K + 1, 2)
+        C = _output_map(Tp[:, :, j].reshape(-1)).reshape(R, K + 1, 2)
         Phi, Q = _discretise_dryden(Tp[:, :-1, j].reshape(-1), dt)
         ph = np.ascontiguousarray(Phi.reshape(R, K, 4).transpose(1, 2, 0))  # (K, 4, R)
         lo = np.ascontiguousarray(_chol2(Q).reshape(R, K, 4).transpose(1, 2, 0))
