@@ -63,11 +63,15 @@ __all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "fly_landing", "fly_l
 # lateral channels, whose tracking errors are a few mrad and tenths of a metre), with two steps 1 of
 # 32 and 15 of 250, in the flare and decrab.  Each run's W-matrix is renewed every
 # BATCH_JACOBIAN_INTERVAL_S and wherever its actuators' limits change: at 1 s instead of 0.25 s the
-# 64 first runs took 0.8x the time with the same checks passed and touchdowns within 1e-3 m/s.
+# 64 first runs took 0.8x the time with the same checks passed and touchdowns within 1e-3 m/s; at 2 s
+# instead of 1 s (with the compiled right-hand side, where the Jacobians' eigenvalues, inverses and
+# tiled evaluations had become a quarter of a batch) the 1000 runs of campaign 0 took 0.83x the time,
+# every outcome and both violation tables the same, touchdown points within 7.5 cm and sink rates
+# within 1.7e-2 m/s (both on run 608, the pitch limit cycle; 1.4e-3 m/s on every other run).
 BATCH_METHOD = "ros2"
 BATCH_STEPS_PER_INTERVAL = 2
 BATCH_REFINEMENTS = 2
-BATCH_JACOBIAN_INTERVAL_S = 1.0
+BATCH_JACOBIAN_INTERVAL_S = 2.0
 
 
 # the guidance's leads (LandingSettings.lead)
