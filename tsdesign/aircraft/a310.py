@@ -52,6 +52,7 @@ __all__ = [
     "A310Model",
     "AeroTerms",
     "ExactTerms",
+    "gyroscopic_moments",
     "QUATERNION_STATES",
     "EULER_STATES",
     "A310_INPUTS",
@@ -70,6 +71,16 @@ AeroAxes = Literal["stability", "wind"]
 # the contract is 1e-9, double precision reaches ~1e-13 on these scales.
 _TRIM_TOL = 1e-11
 _TRIM_MAX_ITER = 50
+
+
+def gyroscopic_moments(p, q, r, mx, my, mz, Ixx, Iyy, Izz, Ixz):
+    """M − ω × (I ω) of [B24] eq. (8), I with its xz product: the moments the angular
+    accelerations answer.  Plain arithmetic: arrays, floats, or compiled by numba (the
+    landing loop's kernel, tsdesign.landing.compiled)."""
+    hx = Ixx * p + Ixz * r
+    hy = Iyy * q
+    hz = Ixz * p + Izz * r
+    return mx - (q * hz - r * hy), my - (r * hx - p * hz), mz - (p * hy - q * hx)
 
 
 class AeroTerms(ABC):
@@ -328,13 +339,8 @@ class A310Model(NonlinearModel):
         du = fx / m - (q * wb - r * vb)
         dv = fy / m - (r * ub - p * wb)
         dw = fz / m - (p * vb - q * ub)
-        Ixx, Iyy, Izz, Ixz = P.Ixx_kg_m2, P.Iyy_kg_m2, P.Izz_kg_m2, P.Ixz_kg_m2
-        hx = Ixx * p + Ixz * r
-        hy = Iyy * q
-        hz = Ixz * p + Izz * r
-        ex = mx - (q * hz - r * hy)
-        ey = my - (r * hx - p * hz)
-        ez = mz - (p * hy - q * hx)
+        Iyy = P.Iyy_kg_m2
+        ex, ey, ez = gyroscopic_moments(p, q, r, mx, my, mz, P.Ixx_kg_m2, Iyy, P.Izz_kg_m2, P.Ixz_kg_m2)
         i11, i13, i33 = self._inv_xz
         dp = i11 * ex + i13 * ez
         dq = ey / Iyy

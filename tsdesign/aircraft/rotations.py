@@ -13,6 +13,7 @@ import numpy as np
 __all__ = [
     "quat_to_dcm",
     "euler_to_dcm",
+    "dcm_of_cosines",
     "euler_to_quat",
     "quat_to_euler",
     "quat_rates",
@@ -47,9 +48,12 @@ def euler_to_dcm(phi, theta, psi):
     Element (1,2) is s(phi)s(theta)c(psi) - c(phi)s(psi): the textbook matrix,
     not the published implementation with a sign typo (docs/a310_benchmark.md).
     """
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    return dcm_of_cosines(np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi))
+
+
+def dcm_of_cosines(cf, sf, ct, st, cp, sp):
+    """:func:`euler_to_dcm` from the cosines and sines of φ, θ, ψ: plain arithmetic, for
+    arrays, floats, or compiled by numba (the landing loop's kernel, tsdesign.landing.compiled)."""
     r11 = ct * cp
     r12 = sf * st * cp - cf * sp
     r13 = cf * st * cp + sf * sp

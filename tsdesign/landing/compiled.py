@@ -48,6 +48,8 @@ from typing import Any
 import numba
 import numpy as np
 
+from ..aircraft.a310 import gyroscopic_moments
+from ..aircraft.rotations import dcm_of_cosines
 from ..sim.batch import BatchRhs
 from .air_data import AirRelativePremises
 from .guidance import RunwayPathBatch
@@ -75,6 +77,10 @@ _H_LO, _H_HI = PROFILE_HEIGHTS_M
 _Z0 = ROUGHNESS_M
 _LOG_REF = math.log(REFERENCE_HEIGHT_M / ROUGHNESS_M)
 _EPS = float(np.finfo(float).eps)
+
+# the numpy modules' plain-arithmetic formulas, compiled as they are
+_dcm = numba.njit(cache=True)(dcm_of_cosines)
+_gyroscopic_moments = numba.njit(cache=True)(gyroscopic_moments)
 
 
 @numba.njit(cache=True)
@@ -110,15 +116,7 @@ def _a310_runway_rates(x, u, wn, we, wd, P, A, trig, out):
                                                                P[12], P[13], P[14], P[15])
     # rotations.euler_to_dcm
     cf, sf, ct, st, cp, sp = trig[0], trig[1], trig[2], trig[3], trig[4], trig[5]
-    r11 = ct * cp
-    r12 = sf * st * cp - cf * sp
-    r13 = cf * st * cp + sf * sp
-    r21 = ct * sp
-    r22 = sf * st * sp + cf * cp
-    r23 = cf * st * sp - sf * cp
-    r31 = -st
-    r32 = sf * ct
-    r33 = cf * ct
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = _dcm(cf, sf, ct, st, cp, sp)
     # eq. (16)
     vax = ub - (r11 * wn + r21 * we + r31 * wd)
     vay = vb - (r12 * wn + r22 * we + r32 * wd)
@@ -161,12 +159,7 @@ def _a310_runway_rates(x, u, wn, we, wd, P, A, trig, out):
     du = fx / mass - (q * wb - r * vb)
     dv = fy / mass - (r * ub - p * wb)
     dw = fz / mass - (p * vb - q * ub)
-    hx = Ixx * p + Ixz * r
-    hy = Iyy * q
-    hz = Ixz * p + Izz * r
-    ex = mx - (q * hz - r * hy)
-    ey = my - (r * hx - p * hz)
-    ez = mz - (p * hy - q * hx)
+    ex, ey, ez = _gyroscopic_moments(p, q, r, mx, my, mz, Ixx, Iyy, Izz, Ixz)
     det = Ixx * Izz - Ixz**2
     i11, i13, i33 = Izz / det, -Ixz / det, Ixx / det
     # rotations.euler_rates
@@ -193,9 +186,9 @@ def _references(t, x, G, trig, r):
         crab = math.asin(math.sin(crab) * _log_factor(h - rs * xpos) / ssf)
     frac = _clip(2.0 * above / dh - 1.0, 0.0, 1.0) if dh > 0 else 1.0
     psi_ref = crab * frac
-    # guidance.north_speed (trig: _a310_runway_rates')
-    cf, sf, ct, st, cp, sp = trig[0], trig[1], trig[2], trig[3], trig[4], trig[5]
-    vg = ct * cp * x[0] + (sf * st * cp - cf * sp) * x[1] + (cf * st * cp + sf * sp) * x[2]
+    # guidance.north_speed: the first row of R_{b->v} applied to (u, v, w) (trig: _a310_runway_rates')
+    r11, r12, r13 = _dcm(trig[0], trig[1], trig[2], trig[3], trig[4], trig[5])[:3]
+    vg = r11 * x[0] + r12 * x[1] + r13 * x[2]
     # GlidePathBatch.references
     slope = math.tan(-gs)
     fade = 1.0 - math.exp(-t / fs) if fs > 0 else 1.0
@@ -233,9 +226,7 @@ def _premises(xs, pidx, body_col, body_k, att, prem_h, wind, shared, trig, p):
         cf, sf = math.cos(phi), math.sin(phi)
         ct, st = math.cos(theta), math.sin(theta)
         cp, sp = math.cos(psi), math.sin(psi)
-    r11, r12, r13 = ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp
-    r21, r22, r23 = ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp
-    r31, r32, r33 = -st, sf * ct, cf * ct
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = _dcm(cf, sf, ct, st, cp, sp)
     wn, we, wd = wind[0], wind[1], wind[2]
     if prem_h >= 0:
         f = _log_factor(xs[prem_h])
@@ -278,6 +269,18 @@ def _weights(p, grid, goff, vals, voff, rk, beta, work):
                 for j in range(r - 1, -1, -1):
                     beta[i * r + j] = b * work[j]
         size *= r
+
+
+@numba.njit(cache=True)
+def _two_products(A, B, j, x, start, y):
+    """Row j of A x[start:start + A.shape[1]] + B y, each product summed in order (as BatchRhs's two matvecs)."""
+    a = 0.0
+    for k in range(A.shape[1]):
+        a += A[j, k] * x[start + k]
+    b = 0.0
+    for k in range(B.shape[1]):
+        b += B[j, k] * y[k]
+    return a + b
 
 
 # a square system is solved by elimination when its pivots stay above this share of the largest
@@ -432,23 +435,11 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
         _a310_runway_rates(zi[:n], u, w[0], w[1], w[2], P[i], A, trig, dx)
         for k in range(n):
             zd[i, k] = dx[k]
-        # the reference model and the output-error integrals
+        # the reference model and the output-error integrals: ẋ_m = A_m x_m + B_m r, ė = y − (C_m x_m + D_m r)
         for j in range(nm):
-            a = 0.0
-            for k in range(nm):
-                a += Am[j, k] * zi[n + m + k]
-            b = 0.0
-            for k in range(ny):
-                b += Bm[j, k] * r[k]
-            zd[i, n + m + j] = a + b
+            zd[i, n + m + j] = _two_products(Am, Bm, j, zi, n + m, r)
         for j in range(ny):
-            a = 0.0
-            for k in range(nm):
-                a += Cm[j, k] * zi[n + m + k]
-            b = 0.0
-            for k in range(ny):
-                b += Dm[j, k] * r[k]
-            de[j] = zi[yi[j]] - (a + b)
+            de[j] = zi[yi[j]] - _two_products(Cm, Dm, j, zi, n + m, r)
         if aw == 1:  # clamping: an integral frozen while it pushes a limited input further
             for j in range(ny):
                 frozen = False
