@@ -16,6 +16,12 @@ single runs, the per-landing times, the outcomes, how many runs fell back, and
 the machine load before and after.  ``--batched-only`` skips the single-run
 loop (large N); ``--dask-only`` runs the Dask path alone (the issue's target:
 ``--runs 1000 --dask-only``, two batches of 500).
+
+Before timing, one landing is flown as a batch of one (``warm_up_s``): it compiles
+the numba kernels the batched path uses (tsdesign/landing/compiled.py; about 14 s
+on a machine's first use) or loads them from numba's on-disk cache (under a
+second), and the Dask workers then load the cache it wrote.  The timed figures are
+the steady state.
 """
 
 from __future__ import annotations
@@ -46,7 +52,31 @@ def _re_flown(camp) -> int:
     return sum("did not converge" in str(r.get("integration", "")) for r in camp["runs"])
 
 
+_FLAGS = ("--batched-only", "--dask-only", "--no-dask")
+_VALUED = ("--runs", "--batch-size")
+
+
+def _check_args(argv: list[str]) -> None:
+    """One line on stderr and exit status 1 for an argument this script does not take (before any work)."""
+    k = 0
+    while k < len(argv):
+        a = argv[k]
+        if a in ("-h", "--help"):
+            print(__doc__)
+            sys.exit(0)
+        if a in _VALUED:
+            v = argv[k + 1] if k + 1 < len(argv) else None
+            if v is None or not v.isdigit() or int(v) < 1:
+                sys.exit(f"landing_mc.py: {a} must be an integer >= 1, got {v!r}")
+            k += 2
+            continue
+        if a not in _FLAGS:
+            sys.exit(f"landing_mc.py: unknown argument {a!r}; allowed: {', '.join(_VALUED + _FLAGS)} (see --help)")
+        k += 1
+
+
 def main() -> None:
+    _check_args(sys.argv[1:])
     runs = _arg("--runs", 16)
     batch = _arg("--batch-size", runs)
     load0 = os.getloadavg()
@@ -54,6 +84,9 @@ def main() -> None:
     bundle, _ = design_autoland("a310_autoland", progress=False)
     res: dict[str, object] = {"target": "1000 landings <= 60 s on 2 cores", "runs": runs, "batch_size": batch,
                               "design_s": round(time.perf_counter() - t0, 1)}
+    t0 = time.perf_counter()
+    run_campaign(bundle, 1, seed=0, batch_size=1, progress=False)  # compiles or loads the kernels (docstring)
+    res["warm_up_s"] = round(time.perf_counter() - t0, 1)
     dask_only = "--dask-only" in sys.argv
     if not dask_only:
         batched = run_campaign(bundle, runs, seed=0, batch_size=batch, progress=False)
