@@ -551,33 +551,11 @@ class CompiledLandingRhs(BatchRhs):
         self.k_act = (np.asarray(act._inv_tau, float), np.asarray(act._direct, bool), np.asarray(act._rate, float))
         self.k_law = (np.ascontiguousarray(law.x0), np.ascontiguousarray(law.u0))
 
-    @property
-    def loop(self):
-        """The runs' :class:`~tsdesign.sim.batch.BatchLoop`, taken from the parent's when first
-        read: the kernel does not read it, and the Jacobians' row subsets never do (a loop's
-        ``take`` rebuilds the stacked aircraft model, ~0.2 ms)."""
-        if self._loop is None:
-            src, idx = self._loop_from
-            self._loop, self._loop_from = src.take(idx), None
-        return self._loop
-
-    @loop.setter
-    def loop(self, value) -> None:
-        self._loop, self._loop_from = value, None
-
     def take(self, idx: np.ndarray) -> CompiledLandingRhs:
-        """:meth:`BatchRhs.take` with the loop taken lazily (:attr:`loop`) and the packed arrays indexed."""
+        """:meth:`BatchRhs.take` with the packed arrays indexed too."""
         idx = np.asarray(idx)
-        new = object.__new__(type(self))
-        new.__dict__.update(self.__dict__)
-        if self._loop is None:  # a take of a take: index the first loop once
-            src, first = self._loop_from
-            new._loop, new._loop_from = None, (src, first[idx])
-        else:
-            new._loop, new._loop_from = None, (self._loop, idx)
-        for k in ("lo", "hi", "y0", "xm0", "z0"):
-            setattr(new, k, getattr(self, k)[idx])
-        new._tiled, new._kargs = {}, None
+        new = super().take(idx)
+        new._kargs = None
         new._take_packed(self, idx)
         return new
 

@@ -245,13 +245,34 @@ class BatchRhs:
         self._args = (reference_model, outputs, anti_windup, tracking_time_s)
         self._tiled: dict[int, BatchRhs] = {}
 
+    @property
+    def loop(self) -> BatchLoop:
+        """The runs' :class:`BatchLoop`; a :meth:`take`'s is the parent loop's ``take``, made when
+        first read (a right-hand side that evaluates from its own arrays, such as
+        :class:`tsdesign.landing.compiled.CompiledLandingRhs`, never reads it for the Jacobians'
+        row subsets, and a loop's ``take`` rebuilds e.g. a stacked aircraft model)."""
+        if self._loop is None:
+            src, idx = self._loop_from
+            self._loop, self._loop_from = src.take(idx), None
+        return self._loop
+
+    @loop.setter
+    def loop(self, value: BatchLoop) -> None:
+        self._loop, self._loop_from = value, None
+
     def take(self, idx: np.ndarray) -> BatchRhs:
-        """The right-hand side of runs ``idx`` (repeats allowed): the loop's ``take`` and this
-        one's per-run arrays indexed — what ``BatchRhs(loop.take(idx), ...)`` computes, row by
-        row, without redoing the per-run limits and reference-model trims."""
+        """The right-hand side of runs ``idx`` (repeats allowed): the loop's ``take`` (when first
+        read, :attr:`loop`) and this one's per-run arrays indexed — what
+        ``BatchRhs(loop.take(idx), ...)`` computes, row by row, without redoing the per-run
+        limits and reference-model trims."""
+        idx = np.asarray(idx)
         new = object.__new__(type(self))
         new.__dict__.update(self.__dict__)
-        new.loop = self.loop.take(idx)
+        if self._loop is None:  # a take of a take: the first loop indexed once
+            src, first = self._loop_from
+            new._loop, new._loop_from = None, (src, first[idx])
+        else:
+            new._loop, new._loop_from = None, (self._loop, idx)
         for k in ("lo", "hi", "y0", "xm0", "z0"):
             setattr(new, k, getattr(self, k)[idx])
         new._tiled = {}
