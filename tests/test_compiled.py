@@ -17,14 +17,23 @@ from tsdesign.landing.compiled import CompiledLandingRhs, _solve_square, landing
 from tsdesign.sim import batch as batch_module
 
 
-@pytest.fixture(scope="module")
-def runway_bundle():
-    """The 6-DOF autoland recipe's design, flown from 40 m with 5 s to spare (short runs)."""
-    from tsdesign.autoland import design_autoland
-
-    bundle, _ = design_autoland("a310_autoland", progress=False)
+def _short(bundle):
+    """Flown from 40 m with 5 s to spare (short runs)."""
     s = dataclasses.replace(bundle.settings, start_gear_height_m=40.0, extra_time_s=5.0)
     return dataclasses.replace(bundle, settings=s)
+
+
+@pytest.fixture(scope="module")
+def designed():
+    """The 6-DOF autoland recipe designed: (bundle, recipe, design step)."""
+    from tsdesign.autoland import _design
+
+    return _design("a310_autoland", False)
+
+
+@pytest.fixture(scope="module")
+def runway_bundle(designed):
+    return _short(designed[0])
 
 
 def _loop(bundle, runs: int, seed: int, monkeypatch):
@@ -99,6 +108,27 @@ def test_the_compiled_right_hand_side_is_the_numpy_one(runway_bundle, monkeypatc
     assert np.array_equal(sub.loop.x_trim, loop.x_trim[idx]) and np.array_equal(sub.z0, ref.z0[idx])
     tiled = comp.tiled(3)
     assert np.array_equal(tiled(np.tile(t, 3), np.tile(z, (3, 1)))[0], np.tile(comp(t, z)[0], (3, 1)))
+
+
+def test_the_baselines_vertex_blend_is_compiled_as_numpy_evaluates_it(designed, monkeypatch):
+    """The gain-scheduled baseline (independent LTI designs blended over a grid in h): the kernel
+    covers it, and gives numpy's numbers at states around the trims and saturating ones."""
+    from tsdesign.autoland import design_baseline
+    from tsdesign.lmi.gain_scheduling import VertexBlend
+
+    bundle, recipe, step = designed
+    gs = _short(design_baseline(recipe, bundle, step.plant))
+    assert isinstance(gs.design, VertexBlend)
+    loop = _loop(gs, 5, 7, monkeypatch)
+    assert landing_rhs_factory(loop) is CompiledLandingRhs
+    ref, comp = _both(gs, loop)
+    rng = np.random.default_rng(4)
+    t = rng.uniform(0.0, 60.0, ref.z0.shape[0])
+    for spread in (0.0, 0.2):
+        z = ref.z0 + spread * rng.normal(size=ref.z0.shape) * np.maximum(np.abs(ref.z0), 1.0)
+        a, b = ref(t, z), comp(t, z)
+        for k in range(4):
+            _close(a[k], b[k], f"baseline output {k} (spread {spread})")
 
 
 def test_what_the_kernel_does_not_cover_is_left_to_numpy(runway_bundle, monkeypatch):
