@@ -498,92 +498,80 @@ class CompiledLandingRhs(BatchRhs):
         self._pack()
 
     def _pack(self) -> None:
+        """The kernel's data: ``k_rows``, one row per run (indexed by :meth:`take`), and
+        ``k_fixed``, the same for every run."""
         loop, law = self.loop, self.loop.law
         plant, guide, wind, prem, ts = loop.plant, loop.reference, loop.wind, law.premises, law.ts
         R = self.z0.shape[0]
+
+        def rows(a, shape=()) -> np.ndarray:
+            return np.ascontiguousarray(np.broadcast_to(np.asarray(a), (R,) + shape))
+
         vals = plant._values
-        self.k_P = np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(vals[f], float), (R,))
-                                                  for f in PLANT_FIELDS], axis=1))
         aero = plant.model.full.params.aero
-        self.k_A = np.array([float(getattr(aero, f)) for f in AERO_FIELDS])
-        self.k_G = np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(getattr(guide, f), float), (R,))
-                                                  for f in GUIDANCE_FIELDS], axis=1))
-        empty3 = np.zeros((R, 3))
-        if wind is None:
-            self.k_wind = (0, empty3, empty3, np.zeros((1, 2, 3)), np.zeros(R, dtype=np.int64), 1.0)
-        elif callable(wind):
-            self.k_wind = (2, empty3, np.ascontiguousarray(wind.mean_ned_m_s), wind.samples,
-                           np.ascontiguousarray(wind._series(), dtype=np.int64), float(wind.dt_s))
-        else:
-            self.k_wind = (1, np.ascontiguousarray(wind, dtype=float), empty3, np.zeros((1, 2, 3)),
-                           np.zeros(R, dtype=np.int64), 1.0)
+        none3 = np.zeros((R, 3))
+        wmode = 0 if wind is None else 2 if callable(wind) else 1
         sh = plant.shear
-        self.k_shear = ((True, np.ascontiguousarray(np.broadcast_to(sh.mean, (R, 3))),
-                         np.ascontiguousarray(np.broadcast_to(sh.slope, (R,))), sh.h_index, sh.x_index)
-                        if sh is not None else (False, empty3, np.zeros(R), 0, 0))
         if prem is None:
             names = ts.state_names
             pidx = np.array([names.index(s) for s in ts.premise_states], dtype=np.int64)
             body = np.zeros((0, 2), dtype=np.int64)
-            att, ph, pw = np.array([-1, 0, -1], dtype=np.int64), -1, empty3
+            att, ph, pw = np.array([-1, 0, -1], dtype=np.int64), -1, none3
         else:
             pidx = np.array(prem._index, dtype=np.int64)
             body = np.array(prem._body, dtype=np.int64).reshape(-1, 2)
             att = np.array([-1 if a is None else a for a in prem._att], dtype=np.int64)
             ph = -1 if prem._h is None else prem._h
-            pw = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(prem.wind), (R, 3)))
-        self.k_prem = (pidx, np.ascontiguousarray(body[:, 0]), np.ascontiguousarray(body[:, 1]), att, ph, pw)
-        # the premises' attitude is the plant's (z columns 6-8): the kernel reuses its cosines and sines
-        self.k_prem_shared = bool(np.all(att >= 0) and [int(self.ti[a]) for a in att] == [6, 7, 8])
-        box = ts._cached()
-        modes = ts.modes
-        self.k_ts = (np.asarray(box["lo"], float), np.asarray(box["hi"], float),
-                     np.concatenate([md.grid for md in modes]),
-                     np.cumsum([0] + [md.grid.size for md in modes]).astype(np.int64),
-                     np.concatenate([md.values.ravel() for md in modes]),
-                     np.cumsum([0] + [md.values.size for md in modes]).astype(np.int64),
-                     np.array([md.values.shape[1] for md in modes], dtype=np.int64))
-        d = law.design  # a PDC Design or a VertexBlend: u = Σ β_j (K_j ξ + N_j r)
-        self.k_flat = np.ascontiguousarray(np.concatenate([np.stack(d.K).reshape(len(d.K), -1),
-                                                           np.stack(d.N).reshape(len(d.N), -1)], axis=1))
-        self.k_rules = self.k_flat.shape[0]
+            pw = rows(np.atleast_2d(prem.wind).astype(float), (3,))
+        box, modes, d = ts._cached(), ts.modes, law.design  # d: a PDC Design or a VertexBlend
+        self.k_rows = {
+            "P": np.stack([rows(np.asarray(vals[f], float)) for f in PLANT_FIELDS], axis=1),
+            "G": np.stack([rows(np.asarray(getattr(guide, f), float)) for f in GUIDANCE_FIELDS], axis=1),
+            "wconst": rows(np.asarray(wind, float), (3,)) if wmode == 1 else none3,
+            "wmean": rows(wind.mean_ned_m_s, (3,)) if wmode == 2 else none3,
+            "wrows": rows(wind._series().astype(np.int64)) if wmode == 2 else np.zeros(R, dtype=np.int64),
+            "shear_mean": rows(sh.mean, (3,)) if sh is not None else none3,
+            "shear_slope": rows(sh.slope) if sh is not None else np.zeros(R),
+            "prem_wind": pw, "x0": rows(law.x0, law.x0.shape[1:]), "u0": rows(law.u0, law.u0.shape[1:])}
         act = self.act
-        self.k_act = (np.asarray(act._inv_tau, float), np.asarray(act._direct, bool), np.asarray(act._rate, float))
-        self.k_law = (np.ascontiguousarray(law.x0), np.ascontiguousarray(law.u0))
+        flat = np.concatenate([np.stack(d.K).reshape(len(d.K), -1), np.stack(d.N).reshape(len(d.N), -1)], axis=1)
+        self.k_fixed = {
+            "A": np.array([float(getattr(aero, f)) for f in AERO_FIELDS]), "wmode": wmode,
+            "samples": wind.samples if wmode == 2 else np.zeros((1, 2, 3)),
+            "wdt": float(wind.dt_s) if wmode == 2 else 1.0, "shear_on": sh is not None,
+            "shear_h": sh.h_index if sh is not None else 0, "shear_x": sh.x_index if sh is not None else 0,
+            "pidx": pidx, "body_col": np.ascontiguousarray(body[:, 0]), "body_k": np.ascontiguousarray(body[:, 1]),
+            "att": att, "prem_h": ph,
+            # the premises' attitude is the plant's (z columns 6-8): the kernel reuses its cosines and sines
+            "prem_shared": bool(np.all(att >= 0) and [int(self.ti[a]) for a in att] == [6, 7, 8]),
+            "tslo": np.asarray(box["lo"], float), "tshi": np.asarray(box["hi"], float),
+            "grid": np.concatenate([md.grid for md in modes]),
+            "goff": np.cumsum([0] + [md.grid.size for md in modes]).astype(np.int64),
+            "vals": np.concatenate([md.values.ravel() for md in modes]),
+            "voff": np.cumsum([0] + [md.values.size for md in modes]).astype(np.int64),
+            "rk": np.array([md.values.shape[1] for md in modes], dtype=np.int64),
+            "flat": np.ascontiguousarray(flat), "nrules": flat.shape[0],
+            "inv_tau": np.asarray(act._inv_tau, float), "direct": np.asarray(act._direct, bool),
+            "rate_lim": np.asarray(act._rate, float)}
 
     def take(self, idx: np.ndarray) -> CompiledLandingRhs:
-        """:meth:`BatchRhs.take` with the packed arrays indexed too."""
+        """:meth:`BatchRhs.take` with the kernel's per-run rows indexed too."""
         idx = np.asarray(idx)
         new = super().take(idx)
+        new.k_rows = {k: v[idx] for k, v in self.k_rows.items()}
         new._kargs = None
-        new._take_packed(self, idx)
         return new
 
-    def _take_packed(self, src: CompiledLandingRhs, idx: np.ndarray) -> None:
-        """The packed per-run arrays of runs ``idx`` of ``src`` (the shared ones kept)."""
-        self.k_P, self.k_G = src.k_P[idx], src.k_G[idx]
-        mode, wc, wm, smp, rows, dt = src.k_wind
-        self.k_wind = (mode, wc[idx], wm[idx], smp, rows[idx], dt)
-        on, mean, slope, hi_, xi_ = src.k_shear
-        self.k_shear = (on, mean[idx], slope[idx], hi_, xi_)
-        pidx, bc, bk, att, ph, pw = src.k_prem
-        self.k_prem = (pidx, bc, bk, att, ph, pw[idx])
-        self.k_ts, self.k_flat, self.k_rules, self.k_act = src.k_ts, src.k_flat, src.k_rules, src.k_act
-        self.k_law = (src.k_law[0][idx], src.k_law[1][idx])
-
     def _kernel_args(self) -> tuple:
-        """The kernel's arguments after the wind offset, built once per instance."""
-        mode, wc, wm, smp, rows, dt = self.k_wind
-        on, mean, slope, sh_h, sh_x = self.k_shear
-        pidx, bc, bk, att, ph, pw = self.k_prem
-        lo, hi, grid, goff, vals, voff, rk = self.k_ts
-        inv_tau, direct, rate = self.k_act
-        x0, u0 = self.k_law
-        return (self.n, self.m, self.nm, self.ny, self.nts, self.ti, self.yi, self.lo, self.hi, x0, u0, self.xm0,
-                self.y0, self.Am, self.Bm, self.Cm, self.Dm, ANTI_WINDUP_CODES[self.anti_windup], float(self.tt),
-                inv_tau, direct, rate, self.k_P, self.k_A, mode, wc, wm, smp, rows, dt, on, mean, slope, sh_h, sh_x,
-                self.k_G, pidx, bc, bk, att, ph, pw, self.k_prem_shared, lo, hi, grid, goff, vals, voff, rk,
-                self.k_rules, self.k_flat)
+        """The kernel's arguments after the wind offset, in its order, built once per instance."""
+        r, f = self.k_rows, self.k_fixed
+        return (self.n, self.m, self.nm, self.ny, self.nts, self.ti, self.yi, self.lo, self.hi, r["x0"], r["u0"],
+                self.xm0, self.y0, self.Am, self.Bm, self.Cm, self.Dm, ANTI_WINDUP_CODES[self.anti_windup],
+                float(self.tt), f["inv_tau"], f["direct"], f["rate_lim"], r["P"], f["A"], f["wmode"], r["wconst"],
+                r["wmean"], f["samples"], r["wrows"], f["wdt"], f["shear_on"], r["shear_mean"], r["shear_slope"],
+                f["shear_h"], f["shear_x"], r["G"], f["pidx"], f["body_col"], f["body_k"], f["att"], f["prem_h"],
+                r["prem_wind"], f["prem_shared"], f["tslo"], f["tshi"], f["grid"], f["goff"], f["vals"], f["voff"],
+                f["rk"], f["nrules"], f["flat"])
 
     def __call__(self, t, z, free: bool = False, wind_offset: np.ndarray | None = None):
         """(ż, u_cmd, r, outside) as :meth:`BatchRhs.__call__`, by the compiled kernel."""
