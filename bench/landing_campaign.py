@@ -1,8 +1,9 @@
 """A landing campaign's outcome, as a record: ``tsdesign landing RECIPE --runs N --seed S``.
 
 Usage: ``python bench/landing_campaign.py RECIPE [--runs N] [--seed S] [--workers W]
-[--batch-size B] [--dispersions campaign|calc] [--limit NAME=VALUE ...]`` (defaults: 1000 runs,
-seed 0, 2 workers, the command's batch size, the recipe's dispersions, no limit).
+[--batch-size B] [--dispersions campaign|calc] [--protocol tsdesign|calc|calc-true-states]
+[--limit NAME=VALUE ...]`` (defaults: 1000 runs, seed 0, 2 workers, the command's batch size, the
+recipe's dispersions and protocol, no limit).
 Runs the command (its report folder is temporary), then prints and writes the record
 bench/results/landing_campaign_<recipe>_runs<N>_seed<S>.json (docs/results/landings.md): the
 command's wall and stage times, the design's γ, each requirement's violations with the 95 %
@@ -26,6 +27,7 @@ from records import emit, load_now, run_tsdesign
 
 _VALUED = {"--runs": 1000, "--seed": 0, "--workers": 2, "--batch-size": None}
 _DISPERSIONS = ("campaign", "calc")
+_PROTOCOLS = ("tsdesign", "calc", "calc-true-states")
 
 
 def _args(argv: list[str]) -> tuple[str, dict[str, int | None]]:
@@ -35,11 +37,16 @@ def _args(argv: list[str]) -> tuple[str, dict[str, int | None]]:
         sys.exit(2)
     opts = dict(_VALUED)
     opts["--dispersions"] = None
+    opts["--protocol"] = None
     opts["--limit"] = []
     k = 1
     while k < len(argv):
         a = argv[k]
         v = argv[k + 1] if k + 1 < len(argv) else None
+        if a == "--protocol" and v in _PROTOCOLS:
+            opts[a] = v
+            k += 2
+            continue
         if a == "--dispersions" and v in _DISPERSIONS:
             opts[a] = v
             k += 2
@@ -83,6 +90,8 @@ def _summary(res: dict) -> dict:
         "premises": res["approach"].get("premises"), "wind_profile": res["approach"].get("wind_profile"),
         "turbulence": res["approach"].get("turbulence"), "ils_noise_ua": res["approach"].get("ils_noise_ua"),
         "dispersions": res["approach"].get("dispersions", "campaign"),
+        "protocol": res["approach"].get("protocol", "tsdesign"), "law": res["approach"].get("law", "ts-lmi"),
+        "softer_than_benchmark": (res.get("protocol") or {}).get("softer_than_benchmark"),
         "limits": [list(x) for x in res["approach"].get("limits", [])],
         "timings_s": {k: round(v, 1) for k, v in res["timings_s"].items()},
         "violations": [{k: v[k] for k in ("requirement", "evaluated", "violations", "probability", "interval")}
@@ -115,6 +124,8 @@ def main() -> None:
             cmd += ["--batch-size", str(opts["--batch-size"])]
         if opts["--dispersions"]:
             cmd += ["--dispersions", opts["--dispersions"]]
+        if opts["--protocol"]:
+            cmd += ["--protocol", opts["--protocol"]]
         for item in opts["--limit"]:
             cmd += ["--limit", item]
         done, wall, res = run_tsdesign(cmd, out / "results.json")
@@ -123,6 +134,8 @@ def main() -> None:
     name = f"landing_campaign_{Path(recipe).stem}_runs{opts['--runs']}_seed{opts['--seed']}"
     if opts["--dispersions"]:
         name += f"_{opts['--dispersions']}"
+    if opts["--protocol"]:
+        name += f"_protocol_{opts['--protocol'].replace('-', '_')}"
     for item in opts["--limit"]:
         name += "_" + item.replace("=", "").replace(".", "p").replace("-", "m")
     emit(name, figures, load_before=load0)

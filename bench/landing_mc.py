@@ -18,6 +18,12 @@ the machine load before and after.  ``--batched-only`` skips the single-run
 loop (large N); ``--dask-only`` runs the Dask path alone (the target:
 ``--runs 1000 --dask-only``, two batches of 500).
 
+``--protocol calc`` flies the benchmark's protocol (tsdesign.landing.protocol) with the
+law its measured-output rule admits, the benchmark's baseline (synthesis/a310_calc_baseline.toml);
+``--protocol calc-true-states`` the same environment with ``--recipe NAME``'s law (default
+a310_autoland_ils, which reads the ILS through its complementary filter).  Those loops run on
+numpy (the ILS block and the wind build-up are outside the compiled kernel).
+
 Before timing, one landing is flown as a batch of one (``warm_up_s``): it compiles
 the numba kernels the batched path uses (tsdesign/landing/compiled.py; about 14 s
 on a machine's first use) or loads them from numba's on-disk cache (under a
@@ -55,6 +61,7 @@ def _re_flown(camp) -> int:
 
 _FLAGS = ("--batched-only", "--dask-only", "--no-dask")
 _VALUED = ("--runs", "--batch-size")
+_NAMED = {"--protocol": ("tsdesign", "calc", "calc-true-states"), "--recipe": None}
 
 
 def _check_args(argv: list[str]) -> None:
@@ -65,6 +72,13 @@ def _check_args(argv: list[str]) -> None:
         if a in ("-h", "--help"):
             print(__doc__)
             sys.exit(0)
+        if a in _NAMED:
+            v = argv[k + 1] if k + 1 < len(argv) else None
+            allowed = _NAMED[a]
+            if v is None or (allowed is not None and v not in allowed):
+                sys.exit(f"landing_mc.py: {a} must be one of {allowed or 'a recipe name'}, got {v!r}")
+            k += 2
+            continue
         if a in _VALUED:
             v = argv[k + 1] if k + 1 < len(argv) else None
             if v is None or not v.isdigit() or int(v) < 1:
@@ -72,7 +86,8 @@ def _check_args(argv: list[str]) -> None:
             k += 2
             continue
         if a not in _FLAGS:
-            sys.exit(f"landing_mc.py: unknown argument {a!r}; allowed: {', '.join(_VALUED + _FLAGS)} (see --help)")
+            sys.exit(f"landing_mc.py: unknown argument {a!r}; allowed: {', '.join(_VALUED + tuple(_NAMED) + _FLAGS)} "
+                     "(see --help)")
         k += 1
 
 
@@ -80,11 +95,17 @@ def main() -> None:
     _check_args(sys.argv[1:])
     runs = _arg("--runs", 16)
     batch = _arg("--batch-size", runs)
+    protocol = sys.argv[sys.argv.index("--protocol") + 1] if "--protocol" in sys.argv else "tsdesign"
+    recipe = (sys.argv[sys.argv.index("--recipe") + 1] if "--recipe" in sys.argv else
+              {"tsdesign": "a310_autoland", "calc": "a310_calc_baseline",
+               "calc-true-states": "a310_autoland_ils"}[protocol])
     load0 = load_now()
     t0 = time.perf_counter()
-    bundle, _ = design_autoland("a310_autoland", progress=False)
-    res: dict[str, object] = {"target": "1000 landings <= 60 s on 2 cores", "runs": runs, "batch_size": batch,
-                              "design_s": round(time.perf_counter() - t0, 1)}
+    bundle, _ = design_autoland(recipe, progress=False, protocol=protocol)
+    target = ("1000 landings <= 60 s on 2 cores" if protocol == "tsdesign" else
+              "2000 protocol landings <= 60 s on 2 cores")
+    res: dict[str, object] = {"target": target, "protocol": protocol, "recipe": recipe, "runs": runs,
+                              "batch_size": batch, "design_s": round(time.perf_counter() - t0, 1)}
     t0 = time.perf_counter()
     run_campaign(bundle, 1, seed=0, batch_size=1, progress=False)  # compiles or loads the kernels (docstring)
     res["warm_up_s"] = round(time.perf_counter() - t0, 1)
@@ -108,6 +129,10 @@ def main() -> None:
         res["outcomes_dask"] = _outcomes(dask)
         res["dask_re_flown"] = _re_flown(dask)
     flags = [a[2:].replace("-", "_") for a in sys.argv[1:] if a in _FLAGS]
+    if protocol != "tsdesign":
+        flags.append(protocol.replace("-", "_"))
+    if "--recipe" in sys.argv:
+        flags.append(recipe)
     emit("_".join(["landing_mc", f"runs{runs}", *flags]), res, load_before=load0)
 
 

@@ -27,42 +27,51 @@ def test_a_far_tail_does_not_underflow_and_matches_the_normal_quantile():
 
 
 def _run(**q):
-    base = {"status": "touched down", "touchdown_x_m": 450.0, "sink_rate_m_s": 1.0, "lateral_deviation_m": 0.0,
-            "bank_rad": 0.0, "sideslip_rad": 0.0}
+    base = {"status": "touched down", "htp60_m": 12.0, "xtp_m": 450.0, "vztp_ft_s": 3.3, "ytp_m": 0.0,
+            "phi_deg": 0.0, "sstp_deg": 0.0}
     return {**base, **q}
 
 
 def test_the_risk_table_fits_each_output_and_reads_its_tail_against_table_6():
-    """200 runs with sink rates N(1.5, 0.6²): P(VZ > 10 ft/s) from the sample's moments, the count
+    """200 runs with sink rates N(5, 2²) ft/s: P(VZTP > 10 ft/s) from the sample's moments, the count
     beside it, the margin in decades against 1e-6; a longitudinal campaign's lateral risks are
-    not evaluated, HTP60 never is."""
+    not evaluated."""
     rng = np.random.default_rng(2)
-    sinks = rng.normal(1.5, 0.6, 200)
-    runs = [_run(sink_rate_m_s=float(s), lateral_deviation_m=math.nan, bank_rad=math.nan, sideslip_rad=math.nan)
-            for s in sinks]
+    sinks = rng.normal(5.0, 2.0, 200)
+    runs = [_run(vztp_ft_s=float(s), ytp_m=math.nan, phi_deg=math.nan, sstp_deg=math.nan) for s in sinks]
     rows = {r["risk"]: r for r in calc_risks(runs)}
     assert [r["risk"] for r in calc_risks(runs)] == [c.risk for c in CALC_RISKS]
     hard = rows["hard landing (average)"]
     mu, sd = float(np.mean(sinks)), float(np.std(sinks, ddof=1))
     assert hard["mean"] == pytest.approx(mu) and hard["std"] == pytest.approx(sd)
-    p = norm.sf((10 * 0.3048 - mu) / sd)
+    p = norm.sf((10.0 - mu) / sd)
     assert hard["p_gaussian"] == pytest.approx(p, rel=1e-9)
     assert hard["margin_decades"] == pytest.approx(-6 - math.log10(p), rel=1e-9)
-    assert hard["violations"] == int(np.sum(sinks > 10 * 0.3048)) and hard["runs"] == 200
+    assert hard["violations"] == int(np.sum(sinks > 10.0)) and hard["runs"] == 200
     assert rows["hard landing (limit)"]["threshold_limit"] == 1e-5 and rows["steep bank"]["threshold_average"] == 1e-8
     assert rows["decentred landing"]["p_gaussian"] is None and "not evaluated" in rows["decentred landing"]["note"]
-    assert rows["short landing"]["p_gaussian"] is None and "HTP60" in rows["short landing"]["event"]
+    assert rows["short landing"]["mean"] == pytest.approx(12.0)
+
+
+def test_a_short_landing_is_the_lower_tail_of_htp60():
+    """HTP60 < 0 reads the lower tail: N(8, 3²) m over 300 runs gives Φ(−μ/σ) of the sample's moments."""
+    rng = np.random.default_rng(4)
+    h = rng.normal(8.0, 3.0, 300)
+    short = next(r for r in calc_risks([_run(htp60_m=float(v)) for v in h]) if r["risk"] == "short landing")
+    mu, sd = float(np.mean(h)), float(np.std(h, ddof=1))
+    assert short["p_gaussian"] == pytest.approx(norm.cdf(-mu / sd), rel=1e-9)
+    assert short["violations"] == int(np.sum(h < 0.0))
 
 
 def test_a_run_that_did_not_touch_down_is_a_violation_and_withholds_the_gaussian_reading():
-    runs = [_run(sink_rate_m_s=1.0 + 0.01 * i) for i in range(150)] + [{"status": "left the envelope"}]
+    runs = [_run(vztp_ft_s=3.0 + 0.03 * i) for i in range(150)] + [{"status": "left the envelope"}]
     hard = next(r for r in calc_risks(runs) if r["risk"] == "hard landing (average)")
     assert hard["violations"] == 1 and hard["runs"] == 151 and hard["p_gaussian"] is None
     assert "did not touch down" in hard["note"]
 
 
 def test_a_limit_campaign_reads_its_margins_against_the_limit_thresholds():
-    runs = [_run(sink_rate_m_s=1.0 + 0.01 * (i % 50), lateral_deviation_m=1.5 * ((i % 9) - 4)) for i in range(200)]
+    runs = [_run(vztp_ft_s=3.0 + 0.03 * (i % 50), ytp_m=1.5 * ((i % 9) - 4)) for i in range(200)]
     avg = {r["risk"]: r for r in calc_risks(runs)}
     lim = {r["risk"]: r for r in calc_risks(runs, step="limit")}
     p = lim["decentred landing"]["p_gaussian"]

@@ -292,7 +292,7 @@ def test_a_crash_is_a_touchdown_beyond_the_gear_or_the_bank_or_short_of_the_runw
     ('channel = "runway"', 'channel = "lateral"',
      "has no channel 'lateral'; its channels are ['longitudinal', 'runway']"),
     ('turbulence = "light"', 'turbulence = "strong"', "field 'landing.turbulence' must be one of ('none', 'light', "
-                                                      "'moderate', 'severe'), got 'strong'"),
+                                                      "'moderate', 'severe', 'calc'), got 'strong'"),
     ('turbulence = "light"', 'turbulence = "light"\nils_localizer_noise_uA = 2.5',
      "'landing.ils_localizer_noise_uA' and 'landing.ils_glide_slope_noise_uA' go together"),
     ('turbulence = "light"', 'turbulence = "light"\nils_filter_s = -5.0', "ils_filter_s"),

@@ -185,7 +185,7 @@ def test_a_bad_wind_profile_is_refused_in_the_recipe_and_the_settings(tmp_path):
     assert 'wind_profile = "log"' in text
     path.write_text(text.replace('wind_profile = "log"', 'wind_profile = "power"', 1))
     with pytest.raises(ModelDefinitionError, match=re.escape("field 'landing.wind_profile' must be one of "
-                                                             "('constant', 'log'), got 'power'")):
+                                                             "('constant', 'log', 'calc'), got 'power'")):
         load_recipe(path)
     with pytest.raises(InvalidInput, match="landing.wind_profile"):
         LandingSettings(wind_profile="1/7 power")

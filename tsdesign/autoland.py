@@ -17,14 +17,18 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ._json import dumps
 from ._outputs import check_destination, output_folder
 from .errors import ModelDefinitionError
 from .landing.baseline import height_grid_model
-from .landing.benchmark import KT_M_S, REQUIREMENTS, nominal
+from .landing.benchmark import FT_M, KT_M_S, PARAMETER_KEYS, REQUIREMENTS, nominal
+from .landing.calc_baseline import CalcBaseline
 from .landing.calc_risk import calc_risks
 from .landing.campaign import DEFAULT_BATCH_SIZE, check_campaign, run_campaign
 from .landing.flight import OUTPUTS, AutolandDesign, fly_landing
+from .landing.protocol import describe as describe_protocol
 from .landing.risk import violation_table
 from .lmi.gain_scheduling import vertex_blend
 from .parallel import map_tasks
@@ -57,11 +61,32 @@ def nominal_cases(channel: str, turbulence: str = "none") -> list[tuple[str, dic
 # the pitch, the lateral requirements' quantities, then the rest (the column order runs.csv has always had)
 CSV_FIELDS = ("run", *nominal(), "status", "converged", *(r.quantity for r in REQUIREMENTS if not r.lateral),
               "pitch_rad", *(r.quantity for r in REQUIREMENTS if r.lateral), "outside_fraction", "wall_s")
+# then the benchmark's columns, in its units: the run's dispersions and its six outputs (the main gear's)
+BENCHMARK_FIELDS = ("wx33_kt", "wy33_kt", "mass_t", "isa_deviation_degC", "runway_altitude_ft", "runway_slope_percent",
+                    "loc_displacement_uA", "approach_speed_m_s", "htp60_m", "xtp_m", "vztp_ft_s", "ytp_m", "phi_deg",
+                    "sstp_deg")
 
 
-def design_autoland(recipe_path: str | Path, *, progress: bool | None = None) -> tuple[AutolandDesign, Any]:
-    """(the picklable landing bundle, the recipe) of an autoland recipe."""
-    bundle, recipe, _, _ = _design(recipe_path, progress)
+def benchmark_columns(record: dict[str, Any]) -> dict[str, Any]:
+    """runs.csv's benchmark columns of a run's record (:data:`BENCHMARK_FIELDS`; the parameters a
+    draw does not set are left empty: e.g. the runway altitude of the "campaign" dispersions)."""
+    def get(key, factor=1.0):
+        v = record.get(key)
+        return None if v is None else v * factor
+
+    return {"wx33_kt": get("headwind_m_s", 1.0 / KT_M_S), "wy33_kt": get("crosswind_m_s", 1.0 / KT_M_S),
+            "mass_t": get("mass_kg", 1e-3), "isa_deviation_degC": get("isa_deviation_degC"),
+            "runway_altitude_ft": get("runway_elevation_m", 1.0 / FT_M),
+            "runway_slope_percent": get("runway_slope", 100.0),
+            "loc_displacement_uA": get("loc_displacement_uA"), "approach_speed_m_s": get("approach_speed_m_s"),
+            **{k: record.get(k) for k in BENCHMARK_FIELDS[8:]}}
+
+
+def design_autoland(recipe_path: str | Path, *, progress: bool | None = None,
+                    protocol: str | None = None) -> tuple[AutolandDesign, Any]:
+    """(the picklable landing bundle, the recipe) of an autoland recipe, flown under ``protocol``
+    (None: the recipe's; :mod:`tsdesign.landing.protocol`)."""
+    bundle, recipe, _, _ = _design(recipe_path, progress, protocol=protocol)
     return bundle, recipe
 
 
@@ -73,6 +98,13 @@ def design_baseline(recipe, bundle: AutolandDesign, plant) -> AutolandDesign | N
     spec = recipe.landing_baseline
     if spec is None:
         return None
+    if spec.kind == "calc":
+        if bundle.channel != "runway":
+            raise ModelDefinitionError(f"{recipe.path.name}: field 'landing.baseline.kind': the benchmark's baseline "
+                                       f"flies the 6-DOF channel 'runway', got {bundle.channel!r}")
+        return dataclasses.replace(bundle, design=CalcBaseline(), ts_model=None, anti_windup="none",
+                                   info={"name": "the benchmark's classical autoland ([CALC] section 5)",
+                                         "runs": spec.runs})
     ls, rs = recipe.require("lmi"), recipe.require("reference")
     grid = height_grid_model(plant, spec, recipe.polytope.trim_flight_path_rad,
                              actuator_lags(plant) if ls.actuator_lags else None)
@@ -86,7 +118,56 @@ def design_baseline(recipe, bundle: AutolandDesign, plant) -> AutolandDesign | N
     return dataclasses.replace(bundle, design=blend, ts_model=grid, info=info)
 
 
-def _design(recipe_path: str | Path, progress: bool | None) -> tuple[AutolandDesign, Any, Any, Any]:
+def convergence_reference():
+    """The reference model a law without one is flown with: first order, 5 s on u, h and y and 2 s
+    on ψ (the 6-DOF recipe's).  The guidance's references pass through it only for the
+    integration's convergence check, which compares step-halved runs on y − y_m."""
+    from .lmi import ReferenceModel
+
+    a = np.diag([-0.2, -0.2, -0.2, -0.5])
+    return ReferenceModel(a, -a, np.eye(4))
+
+
+def law_states(recipe) -> list[str]:
+    """The states the recipe's law will read (its TS model's: the design plant's states, with the
+    actuators' positions where the design carries their lags), known before the design."""
+    from .polytope.actuators import POSITION_SUFFIX
+
+    plant = recipe.plant.build()
+    names = list(plant.state_names)
+    if recipe.require("landing").law == "calc-baseline":
+        return []  # it reads its measured signals (calc_baseline.SIGNALS), no state
+    if recipe.require("lmi").actuator_lags:
+        names += [u + POSITION_SUFFIX for u in plant.input_names if actuator_lags(plant).get(u, 0.0) > 0]
+    return names
+
+
+def landing_settings(recipe, *, protocol: str | None = None, dispersions: str | None = None):
+    """The recipe's ``[landing]`` with a protocol and dispersions asked for on the command line
+    (:func:`tsdesign.landing.protocol.with_protocol`), refused where they contradict each other or
+    where protocol "calc"'s measured-output rule refuses the law (naming the signals it reads)."""
+    from .landing.protocol import unmeasured_signals, with_protocol
+
+    settings = recipe.require("landing")
+    if protocol is not None:
+        settings = with_protocol(settings, protocol)
+    if dispersions is not None:
+        if settings.protocol != "tsdesign" and dispersions != settings.dispersions:
+            raise ModelDefinitionError(f"--dispersions {dispersions}: protocol {settings.protocol!r} disperses "
+                                       f"the runs by {settings.dispersions!r}")
+        settings = dataclasses.replace(settings, dispersions=dispersions)
+    if settings.protocol == "calc":
+        missing = ([] if settings.law == "calc-baseline" else
+                   unmeasured_signals(law_states(recipe), settings))
+        if missing:
+            raise ModelDefinitionError(f"{recipe.path.name}: refused under protocol 'calc' (the measured-output rule, "
+                                       f"docs/a310_benchmark.md section 4): the law reads {'; '.join(missing)}; "
+                                       "protocol 'calc-true-states' flies the same environment without the rule")
+    return settings
+
+
+def _design(recipe_path: str | Path, progress: bool | None, *, protocol: str | None = None,
+            dispersions: str | None = None) -> tuple[AutolandDesign, Any, Any, Any]:
     recipe = load_recipe(recipe_path)
     if recipe.landing is None:
         raise ModelDefinitionError(f"{recipe.path.name}: section [landing] is missing (the approach to fly)")
@@ -95,11 +176,19 @@ def _design(recipe_path: str | Path, progress: bool | None) -> tuple[AutolandDes
     if channel not in OUTPUTS:
         raise ModelDefinitionError(f"{recipe.path.name}: field 'plant.channel': tsdesign landing guides the channels "
                                    f"{sorted(OUTPUTS)}, got {channel!r}")
+    settings = landing_settings(recipe, protocol=protocol, dispersions=dispersions)
+    if settings.law == "calc-baseline":
+        if channel != "runway":
+            raise ModelDefinitionError(f"{recipe.path.name}: field 'landing.law': the benchmark's baseline flies the "
+                                       f"6-DOF channel 'runway', got {channel!r}")
+        bundle = AutolandDesign(CalcBaseline(), None, convergence_reference(), recipe.plant.aircraft, settings,
+                                anti_windup="none", channel=channel,
+                                info={"law": "the benchmark's classical autoland ([CALC] section 5)"})
+        return bundle, recipe, None, None
     rs = recipe.require("reference")
     if tuple(rs.outputs) != OUTPUTS[channel]:
         raise ModelDefinitionError(f"{recipe.path.name}: field 'reference.outputs' must be {list(OUTPUTS[channel])} "
                                    f"for the guidance of channel {channel!r}, got {list(rs.outputs)}")
-    settings = recipe.require("landing")
     ls, cs = recipe.require("lmi"), recipe.controller
     step = build_polytope(recipe, progress=progress)
     if ls.actuator_lags:
@@ -134,32 +223,34 @@ def _fly_kept(bundle: AutolandDesign, params: dict[str, Any]) -> dict[str, Any]:
 def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, seed: int = 0, workers: int = 1,
                 scheduler: str | None = None, batch_size: int = DEFAULT_BATCH_SIZE,
                 progress: bool | None = None, dispersions: str | None = None,
-                limits: dict[str, float] | None = None) -> dict[str, Any]:
+                limits: dict[str, float] | None = None, protocol: str | None = None) -> dict[str, Any]:
     """Design, fly the nominal landings (no wind; 15 kt of headwind) and the
     campaign, write the outputs (module docstring); returns results.json's content.
     ``dispersions`` replaces the recipe's ``landing.dispersions`` ("campaign" or "calc");
     ``limits`` fixes parameters in every campaign run (a limit-risk campaign: its risks are read
-    against Table 6's limit thresholds)."""
+    against Table 6's limit thresholds); ``protocol`` replaces the recipe's ``landing.protocol``
+    (:mod:`tsdesign.landing.protocol`)."""
     from .landing.benchmark import DISPERSION_SETS, check_limits
+    from .landing.protocol import PROTOCOLS
 
     if not (isinstance(seed, int) and seed >= 0):
         raise ModelDefinitionError(f"--seed must be an integer >= 0, got {seed!r}")
     if dispersions is not None and dispersions not in DISPERSION_SETS:
         raise ModelDefinitionError(f"--dispersions must be one of {DISPERSION_SETS}, got {dispersions!r}")
+    if protocol is not None and protocol not in PROTOCOLS:
+        raise ModelDefinitionError(f"--protocol must be one of {PROTOCOLS}, got {protocol!r}")
     check_limits(dict(limits or {}))
     check_campaign(runs, batch_size, workers, scheduler)  # before the design (a scheduler that does not answer...)
     final = check_destination(out)
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
-    bundle, recipe, step, aug = _design(recipe_path, progress)
-    if dispersions is not None:
-        bundle = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, dispersions=dispersions))
+    bundle, recipe, step, aug = _design(recipe_path, progress, protocol=protocol, dispersions=dispersions)
     if limits:
         bundle = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings,
                                                                           limits=tuple(sorted(limits.items()))))
     timings["design"] = time.perf_counter() - t0
     t1 = time.perf_counter()
-    engineering = _engineering(bundle, recipe, step, aug)
+    engineering = (None, []) if step is None else _engineering(bundle, recipe, step, aug)
     timings["engineering"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     # the nominal cases and the worst runs are independent single-run flights: on the campaign's
@@ -176,13 +267,13 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                         progress=progress)
     timings["campaign"] = time.perf_counter() - t1
     t1 = time.perf_counter()
-    drawn = set(nominal()) | {"run"}  # a run's parameters (its record also holds its outcome)
+    drawn = set(PARAMETER_KEYS) | {"run"}  # a run's parameters (its record also holds its outcome)
     again = [(bundle, {k: v for k, v in r.items() if k in drawn}) for r in worst_runs(camp["runs"])]
     worst = map_tasks(_fly_kept, again, workers=local, progress=progress, desc="worst runs re-flown")
     timings["worst runs re-flown"] = time.perf_counter() - t1
     baseline = None
     t1 = time.perf_counter()
-    gs = design_baseline(recipe, bundle, step.plant)
+    gs = design_baseline(recipe, bundle, None if step is None else step.plant)
     if gs is not None:
         timings["baseline design"] = time.perf_counter() - t1
         t1 = time.perf_counter()
@@ -190,7 +281,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
         gs_camp = run_campaign(gs, n_gs, seed, workers=workers, scheduler=scheduler, batch_size=batch_size,
                                progress=progress)
         timings["baseline campaign"] = time.perf_counter() - t1
-        baseline = {"name": "classical gain schedule (independent LTI H-inf designs interpolated in h)",
+        baseline = {"name": gs.info.get("name", "classical gain schedule (independent LTI H-inf designs "
+                                                  "interpolated in h)"),
                     "settings": gs.info, "design": gs.design.as_dict(), "runs": n_gs,
                     "violations": violation_table(gs_camp["runs"]), "campaign": gs_camp["runs"]}
     results = {"recipe": recipe.name, "seed": seed, "runs": runs,
@@ -198,6 +290,7 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                "approach": dataclasses.asdict(bundle.settings),
                "nominal": nom, "violations": violation_table(camp["runs"]),
                "calc_risks": calc_risks(camp["runs"], step="limit" if limits else "average"),
+               "protocol": describe_protocol(bundle.settings),
                "campaign": camp["runs"],
                "requirements": [r.as_dict() for r in REQUIREMENTS], "timings_s": timings,
                "workers": workers, "scheduler": scheduler,
@@ -206,13 +299,14 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                "engineering": engineering[0], "noise_to_command": engineering[1]}
     with output_folder(final) as tmp:
         bundle.design.save(tmp / "controller")
-        bundle.ts_model.save(tmp / "ts_model")
+        if bundle.ts_model is not None:
+            bundle.ts_model.save(tmp / "ts_model")
         with (tmp / "runs.csv").open("w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+            w = csv.DictWriter(fh, fieldnames=CSV_FIELDS + BENCHMARK_FIELDS, extrasaction="ignore")
             w.writeheader()
             for r in camp["runs"]:
-                w.writerow({k: ("" if isinstance(r.get(k), float) and not math.isfinite(r[k]) else r.get(k))
-                            for k in CSV_FIELDS})
+                row = {**{k: r.get(k) for k in CSV_FIELDS}, **benchmark_columns(r)}
+                w.writerow({k: ("" if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()})
         timings["total"] = time.perf_counter() - t0
         landing_report(tmp / "report.html", title=recipe.title, campaign=camp, nominal=nom,
                        design=bundle.design, timings=timings, seed=seed, worst=worst, baseline=baseline,
@@ -220,8 +314,9 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                        ils_noise_ua=bundle.settings.ils_noise_ua, ils_filter_s=bundle.settings.ils_filter_s,
                        lead=bundle.settings.lead, premises=bundle.settings.premises,
                        wind_profile=bundle.settings.wind_profile, engineering=engineering,
-                       unit_of=unit_lookup(step.plant), risks=results["calc_risks"],
-                       dispersions=bundle.settings.dispersions, limits=bundle.settings.limits)
+                       unit_of=None if step is None else unit_lookup(step.plant), risks=results["calc_risks"],
+                       dispersions=bundle.settings.dispersions, limits=bundle.settings.limits,
+                       settings=bundle.settings)
         (tmp / "results.json").write_text(dumps(results))
     return results
 

@@ -157,12 +157,17 @@ def _cmd_landing(args: argparse.Namespace) -> int:
 
     limits = _name_values(args.limit, "--limit", "NAME=VALUE, e.g. crosswind_kt=20")
     check_limits(limits)
+    from .autoland import landing_settings
+
+    settings = landing_settings(rec, protocol=args.protocol, dispersions=args.dispersions)  # refusals before the cost
+    print(f"protocol: {settings.protocol}", flush=True)
+    from .landing.campaign import core_seconds_per_landing
+
     print(f"campaign: {args.runs} landings in {batches} batch(es) of at most {args.batch_size}, {where}; their "
-          f"records about {human_bytes(args.runs * RUN_RECORD_BYTES)}; a batched 6-DOF landing takes about 0.05 "
-          "core-seconds, a run the batch cannot converge up to a minute (the progress bar gives the ETA)",
-          flush=True)
+          f"records about {human_bytes(args.runs * RUN_RECORD_BYTES)}; {core_seconds_per_landing(settings)}, a run "
+          "the batch cannot converge up to a minute (the progress bar gives the ETA)", flush=True)
     res = run_landing(args.recipe, out, runs=args.runs, seed=args.seed, workers=args.workers,
-                      dispersions=args.dispersions, limits=limits or None,
+                      dispersions=args.dispersions, limits=limits or None, protocol=args.protocol,
                       scheduler=args.scheduler, batch_size=args.batch_size)
     for r in res["nominal"]:
         print(f"{r['case']}: {r['status'][:120]}")
@@ -496,6 +501,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="the runs' dispersions: 'campaign' (Table 5's laws unclipped, on the beam) or 'calc' (Table 5 "
                          "with its clipping, runway altitude, approach-speed rule, 30 m below the beam); default: "
                          "the recipe's landing.dispersions")
+    la.add_argument("--protocol", choices=("tsdesign", "calc", "calc-true-states"),
+                    help="the evaluation protocol: 'calc' the benchmark's (its dispersions, start offsets, wind "
+                         "build-up, turbulence, ILS noise and its measured-output rule, which refuses a law reading "
+                         "an unmeasured signal), 'calc-true-states' the same without the rule (softer: labelled), "
+                         "'tsdesign' the recipe's [landing] as written; default: the recipe's landing.protocol")
     la.add_argument("--limit", action="append", metavar="NAME=VALUE",
                     help="fix a parameter in every run (a limit-risk campaign, read against Table 6's limit "
                          "thresholds): crosswind_kt, headwind_kt, mass_t, xcg_percent_mac, runway_altitude_ft, "

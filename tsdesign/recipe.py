@@ -236,9 +236,15 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
     if head.has("source"):
         head.string("source")
     plant = _plant(root.table("plant"))
-    poly = _polytope(root.table("polytope"))
+    baseline_only = (root.has("landing") and root.table("landing").has("law")
+                     and root.table("landing").raw("law") == "calc-baseline")
+    if not root.has("polytope") and not baseline_only:
+        raise ModelDefinitionError(f"{path.name}: section [polytope] is missing (a recipe without one flies "
+                                   "the benchmark's baseline: [landing] law = \"calc-baseline\")")
+    poly = _polytope(root.table("polytope")) if root.has("polytope") else None
     for key in ("recipe", "plant", "polytope"):
-        root.table(key).finish()  # typos in the parsed sections are errors now
+        if root.has(key):
+            root.table(key).finish()  # typos in the parsed sections are errors now
 
     def section(key: str) -> TableReader | None:
         return root.table(key) if root.has(key) else None
@@ -282,8 +288,9 @@ def _landing(t: TableReader):
     """``[landing]``: the approach of ``tsdesign landing`` (:class:`tsdesign.landing.LandingSettings`)."""
     from .landing.air_data import PREMISE_FRAMES
     from .landing.benchmark import DISPERSION_SETS
-    from .landing.flight import LEADS, MAX_REFINEMENTS, LandingSettings
-    from .landing.turbulence import INTENSITIES_W20_M_S
+    from .landing.flight import ILS_MODELS, LAWS, LEADS, MAX_REFINEMENTS, LandingSettings
+    from .landing.protocol import PROTOCOLS, with_protocol
+    from .landing.turbulence import TURBULENCE_MODELS
     from .landing.wind_profile import WIND_PROFILES
 
     d = LandingSettings()
@@ -303,8 +310,9 @@ def _landing(t: TableReader):
                                      default=d.decrab_height_m)
     kw["ils_filter_s"] = t.number("ils_filter_s", low=0.0, high=LANDING_LIMITS["ils_filter_s"],
                                   default=d.ils_filter_s)
-    for key, allowed in (("turbulence", tuple(INTENSITIES_W20_M_S)), ("wind_profile", WIND_PROFILES),
-                         ("lead", LEADS), ("premises", PREMISE_FRAMES), ("dispersions", DISPERSION_SETS)):
+    for key, allowed in (("turbulence", TURBULENCE_MODELS), ("wind_profile", WIND_PROFILES),
+                         ("lead", LEADS), ("premises", PREMISE_FRAMES), ("dispersions", DISPERSION_SETS),
+                         ("ils_model", ILS_MODELS), ("protocol", PROTOCOLS), ("law", LAWS)):
         if t.has(key):
             kw[key] = t.string(key)
             if kw[key] not in allowed:
@@ -321,22 +329,34 @@ def _landing(t: TableReader):
     if t.has("baseline"):
         _landing_baseline(t)  # (checked here; the Recipe keeps its own parse)
     t.finish()
-    return LandingSettings(**kw)
+    protocol = kw.pop("protocol", "tsdesign")
+    settings = with_protocol(LandingSettings(**kw), protocol)
+    if protocol != "tsdesign":  # the protocol sets these: a recipe may not set them otherwise
+        for key in ("turbulence", "wind_profile", "dispersions", "ils_model", "ils_noise_ua"):
+            if key in kw and kw[key] != getattr(settings, key):
+                raise ModelDefinitionError(f"{t.source}: field 'landing.{key}' ({kw[key]!r}) contradicts "
+                                           f"'landing.protocol' = {protocol!r}, which sets it to "
+                                           f"{getattr(settings, key)!r}")
+    return settings
 
 
 def _landing_baseline(land: TableReader):
     """``[landing.baseline]``: the classical gain-scheduled baseline flown beside the law
     (:class:`tsdesign.landing.baseline.BaselineSettings`)."""
-    from .landing.baseline import BaselineSettings
+    from .landing.baseline import BASELINE_KINDS, BaselineSettings
 
     t = land.table("baseline")
     d = BaselineSettings()
+    kind = t.string("kind") if t.has("kind") else d.kind
+    if kind not in BASELINE_KINDS:
+        raise ModelDefinitionError(f"{t.source}: field 'landing.baseline.kind' must be one of {BASELINE_KINDS}, "
+                                   f"got {kind!r}")
     airspeed = t.number("airspeed_m_s", low=0.0, low_open=True, default=d.airspeed_m_s)
     heights = tuple(t.array("heights_m")) if t.has("heights_m") else d.heights_m
     runs = t.raw("runs") if t.has("runs") else None
     t.finish()
     try:
-        return BaselineSettings(airspeed, heights, runs)
+        return BaselineSettings(airspeed, heights, runs, kind)
     except ValueError as exc:
         raise ModelDefinitionError(f"{t.source}: {exc}") from None
 

@@ -23,7 +23,11 @@ import numpy as np
 from ..errors import InvalidInput
 from ..polytope import GridWeights, TSModel, with_actuator_lags
 
-__all__ = ["BaselineSettings", "height_grid_model"]
+__all__ = ["BASELINE_KINDS", "BaselineSettings", "height_grid_model"]
+
+# [landing.baseline] kind: "gain-schedule", the LTI H-inf designs interpolated in h (this module); "calc", the
+# benchmark's own classical autoland (calc_baseline.py)
+BASELINE_KINDS = ("gain-schedule", "calc")
 
 
 @dataclass(frozen=True)
@@ -33,6 +37,7 @@ class BaselineSettings:
     airspeed_m_s: float = 66.0
     heights_m: tuple[float, ...] = (6.0, 30.0, 100.0, 350.0)
     runs: int | None = None  # the first `runs` runs of the campaign (None: all of them)
+    kind: str = "gain-schedule"  # BASELINE_KINDS
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.airspeed_m_s) and self.airspeed_m_s > 0):
@@ -41,6 +46,8 @@ class BaselineSettings:
         if h.ndim != 1 or h.size < 2 or not np.all(np.isfinite(h)) or np.any(h < 0) or np.any(np.diff(h) <= 0):
             raise InvalidInput(f"landing.baseline.heights_m must be at least two increasing heights >= 0 m, "
                                f"got {list(self.heights_m)}")
+        if self.kind not in BASELINE_KINDS:
+            raise InvalidInput(f"landing.baseline.kind must be one of {BASELINE_KINDS}, got {self.kind!r}")
         if self.runs is not None and not (isinstance(self.runs, int) and self.runs >= 1):
             raise InvalidInput(f"landing.baseline.runs must be an integer >= 1, got {self.runs!r}")
 

@@ -18,11 +18,12 @@ from typing import Any
 import numpy as np
 
 from . import touchdown as _td
+from .gear import benchmark_outputs
 from .guidance import north_speed
 
 __all__ = ["KT_M_S", "FT_M", "Requirement", "REQUIREMENTS", "DISPERSIONS", "NOT_FLOWN", "CRASH_SINK_RATE_M_S",
            "CALC_DISPERSIONS", "CRASH_BANK_RAD", "CRASH_DEFINITION", "DISPERSION_SETS", "approach_speed_m_s",
-           "LIMIT_PARAMETERS", "check_limits", "crash_reason", "draw_calc",
+           "LIMIT_PARAMETERS", "PARAMETER_KEYS", "check_limits", "crash_reason", "draw_calc",
            "draw_runs", "nominal", "requirement", "touchdown"]
 
 KT_M_S = 1852.0 / 3600.0  # one knot in m/s
@@ -86,6 +87,7 @@ def touchdown(res, plant, wind: np.ndarray | None = None, shear=None) -> dict[st
     td = _td.touchdown_state(res, plant, wind, shear)
     out = {"touchdown_t_s": td.t_s, "pitch_rad": td.state("theta")}
     out.update({r.quantity: r.compute(td) for r in REQUIREMENTS})
+    out.update(benchmark_outputs(plant, res.x, td.x))  # the gear's, as the benchmark reads them
     if td.lateral:
         out.update(ground_speed_m_s=float(north_speed(td.x, td.state_names)), heading_rad=td.state("psi"))
     else:
@@ -175,15 +177,20 @@ def nominal(**changes: float) -> dict[str, Any]:
 
 
 DISPERSION_SETS = ("campaign", "calc")
+# every parameter a run's record may carry from its draw (a run re-flown from its record keeps them all)
+PARAMETER_KEYS = ("mass_kg", "xcg_percent_mac", "headwind_m_s", "crosswind_m_s", "runway_temperature_degC",
+                  "runway_slope", "glide_slope_deg", "beam_offset_m", "lateral_offset_m", "runway_elevation_m",
+                  "isa_deviation_degC", "loc_displacement_uA", "approach_speed_m_s", "disturbance_seed")
 CALC_DISPERSIONS = {
     "mass_kg": "U[120 000, 180 000] kg", "xcg_percent_mac": "U[15, 41] % MAC",
     "headwind_m_s": "N(7.5 kt, 7.5 kt) clipped to 10 kt tail .. 30 kt head",
     "crosswind_m_s": "N(0, 7 kt) clipped to +-20 kt", "runway_elevation_m": "piecewise uniform -1000 .. 9200 ft",
     "runway_temperature_degC": "15 degC + U[-69, 40] (ISA deviation)",
     "runway_slope": "N(0, 0.4 %) clipped to +-2 %", "glide_slope_deg": "N(-3, 0.075) deg clipped to -3.15 .. -2.85",
-    "beam_offset_m": "-30 m (the start below the glide path)", "loc_displacement_uA": "N(0, 2.5) clipped to +-5 uA",
+    "beam_offset_m": "-30 m (the gear at the start height, the glide path 30 m above it)",
+    "lateral_offset_m": "+20 m (the start right of the localizer; the 6-DOF plant)",
+    "loc_displacement_uA": "N(0, 2.5) clipped to +-5 uA (a bias of the localizer current with the benchmark's ILS)",
     "approach_speed_m_s": "V_ref + max(2.572, headwind / 3) (calibrated)",
-    "not flown": "the start 20 m beside the localizer; the LOC displacement (recorded)",
 }
 
 
@@ -264,9 +271,9 @@ def draw_calc(rng: np.random.Generator) -> dict[str, Any]:
     30 kt head, ±20 kt across; runway slope ±2 %; glide slope −3.15 … −2.85°; LOC displacement
     ±5 µA), the runway altitude (its piecewise-uniform law; the density follows it), the ISA
     deviation (the sea-level temperature 15 °C + deviation), the approach-speed rule
-    (:func:`approach_speed_m_s`) and the start 30 m below the glide path.  Not here: the start
-    20 m beside the localizer (the runs start on the centreline), the LOC displacement's effect
-    (recorded; it biases the ILS model only)."""
+    (:func:`approach_speed_m_s`), the start 30 m below the glide path and 20 m right of the
+    localizer, and the LOC displacement (a bias of the benchmark's ILS model,
+    :meth:`~.ils.ILSReceiver.calc`)."""
     head = float(np.clip(rng.normal(7.5, 7.5), -10.0, 30.0) * KT_M_S)
     cross = float(np.clip(rng.normal(0.0, 7.0), -20.0, 20.0) * KT_M_S)
     mass = float(rng.uniform(120e3, 180e3))
@@ -281,7 +288,7 @@ def draw_calc(rng: np.random.Generator) -> dict[str, Any]:
         "runway_temperature_degC": 15.0 + isa,
         "runway_slope": float(np.clip(rng.normal(0.0, 0.004), -0.02, 0.02)),
         "glide_slope_deg": float(np.clip(rng.normal(-3.0, 0.075), -3.15, -2.85)),
-        "beam_offset_m": -30.0,
+        "beam_offset_m": -30.0, "lateral_offset_m": 20.0,
         "runway_elevation_m": elevation_m, "isa_deviation_degC": isa,
         "loc_displacement_uA": float(np.clip(rng.normal(0.0, 2.5), -5.0, 5.0)),
         "approach_speed_m_s": approach_speed_m_s(mass, head),

@@ -9,10 +9,9 @@ when the risk is below the threshold (the benchmark's tie-breaker).  Beside it t
 runs beyond the limit and its 95 % Clopper–Pearson interval: with n runs a count cannot resolve
 risks below about 3/n, which is why the benchmark reads tails.
 
-What tsdesign measures differs from the benchmark's outputs where it says so in ``note``: its
-touchdown quantities are the c.g.'s (the benchmark's are the main gear's), its sideslip is the
-aerodynamic β (the benchmark's SSTP is the gear's track angle to the body axis), and HTP60 (the
-gear's height 60 m past the threshold) is not recorded.
+The outputs are the benchmark's own, of the main gear (:mod:`.gear`, runs.csv's columns in the
+benchmark's units): HTP60 (its height 60 m past the threshold), XTP, VZTP (its sink rate relative
+to the runway, ft/s), YTP, PHI and SSTP (its ground track's angle to the body axis, deg).
 """
 
 from __future__ import annotations
@@ -24,7 +23,6 @@ from typing import Any
 import numpy as np
 from scipy.stats import norm
 
-from .benchmark import FT_M
 from .risk import clopper_pearson
 
 __all__ = ["CALC_RISKS", "CalcRisk", "MIN_RUNS", "calc_risks", "gaussian_tail"]
@@ -34,9 +32,9 @@ MIN_RUNS = 100  # the benchmark fits its Gaussians to at least 100 runs
 
 @dataclass(frozen=True)
 class CalcRisk:
-    """One row of the benchmark's Table 6: ``quantity`` (a campaign record's key, SI) beyond
-    ``limit`` (``two_sided``: |quantity| > limit), with its average and limit risk thresholds
-    (None where Table 6 has none)."""
+    """One row of the benchmark's Table 6: ``quantity`` (a campaign record's key, in ``unit``)
+    beyond ``limit`` (``two_sided``: |quantity| > limit; ``below``: quantity < limit), with its
+    average and limit risk thresholds (None where Table 6 has none)."""
 
     risk: str
     event: str
@@ -46,21 +44,35 @@ class CalcRisk:
     threshold_average: float | None
     threshold_limit: float | None
     note: str = ""
+    unit: str = ""
+    below: bool = False
+
+    def margin(self, values):
+        """The distance of ``values`` (floats or an array) inside the limit: negative beyond it."""
+        v = np.asarray(values, dtype=float)
+        return v - self.limit if self.below else self.limit - (np.abs(v) if self.two_sided else v)
+
+    def tail(self, mean: float, std: float) -> float:
+        """The Gaussian reading of the event for N(mean, std²) (:func:`gaussian_tail`)."""
+        if self.below:  # P(X < L) is the upper tail of −X beyond −L
+            return gaussian_tail(-mean, std, -self.limit, False)
+        return gaussian_tail(mean, std, self.limit, self.two_sided)
 
 
+_GEAR = "the main gear's"
 CALC_RISKS = (
-    CalcRisk("short landing", "HTP60 < 0", None, 0.0, False, 1e-6, 1e-5,
-             "not evaluated: the gear's height 60 m past the threshold is not recorded"),
-    CalcRisk("long landing", "XTP > 915 m", "touchdown_x_m", 915.0, False, 1e-6, 1e-5, "the c.g.'s touchdown point"),
-    CalcRisk("hard landing (average)", "VZTP > 10 ft/s", "sink_rate_m_s", 10.0 * FT_M, False, 1e-6, None,
-             "the c.g.'s sink rate relative to the runway"),
-    CalcRisk("hard landing (limit)", "VZTP > 12 ft/s", "sink_rate_m_s", 12.0 * FT_M, False, None, 1e-5,
-             "the c.g.'s sink rate relative to the runway"),
-    CalcRisk("decentred landing", "|YTP| > 15 m", "lateral_deviation_m", 15.0, True, 1e-6, 1e-5,
-             "the c.g.'s lateral deviation"),
-    CalcRisk("steep bank", "|PHI| > 12 deg", "bank_rad", math.radians(12.0), True, 1e-8, 1e-7, ""),
-    CalcRisk("steep sideslip", "|SSTP| > 14 deg", "sideslip_rad", math.radians(14.0), True, 1e-6, 1e-5,
-             "the aerodynamic sideslip beta, not the gear's"),
+    CalcRisk("short landing", "HTP60 < 0", "htp60_m", 0.0, False, 1e-6, 1e-5,
+             f"{_GEAR} height 60 m past the threshold", "m", below=True),
+    CalcRisk("long landing", "XTP > 915 m", "xtp_m", 915.0, False, 1e-6, 1e-5, f"{_GEAR} touchdown point", "m"),
+    CalcRisk("hard landing (average)", "VZTP > 10 ft/s", "vztp_ft_s", 10.0, False, 1e-6, None,
+             f"{_GEAR} sink rate relative to the runway", "ft/s"),
+    CalcRisk("hard landing (limit)", "VZTP > 12 ft/s", "vztp_ft_s", 12.0, False, None, 1e-5,
+             f"{_GEAR} sink rate relative to the runway", "ft/s"),
+    CalcRisk("decentred landing", "|YTP| > 15 m", "ytp_m", 15.0, True, 1e-6, 1e-5, f"{_GEAR} lateral deviation",
+             "m"),
+    CalcRisk("steep bank", "|PHI| > 12 deg", "phi_deg", 12.0, True, 1e-8, 1e-7, "", "deg"),
+    CalcRisk("steep sideslip", "|SSTP| > 14 deg", "sstp_deg", 14.0, True, 1e-6, 1e-5,
+             f"{_GEAR} ground track to the body axis", "deg"),
 )
 
 
@@ -101,7 +113,7 @@ def calc_risks(runs: list[dict[str, Any]], *, confidence: float = 0.95,
                 row["note"] = "not evaluated (longitudinal plant)" if not values.size else row["note"]
             rows.append(row)
             continue
-        beyond = np.abs(values) > c.limit if c.two_sided else values > c.limit
+        beyond = c.margin(values) < 0
         k = int(np.count_nonzero(beyond)) + lost
         n = values.size + lost
         row.update(violations=k, runs=n, clopper_pearson_95=list(clopper_pearson(k, n, confidence)))
@@ -113,7 +125,7 @@ def calc_risks(runs: list[dict[str, Any]], *, confidence: float = 0.95,
         elif values.size < MIN_RUNS:
             notes.append(f"{values.size} runs: the benchmark fits its Gaussians to at least {MIN_RUNS}")
         if not lost:
-            p = gaussian_tail(mu, sd, c.limit, c.two_sided)
+            p = c.tail(mu, sd)
             row["p_gaussian"] = p
             # a limit campaign is read against the limit risks only (an average-only row has none)
             threshold = (c.threshold_limit if step == "limit" else

@@ -166,3 +166,14 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
     flat = [r for batch in results for r in batch]
     return {"runs": flat, "wall_s": time.perf_counter() - t0, "workers": workers, "scheduler": scheduler,
             "batch_size": batch_size}
+
+
+def core_seconds_per_landing(settings) -> str:
+    """What one batched landing costs with ``settings`` (LandingSettings), as the campaign's cost line
+    says it (measured on this machine's class: the compiled 6-DOF kernel about 0.05 core-seconds; the
+    numpy loop that an ILS block, the benchmark's wind build-up or the baseline law keep it on, 2-4)."""
+    numpy = (settings.ils_model == "calc" or settings.ils_noise_ua is not None or settings.wind_profile == "calc"
+             or settings.law != "ts-lmi")
+    return ("a batched 6-DOF landing takes about 2-4 core-seconds (the loop runs on numpy: the ILS block, the "
+            "wind build-up or the baseline law is outside the compiled kernel)" if numpy else
+            "a batched 6-DOF landing takes about 0.05 core-seconds")

@@ -28,6 +28,7 @@ effect, the glide path and the flare (:mod:`.guidance`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -49,8 +50,9 @@ from .air_data import PREMISE_FRAMES, AirRelativePremises
 from .benchmark import REQUIREMENTS, touchdown
 from .guidance import GlidePath, RunwayPath, north_speed
 from .ils import ILSReceiver
-from .turbulence import INTENSITIES_W20_M_S, Turbulence
-from .wind_profile import WIND_PROFILES, WindShear, log_profile_factor
+from .protocol import PROTOCOLS
+from .turbulence import TURBULENCE_MODELS, Turbulence
+from .wind_profile import CALC_START_FACTOR, WIND_PROFILES, CalcBuildUp, WindShear, log_profile_factor
 
 __all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "OnGround", "flight_model", "flight_models", "fly_landing",
            "fly_landings", "refly_landing"]
@@ -77,6 +79,8 @@ BATCH_JACOBIAN_INTERVAL_S = 2.0
 
 # the guidance's leads (LandingSettings.lead)
 LEADS = ("reference-model", "closed-loop")
+ILS_MODELS = ("agard", "calc")  # LandingSettings.ils_model
+LAWS = ("ts-lmi", "calc-baseline")  # LandingSettings.law
 
 
 MAX_REFINEMENTS = 8  # a landing's step-halving check: at most 2^8 times the first run's steps
@@ -101,9 +105,11 @@ class LandingSettings:
     # still-air ones, so its box is one of air-relative velocities)
     premises: str = "ground-relative"
     decrab_height_m: float = 6.0  # the 6-DOF approach's heading goes from the crab to the runway axis below it
-    turbulence: str = "none"  # Dryden turbulence's intensity (turbulence.INTENSITIES_W20_M_S), each run seeded
+    # the turbulence (turbulence.TURBULENCE_MODELS), each run seeded: a Dryden intensity, or "calc", the benchmark's
+    turbulence: str = "none"
     # the mean wind's variation with height (wind_profile.WIND_PROFILES): "constant", the run's mean wind at every
-    # height; "log", MIL-F-8785C's logarithmic profile through the run's mean wind at 33 ft
+    # height; "log", MIL-F-8785C's logarithmic profile through the run's mean wind at 33 ft; "calc", the
+    # benchmark's build-up along the descent (wind_profile.CalcBuildUp)
     wind_profile: str = "constant"
     # the campaign's dispersions (benchmark.DISPERSION_SETS): "campaign", Table 5's laws without its clipping, on
     # the beam; "calc", Table 5 with its clipping, the runway altitude, the approach-speed rule, 30 m below the beam
@@ -114,6 +120,15 @@ class LandingSettings:
     # ILS-derived positions (ils.ILSReceiver); None: from the true positions
     ils_noise_ua: tuple[float, float] | None = None
     ils_filter_s: float = 0.0  # the complementary filter's time constant (ils.complementary_filtered; 0: raw)
+    # the ILS noise model with ils_noise_ua: "agard", Gauss-Markov in distance with Annex 10's glide sensitivity;
+    # "calc", the benchmark's (ils.ILSReceiver.calc: first order in time, the LOC displacement, 625 uA/deg)
+    ils_model: str = "agard"
+    # the evaluation protocol (protocol.PROTOCOLS): "tsdesign", the settings as given; "calc" and "calc-true-states",
+    # the benchmark's (protocol.with_protocol sets the fields it implies), the first with its measured-output rule
+    protocol: str = "tsdesign"
+    # the law flown (LAWS): "ts-lmi", the recipe's TS/LMI design; "calc-baseline", the benchmark's own classical
+    # autoland with its published gains (calc_baseline.py; no design)
+    law: str = "ts-lmi"
     dt_s: float = 0.05
     extra_time_s: float = 40.0  # flown beyond the nominal time to the aiming point before giving up
     # The convergence check of a landing: step-halved runs agree to 2 % of the peak tracking error, up to
@@ -149,9 +164,14 @@ class LandingSettings:
             raise InvalidInput(f"landing.premises must be one of {PREMISE_FRAMES}, got {self.premises!r}")
         if self.wind_profile not in WIND_PROFILES:
             raise InvalidInput(f"landing.wind_profile must be one of {WIND_PROFILES}, got {self.wind_profile!r}")
-        if self.turbulence not in INTENSITIES_W20_M_S:
-            raise InvalidInput(f"landing.turbulence must be one of {tuple(INTENSITIES_W20_M_S)}, "
-                               f"got {self.turbulence!r}")
+        if self.turbulence not in TURBULENCE_MODELS:
+            raise InvalidInput(f"landing.turbulence must be one of {TURBULENCE_MODELS}, got {self.turbulence!r}")
+        if self.ils_model not in ILS_MODELS:
+            raise InvalidInput(f"landing.ils_model must be one of {ILS_MODELS}, got {self.ils_model!r}")
+        if self.law not in LAWS:
+            raise InvalidInput(f"landing.law must be one of {LAWS}, got {self.law!r}")
+        if self.protocol not in PROTOCOLS:
+            raise InvalidInput(f"landing.protocol must be one of {PROTOCOLS}, got {self.protocol!r}")
 
 
 # the tracked outputs the guidance of each plant channel commands (GlidePath, RunwayPath)
@@ -210,6 +230,7 @@ class _Approach:
     premises: AirRelativePremises | None = None  # where the law evaluates its weights (None: the TS model's map)
     shear: WindShear | None = None  # the mean wind's change with height (None: constant with height)
     field_spec: dict[str, Any] | None = None  # the turbulent field still to build (_approach's build_field=False)
+    trim_wind: np.ndarray | None = None  # the NED mean wind the start trim flies in
 
     @property
     def wind_columns(self) -> tuple[int, ...] | None:
@@ -240,23 +261,38 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
     h_index = plant.state_names.index("h")
     slope = float(params.get("runway_slope", 0.0))
     sheared = s.wind_profile == "log"
-    # with the log profile the trim flies in the mean wind at its start height (the probe's: about 300 m)
+    build_up = s.wind_profile == "calc"
+    # with the log profile the trim flies in the mean wind at its start height (the probe's: about 300 m); with
+    # the benchmark's build-up in 1.6 times the along-runway wind at 33 ft and no crosswind
     start = float(log_profile_factor(s.start_gear_height_m)) if sheared else 1.0
     # the run's calibrated approach speed where its dispersions set one (draw_calc), else the plant's default
     speed = ({"calibrated_airspeed_m_s": float(params["approach_speed_m_s"])} if "approach_speed_m_s" in params
              else {})
-    probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m,
-                       wind_ned_m_s=tuple(start * w for w in wind_ned), **speed)
+    trim_wind = (CALC_START_FACTOR * wind_ned[0], 0.0, 0.0) if build_up else tuple(start * w for w in wind_ned)
+    probe = plant.trim(flight_path_angle_rad=gamma, gear_height_m=s.start_gear_height_m, wind_ned_m_s=trim_wind,
+                       **speed)
     # the c.g. height with the gear on a flat runway (the probe's trim is at x = 0, where the surface is at 0)
     h_td = float(probe.x[h_index] - plant.ground_clearance_m(probe.x))
-    h0 = float(probe.x[h_index]) + params["beam_offset_m"]
-    # on the beam at the probe height (the beam passes h_td + s·x_aim over the aiming point)
-    x0 = s.aim_point_m - (float(probe.x[h_index]) - h_td - slope * s.aim_point_m) / math.tan(-gamma)
+    beam = float(params["beam_offset_m"])
+    if s.dispersions == "calc":
+        # [CALC] §3: the gear at the start height, the glide path |beam offset| above it (30 m)
+        h0 = float(probe.x[h_index])
+        on_beam = h0 - beam
+    else:  # on the beam at the probe height, then offset from it
+        on_beam = float(probe.x[h_index])
+        h0 = on_beam + beam
+    # on the beam at the height on_beam (the beam passes h_td + s·x_aim over the aiming point)
+    x0 = s.aim_point_m - (on_beam - h_td - slope * s.aim_point_m) / math.tan(-gamma)
     if sheared:
         start = float(log_profile_factor(h0 - slope * x0))
-    wind_start = tuple(start * w for w in wind_ned)
+    wind_start = trim_wind if build_up else tuple(start * w for w in wind_ned)
     if runway:
         trim = plant.crab_trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_start, x_m=x0, **speed)
+        lateral = float(params.get("lateral_offset_m", 0.0))
+        if lateral:  # [CALC] §3: the start beside the localizer (the dynamics do not depend on y)
+            x_start = trim.x.copy()
+            x_start[names.index("y")] = lateral
+            trim = dataclasses.replace(trim, x=x_start)
         vg = float(north_speed(trim.x))
     else:
         trim = plant.trim(flight_path_angle_rad=gamma, altitude_m=h0, wind_ned_m_s=wind_start, x_m=x0, **speed)
@@ -264,13 +300,18 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
         vg = u0 * math.cos(th0) + w0 * math.sin(th0)
     values = dict(zip(names, trim.x, strict=True))
     values.update({u + POSITION_SUFFIX: v for u, v in zip(plant.input_names, trim.u, strict=True)})
-    offset = (np.array([values[n] for n in bundle.ts_model.state_names]), trim.u)
+    offset = ((np.array([values[n] for n in bundle.ts_model.state_names]), trim.u) if bundle.ts_model is not None
+              else (trim.x, trim.u))
     wind = np.array(wind_ned) if runway else np.array([wind_ned[0], 0.0])  # the plant's components
-    shear = WindShear(wind, h_index, names.index("x"), slope) if sheared else None
-    premises = (AirRelativePremises(bundle.ts_model, wind, wind_shear=sheared) if s.premises == "air-relative"
-                else None)
+    start_above = h0 - slope * x0 - h_td  # the start's gear height (the build-up's H0)
+    shear = (WindShear(wind, h_index, names.index("x"), slope) if sheared else
+             CalcBuildUp(wind, h_index, names.index("x"), slope, h_td, start_above) if build_up else None)
+    # with the build-up the premises read the run's 33-ft mean wind (a scheduling choice the certificate,
+    # quadratic in the weights, does not depend on)
+    premises = (AirRelativePremises(bundle.ts_model, wind, wind_shear=sheared)
+                if s.premises == "air-relative" and bundle.ts_model is not None else None)
     lead, speed_lead = float(-1.0 / bundle.reference.A_m[1, 1]), 0.0
-    if s.lead == "closed-loop":
+    if s.lead == "closed-loop" and bundle.ts_model is not None:
         lead, speed_lead = closed_loop_lead(bundle, offset[0], premises)
     path = dict(u_approach_m_s=float(trim.x[names.index("u")]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
                 touchdown_cg_height_m=h_td, lead_s=lead, speed_lead_s=speed_lead, flare_height_m=s.flare_height_m,
@@ -280,6 +321,12 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
         theta0, psi0 = float(trim.x[names.index("theta")]), float(trim.x[names.index("psi")]) if runway else 0.0
         path.update(wind_shear=True, shear_start_factor=start,
                     shear_speed_m_s=math.cos(theta0) * (math.cos(psi0) * wind_ned[0] + math.sin(psi0) * wind_ned[1]))
+    if build_up:
+        theta0 = float(trim.x[names.index("theta")])
+        path.update(build_up=True, build_up_start_m=start_above, build_up_north_m_s=wind_ned[0],
+                    build_up_east_m_s=wind_ned[1] if runway else 0.0, build_up_cos_theta=math.cos(theta0),
+                    build_up_airspeed_m_s=plant.airspeed_m_s(trim.x, np.array(trim_wind) if runway else
+                                                             np.array([trim_wind[0], 0.0])) * math.cos(gamma))
     guide = (RunwayPath(crab_rad=float(trim.x[names.index("psi")]), decrab_height_m=s.decrab_height_m,
                         state_names=names, **path) if runway else GlidePath(state_names=names, **path))
     t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
@@ -293,13 +340,39 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
         if build_field:
             field, field_spec = Turbulence.along_approach(**field_spec), None
     sensor = None
-    if s.ils_noise_ua is not None:
-        sensor = ILSReceiver.along_approach(
-            seed=int(params.get("disturbance_seed", 0)), sigma_ua=tuple(s.ils_noise_ua), duration_s=t_final + s.dt_s,
-            dt_s=s.dt_s, ground_speed_m_s=vg, filter_s=s.ils_filter_s, aim_point_m=s.aim_point_m, glide_slope_rad=gamma,
-            touchdown_cg_height_m=h_td, flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
-            x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
-    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor, premises, shear, field_spec)
+    geometry = dict(aim_point_m=s.aim_point_m, glide_slope_rad=gamma, touchdown_cg_height_m=h_td,
+                    flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
+                    x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
+    seed = int(params.get("disturbance_seed", 0))
+    if s.ils_model == "calc":
+        sensor = ILSReceiver.calc(seed=seed, duration_s=t_final + s.dt_s, dt_s=s.dt_s,
+                                  loc_bias_ua=float(params.get("loc_displacement_uA", 0.0)),
+                                  filter_s=s.ils_filter_s, **geometry)
+    elif s.ils_noise_ua is not None:
+        sensor = ILSReceiver.along_approach(seed=seed, sigma_ua=tuple(s.ils_noise_ua), duration_s=t_final + s.dt_s,
+                                            dt_s=s.dt_s, ground_speed_m_s=vg, filter_s=s.ils_filter_s, **geometry)
+    return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor, premises, shear, field_spec,
+                     np.array(wind_start, dtype=float))
+
+
+def _law(bundle: AutolandDesign, aps: list[_Approach], plant, guide, sensor):
+    """The law block of runs ``aps`` (one, or a batch with its stacked ``plant``, ``guide`` and
+    ``sensor``): the PDC blend of the bundle's design with each run's offsets and premise map, or
+    the benchmark's baseline (:class:`~.calc_baseline.CalcBaselineLaw`)."""
+    from .calc_baseline import CalcBaseline, CalcBaselineLaw
+
+    if isinstance(bundle.design, CalcBaseline):
+        if bundle.channel != "runway":
+            raise InvalidInput("the CALC baseline flies the 6-DOF runway channel")
+        return CalcBaselineLaw(plant, np.array([a.trim.x for a in aps]), np.array([a.trim.u for a in aps]),
+                               np.array([a.trim_wind for a in aps]), guide, sensor, name=bundle.design.name)
+    if len(aps) == 1:
+        return PDCLaw(bundle.design, bundle.ts_model, offset=aps[0].offset, name="autoland", premises=aps[0].premises)
+    return PDCLaw(bundle.design, bundle.ts_model, offset=(np.array([a.offset[0] for a in aps]),
+                                                          np.array([a.offset[1] for a in aps])),
+                  name="autoland", premises=None if aps[0].premises is None else  # each run's map, stacked
+                  AirRelativePremises(bundle.ts_model, np.array([a.wind for a in aps]),
+                                      wind_shear=isinstance(aps[0].shear, WindShear)))
 
 
 def closed_loop_lead(bundle: AutolandDesign, x_ts: np.ndarray, premises=None) -> tuple[float, float]:
@@ -354,7 +427,10 @@ def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturat
     out["integration_check"] = f"step halving up to {s.max_refinements}x, rtol {s.check_rtol} of the tracking error"
     if "after RK4 did not converge" in str(res.integration.get("method", "")):
         out["integration_check"] += "; RK4 never agreed, LSODA with a tenth of the tolerance per refinement decided"
-    if res.status == RunStatus.ENDED:
+    if res.status == RunStatus.ENDED and UPSET in (res.message or ""):
+        out["status"] = f"{UPSET} ({res.message.split(': ', 1)[0]})"
+        out.update({r.quantity: math.nan for r in REQUIREMENTS})
+    elif res.status == RunStatus.ENDED:
         out["status"] = "touched down"
         out.update(touchdown(res, ap.plant, (ap.field or ap.wind) if ap.wind.size == 3 else None, ap.shear))
     else:
@@ -364,7 +440,7 @@ def _judged(out: dict[str, Any], res, ap: _Approach, s: LandingSettings, saturat
     out["lead_s"], out["speed_lead_s"] = ap.guide.lead_s, ap.guide.speed_lead_s  # the guidance's leads
     out["outside_fraction"] = (None if ts_model is None else
                                outside_fraction(ts_model, ap.plant, res.x, None if ap.premises is None else ap.wind,
-                                                ap.shear is not None))
+                                                isinstance(ap.shear, WindShear)))
     out["premises"] = s.premises
     out["wind_profile"] = s.wind_profile
     lateral = "y" in ap.plant.state_names
@@ -390,11 +466,13 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
     out: dict[str, Any] = {**params}
     try:
         ap = _approach(bundle, params)
-        law = PDCLaw(bundle.design, bundle.ts_model, offset=ap.offset, name="autoland", premises=ap.premises)
+        law = _law(bundle, [ap], ap.plant, ap.guide, ap.sensor)
         plant = ap.plant
 
+        ends = OnGround(plant)
+
         def on_ground(t: float, x: np.ndarray) -> str | None:
-            return ON_GROUND if float(plant.ground_clearance_m(x)) <= 0.0 else None
+            return ends.reason(0) if bool(ends(np.array([t]), np.asarray(x, float)[None])[0]) else None
 
         res = closed_loop(plant, law, bundle.reference, outputs=bundle.outputs, trim=ap.trim, reference=ap.guide,
                           t_final=ap.t_final_s, dt=s.dt_s, anti_windup=bundle.anti_windup,
@@ -411,22 +489,35 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
 
 
 ON_GROUND = "main gear on the runway"
+# A run ends as lost before the ground when its bank passes the upset limit of the Airplane Upset
+# Recovery Training Aid (FAA/industry, rev. 2, 2008: bank beyond 45 deg is an upset): below 300 m on
+# the approach there is no recovery to a landing, and integrating the departure on would cost minutes.
+UPSET_BANK_RAD = math.radians(45.0)
+UPSET = "departed: an upset (bank beyond 45 deg) before touchdown"
 
 
 class OnGround:
-    """The landing's end condition (the loop's end block): the runs' main gear on the runway."""
+    """The landing's end condition (the loop's end block): the runs' main gear on the runway, or
+    (a run with a bank angle) an upset before it (:data:`UPSET_BANK_RAD`)."""
 
     def __init__(self, plant):
         self.plant = plant
+        names = tuple(plant.state_names)
+        self._phi = names.index("phi") if "phi" in names else None
+        self._upset = np.zeros(0, dtype=bool)
 
     def take(self, idx: np.ndarray) -> OnGround:
         return OnGround(self.plant.take(idx))
 
     def __call__(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
-        return self.plant.ground_clearance_m(x) <= 0.0
+        down = self.plant.ground_clearance_m(x) <= 0.0
+        if self._phi is None:
+            return down
+        self._upset = ~down & (np.abs(x[..., self._phi]) > UPSET_BANK_RAD)
+        return down | self._upset
 
     def reason(self, i: int) -> str:
-        return ON_GROUND
+        return UPSET if i < self._upset.size and self._upset[i] else ON_GROUND
 
 
 def _batch_wind(aps: list[_Approach]):
@@ -481,16 +572,13 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refl
         for a, f in zip(pending, Turbulence.along_approaches([a.field_spec for a in pending]), strict=True):
             a.field, a.field_spec = f, None
         plant = type(aps[0].plant).stack([a.plant for a in aps])
-        shear = None if aps[0].shear is None else WindShear.of([a.shear for a in aps])
-        law = PDCLaw(bundle.design, bundle.ts_model, offset=(np.array([a.offset[0] for a in aps]),
-                                                             np.array([a.offset[1] for a in aps])),
-                     name="autoland", premises=None if aps[0].premises is None else  # each run's map, stacked
-                     AirRelativePremises(bundle.ts_model, np.array([a.wind for a in aps]),
-                                         wind_shear=aps[0].shear is not None))
+        shear = None if aps[0].shear is None else type(aps[0].shear).of([a.shear for a in aps])
         guide = type(aps[0].guide).of([a.guide for a in aps])
+        sensor = None if aps[0].sensor is None else ILSReceiver.of([a.sensor for a in aps])
+        law = _law(bundle, aps, plant, guide, sensor)
         loop = ClosedLoop(PlantRows(plant), law, bundle.reference, bundle.outputs, np.array([a.trim.x for a in aps]),
                           np.array([a.trim.u for a in aps]), guide, wind=Wind(_batch_wind(aps), shear),
-                          sensor=None if aps[0].sensor is None else ILSReceiver.of([a.sensor for a in aps]),
+                          sensor=sensor,
                           anti_windup=bundle.anti_windup, tracking_time_s=bundle.tracking_time_s, end=OnGround(plant))
         if compiled:
             loop = landing_loop(loop)

@@ -79,6 +79,8 @@ class _Floats:
     tan, exp, sin, arcsin = staticmethod(math.tan), staticmethod(math.exp), staticmethod(math.sin), \
         staticmethod(math.asin)
     maximum = staticmethod(max)
+    minimum = staticmethod(min)
+    sqrt, cos = staticmethod(math.sqrt), staticmethod(math.cos)
 
     @staticmethod
     def where(c, a, b):
@@ -95,6 +97,19 @@ def _column(state_names: tuple[str, ...], name: str) -> int:
     except ValueError:
         raise InvalidInput(f"the guidance reads the state {name!r}, which the plant's states {state_names} "
                            "do not have") from None
+
+
+_FLAGS = ("wind_shear", "build_up")  # the paths' boolean fields
+
+
+def _build_up_crab(path, above, xp=np):
+    """(sin ψ_c, W_N(H), W_E(H)) of the build-up (GlidePath's fields) at c.g. heights ``above``
+    the touchdown height: the crab that keeps the track on the axis in the crosswind built up."""
+    h0 = path.build_up_start_m
+    s = xp.minimum(1.0, ((above - h0) / (h0 - 15.0)) ** 2)
+    wn = path.build_up_north_m_s * (1.6 - 0.6 * s)
+    we = path.build_up_east_m_s * s
+    return -we / path.build_up_airspeed_m_s, wn, we
 
 
 @dataclass
@@ -119,6 +134,16 @@ class GlidePath(StateReference):
     wind_shear: bool = False
     shear_start_factor: float = 1.0
     shear_speed_m_s: float = 0.0
+    # the benchmark's mean-wind build-up (wind_profile.CalcBuildUp, eq. (2)): with build_up the speed reference
+    # holds the start trim's airspeed as the wind at the aircraft builds up, r_u += cos(theta0) [cos psi_c W_N(H)
+    # + sin psi_c W_E(H)] less its start value, with the crab sin psi_c = -W_E(H) / build_up_airspeed_m_s
+    # (the trim's V_a cos gamma), W_N33, W_E33 the 33-ft winds and H0 the start's gear height
+    build_up: bool = False
+    build_up_start_m: float = 300.0
+    build_up_north_m_s: float = 0.0
+    build_up_east_m_s: float = 0.0
+    build_up_cos_theta: float = 1.0
+    build_up_airspeed_m_s: float = 70.0
     state_names: tuple[str, ...] = A310_APPROACH_STATES.names
 
     uses_state = True
@@ -145,7 +170,7 @@ class GlidePath(StateReference):
         names = {p.state_names for p in paths}
         if len(names) != 1:
             raise InvalidInput(f"{cls.__name__}.of: every run's path must read the same states, got {sorted(names)}")
-        vals = {f.name: np.array([getattr(p, f.name) for p in paths], dtype=bool if f.name == "wind_shear" else float)
+        vals = {f.name: np.array([getattr(p, f.name) for p in paths], dtype=bool if f.name in _FLAGS else float)
                 for f in fields(cls) if f.name != "state_names"}
         return cls(**vals, state_names=names.pop())
 
@@ -203,6 +228,10 @@ class GlidePath(StateReference):
         if xp.any(self.wind_shear):
             r_u = r_u + xp.where(self.wind_shear, self.shear_speed_m_s * (log_profile_factor(h - rs * xpos)
                                                                           - self.shear_start_factor), 0.0)
+        if xp.any(self.build_up):
+            sp, wn, we = _build_up_crab(self, above, xp)
+            body = self.build_up_cos_theta * (xp.sqrt(1.0 - sp * sp) * wn + sp * we)
+            r_u = r_u + xp.where(self.build_up, body - self.build_up_cos_theta * 1.6 * self.build_up_north_m_s, 0.0)
         return r_u, base + fade * self.lead_s * rate
 
     def single(self, t: float, x: np.ndarray) -> np.ndarray:
@@ -282,6 +311,8 @@ class RunwayPath(GlidePath):
         if xp.any(self.wind_shear):
             crab = xp.where(self.wind_shear, xp.arcsin(xp.sin(crab) * log_profile_factor(h - self.runway_slope * xpos)
                                                        / self.shear_start_factor), crab)
+        if xp.any(self.build_up):
+            crab = xp.where(self.build_up, xp.arcsin(_build_up_crab(self, above, xp)[0]), crab)
         return crab * crab_fraction(above, self.decrab_height_m)
 
     def single(self, t: float, x: np.ndarray) -> np.ndarray:

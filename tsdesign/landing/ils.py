@@ -29,6 +29,12 @@ approach (AGARD-R-632, 1975: correlation lengths 130 m for the localizer and
 the run's ground speed like the turbulence (:func:`~.turbulence.gauss_markov`),
 each run from its own stream.
 
+The benchmark's ILS ([CALC] §3; :meth:`ILSReceiver.calc`): first-order noise
+in *time* (τ = 0.5 s) of σ = 2.5 µA on the localizer and 10 µA on the glide
+slope, plus the run's LOC displacement as a constant bias on the localizer,
+and the calibrations 1 µA of LOC = 0.7 m at the threshold (the Annex 10 width
+above: 105 m / 150 µA) and 625 µA of glide = 1°.
+
 Complementary filter (``filter_s`` = τ_c > 0): an autoland does not feed raw
 beam deviations to its law; it blends them with inertial data, p̂' = v_inertial
 + (p_ILS − p̂)/τ_c.  With an error-free inertial velocity the estimate is the
@@ -48,12 +54,15 @@ import numpy as np
 from ..errors import InvalidInput
 from .turbulence import gauss_markov, interpolate_cell, stack_held
 
-__all__ = ["LOCALIZER_FULL_SCALE_UA", "GLIDE_SLOPE_SENSITIVITY_UA", "NOISE_LENGTHS_M", "ILSReceiver",
-           "complementary_filtered"]
+__all__ = ["CALC_GLIDE_UA_PER_DEG", "CALC_ILS_SIGMA_UA", "CALC_ILS_TIME_CONSTANT_S", "LOCALIZER_FULL_SCALE_UA",
+           "GLIDE_SLOPE_SENSITIVITY_UA", "NOISE_LENGTHS_M", "ILSReceiver", "complementary_filtered"]
 
 LOCALIZER_FULL_SCALE_UA = 150.0   # DDM 0.155
 GLIDE_SLOPE_SENSITIVITY_UA = 75.0  # DDM 0.0875, reached at 0.12 |gamma_gs| off the path
 NOISE_LENGTHS_M = (130.0, 85.0)   # AGARD-R-632: localizer, glide slope
+CALC_ILS_SIGMA_UA = (2.5, 10.0)   # [CALC] §3: localizer, glide slope
+CALC_ILS_TIME_CONSTANT_S = 0.5
+CALC_GLIDE_UA_PER_DEG = 625.0     # [CALC] §3: 625 uA of glide deviation = 1 deg
 
 
 def complementary_filtered(n: np.ndarray, dt_s: float, tau_s: float) -> np.ndarray:
@@ -96,8 +105,29 @@ class ILSReceiver:
     localizer_x_m: float = 3300.0  # 300 m beyond the stop end of a 3000 m runway (assumed)
     half_width_at_threshold_m: float = 105.0
     rows: np.ndarray | None = None  # (R,) int: run i's noise series
+    glide_sensitivity_ua_per_deg: float = 0.0  # S_G in uA/deg; 0: Annex 10's (75 uA at 0.12 |gamma_gs|)
 
     time_varying = True
+
+    @classmethod
+    def calc(cls, *, seed: int, duration_s: float, dt_s: float, loc_bias_ua: float = 0.0, filter_s: float = 0.0,
+             **geometry) -> ILSReceiver:
+        """A run's receiver with the benchmark's noise (module docstring), from ``seed``, the
+        run's LOC displacement ``loc_bias_ua`` added to the localizer current, seen through the
+        complementary filter of time constant ``filter_s`` (0: raw; the bias passes it unchanged)."""
+        if not (math.isfinite(filter_s) and filter_s >= 0):
+            raise InvalidInput(f"ILS complementary filter: a time constant >= 0 s expected, got {filter_s!r}")
+        if not (duration_s > 0 and dt_s > 0):
+            raise InvalidInput("ILS noise: duration_s and dt_s must be > 0")
+        if not (math.isfinite(loc_bias_ua) and abs(loc_bias_ua) <= 150.0):
+            raise InvalidInput(f"ILS: the LOC displacement must be a number of uA within +-150, got {loc_bias_ua!r}")
+        K = math.ceil(duration_s / dt_s - 1e-9)
+        xi = np.random.default_rng([seed, 1]).standard_normal((2, K + 1))
+        a = np.full(K, math.exp(-dt_s / CALC_ILS_TIME_CONSTANT_S))
+        noise = np.stack([sd * gauss_markov(a, e) for sd, e in zip(CALC_ILS_SIGMA_UA, xi, strict=True)], axis=1)
+        noise[:, 0] += loc_bias_ua
+        return cls(noise_ua=complementary_filtered(noise, dt_s, filter_s)[None], dt_s=dt_s,
+                   glide_sensitivity_ua_per_deg=CALC_GLIDE_UA_PER_DEG, **geometry)
 
     @classmethod
     def along_approach(cls, *, seed: int, sigma_ua: tuple[float, float], duration_s: float, dt_s: float,
@@ -149,8 +179,10 @@ class ILSReceiver:
 
     @property
     def glide_slope_sensitivity_ua_per_rad(self):
-        """S_G: 75 µA at 0.12 |γ_gs|."""
-        return GLIDE_SLOPE_SENSITIVITY_UA / (0.12 * np.abs(self.glide_slope_rad))
+        """S_G: ``glide_sensitivity_ua_per_deg`` where set (the benchmark's 625 µA/°), else 75 µA at 0.12 |γ_gs|."""
+        annex = GLIDE_SLOPE_SENSITIVITY_UA / (0.12 * np.abs(self.glide_slope_rad))
+        return np.where(np.asarray(self.glide_sensitivity_ua_per_deg) > 0,
+                        np.asarray(self.glide_sensitivity_ua_per_deg) * 180.0 / math.pi, annex)
 
     @property
     def reference_height_m(self):

@@ -24,7 +24,7 @@ from scipy.stats import norm
 
 from ..errors import InvalidInput
 from .benchmark import KT_M_S
-from .calc_risk import CALC_RISKS, CalcRisk, calc_risks, gaussian_tail
+from .calc_risk import CALC_RISKS, CalcRisk, calc_risks
 from .risk import clopper_pearson, design_point, importance_sampling, subset_simulation
 
 __all__ = ["DIMENSIONS", "landing_risk", "limit_state", "params_from_normal", "risk_event"]
@@ -90,7 +90,7 @@ def limit_state(bundle, risk: CalcRisk, *, disturbance_seed: int = 0, workers: i
             if not landed or not math.isfinite(q):
                 out[i] = -math.inf
             else:
-                out[i] = risk.limit - (abs(q) if risk.two_sided else q)
+                out[i] = float(risk.margin(q))
         if log is not None:
             log.extend(recs)
         return out
@@ -142,5 +142,5 @@ def landing_risk(bundle, risk: CalcRisk, *, method: str = "subset", target_p: fl
     failed = np.unique(last["u"][last["g"] <= 0], axis=0)  # a chain repeats a sample it did not move from
     row["failed_samples"] = params_from_normal(failed[:5], disturbance_seed) if failed.size else []
     if gauss["mean"] is not None and gauss["std"]:
-        row["gaussian_check"] = gaussian_tail(gauss["mean"], gauss["std"], risk.limit, risk.two_sided)
+        row["gaussian_check"] = risk.tail(gauss["mean"], gauss["std"])
     return row

@@ -29,6 +29,15 @@ sees a smooth wind within each step.  Turbulence rates (p_g, q_g, r_g) are
 not modelled: the benchmark's wind inputs are translational.  A field is the
 loop's wind for R runs at once (:class:`Turbulence`: a single run's field is
 one row; :meth:`Turbulence.of` stacks runs' fields).
+
+The benchmark's own turbulence ([CALC] §3; intensity ``"calc"``) is simpler:
+first-order shaping in time (not through a frozen field), time constants
+2.5 s for the along- and across-runway components and 0.125 s for the
+vertical one, each of unit variance scaled by σ_u = σ_v = 0.15 |W33| (the
+run's mean wind at 33 ft) and σ_w = 0.77 m/s.  The benchmark filters white
+noise sampled every 0.05 s with the gain √(2τ/0.05); here the same spectrum is
+sampled exactly, x₊ = a x + √(1 − a²) ξ with a = e^{−Δt/τ}
+(:func:`gauss_markov`), started stationary.
 """
 
 from __future__ import annotations
@@ -42,12 +51,29 @@ import scipy.linalg
 from ..errors import InvalidInput
 from .benchmark import FT_M, KT_M_S
 
-__all__ = ["INTENSITIES_W20_M_S", "Turbulence", "dryden_scales", "dryden_series",
+__all__ = ["CALC_SIGMA_W_M_S", "CALC_TIME_CONSTANTS_S", "INTENSITIES_W20_M_S", "TURBULENCE_MODELS", "Turbulence",
+           "calc_series", "dryden_scales", "dryden_series",
            "dryden_correlation", "gauss_markov", "interpolate_cell", "stack_held", "unit_processes",
            "unit_processes_batch"]
 
 # MIL-F-8785C §3.7.2.3: the wind speed at 20 ft of each intensity (0: no turbulence)
 INTENSITIES_W20_M_S = {"none": 0.0, "light": 15.0 * KT_M_S, "moderate": 30.0 * KT_M_S, "severe": 45.0 * KT_M_S}
+# LandingSettings.turbulence: a Dryden intensity, or the benchmark's own model (module docstring)
+TURBULENCE_MODELS = (*INTENSITIES_W20_M_S, "calc")
+CALC_TIME_CONSTANTS_S = (2.5, 2.5, 0.125)  # [CALC] §3: along, across, vertical
+CALC_HORIZONTAL_FACTOR = 0.15               # σ_u = σ_v = 0.15 |W33|
+CALC_SIGMA_W_M_S = 0.77
+
+
+def calc_series(mean33_ned_m_s, *, seed: int, duration_s: float, dt_s: float) -> np.ndarray:
+    """The benchmark's turbulence (module docstring), samples (K + 1, 3) NED m/s every ``dt_s``
+    from the stream ``seed``, for the run's 33-ft mean wind ``mean33_ned_m_s``."""
+    K = math.ceil(duration_s / dt_s - 1e-9)
+    w = np.asarray(mean33_ned_m_s, dtype=float)
+    sigma = (CALC_HORIZONTAL_FACTOR * math.hypot(w[0], w[1]),) * 2 + (CALC_SIGMA_W_M_S,)
+    xi = np.random.default_rng(seed).standard_normal((3, K + 1))
+    return np.stack([sd * gauss_markov(np.full(K, math.exp(-dt_s / tau)), e)
+                     for sd, tau, e in zip(sigma, CALC_TIME_CONSTANTS_S, xi, strict=True)], axis=1)
 _H_FT = (10.0, 1000.0)  # the low-altitude model's range of heights, ft
 
 
@@ -273,15 +299,17 @@ class Turbulence:
         plans, todo = [], []
         for r in runs:
             intensity, duration_s, dt_s = r["intensity"], r["duration_s"], r["dt_s"]
-            if intensity not in INTENSITIES_W20_M_S:
-                raise InvalidInput(f"turbulence intensity must be one of {tuple(INTENSITIES_W20_M_S)}, "
-                                   f"got {intensity!r}")
+            if intensity not in TURBULENCE_MODELS:
+                raise InvalidInput(f"turbulence intensity must be one of {TURBULENCE_MODELS}, got {intensity!r}")
             if not (duration_s > 0 and dt_s > 0):
                 raise InvalidInput(f"turbulence: duration_s and dt_s must be > 0, got {duration_s!r}, {dt_s!r}")
             mean = np.asarray(r["mean_ned_m_s"], dtype=float)
             K = math.ceil(duration_s / dt_s - 1e-9)
             if intensity == "none":
                 plans.append((mean, np.zeros((K + 1, 3)), dt_s))
+                continue
+            if intensity == "calc":
+                plans.append((mean, calc_series(mean, seed=int(r["seed"]), duration_s=duration_s, dt_s=dt_s), dt_s))
                 continue
             t = np.arange(K + 1) * dt_s
             h = np.maximum(r["start_height_m"] - r["sink_rate_m_s"] * t, r["floor_height_m"])

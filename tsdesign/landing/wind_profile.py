@@ -29,6 +29,17 @@ airspeed rather than its ground speed, and its crab follows
 sin ψ(h) = sin ψ(h0) · W(h)/W(h0) (:class:`~.guidance.GlidePath`); the law's
 air-relative premises and the touchdown sideslip read the wind at the
 aircraft's height.
+
+The benchmark's own mean wind ([CALC] §3; ``wind_profile = "calc"``,
+:class:`CalcBuildUp`) is not a profile in height but a build-up along the
+descent: trimmed in W_X0 = 1.6 W_X33 along the runway and no crosswind, with
+
+    s = min(1, ((H − H0) / (H0 − 15 m))²),                              (2)
+
+H the main gear's height (here the c.g. height above its touchdown height, which
+differs from it by the attitude's change of the gear's lever arm, centimetres),
+H0 its start value, the along-runway wind is W_X0 + (W_X33 − W_X0) s and the
+crosswind W_Y33 s: both reach their 33-ft values at 15 m and stay there.
 """
 
 from __future__ import annotations
@@ -37,11 +48,13 @@ import math
 
 import numpy as np
 
-__all__ = ["WIND_PROFILES", "REFERENCE_HEIGHT_M", "ROUGHNESS_M", "PROFILE_HEIGHTS_M", "log_profile_factor",
-           "WindShear"]
+__all__ = ["WIND_PROFILES", "REFERENCE_HEIGHT_M", "ROUGHNESS_M", "PROFILE_HEIGHTS_M", "CALC_START_FACTOR",
+           "CALC_FULL_HEIGHT_M", "CalcBuildUp", "build_up_fraction", "log_profile_factor", "WindShear"]
 
-# LandingSettings.wind_profile: "constant", the mean wind the same at every height; "log", eq. (1)
-WIND_PROFILES = ("constant", "log")
+# LandingSettings.wind_profile: "constant", the mean wind the same at every height; "log", eq. (1); "calc", eq. (2)
+WIND_PROFILES = ("constant", "log", "calc")
+CALC_START_FACTOR = 1.6   # [CALC] §3: the along-runway wind at the start is 1.6 times its 33-ft value
+CALC_FULL_HEIGHT_M = 15.0  # [CALC] §3: the winds reach their 33-ft values at 15 m of gear height
 
 _FT = 0.3048
 REFERENCE_HEIGHT_M = 33.0 * _FT      # CALC Table 5: the mean wind is given at 33 ft
@@ -99,3 +112,55 @@ class WindShear:
         """W(h) − W_ref [m/s] at the runs' states x (R, n): shape (R, k)."""
         return self.mean * (self.factor(x) - 1.0)[..., None]
 
+
+
+def build_up_fraction(height_m, start_m):
+    """s of eq. (2) at gear height(s) ``height_m`` for the start height ``start_m`` (floats or arrays)."""
+    h0 = np.asarray(start_m, dtype=float)
+    return np.minimum(1.0, ((np.asarray(height_m, dtype=float) - h0) / (h0 - CALC_FULL_HEIGHT_M)) ** 2)
+
+
+class CalcBuildUp:
+    """The benchmark's mean-wind build-up (eq. (2)) of R runs as an increment to the run's 33-ft
+    mean wind W33 (NED, or (north, down) for the plane of symmetry): along the runway
+    W_N33 (1.6 − 0.6 s − 1), across W_E33 (s − 1), vertical 0.
+
+    Parameters
+    ----------
+    mean_wind_m_s : (k,) or (R, k): W33 in the plant's components
+    h_index, x_index : the c.g. height and along-track position in the plant's state
+    runway_slope : s_r: the height above the ground is h − s_r·x
+    touchdown_cg_height_m : the c.g. height with the gear on the runway (H = h − s_r x − this)
+    start_m : H0, the start's gear height
+    """
+
+    def __init__(self, mean_wind_m_s, h_index: int, x_index: int, runway_slope=0.0, touchdown_cg_height_m=0.0,
+                 start_m=300.0):
+        self.mean = np.atleast_2d(np.asarray(mean_wind_m_s, dtype=float))
+        self.slope, self.h_td, self.start = (np.atleast_1d(np.asarray(v, dtype=float))
+                                             for v in (runway_slope, touchdown_cg_height_m, start_m))
+        self.h_index, self.x_index = h_index, x_index
+
+    @classmethod
+    def of(cls, parts: list[CalcBuildUp]) -> CalcBuildUp:
+        """The runs' build-ups stacked, one row per run (a batch)."""
+        return cls(np.concatenate([p.mean for p in parts]), parts[0].h_index, parts[0].x_index,
+                   *(np.concatenate([getattr(p, k) for p in parts]) for k in ("slope", "h_td", "start")))
+
+    def take(self, idx: np.ndarray) -> CalcBuildUp:
+        return CalcBuildUp(self.mean[idx], self.h_index, self.x_index,
+                           *(v[idx] if v.size > 1 else v for v in (self.slope, self.h_td, self.start)))
+
+    def fraction(self, x: np.ndarray) -> np.ndarray:
+        """s of eq. (2) at the runs' states x (R, n)."""
+        x = np.asarray(x, dtype=float)
+        return build_up_fraction(x[..., self.h_index] - self.slope * x[..., self.x_index] - self.h_td, self.start)
+
+    def increment(self, x: np.ndarray) -> np.ndarray:
+        """W(H) − W33 [m/s] at the runs' states x (R, n): shape (R, k)."""
+        s = self.fraction(x)
+        inc = np.zeros(np.broadcast_shapes(s.shape + (1,), self.mean.shape))
+        inc[..., 0] = self.mean[..., 0] * (CALC_START_FACTOR - 1.0) * (1.0 - s)
+        if self.mean.shape[-1] == 3:
+            inc[..., 1] = self.mean[..., 1] * (s - 1.0)
+        return inc

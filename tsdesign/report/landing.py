@@ -183,9 +183,8 @@ def calc_risk_figure(runs: list[dict[str, Any]], risks: list[dict[str, Any]]):
     fig = Figure(figsize=(10, 2.8 * ((len(shown) + 1) // 2)))
     axes = fig.subplots((len(shown) + 1) // 2, 2, squeeze=False).ravel()
     for ax, (c, r) in zip(axes, shown, strict=False):
-        req = next(q for q in REQUIREMENTS if q.quantity == c.quantity)
-        f = req.display[1]
-        v = np.array([x[c.quantity] for x in runs if x["status"] == "touched down"], dtype=float) * f
+        f = 1.0  # the benchmark's outputs are in the units they are shown in
+        v = np.array([x.get(c.quantity, math.nan) for x in runs if x["status"] == "touched down"], dtype=float)
         v = v[np.isfinite(v)]
         ax.hist(v, bins=min(40, max(8, v.size // 20)), density=True, color="0.7")
         mu, sd = r["mean"] * f, r["std"] * f
@@ -196,7 +195,7 @@ def calc_risk_figure(runs: list[dict[str, Any]], risks: list[dict[str, Any]]):
                 label=f"N({mu:.3g}, {sd:.3g}²)")
         for b in ((-lim, lim) if c.two_sided else (lim,)):
             ax.axvline(b, color="r", lw=1)
-        ax.set_xlabel(f"{req.label} [{req.display[0]}]")
+        ax.set_xlabel(f"{c.event.split()[0].strip('|')} [{c.unit}]")
         ax.set_ylabel("density")
         ax.legend(fontsize=7)
     for ax in axes[len(shown):]:
@@ -205,15 +204,17 @@ def calc_risk_figure(runs: list[dict[str, Any]], risks: list[dict[str, Any]]):
     return fig
 
 
-def _calc_risk_section(rep: HtmlReport, runs: list[dict[str, Any]], risks: list[dict[str, Any]], fed: str) -> None:
-    """The benchmark's reading of the campaign: Gaussian tails against Table 6, beside the counts."""
+def _calc_risk_section(rep: HtmlReport, runs: list[dict[str, Any]], risks: list[dict[str, Any]],
+                       gaps: list[str]) -> None:
+    """The benchmark's reading of the campaign: Gaussian tails against Table 6, beside the counts;
+    ``gaps``: how the campaign is softer than the benchmark's protocol."""
     rep.heading("Risks read as the benchmark reads them")
-    rep.paragraph("Each touchdown output's mean and standard deviation give a Gaussian; its tail beyond the "
-                  "limit is the risk, against Table 6 of the benchmark (average risk: every parameter dispersed; "
-                  "limit risk: one at its extreme). Beside it the count and its 95 % Clopper-Pearson interval. "
-                  "This campaign is softer than the benchmark's protocol: the law is fed " + fed + ", the runs "
-                  "start on the beams and the runway altitude is not dispersed; the outputs are the c.g.'s, not "
-                  "the main gear's, and the sideslip is the aerodynamic one.", cls="note")
+    rep.paragraph("Each of the benchmark's touchdown outputs (the main gear's: HTP60, XTP, VZTP relative to the "
+                  "runway, YTP, PHI, SSTP) gives a Gaussian from its mean and standard deviation; its tail beyond "
+                  "the limit is the risk, against Table 6 of the benchmark (average risk: every parameter "
+                  "dispersed; limit risk: one at its extreme). Beside it the count and its 95 % Clopper-Pearson "
+                  "interval. This campaign is softer than the benchmark's protocol where: " + "; ".join(gaps) + ".",
+                  cls="note")
     rows = []
     for r in risks:
         thr = " / ".join("–" if t is None else f"{t:.0e}" for t in (r["threshold_average"], r["threshold_limit"]))
@@ -224,7 +225,7 @@ def _calc_risk_section(rep: HtmlReport, runs: list[dict[str, Any]], risks: list[
                      "–" if r["clopper_pearson_95"] is None else
                      f"[{r['clopper_pearson_95'][0]:.3g}, {r['clopper_pearson_95'][1]:.3g}]",
                      "–" if r["margin_decades"] is None else f"{r['margin_decades']:+.2f}", r["note"]])
-    rep.table(["risk", "event", "mean (SI)", "std (SI)", "Gaussian risk", "threshold average / limit",
+    rep.table(["risk", "event", "mean", "std", "Gaussian risk", "threshold average / limit",
                "count", "95 % interval", "margin (decades)", "note"], rows)
     fig = calc_risk_figure(runs, risks)
     if fig is not None:
@@ -245,7 +246,7 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                    lead: str = "reference-model", premises: str = "ground-relative",
                    wind_profile: str = "constant", engineering: tuple[dict, list] | None = None,
                    unit_of=None, risks: list[dict[str, Any]] | None = None,
-                   dispersions: str = "campaign", limits: tuple = ()) -> Path:
+                   dispersions: str = "campaign", limits: tuple = (), settings=None) -> Path:
     """Write the campaign's HTML report; ``worst``: runs re-flown with ``keep_trajectory``
     (:func:`worst_runs`), shown with their trajectories; ``baseline``: the gain-scheduled
     baseline's campaign (results.json's "baseline"), compared requirement by requirement;
@@ -258,7 +259,10 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     ``engineering`` and ``noise_to_command`` (the margins section), ``unit_of`` their units;
     ``risks``: results.json's ``calc_risks`` (None: computed from the runs)."""
     runs = campaign["runs"]
-    fed = ("true positions and states (no sensor model)" if ils_noise_ua is None else
+    ils_model = getattr(settings, "ils_model", "agard")
+    fed = ("true positions and states (no sensor model)" if ils_noise_ua is None and ils_model != "calc" else
+           "ILS deviations with the benchmark's beam noise and LOC displacement, the other states true"
+           if ils_model == "calc" else
            "ILS deviations with beam noise" + (" through a complementary filter" if ils_filter_s > 0 else ""))
     rep = HtmlReport(f"{title} — the law fed {fed}")
     rep.heading("Summary")
@@ -286,9 +290,11 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                       "is evaluated. Each run's runway slope is flown (gear height, ground effect, glide path and "
                       "flare); the wind is each run's mean wind" + _profile(wind_profile) + (
                           ", without turbulence" if turbulence == "none" else
+                          " plus the benchmark's turbulence (first order in time, sigma_u = sigma_v = 0.15 |W33|, "
+                          "sigma_w = 0.77 m/s, each run's own seed)" if turbulence == "calc" else
                           f" plus {turbulence} Dryden turbulence (MIL-F-8785C low-altitude model, each run's own "
                           "seed; the field along the nominal path)") +
-                      ". " + _sensing(ils_noise_ua, ils_filter_s) + " " + _lead(lead, nominal) + " " +
+                      ". " + _sensing(ils_noise_ua, ils_filter_s, ils_model) + " " + _lead(lead, nominal) + " " +
                       _premises(premises) +
                       " A run that does not touch down (or whose integration does not converge) counts as "
                       "violating every requirement.", cls="note")
@@ -322,8 +328,11 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
                       f"{MEAN_SINK_RATE_LIMIT_M_S:.3g} m/s = 10 ft/s on average).")
     rep.image(figure_png(touchdown_figure(runs)), "touchdown values (green box, red lines: the requirements)")
     from ..landing.calc_risk import calc_risks
+    from ..landing.protocol import protocol_gaps
 
-    _calc_risk_section(rep, runs, calc_risks(runs) if risks is None else risks, fed)
+    gaps = (["its settings are not recorded"] if settings is None else
+            protocol_gaps(settings, law_states=getattr(design, "state_names", None)))
+    _calc_risk_section(rep, runs, calc_risks(runs) if risks is None else risks, gaps)
     rep.heading("Integration")
     counts: dict[tuple[str, str, bool], int] = {}
     for r in runs:
@@ -364,7 +373,10 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
         shown = ", ".join(f"{a} {b:g}" for a, b in v.items()) if isinstance(v, dict) else v
         rows.append([f"weight {k} (z = [W_e e_i; W_u u])", shown if shown != "" else "none"])
     rep.table(["item", "value"], rows)
-    if engineering is not None:
+    if engineering is not None and engineering[0] is None:
+        rep.paragraph("Engineering verdict: not computed for this law (tsdesign's frozen-loop analysis builds the "
+                      "loops of TS/LMI designs; a classical law's margins are not derived here).", cls="note")
+    elif engineering is not None:
         from .engineering import engineering_section
 
         engineering_section(rep, engineering[0], engineering[1], unit_of)
@@ -377,7 +389,9 @@ def _scope(design, law_info, fed: str, turbulence: str, wind_profile: str, later
     """The covers / leaves-out facts of a landing campaign."""
     lags = bool(((law_info or {}).get("weights") or {}).get("actuator_lags"))
     wind = "each run's mean wind" + ("" if wind_profile != "log" else " (log profile)")
-    flown = wind + (", no turbulence" if turbulence == "none" else f", {turbulence} Dryden turbulence")
+    wind = wind if wind_profile != "calc" else "each run's mean wind (the benchmark's build-up)"
+    flown = wind + (", no turbulence" if turbulence == "none" else ", the benchmark's turbulence"
+                    if turbulence == "calc" else f", {turbulence} Dryden turbulence")
     if not fed.startswith("true"):
         flown += ", ILS beam noise"
     constraints = ", ".join(design.constraints) if design.constraints else ""
@@ -406,6 +420,10 @@ def _profile(wind_profile: str) -> str:
     if wind_profile == "log":
         return (" at 33 ft, growing with height by MIL-F-8785C's logarithmic profile (1.63 times it at 300 m, "
                 "0.87 times at 5 m; the trim, the crab and the speed reference follow it)")
+    if wind_profile == "calc":
+        return (" built up along the descent as the benchmark does (1.6 times the along-runway wind at 33 ft and "
+                "no crosswind at the start, both at their 33-ft values from 15 m of gear height; the trim, the "
+                "crab and the speed reference follow it)")
     return ", constant with height"
 
 
@@ -417,8 +435,13 @@ def _premises(premises: str) -> str:
     return "The law evaluates its TS weights at the flight model's (ground-relative) body velocities."
 
 
-def _sensing(ils_noise_ua: tuple[float, float] | None, ils_filter_s: float) -> str:
+def _sensing(ils_noise_ua: tuple[float, float] | None, ils_filter_s: float, ils_model: str = "agard") -> str:
     """What the law and the guidance see, in one sentence."""
+    if ils_model == "calc":
+        return ("The law and the guidance see h and y derived from the benchmark's ILS deviations (first-order "
+                "noise of 0.5 s, 2.5 uA on the localizer and 10 uA on the glide slope, the run's LOC displacement "
+                "as a bias, 625 uA per degree of glide); the radio altimeter takes over the height below twice the "
+                "flare height; every other state is read true.")
     if ils_noise_ua is None:
         return "The law and the guidance see the true positions."
     filt = (f"through a {ils_filter_s:g} s complementary filter with inertial velocity" if ils_filter_s > 0

@@ -151,7 +151,8 @@ def _result(loop: ClosedLoop, i: int, d: Decided, dt: float, integration: dict[s
              "checks": d.checks, "rhs": integration["rhs"]}
     return ClosedLoopResult(
         law=loop.law.name, t=np.arange(kd + 1) * dt, x=X, u_command=res.U_cmd[j, sl], u=res.U[j, sl], x_m=Xm,
-        y=X[:, loop.yi], y_m=Xm @ loop.Cm.T + Rs @ loop.Dm.T, e_i=Z[:, n + m + nm:], r=Rs, beta=B, p=P,
+        y=X[:, loop.yi], y_m=Xm @ loop.Cm.T + Rs @ loop.Dm.T, e_i=Z[:, n + m + nm:n + m + nm + loop.ny], r=Rs,
+        beta=B, p=P,
         outside=res.OUT[j, sl], saturated=res.SAT[j, sl], frozen=res.FRZ[j, sl],
         state_names=tuple(plant.state_names), input_names=tuple(plant.input_names), output_names=loop.outputs,
         y0=loop.y0[i], u_trim=loop.u_trim[i], limits=(loop.lo[i], loop.hi[i]),

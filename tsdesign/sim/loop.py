@@ -27,6 +27,16 @@ actuator j is commanded beyond a position limit and K3[j, k]·ė_k would push it
 further; "none".  Rate limiting acts on neither.  Back-calculation is
 continuous in the state, clamping is not (docs/integration.md).
 
+A law with states of its own (a classical law's integrators and mode holds:
+``law.controller_states`` > 0, :class:`DynamicLaw`) appends them to the loop's
+state, z = [x, d, x_m, e_i, x_c], and computes its commands and ẋ_c itself from
+what the loop hands it: the sensed and true plant states, the plant's state
+derivative at the actuators' positions (its accelerometers' source), the wind
+and the references.  Such a law needs lagged actuators (its command does not
+reach the plant within the same evaluation) and is continuous only (no
+sample-and-hold); the loop's output-error integrals are still integrated (the
+convergence check reads them) but no anti-windup acts on them.
+
 Every product is row-wise (:mod:`.rows`), so a run's numbers do not depend on
 the runs beside it.  :class:`tsdesign.landing.compiled.CompiledLandingLoop` is
 a second implementation of :meth:`ClosedLoop.evaluate` for the 6-DOF landing,
@@ -47,13 +57,24 @@ from ..polytope.actuators import POSITION_SUFFIX
 from .blocks import PlantRows, Wind
 from .rows import FixedProduct, least_squares_rows, matvec, take_rows
 
-__all__ = ["ANTI_WINDUP", "ClosedLoop", "Evaluation"]
+__all__ = ["ANTI_WINDUP", "ClosedLoop", "DynamicLaw", "Evaluation"]
 
 _BLOCKS = ("plant", "law", "reference", "wind", "sensor", "end")
 
 ANTI_WINDUP = ("clamp", "back-calculation", "none")
 
 _FIRST = np.zeros(1, dtype=int)  # the one row of a single run
+
+
+class DynamicLaw:
+    """What the loop needs of a law with states of its own (module docstring): ``name``,
+    ``state_names`` (empty: the law reads the plant through :meth:`evaluate`),
+    ``premise_names``, ``controller_states`` (n_c > 0), ``controller_state_names``, ``take(idx)``,
+    ``initial(x_trim (R, n), u_trim (R, m)) -> (R, n_c)`` and ``evaluate(t, x, x_seen, xdot,
+    wind, x_c, r) -> (u_cmd (R, m), ẋ_c (R, n_c))``."""
+
+    controller_states = 0
+    controller_state_names: tuple[str, ...] = ()
 
 
 @dataclass(slots=True)
@@ -154,7 +175,14 @@ class ClosedLoop:
         self.nts = self.ti.size
         self._ti = _as_slice(self.ti)  # a view where the columns are contiguous (the same numbers)
         self._yi = _as_slice(self.yi)
-        self.z0 = np.concatenate([x_trim, u_trim, self.xm0, np.zeros((x_trim.shape[0], self.ny))], axis=1)
+        self.nc = int(getattr(law, "controller_states", 0) or 0)
+        parts = [x_trim, u_trim, self.xm0, np.zeros((x_trim.shape[0], self.ny))]
+        if self.nc:
+            if getattr(self.act, "_any_direct", False):
+                raise InvalidInput(f"the law {law.name!r} has states of its own: every actuator must have a lag "
+                                   "(its command reaches the plant through the actuator state)")
+            parts.append(np.asarray(law.initial(x_trim, u_trim), dtype=float).reshape(x_trim.shape[0], self.nc))
+        self.z0 = np.concatenate(parts, axis=1)
         self._tiled: dict[int, ClosedLoop] = {}
 
     # -- rows ----------------------------------------------------------------------------------
@@ -251,7 +279,28 @@ class ClosedLoop:
 
     def command(self, t: np.ndarray, z: np.ndarray):
         """(u_cmd, schedule, r) of the law at z as sensed (the held value of a sampled law)."""
+        if self.nc:
+            raise InvalidInput(f"the law {self.law.name!r} has states of its own: it runs continuously "
+                               "(no sample-and-hold)")
         return self.law_at(t, self.seen(t, z))
+
+    def _dynamic(self, t: np.ndarray, z: np.ndarray, zs: np.ndarray, free: bool, wind_offset, frozen: bool
+                 ) -> Evaluation:
+        """:meth:`evaluate` of a law with states of its own (module docstring)."""
+        n, m, nm, ny = self.n, self.m, self.nm, self.ny
+        lo, hi = (np.full_like(self.lo, -np.inf), np.full_like(self.hi, np.inf)) if free else (self.lo, self.hi)
+        x, d, xm, xc = z[:, :n], z[:, n:n + m], z[:, n + m:n + m + nm], z[:, n + m + nm + ny:]
+        w = None if self.wind is None else self.wind.at(t, x, wind_offset)
+        dx, left = self.plant.evaluate(t, x, d, w)  # lagged actuators: the plant receives their positions
+        r = self.references(t, zs, False)
+        u_cmd, dxc = self.law.evaluate(t, x, zs[:, :n], dx, w, xc, r)
+        target = np.minimum(np.maximum(u_cmd, lo), hi)
+        u, dd = self.act.output_and_rates(d, target)
+        dxm = self._Am(xm) + self._Bm(r)
+        de = zs[:, self._yi] - (self._Cm(xm) + self._Dm(r))
+        fro = np.zeros(de.shape, dtype=bool) if frozen else None
+        return Evaluation(np.concatenate([dx, dd, dxm, de, dxc], axis=1), u_cmd, r, None,
+                          np.zeros(z.shape[0], dtype=bool), None, None, fro, left, None if free else u)
 
     def evaluate(self, t: np.ndarray, z: np.ndarray, *, free: bool = False, wind_offset: np.ndarray | None = None,
                  held=None, frozen: bool = False) -> Evaluation:
@@ -276,9 +325,11 @@ class ClosedLoop:
             ev.zdot[bad], ev.u_cmd[bad] = np.nan, np.nan
             return ev
         n, m, nm = self.n, self.m, self.nm
+        zs = z if self.sensor is None else self.seen(t, z)
+        if self.nc:
+            return self._dynamic(t, z, zs, free, wind_offset, frozen)
         lo, hi = (np.full_like(self.lo, -np.inf), np.full_like(self.hi, np.inf)) if free else (self.lo, self.hi)
         x, d, xm = z[:, :n], z[:, n:n + m], z[:, n + m:n + m + nm]
-        zs = z if self.sensor is None else self.seen(t, z)
         if held is None:
             u_cmd, sch, r = self.law_at(t, zs, one)
         else:
