@@ -215,6 +215,13 @@ def _interval(v: list[float]) -> str:
     return f"[{num(v[0], 2)}, {num(v[1], 2)}]"
 
 
+def _risk_summary(risks: list[dict[str, Any]]) -> str:
+    """'; Table 6 met' or the risks it misses, read as the benchmark does (Gaussian tails)."""
+    missed = [r["event"] for r in risks if r.get("margin_decades") is None and r.get("p_gaussian") is None
+              and r.get("violations")] + [r["event"] for r in risks if (r.get("margin_decades") or 0) < 0]
+    return "; Table 6 met (Gaussian tails)" if not missed else "; Table 6 missed: " + ", ".join(missed)
+
+
 def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
     camps = [n for n in recs if n.startswith("landing_campaign_")]
     mcs = [n for n in recs if n.startswith("landing_mc_")]
@@ -232,14 +239,18 @@ def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
     for n in camps:
         rec = recs[n]
         f = rec["figures"]
+        proto = f.get("protocol", "tsdesign")
         out.append(f"\n## {f['recipe']} — {f['runs']} runs, seed {f['seed']}"
-                   + (", the benchmark's Table 5 dispersions" if f.get("dispersions") == "calc" else "")
+                   + (f", protocol '{proto}'" if proto != "tsdesign" else
+                      ", the benchmark's Table 5 dispersions" if f.get("dispersions") == "calc" else "")
                    + "".join(f", {k} = {v:g}" for k, v in f.get("limits") or []) + "\n\n")
         out.append(f"`{f['command']}`: exit status {f['exit_status']}, {num(f['wall_s'])} s; "
                    f"{f['condition']} design, γ = {num(f['gamma'], 5)}; premises {f.get('premises')}, "
                    f"wind profile {f.get('wind_profile')}, turbulence {f.get('turbulence')}"
                    + (f", ILS noise {f['ils_noise_ua']} µA" if f.get("ils_noise_ua") else "")
-                   + (", **the benchmark's Table 5 dispersions with clipping, runway altitude, approach-speed rule and "
+                   + (f", **the benchmark's protocol '{proto}'**; softer than the benchmark where: "
+                      + "; ".join(f.get("softer_than_benchmark") or []) if proto != "tsdesign" else
+                      ", **the benchmark's Table 5 dispersions with clipping, runway altitude, approach-speed rule and "
                       "the start 30 m below the beam** (not the lateral start offset, the benchmark's turbulence and "
                       "ILS models, or the measured-output rule)" if f.get("dispersions") == "calc" else "")
                    + ("; **a limit-risk campaign**, fixed in every run: "
@@ -280,9 +291,13 @@ def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
                              [[v["requirement"], f"{v['violations']}/{v['evaluated']}", _interval(v["interval"])]
                               for v in b["violations"]]))
         if f.get("calc_risks"):
+            gear = f.get("protocol") is not None  # records since the gear's outputs
             out.append("\nRead as the benchmark reads risks (a Gaussian fitted to each output over these runs, its "
-                       "tail beyond the limit, against Table 6; the c.g.'s quantities, on this campaign's softer "
-                       "protocol):\n\n")
+                       "tail beyond the limit, against Table 6; "
+                       + ("the main gear's outputs HTP60, XTP, VZTP, YTP, PHI, SSTP" if gear else
+                          "the c.g.'s quantities, recorded before the gear's outputs")
+                       + (", on this campaign's protocol" if gear else ", on this campaign's softer protocol")
+                       + "):\n\n")
             out.append(table(["risk", "event", "Gaussian risk", "threshold average / limit", "count",
                               "margin (decades)"],
                              [[r["risk"], r["event"], r["p_gaussian"],
@@ -455,11 +470,14 @@ def readme_table(recs: dict[str, dict[str, Any]]) -> str:
             f"{flown} flown through both manoeuvres (converged); {num(f['wall_s'], 3)} s wall", "comparison.md")
     for name in sorted(n for n in recs if n.startswith("landing_campaign_")):
         f = recs[name]["figures"]
+        proto = f.get("protocol", "tsdesign")
         row(name, f"{f['recipe']}: {f['runs']} landings, seed {f['seed']}"
-            + (", the benchmark's Table 5 dispersions" if f.get("dispersions") == "calc" else "")
+            + (f", protocol '{proto}'" if proto != "tsdesign" else
+               ", the benchmark's Table 5 dispersions" if f.get("dispersions") == "calc" else "")
             + ("".join(f", {k} = {v:g}" for k, v in f.get("limits") or [])),
-            f"{f['within_every_requirement']} of {f['runs']} within every requirement (a count); "
-            f"{num(f['wall_s'], 3)} s wall", "landings.md")
+            f"{f['within_every_requirement']} of {f['runs']} within every requirement (a count)"
+            + (_risk_summary(f["calc_risks"]) if proto != "tsdesign" and f.get("calc_risks") else "")
+            + f"; {num(f['wall_s'], 3)} s wall", "landings.md")
     for name in sorted(n for n in recs if n.startswith("landing_risk_")):
         r = recs[name]["figures"]["risk"]
         row(name, f"{r['risk']} ({r['event']}) of the 6-DOF autoland, below what counting reaches (unclipped "

@@ -222,3 +222,34 @@ def test_a_protocol_in_the_recipe_may_not_be_contradicted(tmp_path):
     path.write_text(text)
     with pytest.raises(ModelDefinitionError, match="contradicts 'landing.protocol'"):
         load_recipe(path)
+
+
+def test_the_crosswind_search_stops_at_the_first_level_that_misses_table_6(monkeypatch):
+    """Campaigns whose gear sink rate grows with the crosswind: the capability is the last level
+    before the first miss, and the levels above it are not flown."""
+    import tsdesign.landing.campaign as campaign
+    from tsdesign.landing.crosswind import crosswind_capability, meets_table6
+    from tsdesign.landing.flight import AutolandDesign
+
+    flown = []
+
+    def fake(bundle, runs, seed, **kw):
+        s = bundle.settings
+        k = dict(s.limits).get("crosswind_kt", s.crosswind_max_kt)
+        flown.append((k, "limit" if s.limits else "average"))
+        rng = np.random.default_rng(int(k))
+        v = rng.normal(2.0 + 0.25 * k, 0.5, runs)  # P(VZTP > 10) crosses 1e-6 between 20 and 25 kt
+        return {"runs": [{"status": "touched down", "htp60_m": 12.0, "xtp_m": 400.0, "vztp_ft_s": float(x),
+                          "ytp_m": 0.0, "phi_deg": 0.0, "sstp_deg": 0.0} for x in v], "wall_s": 0.0}
+
+    monkeypatch.setattr(campaign, "run_campaign", fake)
+    bundle = AutolandDesign(None, None, None, "a310", with_protocol(LandingSettings(), "calc"), channel="runway")
+    res = crosswind_capability(bundle, runs=400, seed=0, levels=(10, 15, 20, 25, 30))
+    assert res["crosswind_capability_kt"] == 20.0
+    assert [lv["crosswind_kt"] for lv in res["levels"]] == [10.0, 15.0, 20.0, 25.0]
+    assert (30.0, "average") not in flown and (25.0, "limit") in flown
+    ok, missed = meets_table6(res["levels"][-1]["average"]["calc_risks"], "average")
+    assert not ok and missed == ["VZTP > 10 ft/s"]
+    assert meets_table6(res["levels"][-1]["limit"]["calc_risks"], "limit") == (True, [])
+    with pytest.raises(InvalidInput, match="'calc' dispersions"):
+        crosswind_capability(dataclasses.replace(bundle, settings=LandingSettings()), runs=10, seed=0)

@@ -83,7 +83,7 @@ def test_bad_settings_are_named(kwargs, fragment):
 
 @pytest.mark.slow
 def test_on_landings_subset_simulation_agrees_with_a_direct_campaign_at_1e_2():
-    """The 6-DOF autoland, its sink-rate requirement tightened to the 98.5th percentile of a
+    """The 6-DOF autoland, its gear sink-rate risk (VZTP, ft/s) tightened to the 98.5th percentile of a
     direct campaign of 300 landings over the same dispersions (the same disturbance seed held):
     subset simulation's estimate lies inside that campaign's 95 % Clopper-Pearson interval."""
     from dataclasses import replace
@@ -97,7 +97,7 @@ def test_on_landings_subset_simulation_agrees_with_a_direct_campaign_at_1e_2():
     bundle, _ = design_autoland("synthesis/a310_autoland.toml")
     u = np.random.default_rng(11).standard_normal((300, 8))
     direct = fly_landings(bundle, params_from_normal(u))
-    sinks = np.array([r["sink_rate_m_s"] if r["status"] == "touched down" else np.inf for r in direct])
+    sinks = np.array([r["vztp_ft_s"] if r["status"] == "touched down" else np.inf for r in direct])
     limit = float(np.quantile(sinks, 0.985))
     k = int(np.sum(sinks > limit))
     lo, hi = clopper_pearson(k, len(sinks))

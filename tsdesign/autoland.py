@@ -118,6 +118,15 @@ def design_baseline(recipe, bundle: AutolandDesign, plant) -> AutolandDesign | N
     return dataclasses.replace(bundle, design=blend, ts_model=grid, info=info)
 
 
+def with_crosswind_range(settings, crosswind_max_kt: float):
+    """``settings`` with the "calc" draws' crosswind clipped to ±``crosswind_max_kt`` (refused for the
+    unclipped "campaign" draws)."""
+    if settings.dispersions != "calc":
+        raise ModelDefinitionError(f"--crosswind-max-kt {crosswind_max_kt:g}: widens the range of the 'calc' "
+                                   f"dispersions; this campaign draws {settings.dispersions!r} (unclipped)")
+    return dataclasses.replace(settings, crosswind_max_kt=float(crosswind_max_kt))
+
+
 def convergence_reference():
     """The reference model a law without one is flown with: first order, 5 s on u, h and y and 2 s
     on ψ (the 6-DOF recipe's).  The guidance's references pass through it only for the
@@ -223,13 +232,15 @@ def _fly_kept(bundle: AutolandDesign, params: dict[str, Any]) -> dict[str, Any]:
 def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, seed: int = 0, workers: int = 1,
                 scheduler: str | None = None, batch_size: int = DEFAULT_BATCH_SIZE,
                 progress: bool | None = None, dispersions: str | None = None,
-                limits: dict[str, float] | None = None, protocol: str | None = None) -> dict[str, Any]:
+                limits: dict[str, float] | None = None, protocol: str | None = None,
+                crosswind_max_kt: float | None = None) -> dict[str, Any]:
     """Design, fly the nominal landings (no wind; 15 kt of headwind) and the
     campaign, write the outputs (module docstring); returns results.json's content.
     ``dispersions`` replaces the recipe's ``landing.dispersions`` ("campaign" or "calc");
     ``limits`` fixes parameters in every campaign run (a limit-risk campaign: its risks are read
     against Table 6's limit thresholds); ``protocol`` replaces the recipe's ``landing.protocol``
-    (:mod:`tsdesign.landing.protocol`)."""
+    (:mod:`tsdesign.landing.protocol`); ``crosswind_max_kt`` widens the "calc" draws' crosswind range
+    (the average risk at a crosswind level, the benchmark's step 1)."""
     from .landing.benchmark import DISPERSION_SETS, check_limits
     from .landing.protocol import PROTOCOLS
 
@@ -248,6 +259,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
     if limits:
         bundle = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings,
                                                                           limits=tuple(sorted(limits.items()))))
+    if crosswind_max_kt is not None:
+        bundle = dataclasses.replace(bundle, settings=with_crosswind_range(bundle.settings, crosswind_max_kt))
     timings["design"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     engineering = (None, []) if step is None else _engineering(bundle, recipe, step, aug)
@@ -320,3 +333,28 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
         (tmp / "results.json").write_text(dumps(results))
     return results
 
+
+
+def run_crosswind(recipe_path: str | Path, out: str | Path, *, runs: int = 200, seed: int = 0, workers: int = 1,
+                  scheduler: str | None = None, batch_size: int = DEFAULT_BATCH_SIZE, protocol: str | None = None,
+                  levels=None, progress: bool | None = None) -> dict[str, Any]:
+    """``tsdesign crosswind``: the crosswind capability of the recipe's law
+    (:func:`tsdesign.landing.crosswind.crosswind_capability`), written as ``results.json``
+    (``crosswind_capability_kt``) and ``report.html`` (the risks against the crosswind)."""
+    from .landing.crosswind import CROSSWIND_LEVELS_KT, crosswind_capability
+    from .report.crosswind import crosswind_report
+
+    if not (isinstance(seed, int) and seed >= 0):
+        raise ModelDefinitionError(f"--seed must be an integer >= 0, got {seed!r}")
+    check_campaign(runs, batch_size, workers, scheduler)
+    final = check_destination(out)
+    t0 = time.perf_counter()
+    bundle, recipe, _, _ = _design(recipe_path, progress, protocol=protocol)
+    res = crosswind_capability(bundle, runs=runs, seed=seed, levels=levels or CROSSWIND_LEVELS_KT, workers=workers,
+                               scheduler=scheduler, batch_size=batch_size, progress=progress)
+    results = {"recipe": recipe.name, "law": bundle.design.as_dict().get("name", bundle.settings.law),
+               "protocol": describe_protocol(bundle.settings), **res, "wall_s": time.perf_counter() - t0}
+    with output_folder(final) as tmp:
+        crosswind_report(tmp / "report.html", results)
+        (tmp / "results.json").write_text(dumps(results))
+    return results

@@ -160,6 +160,10 @@ def _cmd_landing(args: argparse.Namespace) -> int:
     from .autoland import landing_settings
 
     settings = landing_settings(rec, protocol=args.protocol, dispersions=args.dispersions)  # refusals before the cost
+    if args.crosswind_max_kt is not None:
+        from .autoland import with_crosswind_range
+
+        settings = with_crosswind_range(settings, args.crosswind_max_kt)
     print(f"protocol: {settings.protocol}", flush=True)
     from .landing.campaign import core_seconds_per_landing
 
@@ -168,6 +172,7 @@ def _cmd_landing(args: argparse.Namespace) -> int:
           "the batch cannot converge up to a minute (the progress bar gives the ETA)", flush=True)
     res = run_landing(args.recipe, out, runs=args.runs, seed=args.seed, workers=args.workers,
                       dispersions=args.dispersions, limits=limits or None, protocol=args.protocol,
+                      crosswind_max_kt=args.crosswind_max_kt,
                       scheduler=args.scheduler, batch_size=args.batch_size)
     for r in res["nominal"]:
         print(f"{r['case']}: {r['status'][:120]}")
@@ -281,13 +286,49 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_crosswind(args: argparse.Namespace) -> int:
+    """The crosswind capability of an autoland recipe's law (the benchmark's score)."""
+    from .autoland import landing_settings, run_crosswind
+    from .landing.campaign import check_campaign, core_seconds_per_landing
+    from .landing.crosswind import CROSSWIND_LEVELS_KT
+    from .recipe import load_recipe
+
+    levels = CROSSWIND_LEVELS_KT
+    if args.levels is not None:
+        try:
+            levels = tuple(float(v) for v in args.levels.split(","))
+        except ValueError:
+            raise ModelDefinitionError(f"--levels {args.levels!r}: must be increasing numbers of knots separated "
+                                       "by commas, e.g. 10,20,30") from None
+        if not levels or sorted(levels) != list(levels) or any(not 0 < k <= 60 for k in levels):
+            raise ModelDefinitionError(f"--levels {args.levels!r}: must be increasing numbers of knots in (0, 60]")
+    check_campaign(args.runs, args.batch_size, args.workers, args.scheduler)
+    rec = load_recipe(args.recipe)
+    settings = landing_settings(rec, protocol=args.protocol)
+    if settings.dispersions != "calc":
+        raise ModelDefinitionError(f"{rec.path.name}: the crosswind capability is read on the 'calc' dispersions; "
+                                   f"this recipe draws {settings.dispersions!r} (use --protocol calc or "
+                                   "calc-true-states)")
+    out = Path(args.out) if args.out else Path("reports") / rec.path.stem / "crosswind"
+    print(f"cost: up to {len(levels)} levels x 2 campaigns x {args.runs} landings "
+          f"({2 * len(levels) * args.runs} landings); {core_seconds_per_landing(settings)}", flush=True)
+    res = run_crosswind(args.recipe, out, runs=args.runs, seed=args.seed, workers=args.workers,
+                        scheduler=args.scheduler, batch_size=args.batch_size, protocol=args.protocol, levels=levels)
+    for lv in res["levels"]:
+        print(f"{lv['crosswind_kt']:g} kt: average {'met' if lv['average']['met'] else 'missed'}, "
+              f"limit {'met' if lv['limit']['met'] else 'missed'}")
+    cap = res["crosswind_capability_kt"]
+    print(f"crosswind capability: {'none of the levels' if cap is None else f'{cap:g} kt'}; report: "
+          f"{out / 'report.html'}")
+    return 0
+
+
 def _cmd_risk(args: argparse.Namespace) -> int:
     """Table 6 risks of an autoland recipe's law by subset simulation (and importance sampling),
     beside the Gaussian tail and the Clopper-Pearson interval of a direct campaign."""
     from ._json import dumps
     from ._outputs import check_destination, output_folder
     from .autoland import design_autoland
-    from .landing.benchmark import requirement
     from .landing.calc_risk import CALC_RISKS
     from .landing.rare import landing_risk, risk_event
     from .report.risk import risk_report
@@ -311,7 +352,7 @@ def _cmd_risk(args: argparse.Namespace) -> int:
     lateral = bundle.channel == "runway"
     rows = []
     for r in risks:
-        if r.quantity is None or (not lateral and requirement(r.quantity).lateral):
+        if r.quantity is None or (not lateral and r.lateral):
             rows.append({"risk": r.risk, "event": r.event,
                          "note": r.note if r.quantity is None else "not evaluated (longitudinal plant)"})
             continue
@@ -506,11 +547,30 @@ def _parser() -> argparse.ArgumentParser:
                          "build-up, turbulence, ILS noise and its measured-output rule, which refuses a law reading "
                          "an unmeasured signal), 'calc-true-states' the same without the rule (softer: labelled), "
                          "'tsdesign' the recipe's [landing] as written; default: the recipe's landing.protocol")
+    la.add_argument("--crosswind-max-kt", type=float, metavar="K",
+                    help="clip the 'calc' draws' crosswind to +-K kt instead of Table 5's 20 (the average risk at "
+                         "that crosswind level, the benchmark's step 1)")
     la.add_argument("--limit", action="append", metavar="NAME=VALUE",
                     help="fix a parameter in every run (a limit-risk campaign, read against Table 6's limit "
                          "thresholds): crosswind_kt, headwind_kt, mass_t, xcg_percent_mac, runway_altitude_ft, "
                          "isa_deviation_degC, runway_slope_percent, glide_slope_deg (repeatable)")
     la.set_defaults(func=_cmd_landing)
+    cw = sub.add_parser("crosswind", help="the crosswind capability of an autoland: the largest crosswind at which "
+                                          "the average and the limit risks both meet Table 6")
+    cw.add_argument("recipe", help="an autoland recipe flown on the 'calc' dispersions "
+                                   "(synthesis/a310_calc_baseline.toml)")
+    cw.add_argument("--runs", type=int, default=200, help="landings per campaign (two campaigns per level; "
+                                                          "default 200)")
+    cw.add_argument("--seed", type=int, default=0, help="campaign seed")
+    cw.add_argument("--workers", type=int, default=1, help="Dask worker processes (default 1: no Dask)")
+    cw.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:port)")
+    cw.add_argument("--batch-size", type=int, default=DEFAULT_BATCH_SIZE, help="landings per batch")
+    cw.add_argument("--protocol", choices=("tsdesign", "calc", "calc-true-states"),
+                    help="the evaluation protocol (default: the recipe's landing.protocol)")
+    cw.add_argument("--levels", help="the crosswind levels searched, kt, increasing, comma-separated "
+                                     "(default 10,15,20,25,30,35)")
+    cw.add_argument("--out", help="output folder (default: reports/<recipe>/crosswind)")
+    cw.set_defaults(func=_cmd_crosswind)
     ri = sub.add_parser("risk", help="Table 6 risks of an autoland by subset simulation and importance sampling")
     ri.add_argument("recipe", help="an autoland recipe (synthesis/a310_autoland.toml)")
     ri.add_argument("--event", action="append", help="a Table 6 risk by name, e.g. 'hard landing (average)' "

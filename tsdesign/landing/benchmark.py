@@ -233,13 +233,14 @@ def _fix(run: dict[str, Any], limits: dict[str, float]) -> dict[str, Any]:
 
 
 def draw_runs(n: int, seed: int, *, start: int = 0, dispersions: str = "campaign",
-              limits: dict[str, float] | None = None) -> list[dict[str, Any]]:
+              limits: dict[str, float] | None = None, crosswind_max_kt: float = 20.0) -> list[dict[str, Any]]:
     """Parameters of runs ``start .. start + n - 1`` of the campaign with ``seed``
     (each from its own stream; module docstring).  ``dispersions``: "campaign" (tsdesign's
     campaign: Table 5's laws without its clipping, on the beam) or "calc" (:func:`draw_calc`:
     Table 5 with its clipping, the runway altitude and the approach-speed rule).  ``limits``:
     parameters fixed in every run (:data:`LIMIT_PARAMETERS`: a limit-risk campaign, [CALC] §1
-    step 2), the other draws unchanged."""
+    step 2), the other draws unchanged.  ``crosswind_max_kt``: the "calc" draws' crosswind clipped
+    to ±this (20 kt: Table 5; wider for the average risk at a crosswind level sought, step 1)."""
     from ..errors import InvalidInput
 
     if not (isinstance(n, int) and n >= 0) or not (isinstance(seed, int) and seed >= 0):
@@ -248,7 +249,9 @@ def draw_runs(n: int, seed: int, *, start: int = 0, dispersions: str = "campaign
         raise InvalidInput(f"dispersions must be one of {DISPERSION_SETS}, got {dispersions!r}")
     limits = dict(limits or {})
     check_limits(limits)
-    draw = _draw if dispersions == "campaign" else draw_calc
+    if not (isinstance(crosswind_max_kt, int | float) and 0.0 < crosswind_max_kt <= 60.0):
+        raise InvalidInput(f"crosswind_max_kt must be a number in (0, 60] kt, got {crosswind_max_kt!r}")
+    draw = _draw if dispersions == "campaign" else (lambda rng: draw_calc(rng, crosswind_max_kt))
     return [_fix({"run": i, **draw(np.random.default_rng(np.random.SeedSequence([seed, i])))}, limits)
             for i in range(start, start + n)]
 
@@ -266,7 +269,7 @@ def approach_speed_m_s(mass_kg: float, headwind_m_s: float) -> float:
     return v_ref + max(2.572, headwind_m_s / 3.0)
 
 
-def draw_calc(rng: np.random.Generator) -> dict[str, Any]:
+def draw_calc(rng: np.random.Generator, crosswind_max_kt: float = 20.0) -> dict[str, Any]:
     """One run's parameters by [CALC] Table 5 with its clipping (winds at 33 ft: 10 kt tail to
     30 kt head, ±20 kt across; runway slope ±2 %; glide slope −3.15 … −2.85°; LOC displacement
     ±5 µA), the runway altitude (its piecewise-uniform law; the density follows it), the ISA
@@ -275,7 +278,7 @@ def draw_calc(rng: np.random.Generator) -> dict[str, Any]:
     localizer, and the LOC displacement (a bias of the benchmark's ILS model,
     :meth:`~.ils.ILSReceiver.calc`)."""
     head = float(np.clip(rng.normal(7.5, 7.5), -10.0, 30.0) * KT_M_S)
-    cross = float(np.clip(rng.normal(0.0, 7.0), -20.0, 20.0) * KT_M_S)
+    cross = float(np.clip(rng.normal(0.0, 7.0), -crosswind_max_kt, crosswind_max_kt) * KT_M_S)
     mass = float(rng.uniform(120e3, 180e3))
     xcg = float(rng.uniform(15.0, 41.0))
     probs = np.array([b[2] for b in RUNWAY_ALTITUDE_BINS_FT])

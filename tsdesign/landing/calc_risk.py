@@ -46,6 +46,7 @@ class CalcRisk:
     note: str = ""
     unit: str = ""
     below: bool = False
+    lateral: bool = False  # the event concerns the lateral axis (not evaluated on the plane of symmetry)
 
     def margin(self, values):
         """The distance of ``values`` (floats or an array) inside the limit: negative beyond it."""
@@ -69,10 +70,10 @@ CALC_RISKS = (
     CalcRisk("hard landing (limit)", "VZTP > 12 ft/s", "vztp_ft_s", 12.0, False, None, 1e-5,
              f"{_GEAR} sink rate relative to the runway", "ft/s"),
     CalcRisk("decentred landing", "|YTP| > 15 m", "ytp_m", 15.0, True, 1e-6, 1e-5, f"{_GEAR} lateral deviation",
-             "m"),
-    CalcRisk("steep bank", "|PHI| > 12 deg", "phi_deg", 12.0, True, 1e-8, 1e-7, "", "deg"),
+             "m", lateral=True),
+    CalcRisk("steep bank", "|PHI| > 12 deg", "phi_deg", 12.0, True, 1e-8, 1e-7, "", "deg", lateral=True),
     CalcRisk("steep sideslip", "|SSTP| > 14 deg", "sstp_deg", 14.0, True, 1e-6, 1e-5,
-             f"{_GEAR} ground track to the body axis", "deg"),
+             f"{_GEAR} ground track to the body axis", "deg", lateral=True),
 )
 
 

@@ -114,7 +114,8 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
         raise InvalidInput(f"batch_size must be an integer >= 1, got {batch_size!r}")
     if not (isinstance(workers, int) and workers >= 1):
         raise InvalidInput(f"workers must be an integer >= 1, got {workers!r}")
-    params = draw_runs(runs, seed, dispersions=bundle.settings.dispersions, limits=dict(bundle.settings.limits))
+    params = draw_runs(runs, seed, dispersions=bundle.settings.dispersions, limits=dict(bundle.settings.limits),
+                       crosswind_max_kt=bundle.settings.crosswind_max_kt)
     on_dask = workers > 1 or scheduler is not None
     if on_dask:  # every worker gets a batch: batch_size is an upper bound
         batch_size = min(batch_size, max(1, -(-len(params) // max(workers, 2))))
@@ -174,6 +175,7 @@ def core_seconds_per_landing(settings) -> str:
     numpy loop that an ILS block, the benchmark's wind build-up or the baseline law keep it on, 2-4)."""
     numpy = (settings.ils_model == "calc" or settings.ils_noise_ua is not None or settings.wind_profile == "calc"
              or settings.law != "ts-lmi")
-    return ("a batched 6-DOF landing takes about 2-4 core-seconds (the loop runs on numpy: the ILS block, the "
-            "wind build-up or the baseline law is outside the compiled kernel)" if numpy else
+    return ("a batched 6-DOF landing takes about 0.4 core-seconds in batches of 500 and up to 4 in small ones (the "
+            "loop runs on numpy: the ILS block, the wind build-up or the baseline law is outside the compiled "
+            "kernel)" if numpy else
             "a batched 6-DOF landing takes about 0.05 core-seconds")

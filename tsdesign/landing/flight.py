@@ -116,6 +116,8 @@ class LandingSettings:
     dispersions: str = "campaign"
     # parameters fixed in every run of a campaign (benchmark.LIMIT_PARAMETERS: a limit-risk campaign), as pairs
     limits: tuple[tuple[str, float], ...] = ()
+    # the "calc" draws' crosswind clipped to +-this (kt): Table 5's 20, or wider (an average risk at that level)
+    crosswind_max_kt: float = 20.0
     # the ILS beam noise's standard deviations (localizer, glide slope) in uA: the law then flies from the
     # ILS-derived positions (ils.ILSReceiver); None: from the true positions
     ils_noise_ua: tuple[float, float] | None = None
@@ -150,6 +152,9 @@ class LandingSettings:
                 1 <= self.max_refinements <= MAX_REFINEMENTS):
             raise InvalidInput(f"landing.max_refinements must be an integer in [1, {MAX_REFINEMENTS}], "
                                f"got {self.max_refinements!r}")
+        if not (math.isfinite(self.crosswind_max_kt) and 0.0 < self.crosswind_max_kt <= 60.0):
+            raise InvalidInput(f"landing.crosswind_max_kt must be a number in (0, 60] kt, "
+                               f"got {self.crosswind_max_kt!r}")
         for k in ("fade_s", "decrab_height_m", "ils_filter_s"):
             v = getattr(self, k)
             if not (math.isfinite(v) and v >= 0):

@@ -49,7 +49,7 @@ def risk_report(path: str | Path, results: dict[str, Any]) -> Path:
         "run found. The turbulence and ILS-noise realisation is held (one seed for every sample): these are risks "
         "given that realisation, on tsdesign's campaign protocol (softer than the benchmark's: the law reads true "
         "states unless the recipe's ILS model says otherwise, runs start on the beams, the runway altitude is not "
-        "dispersed; the outputs are the c.g.'s).", cls="note")
+        "dispersed); the outputs are the benchmark's, of the main gear.", cls="note")
     rows = []
     for r in results["risks"]:
         if "subset" not in r:
