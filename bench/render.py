@@ -225,7 +225,7 @@ def _risk_summary(risks: list[dict[str, Any]]) -> str:
 def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
     camps = [n for n in recs if n.startswith("landing_campaign_")]
     mcs = [n for n in recs if n.startswith("landing_mc_")]
-    if not camps and not mcs and not any(n.startswith("landing_risk_") for n in recs):
+    if not camps and not mcs and not any(n.startswith(("landing_risk_", "crosswind_")) for n in recs):
         return None
     out = [HEADER, "# A310 landing campaigns\n\n",
            "`tsdesign landing RECIPE --runs N --seed S`: N landings over the CALC dispersions, each "
@@ -308,6 +308,24 @@ def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
                               for r in f["calc_risks"]]))
         out.append("\nStages (s): " + ", ".join(f"{k} {num(v)}" for k, v in f["timings_s"].items()) + ".\n\n")
         out.append(provenance(rec))
+    winds = [n for n in recs if n.startswith("crosswind_")]
+    if winds:
+        out.append("\n## Crosswind capability\n\n`python bench/crosswind.py RECIPE`: `tsdesign crosswind`, the "
+                   "benchmark's score — per crosswind level K a campaign with the crosswind's range widened to ±K "
+                   "(the average risk) and one with it fixed at +K (the limit risk), each read against Table 6 from "
+                   "Gaussian tails; the search stops at the first level that misses.\n\n")
+        for n in winds:
+            f = recs[n]["figures"]
+            cap = f["crosswind_capability_kt"]
+            out.append(f"**{f['recipe']}** ({f['law']}), protocol '{f['protocol']['protocol']}', "
+                       f"{f['runs_per_campaign']} runs per campaign: capability "
+                       f"**{'none of the levels flown' if cap is None else f'{cap:g} kt'}**.\n\n")
+            out.append(table(["crosswind kt", "step", "Table 6", "touched down"],
+                             [[lv["crosswind_kt"], step, "met" if lv[step]["met"] else
+                               "missed: " + ", ".join(lv[step]["missed"]),
+                               f"{lv[step]['touched_down']}/{lv[step]['runs']}"]
+                              for lv in f["levels"] for step in ("average", "limit")]))
+            out.append("\n" + provenance(recs[n]) + "\n")
     risks = [n for n in recs if n.startswith("landing_risk_")]
     if risks:
         out.append("\n## Risks below what counting reaches\n\n`python bench/landing_risk.py`: `tsdesign risk` "
@@ -389,7 +407,7 @@ def _flat(prefix: str, x: Any, out: list[list[str]]) -> None:
 
 
 SPECIFIC = ("lmi_scaling", "f16_conditions", "compare", "landing_campaign_", "landing_mc_", "landing_risk_",
-            "analyze_")
+            "crosswind_", "analyze_")
 
 
 def page_studies(recs: dict[str, dict[str, Any]]) -> str | None:
@@ -478,6 +496,12 @@ def readme_table(recs: dict[str, dict[str, Any]]) -> str:
             f"{f['within_every_requirement']} of {f['runs']} within every requirement (a count)"
             + (_risk_summary(f["calc_risks"]) if proto != "tsdesign" and f.get("calc_risks") else "")
             + f"; {num(f['wall_s'], 3)} s wall", "landings.md")
+    for name in sorted(n for n in recs if n.startswith("crosswind_")):
+        f = recs[name]["figures"]
+        cap = f["crosswind_capability_kt"]
+        row(name, f"crosswind capability of {f['recipe']}, protocol '{f['protocol']['protocol']}'",
+            ("none of the levels flown" if cap is None else f"{cap:g} kt") + f"; {num(f['wall_s'], 3)} s wall",
+            "landings.md")
     for name in sorted(n for n in recs if n.startswith("landing_risk_")):
         r = recs[name]["figures"]["risk"]
         row(name, f"{r['risk']} ({r['event']}) of the 6-DOF autoland, below what counting reaches (unclipped "
