@@ -33,9 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..aircraft.rotations import euler_to_dcm
 from ..errors import InvalidInput
 from ..sim.loop import DynamicLaw
+from .touchdown import sink_rate_of
 
 __all__ = ["CALC_BASELINE_GAINS", "CalcBaseline", "CalcBaselineLaw", "FLARE_HEIGHT_M", "DECRAB_HEIGHT_M",
            "FLARE_HOLDS", "HOLD_TRACKING_S", "NY_SIGN"]
@@ -176,17 +176,9 @@ class CalcBaselineLaw(DynamicLaw):
         return np.zeros((np.atleast_2d(x_trim).shape[0], len(_STATES)))
 
     def _airspeed(self, x: np.ndarray, wind: np.ndarray | None) -> np.ndarray:
-        """V_a of states x (R, n) in the NED wind (R, 3) (eq. (16) of the model: V − R_{v→b} W)."""
-        i = self._i
-        u, v, w = x[:, i["u"]], x[:, i["v"]], x[:, i["w"]]
-        if wind is None:
-            return np.sqrt(u * u + v * v + w * w)
-        R = euler_to_dcm(x[:, i["phi"]], x[:, i["theta"]], x[:, i["psi"]])
-        wn, we, wd = wind[:, 0], wind[:, 1], wind[:, 2]
-        ua = u - (R[0] * wn + R[3] * we + R[6] * wd)
-        va = v - (R[1] * wn + R[4] * we + R[7] * wd)
-        wa = w - (R[2] * wn + R[5] * we + R[8] * wd)
-        return np.sqrt(ua * ua + va * va + wa * wa)
+        """V_a of states x (R, n) in the NED wind (R, 3): the flight model's own air data (its eq. (16))."""
+        X, _ = self.plant.embed_with_x(x, np.zeros((x.shape[0], 4)))
+        return self.plant.full.air_data(X, np.zeros((x.shape[0], 3)) if wind is None else wind)["Va"]
 
     def deviations(self, t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(ΔY, ΔZ) [m]: from the ILS receiver's currents (its noise, bias and calibration) or, without
@@ -257,11 +249,8 @@ class CalcBaselineLaw(DynamicLaw):
         return u_cmd, dxc
 
     def _vertical_speed(self, x0: np.ndarray) -> np.ndarray:
-        """The inertial vertical speed (up positive) of states x0 (R, n): ḣ = −(R_{b→v} V_b)_z."""
-        i = self._i
-        u, v, w = x0[:, i["u"]], x0[:, i["v"]], x0[:, i["w"]]
-        R = euler_to_dcm(x0[:, i["phi"]], x0[:, i["theta"]], x0[:, i["psi"]])
-        return -(R[6] * u + R[7] * v + R[8] * w)
+        """The inertial vertical speed (up positive) of states x0 (R, n): minus their sink rate."""
+        return -sink_rate_of(x0, self.plant.state_names)
 
     def as_dict(self) -> dict:
         """The law as data (results.json)."""
