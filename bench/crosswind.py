@@ -36,9 +36,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "crosswind"
         cmd = [sys.executable, "-m", "tsdesign.cli", "crosswind", recipe, "--runs", opts["--runs"],
-               "--workers", opts["--workers"], "--out", str(out)]
+               "--workers", opts["--workers"]]
         if opts["--levels"]:
             cmd += ["--levels", opts["--levels"]]
+        cmd += ["--out", str(out)]  # last: the record's command leaves it out
         done, wall, res = run_tsdesign(cmd, out / "results.json")
     levels = [{"crosswind_kt": lv["crosswind_kt"],
                **{step: {"met": lv[step]["met"], "missed": lv[step]["missed"], "runs": lv[step]["runs"],

@@ -119,7 +119,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "campaign"
         cmd = [sys.executable, "-m", "tsdesign.cli", "landing", recipe, "--runs", str(opts["--runs"]),
-               "--seed", str(opts["--seed"]), "--workers", str(opts["--workers"]), "--out", str(out)]
+               "--seed", str(opts["--seed"]), "--workers", str(opts["--workers"])]
         if opts["--batch-size"]:
             cmd += ["--batch-size", str(opts["--batch-size"])]
         if opts["--dispersions"]:
@@ -128,6 +128,7 @@ def main() -> None:
             cmd += ["--protocol", opts["--protocol"]]
         for item in opts["--limit"]:
             cmd += ["--limit", item]
+        cmd += ["--out", str(out)]  # last: the record's command leaves it out
         done, wall, res = run_tsdesign(cmd, out / "results.json")
     figures = {"command": " ".join(["tsdesign", *cmd[3:-2]]), "exit_status": done.returncode,
                "wall_s": round(wall, 1), **_summary(res)}

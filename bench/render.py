@@ -215,11 +215,14 @@ def _interval(v: list[float]) -> str:
     return f"[{num(v[0], 2)}, {num(v[1], 2)}]"
 
 
-def _risk_summary(risks: list[dict[str, Any]]) -> str:
-    """'; Table 6 met' or the risks it misses, read as the benchmark does (Gaussian tails)."""
-    missed = [r["event"] for r in risks if r.get("margin_decades") is None and r.get("p_gaussian") is None
-              and r.get("violations")] + [r["event"] for r in risks if (r.get("margin_decades") or 0) < 0]
-    return "; Table 6 met (Gaussian tails)" if not missed else "; Table 6 missed: " + ", ".join(missed)
+def _risk_summary(f: dict[str, Any]) -> str:
+    """'; Table 6 met' or the risks it misses, read as the benchmark does (Gaussian tails); a campaign
+    with runs that did not touch down has no Gaussian reading and misses every risk by count."""
+    lost = f["runs"] - f["outcomes"].get("touched down", 0)
+    if lost:
+        return f"; {lost} runs did not touch down: no Gaussian reading, every Table 6 risk missed by count"
+    missed = [r["event"] for r in f["calc_risks"] if (r.get("margin_decades") or 0) < 0]
+    return "; Table 6 met (Gaussian tails)" if not missed else "; Table 6 missed (Gaussian tails): " + ", ".join(missed)
 
 
 def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
@@ -244,8 +247,10 @@ def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
                    + (f", protocol '{proto}'" if proto != "tsdesign" else
                       ", the benchmark's Table 5 dispersions" if f.get("dispersions") == "calc" else "")
                    + "".join(f", {k} = {v:g}" for k, v in f.get("limits") or []) + "\n\n")
+        law = ("the benchmark's classical law (published gains, no design)" if f.get("law") == "calc-baseline" else
+               f"{f['condition']} design, γ = {num(f['gamma'], 5)}")
         out.append(f"`{f['command']}`: exit status {f['exit_status']}, {num(f['wall_s'])} s; "
-                   f"{f['condition']} design, γ = {num(f['gamma'], 5)}; premises {f.get('premises')}, "
+                   f"{law}; premises {f.get('premises')}, "
                    f"wind profile {f.get('wind_profile')}, turbulence {f.get('turbulence')}"
                    + (f", ILS noise {f['ils_noise_ua']} µA" if f.get("ils_noise_ua") else "")
                    + (f", **the benchmark's protocol '{proto}'**; softer than the benchmark where: "
@@ -494,7 +499,7 @@ def readme_table(recs: dict[str, dict[str, Any]]) -> str:
                ", the benchmark's Table 5 dispersions" if f.get("dispersions") == "calc" else "")
             + ("".join(f", {k} = {v:g}" for k, v in f.get("limits") or [])),
             f"{f['within_every_requirement']} of {f['runs']} within every requirement (a count)"
-            + (_risk_summary(f["calc_risks"]) if proto != "tsdesign" and f.get("calc_risks") else "")
+            + (_risk_summary(f) if proto != "tsdesign" and f.get("calc_risks") else "")
             + f"; {num(f['wall_s'], 3)} s wall", "landings.md")
     for name in sorted(n for n in recs if n.startswith("crosswind_")):
         f = recs[name]["figures"]
