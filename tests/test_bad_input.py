@@ -30,6 +30,8 @@ CASES = [
      "refused under protocol 'calc' (the measured-output rule"),
     (["landing", "a310_autoland", "--protocol", "calc", "--dispersions", "campaign"],
      "--dispersions campaign: protocol 'calc' disperses the runs by 'calc'"),
+    (["polytope", "a310_calc_baseline"], "section [polytope] is missing"),
+    (["design", "a310_calc_baseline"], "is missing (needed to design and fly)"),
     (["crosswind", "a310_autoland"], "the crosswind capability is read on the 'calc' dispersions"),
     (["crosswind", "a310_calc_baseline", "--levels", "30,20"], "must be increasing numbers of knots"),
     (["crosswind", "a310_calc_baseline", "--levels", "x"], "must be increasing numbers of knots separated"),

@@ -88,8 +88,8 @@ def build_polytope(recipe: Recipe, plant: NonlinearModel | None = None, *, progr
                    ) -> PolytopeStep:
     """The TS polytope the recipe asks for."""
     t0 = time.perf_counter()
+    spec = recipe.require("polytope")
     plant = plant if plant is not None else recipe.plant.build()
-    spec = recipe.polytope
     where = f"{recipe.path.name}: polytope"
     if spec.method == "tp":
         missing = [p for p in spec.params if p not in plant.state_names]
