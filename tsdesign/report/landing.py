@@ -260,7 +260,9 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     ``risks``: results.json's ``calc_risks`` (None: computed from the runs)."""
     runs = campaign["runs"]
     ils_model = getattr(settings, "ils_model", "agard")
-    fed = ("true positions and states (no sensor model)" if ils_noise_ua is None and ils_model != "calc" else
+    fed = ("the benchmark's measured outputs only (ILS deviations with its noise and LOC displacement, inertial "
+           "and air data, load factors, radio altimeter)" if getattr(settings, "protocol", "") == "calc" else
+           "true positions and states (no sensor model)" if ils_noise_ua is None and ils_model != "calc" else
            "ILS deviations with the benchmark's beam noise and LOC displacement, the other states true"
            if ils_model == "calc" else
            "ILS deviations with beam noise" + (" through a complementary filter" if ils_filter_s > 0 else ""))
@@ -362,7 +364,8 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     rep.table(["parameter", "law"], [[k, v] for k, v in table.items()]
               + [[k, f"fixed at {v:g} in every run (a limit-risk campaign)"] for k, v in limits])
     rep.heading("Controller")
-    rows = [["condition", design.condition], ["gamma (verified)", f"{design.gamma:.4g}"],
+    rows = [["condition", design.condition],
+            ["gamma (verified)", f"{design.gamma:.4g}" if math.isfinite(design.gamma) else "–"],
             ["status", design.status.value], ["certifies", design.certifies],
             ["vertices", getattr(design, "r", "–")]]
     for kind, params in (design.constraints or {}).items():
@@ -395,7 +398,9 @@ def _scope(design, law_info, fed: str, turbulence: str, wind_profile: str, later
     if not fed.startswith("true"):
         flown += ", ILS beam noise"
     constraints = ", ".join(design.constraints) if design.constraints else ""
-    return Scope(certifies=design.certifies, model=f"the TS model, {getattr(design, 'r', '?')} vertices",
+    model = ("none: a classical law with published gains" if getattr(design, "r", None) == "-" else
+             f"the TS model, {getattr(design, 'r', '?')} vertices")
+    return Scope(certifies=design.certifies, model=model,
                  plant="the A310 " + ("6-DOF model in the runway frame" if lateral else "plane of symmetry"),
                  actuator_lags=lags, flown_actuators="first-order lags, position and rate limits",
                  law_reads=fed, flown_disturbances=flown, constraints=constraints,

@@ -63,7 +63,8 @@ def scope_rows(s: Scope) -> list[list[str]]:
     cert = s.certifies if s.certifies is not None else none
     return [
         ["statement", cert, "a converged integration of each run (verdicts stated only where it passed)"],
-        ["model", s.model + " (its approximation error of the aircraft is outside the certificate)", s.plant],
+        ["model", s.model if s.model.startswith("none") else
+         s.model + " (its approximation error of the aircraft is outside the certificate)", s.plant],
         ["actuators", "first-order lags as states of the model; no position or rate limits" if s.actuator_lags
          else "none: the law's command is the surface (no lag, no position or rate limits)", s.flown_actuators],
         ["signals the law reads", "the whole augmented state ξ = (x, x_m, e_i), exactly", s.law_reads],
