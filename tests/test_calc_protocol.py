@@ -253,3 +253,14 @@ def test_the_crosswind_search_stops_at_the_first_level_that_misses_table_6(monke
     assert meets_table6(res["levels"][-1]["limit"]["calc_risks"], "limit") == (True, [])
     with pytest.raises(InvalidInput, match="'calc' dispersions"):
         crosswind_capability(dataclasses.replace(bundle, settings=LandingSettings()), runs=10, seed=0)
+
+
+def test_without_noise_the_receivers_deviations_are_the_true_ones():
+    """ILSReceiver.deviations_m (what the baseline reads): with the noise removed, ΔY is y and ΔZ the
+    height above the glide path at the aircraft's distance, h − h_gs(x)."""
+    rx = dataclasses.replace(_receiver(loc_bias_ua=0.0), noise_ua=np.zeros_like(_receiver().noise_ua))
+    x = np.array([[5.0 + 3000.0 * math.tan(math.radians(3.0)) + 12.0, 300.0 - 3000.0, -7.5],
+                  [5.0 + 800.0 * math.tan(math.radians(3.0)) - 4.0, 300.0 - 800.0, 3.0]])
+    dy, dz = rx.deviations_m(np.zeros(2), x)
+    assert dy == pytest.approx([-7.5, 3.0], abs=1e-9) and dz == pytest.approx([12.0, -4.0], abs=1e-9)
+    assert rx(np.zeros(2), x)[:, 2] == pytest.approx(dy, abs=1e-12)

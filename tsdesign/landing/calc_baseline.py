@@ -186,13 +186,7 @@ class CalcBaselineLaw(DynamicLaw):
         i = self._i
         if self.ils is None:
             return x[:, i["y"]], x[:, i["h"]] - self.path.path_height(x[:, i["x"]])
-        rx = self.ils
-        i_l, i_g = rx.currents_ua(t, x)  # converted back with the distances, as the receiver's own block does
-        d_g = rx.aim_point_m - x[:, i["x"]]
-        gs = np.abs(rx.glide_slope_rad)
-        dz = d_g * (np.tan(gs + i_g / rx.glide_slope_sensitivity_ua_per_rad) - np.tan(gs))
-        dy = (rx.localizer_x_m - x[:, i["x"]]) * np.tan(i_l / rx.localizer_sensitivity_ua_per_rad)
-        return dy, dz
+        return self.ils.deviations_m(t, x)
 
     def evaluate(self, t, x, x_seen, xdot, wind, xc, r):
         """(u_cmd, ẋ_c) of (B1)–(B6) (module docstring)."""

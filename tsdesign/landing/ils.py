@@ -225,6 +225,20 @@ class ILSReceiver:
         eps = np.arctan2(x[..., self.y_index], self.localizer_x_m - xp)
         return self.localizer_sensitivity_ua_per_rad * eps + n[..., 0], i_g
 
+    def _lateral_m(self, i_l, xp):
+        """y [m] of the localizer current i_L at the along-track position xp (the distance to the antenna)."""
+        return (self.localizer_x_m - xp) * np.tan(i_l / self.localizer_sensitivity_ua_per_rad)
+
+    def deviations_m(self, t, x) -> tuple[np.ndarray, np.ndarray]:
+        """(ΔY, ΔZ) [m] at t (R,) and states x (R, n): the currents converted back with the distances —
+        the lateral deviation, and the height above the glide path at the aircraft's distance (the raw
+        glide deviation, without the radio altimeter's blend of :meth:`__call__`)."""
+        i_l, i_g = self.currents_ua(t, x)
+        xp = np.asarray(x, dtype=float)[..., self.x_index]
+        gs = np.abs(self.glide_slope_rad)
+        dz = (self.aim_point_m - xp) * (np.tan(gs + i_g / self.glide_slope_sensitivity_ua_per_rad) - np.tan(gs))
+        return (0.0 * dz if self.y_index is None else self._lateral_m(i_l, xp)), dz
+
     def __call__(self, t, x) -> np.ndarray:
         """The sensed states (R, n) at t (R,) and states x (R, n); one state x (n,) gives (n,)."""
         t, x, single = self._rows(t, x)
@@ -240,5 +254,5 @@ class ILSReceiver:
         w = np.clip((above - self.flare_height_m) / self.flare_height_m, 0.0, 1.0) * (d_g > 1.0)
         out[..., self.h_index] = h + w * (h_gs - h)
         if self.y_index is not None:
-            out[..., self.y_index] = (self.localizer_x_m - xp) * np.tan(i_l / self.localizer_sensitivity_ua_per_rad)
+            out[..., self.y_index] = self._lateral_m(i_l, xp)
         return out
