@@ -36,6 +36,8 @@ def test_the_protocol_sets_what_the_benchmark_does_and_says_what_is_left_out():
     soft = with_protocol(LandingSettings(), "calc-true-states")
     assert any("measured-output rule is not applied" in g for g in protocol_gaps(soft))
     assert not any("measured-output" in g for g in protocol_gaps(s))
+    assert protocol_gaps(s) == []  # the wind-step cases are flown (autoland.nominal_cases), the rest is set
+    assert len(protocol_gaps(soft)) == 1
     assert len(protocol_gaps(LandingSettings())) == 6  # every part missing, and the wind steps
     with pytest.raises(InvalidInput, match="protocol must be one of"):
         with_protocol(LandingSettings(), "benchmark")
@@ -264,3 +266,41 @@ def test_without_noise_the_receivers_deviations_are_the_true_ones():
     dy, dz = rx.deviations_m(np.zeros(2), x)
     assert dy == pytest.approx([-7.5, 3.0], abs=1e-9) and dz == pytest.approx([12.0, -4.0], abs=1e-9)
     assert rx(np.zeros(2), x)[:, 2] == pytest.approx(dy, abs=1e-12)
+
+
+def test_the_wind_steps_change_the_wind_the_plant_flies_exactly_at_their_times(baseline_bundle):
+    """[CALC] §3's wind-step case: the wind block the plant reads is the run's own wind (its
+    build-up, its turbulence) plus the steps that have occurred, exact up to each step's time and
+    completed one sample interval later; in the batch's field as in the single run's."""
+    from tsdesign.landing.benchmark import CALC_WIND_STEPS, calc_case
+    from tsdesign.landing.flight import _approach
+    from tsdesign.landing.turbulence import Turbulence, step_series
+
+    s = step_series(CALC_WIND_STEPS, duration_s=80.0, dt_s=0.05)
+    assert s.shape == (1601, 3)
+    assert np.array_equal(s[600], [0.0, 0.0, 0.0]) and np.array_equal(s[601], [-8.0, 0.0, 0.0])
+    assert np.array_equal(s[1001], [-8.0, 5.0, 0.0]) and np.array_equal(s[1401], [-8.0, 5.0, 1.0])
+    p = calc_case(headwind_m_s=6.0, crosswind_m_s=4.0, disturbance_seed=5)
+    for turbulence in ("none", "calc"):
+        settings = dataclasses.replace(baseline_bundle.settings, turbulence=turbulence)
+        plain = _approach(dataclasses.replace(baseline_bundle, settings=settings), p)
+        stepped = _approach(dataclasses.replace(baseline_bundle, settings=dataclasses.replace(
+            settings, wind_steps=CALC_WIND_STEPS)), p)
+        spec = _approach(dataclasses.replace(baseline_bundle, settings=dataclasses.replace(
+            settings, wind_steps=CALC_WIND_STEPS)), p, build_field=False).field_spec
+        batch = Turbulence.along_approaches([spec, spec])[1]
+        x = np.tile(plain.trim.x, (7, 1))
+        x[:, plain.plant.state_names.index("h")] -= np.linspace(0.0, 250.0, 7)  # the build-up moves on
+        t = np.array([29.99, 30.0, 30.05, 49.99, 50.05, 69.99, 70.05])
+        expected = np.array([[0, 0, 0], [0, 0, 0], [-8, 0, 0], [-8, 0, 0], [-8, 5, 0], [-8, 5, 0], [-8, 5, 1]])
+        base = plain.wind_block()
+        w0 = base.at(t, x) if plain.field is not None else np.array([base.at(t[i:i + 1], x[i:i + 1])[0]
+                                                                      for i in range(7)])
+        np.testing.assert_allclose(stepped.wind_block().at(t, x) - w0, expected, atol=1e-12)
+        np.testing.assert_allclose(batch.take(np.zeros(7, dtype=int))(t) - Turbulence.of([plain.field or
+                                   Turbulence.along_approach(**{**spec, "steps": ()})]).take(
+                                   np.zeros(7, dtype=int))(t), expected, atol=1e-12)
+    with pytest.raises(InvalidInput, match="wind_steps"):
+        LandingSettings(wind_steps=((-1.0, 0.0, 0.0, 0.0),))
+    with pytest.raises(InvalidInput, match="wind_steps"):
+        LandingSettings(wind_steps=((10.0, float("nan"), 0.0, 0.0),))

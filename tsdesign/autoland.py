@@ -23,7 +23,7 @@ from ._json import dumps
 from ._outputs import check_destination, output_folder
 from .errors import ModelDefinitionError
 from .landing.baseline import height_grid_model
-from .landing.benchmark import FT_M, KT_M_S, PARAMETER_KEYS, REQUIREMENTS, nominal
+from .landing.benchmark import CALC_WIND_STEPS, FT_M, KT_M_S, PARAMETER_KEYS, REQUIREMENTS, calc_case, nominal
 from .landing.calc_baseline import CalcBaseline
 from .landing.calc_risk import calc_risks
 from .landing.campaign import DEFAULT_BATCH_SIZE, check_campaign, run_campaign
@@ -40,20 +40,33 @@ from .stages import actuator_lags, build_polytope, ordered_weights, synthesize_r
 __all__ = ["design_autoland", "design_baseline", "run_landing", "nominal_cases"]
 
 
-def nominal_cases(channel: str, turbulence: str = "none") -> list[tuple[str, dict[str, Any], str]]:
-    """The landings the report shows beside the campaign, as (case, parameters, turbulence
-    intensity): the nominal one, 15 kt of headwind and, where the plant flies the lateral
+def nominal_cases(channel: str, turbulence: str = "none",
+                  protocol: str = "tsdesign") -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
+    """The landings the report shows beside the campaign, as (case, parameters, the approach's
+    settings it changes): the nominal one, 15 kt of headwind and, where the plant flies the lateral
     axis, 15 kt of crosswind (from the left), in still air; with the recipe's turbulence
-    (other than "none") the nominal and the crosswind landing again in it (seeds 1 and 2)."""
-    cases = [("nominal (150 t, 21 %, no wind)", nominal(), "none"),
-             ("15 kt headwind", nominal(headwind_m_s=15.0 * KT_M_S), "none")]
+    (other than "none") the nominal and the crosswind landing again in it (seeds 1 and 2).
+    Under a benchmark protocol ("calc", "calc-true-states") also [CALC] §3's deterministic cases
+    from its start (:func:`~.landing.benchmark.calc_case`): the wind steps
+    (:data:`~.landing.benchmark.CALC_WIND_STEPS`) in otherwise still air, and 30 kt of headwind with
+    20 kt of crosswind in the benchmark's turbulence (seed 3; the ILS noise the protocol flies)."""
+    still = {"turbulence": "none"}
+    cases = [("nominal (150 t, 21 %, no wind)", nominal(), still),
+             ("15 kt headwind", nominal(headwind_m_s=15.0 * KT_M_S), still)]
     if channel == "runway":
-        cases.append(("15 kt crosswind", nominal(crosswind_m_s=15.0 * KT_M_S), "none"))
+        cases.append(("15 kt crosswind", nominal(crosswind_m_s=15.0 * KT_M_S), still))
     if turbulence != "none":
-        cases.append((f"nominal, {turbulence} turbulence", nominal(disturbance_seed=1), turbulence))
+        cases.append((f"nominal, {turbulence} turbulence", nominal(disturbance_seed=1), {"turbulence": turbulence}))
         if channel == "runway":
             cases.append((f"15 kt crosswind, {turbulence} turbulence",
-                          nominal(crosswind_m_s=15.0 * KT_M_S, disturbance_seed=2), turbulence))
+                          nominal(crosswind_m_s=15.0 * KT_M_S, disturbance_seed=2), {"turbulence": turbulence}))
+    if protocol != "tsdesign":
+        lateral = channel == "runway"
+        cases.append(("CALC wind steps (-8, +5, +1 m/s on x, y, z at 30, 50, 70 s)", calc_case(lateral=lateral),
+                      {"turbulence": "none", "wind_steps": CALC_WIND_STEPS}))
+        cases.append(("CALC 30 kt headwind, 20 kt crosswind, turbulence and ILS noise",
+                      calc_case(headwind_m_s=30.0 * KT_M_S, crosswind_m_s=20.0 * KT_M_S if lateral else 0.0,
+                                disturbance_seed=3, lateral=lateral), {"turbulence": "calc"}))
     return cases
 
 
@@ -210,9 +223,9 @@ def _design(recipe_path: str | Path, progress: bool | None, *, protocol: str | N
     return bundle, recipe, step, aug
 
 
-def _fly_case(bundle: AutolandDesign, params: dict[str, Any], turbulence: str) -> dict[str, Any]:
-    """A nominal case: the landing ``params`` with the recipe's approach at ``turbulence``."""
-    settings = dataclasses.replace(bundle.settings, turbulence=turbulence)
+def _fly_case(bundle: AutolandDesign, params: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """A nominal case: the landing ``params`` with the recipe's approach, ``changes`` replacing its settings."""
+    settings = dataclasses.replace(bundle.settings, **changes)
     return fly_landing(dataclasses.replace(bundle, settings=settings), params)
 
 
@@ -269,11 +282,13 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
     # the nominal cases and the worst runs are independent single-run flights: on the campaign's
     # local workers when it has them (spawned processes; the same records in the same order)
     local = workers if scheduler is None else 1
-    cases = nominal_cases(bundle.channel, bundle.settings.turbulence)
-    nom = map_tasks(_fly_case, [(bundle, p, level) for _, p, level in cases], workers=local, progress=progress,
+    cases = nominal_cases(bundle.channel, bundle.settings.turbulence, bundle.settings.protocol)
+    nom = map_tasks(_fly_case, [(bundle, p, changes) for _, p, changes in cases], workers=local, progress=progress,
                     desc="nominal landings", names=[c for c, _, _ in cases])
-    for r, (case, _, level) in zip(nom, cases, strict=True):
-        r["case"], r["turbulence"] = case, level
+    for r, (case, _, changes) in zip(nom, cases, strict=True):
+        r["case"], r["turbulence"] = case, changes["turbulence"]
+        if changes.get("wind_steps"):
+            r["wind_steps"] = [list(step) for step in changes["wind_steps"]]
     timings["nominal"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     camp = run_campaign(bundle, runs, seed, workers=workers, scheduler=scheduler, batch_size=batch_size,

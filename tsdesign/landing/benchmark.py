@@ -22,7 +22,8 @@ from .gear import benchmark_outputs
 from .guidance import north_speed
 
 __all__ = ["KT_M_S", "FT_M", "Requirement", "REQUIREMENTS", "DISPERSIONS", "NOT_FLOWN", "CRASH_SINK_RATE_M_S",
-           "CALC_DISPERSIONS", "CRASH_BANK_RAD", "CRASH_DEFINITION", "DISPERSION_SETS", "approach_speed_m_s",
+           "CALC_DISPERSIONS", "CALC_WIND_STEPS", "CRASH_BANK_RAD", "CRASH_DEFINITION", "DISPERSION_SETS",
+           "approach_speed_m_s", "calc_case",
            "LIMIT_PARAMETERS", "PARAMETER_KEYS", "check_limits", "crash_reason", "draw_calc",
            "draw_runs", "nominal", "requirement", "touchdown"]
 
@@ -267,6 +268,25 @@ def approach_speed_m_s(mass_kg: float, headwind_m_s: float) -> float:
     V_app = V_ref + max(2.572, headwind / 3) in a headwind, V_ref + 2.572 otherwise [m/s]."""
     v_ref = 0.5144 * max(119.0 * math.sqrt(mass_kg / 140e3), 118.0)
     return v_ref + max(2.572, headwind_m_s / 3.0)
+
+
+# [CALC] §3's deterministic wind-step case: -8, +5, +1 m/s on the wind's three axes at 30, 50 and 70 s, as
+# (t_s, north, east, down) changes of the NED wind (the runway's axes: x along the landing direction, y to the
+# right, z down; our reading: the steps are of the wind vector in those axes, so the first one is 8 m/s more
+# headwind, the second 5 m/s more wind from the left, the third a 1 m/s downdraught)
+CALC_WIND_STEPS = ((30.0, -8.0, 0.0, 0.0), (50.0, 0.0, 5.0, 0.0), (70.0, 0.0, 0.0, 1.0))
+
+
+def calc_case(*, headwind_m_s: float = 0.0, crosswind_m_s: float = 0.0, disturbance_seed: int = 0,
+              lateral: bool = True) -> dict[str, Any]:
+    """A deterministic landing of [CALC] §3 (the nominal aircraft, :func:`nominal`, at the
+    benchmark's start: 30 m below the glide path and, ``lateral``, 20 m right of the localizer;
+    the approach-speed rule; a sea-level runway in standard air; no LOC displacement)."""
+    return {**nominal(headwind_m_s=headwind_m_s, crosswind_m_s=crosswind_m_s, disturbance_seed=disturbance_seed,
+                      beam_offset_m=-30.0),
+            **({"lateral_offset_m": 20.0} if lateral else {}),
+            "runway_elevation_m": 0.0, "isa_deviation_degC": 0.0, "loc_displacement_uA": 0.0,
+            "approach_speed_m_s": approach_speed_m_s(150e3, headwind_m_s)}
 
 
 def draw_calc(rng: np.random.Generator, crosswind_max_kt: float = 20.0) -> dict[str, Any]:

@@ -107,6 +107,9 @@ class LandingSettings:
     decrab_height_m: float = 6.0  # the 6-DOF approach's heading goes from the crab to the runway axis below it
     # the turbulence (turbulence.TURBULENCE_MODELS), each run seeded: a Dryden intensity, or "calc", the benchmark's
     turbulence: str = "none"
+    # deterministic wind steps added to every run's wind, as (t_s, north, east, down) m/s: each a change that stays
+    # from t_s on (turbulence.step_series; the benchmark's wind-step case, benchmark.CALC_WIND_STEPS)
+    wind_steps: tuple[tuple[float, float, float, float], ...] = ()
     # the mean wind's variation with height (wind_profile.WIND_PROFILES): "constant", the run's mean wind at every
     # height; "log", MIL-F-8785C's logarithmic profile through the run's mean wind at 33 ft; "calc", the
     # benchmark's build-up along the descent (wind_profile.CalcBuildUp)
@@ -171,6 +174,11 @@ class LandingSettings:
             raise InvalidInput(f"landing.wind_profile must be one of {WIND_PROFILES}, got {self.wind_profile!r}")
         if self.turbulence not in TURBULENCE_MODELS:
             raise InvalidInput(f"landing.turbulence must be one of {TURBULENCE_MODELS}, got {self.turbulence!r}")
+        for step in self.wind_steps:
+            if not (len(step) == 4 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in step)
+                    and step[0] >= 0.0 and all(abs(v) <= 50.0 for v in step[1:])):
+                raise InvalidInput("landing.wind_steps must be (t_s >= 0, north, east, down) with each change "
+                                   f"within +-50 m/s, got {step!r}")
         if self.ils_model not in ILS_MODELS:
             raise InvalidInput(f"landing.ils_model must be one of {ILS_MODELS}, got {self.ils_model!r}")
         if self.law not in LAWS:
@@ -336,12 +344,13 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
                         state_names=names, **path) if runway else GlidePath(state_names=names, **path))
     t_final = (s.aim_point_m - x0) / max(vg, 1.0) + s.extra_time_s
     field, field_spec = None, None
-    if s.turbulence != "none":
-        # the field along the nominal path: the c.g. height above the runway falls at the glide path's rate
+    if s.turbulence != "none" or s.wind_steps:
+        # the field along the nominal path: the c.g. height above the runway falls at the glide path's rate; the
+        # deterministic steps added to it (still air apart from them with turbulence "none")
         field_spec = dict(mean_ned_m_s=np.array(wind_ned), intensity=s.turbulence,
                           seed=int(params.get("disturbance_seed", 0)), duration_s=t_final + s.dt_s, dt_s=s.dt_s,
                           airspeed_m_s=plant.airspeed_m_s(trim.x, start * wind), start_height_m=h0,
-                          sink_rate_m_s=vg * math.tan(-gamma), floor_height_m=h_td)
+                          sink_rate_m_s=vg * math.tan(-gamma), floor_height_m=h_td, steps=s.wind_steps)
         if build_field:
             field, field_spec = Turbulence.along_approach(**field_spec), None
     sensor = None

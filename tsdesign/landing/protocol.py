@@ -99,7 +99,8 @@ def protocol_gaps(settings, *, law_states: Sequence[str] | None = None) -> list[
         reads = ", ".join(law_states or ()) or "its states"
         gaps.append(f"the measured-output rule is not applied: the law reads {reads} (ILS-derived h, y where the "
                     "ILS block is on) true")
-    gaps.append("the deterministic wind-step cases of the benchmark are not flown")
+    if settings.protocol == "tsdesign":  # (nominal_cases flies them under a benchmark protocol)
+        gaps.append("the deterministic wind-step cases of the benchmark are not flown")
     return gaps
 
 

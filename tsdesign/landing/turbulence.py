@@ -53,7 +53,7 @@ from .benchmark import FT_M, KT_M_S
 
 __all__ = ["CALC_SIGMA_W_M_S", "CALC_TIME_CONSTANTS_S", "INTENSITIES_W20_M_S", "TURBULENCE_MODELS", "Turbulence",
            "calc_series", "dryden_scales", "dryden_series",
-           "dryden_correlation", "gauss_markov", "interpolate_cell", "stack_held", "unit_processes",
+           "dryden_correlation", "gauss_markov", "interpolate_cell", "stack_held", "step_series", "unit_processes",
            "unit_processes_batch"]
 
 # MIL-F-8785C §3.7.2.3: the wind speed at 20 ft of each intensity (0: no turbulence)
@@ -74,6 +74,23 @@ def calc_series(mean33_ned_m_s, *, seed: int, duration_s: float, dt_s: float) ->
     xi = np.random.default_rng(seed).standard_normal((3, K + 1))
     return np.stack([sd * gauss_markov(np.full(K, math.exp(-dt_s / tau)), e)
                      for sd, tau, e in zip(sigma, CALC_TIME_CONSTANTS_S, xi, strict=True)], axis=1)
+
+
+def step_series(steps, *, duration_s: float, dt_s: float) -> np.ndarray:
+    """Deterministic wind steps as samples (K + 1, 3) NED m/s every ``dt_s`` (the field's grid):
+    ``steps`` is a sequence of (t_s, north, east, down), each a change of the wind that stays;
+    sample k holds the sum of the steps with t_s <= (k − 1)·dt_s, so that, the field being linear
+    between samples, a step at t_s is completed over the one interval that starts at t_s (the
+    benchmark's fixed-step ode1 at 0.05 s first sees it at the step after t_s) and the wind is
+    exactly the pre-step one up to t_s."""
+    K = math.ceil(duration_s / dt_s - 1e-9)
+    out = np.zeros((K + 1, 3))
+    k = np.arange(K + 1)
+    for t_s, *dw in steps:
+        out[(k - 1) * dt_s >= t_s - 1e-9 * dt_s] += np.asarray(dw, dtype=float)
+    return out
+
+
 _H_FT = (10.0, 1000.0)  # the low-altitude model's range of heights, ft
 
 
@@ -281,22 +298,25 @@ class Turbulence:
     @classmethod
     def along_approach(cls, mean_ned_m_s, *, intensity: str, seed: int, duration_s: float, dt_s: float,
                        airspeed_m_s: float, start_height_m: float, sink_rate_m_s: float,
-                       floor_height_m: float) -> Turbulence:
+                       floor_height_m: float, steps=()) -> Turbulence:
         """The field of one run: ``intensity`` one of :data:`INTENSITIES_W20_M_S`, its own
         stream ``seed``, heights falling from ``start_height_m`` at ``sink_rate_m_s`` to
         ``floor_height_m`` (the nominal path, module docstring); u_g along the mean
-        wind's horizontal direction (the runway axis, north, in still air)."""
+        wind's horizontal direction (the runway axis, north, in still air); ``steps``: deterministic
+        wind steps added (:func:`step_series`)."""
         return cls.along_approaches([dict(mean_ned_m_s=mean_ned_m_s, intensity=intensity, seed=seed,
                                           duration_s=duration_s, dt_s=dt_s, airspeed_m_s=airspeed_m_s,
                                           start_height_m=start_height_m, sink_rate_m_s=sink_rate_m_s,
-                                          floor_height_m=floor_height_m)])[0]
+                                          floor_height_m=floor_height_m, steps=steps)])[0]
 
     @classmethod
     def along_approaches(cls, runs: list[dict]) -> list[Turbulence]:
         """:meth:`along_approach` of several runs (its keywords, one dict per run), their
         Dryden recursions stepped together (:func:`unit_processes_batch`): each run's field
-        is the one it gets alone."""
+        is the one it gets alone.  A dict's optional ``steps`` adds deterministic wind steps
+        (:func:`step_series`) to its run's field."""
         plans, todo = [], []
+        steps_of: dict[int, np.ndarray] = {}  # the runs' deterministic steps (key "steps": step_series')
         for r in runs:
             intensity, duration_s, dt_s = r["intensity"], r["duration_s"], r["dt_s"]
             if intensity not in TURBULENCE_MODELS:
@@ -305,6 +325,8 @@ class Turbulence:
                 raise InvalidInput(f"turbulence: duration_s and dt_s must be > 0, got {duration_s!r}, {dt_s!r}")
             mean = np.asarray(r["mean_ned_m_s"], dtype=float)
             K = math.ceil(duration_s / dt_s - 1e-9)
+            if r.get("steps"):
+                steps_of[len(plans)] = step_series(r["steps"], duration_s=duration_s, dt_s=dt_s)
             if intensity == "none":
                 plans.append((mean, np.zeros((K + 1, 3)), dt_s))
                 continue
@@ -329,7 +351,8 @@ class Turbulence:
                 c, s = math.cos(chi), math.sin(chi)
                 plans[i] = (mean, np.stack([c * g[:, 0] - s * g[:, 1], s * g[:, 0] + c * g[:, 1], g[:, 2]], axis=1),
                             dt_s)
-        return [cls(mean[None], samples[None], dt_s) for mean, samples, dt_s in plans]
+        return [cls(mean[None], (samples + steps_of[i] if i in steps_of else samples)[None], dt_s)
+                for i, (mean, samples, dt_s) in enumerate(plans)]
 
     @classmethod
     def of(cls, fields: list[Turbulence], columns: tuple[int, ...] | None = None) -> Turbulence:

@@ -313,6 +313,7 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
     rep.table(["case", "status", *_requirement_headers(), "every evaluated requirement met", "integration converged"],
               [[r.get("case", "-"), r["status"][:160], *_requirement_cells(r),
                 all(v for v in r["verdicts"].values() if v is not None), r.get("converged")] for r in nominal])
+    _benchmark_outputs(rep, nominal)
     rep.heading("Violation probabilities")
     rep.table(["requirement", "runs evaluated", "violations", "estimate", "95 % Clopper-Pearson interval", "note"],
               [[v["requirement"], v["evaluated"], "-" if v["violations"] is None else v["violations"],
@@ -406,6 +407,27 @@ def _scope(design, law_info, fed: str, turbulence: str, wind_profile: str, later
                  law_reads=fed, flown_disturbances=flown, constraints=constraints,
                  dispersions="the benchmark's: mass, c.g., winds, glide slope, beam offset, runway slope "
                              "(see Dispersions)")
+
+
+def _benchmark_outputs(rep: HtmlReport, nominal: list[dict[str, Any]]) -> None:
+    """The benchmark's six outputs (the main gear's, [CALC] §1) of the nominal and deterministic landings."""
+    from ..landing.calc_risk import CALC_RISKS
+
+    shown = [r for r in nominal if r.get("vztp_ft_s") is not None]
+    if not shown:
+        return
+
+    def cell(v, fmt):
+        return "-" if v is None or not math.isfinite(v) else format(v, fmt)
+
+    rep.paragraph("The benchmark's outputs of the same landings (the main gear's, runway-relative: HTP60 the gear "
+                  "height 60 m past the threshold, XTP the touchdown distance, VZTP the gear's sink rate, YTP its "
+                  "lateral deviation, PHI the bank, SSTP the gear sideslip; Table 6's events: "
+                  + ", ".join(c.event for c in CALC_RISKS) + "). A wind-step case lists its steps in its record "
+                  "(wind_steps: t_s, north, east, down m/s).", cls="note")
+    rep.table(["case", "HTP60 (m)", "XTP (m)", "VZTP (ft/s)", "YTP (m)", "PHI (deg)", "SSTP (deg)"],
+              [[r.get("case", "-"), *(cell(r.get(k), ".3g") for k in ("htp60_m", "xtp_m", "vztp_ft_s", "ytp_m",
+                                                                        "phi_deg", "sstp_deg"))] for r in shown])
 
 
 def _lead(lead: str, nominal: list[dict[str, Any]]) -> str:
