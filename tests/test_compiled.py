@@ -194,3 +194,101 @@ def test_a_6dof_campaign_does_not_depend_on_its_batches(runway_bundle):
 
     assert strip(run_campaign(runway_bundle, 3, seed=2, batch_size=1)) == strip(
         run_campaign(runway_bundle, 3, seed=2, batch_size=3))
+
+
+@pytest.fixture(scope="module")
+def protocol_baseline():
+    """The benchmark's baseline under its protocol (the ILS receiver, the build-up, its turbulence), from 40 m."""
+    from tsdesign.autoland import _design
+
+    bundle, *_ = _design("a310_calc_baseline", False, protocol="calc")
+    return dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=40.0,
+                                                                    extra_time_s=5.0))
+
+
+def _protocol_loop(bundle, runs, seed, monkeypatch):
+    got = {}
+
+    def grab(loop, *args, **kw):
+        got["loop"] = loop
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as m:
+        m.setattr(flight, "closed_loop_batch", grab)
+        with pytest.raises(KeyboardInterrupt):
+            flight.fly_landings(bundle, draw_runs(runs, seed, dispersions="calc"), compiled=False)
+    return got["loop"]
+
+
+def test_the_benchmarks_baseline_under_its_protocol_is_compiled_as_numpy_evaluates_it(protocol_baseline,
+                                                                                       monkeypatch):
+    """The baseline's loop (a law with states of its own, read through the ILS receiver, in the
+    build-up and the benchmark's turbulence): ż, u_cmd and r at states around the trims, in the
+    flare and decrab (the gear below 15 and 9 m) and far from them, with and without limits,
+    with a wind offset, a diverged row and a take of a take; and without the ILS block (the true
+    deviations); both flare holds."""
+    from tsdesign.landing.compiled import CompiledBaselineLoop
+
+    loop = _protocol_loop(protocol_baseline, 6, 11, monkeypatch)
+    comp = landing_loop(loop)
+    assert isinstance(comp, CompiledBaselineLoop) and comp.describe_rhs() == "compiled (numba)"
+    rng = np.random.default_rng(2)
+    R = loop.z0.shape[0]
+    t = rng.uniform(0.0, 30.0, R)
+    ih = list(loop.plant.state_names).index("h")
+    low = loop.z0.copy()
+    low[:3, ih] -= 32.0  # the gear near 8 m: flare and decrab
+    flared = 0
+    for base in (loop.z0, low):
+        for spread in (0.0, 0.01, 0.2):
+            z = base + spread * rng.normal(size=base.shape) * np.maximum(np.abs(base), 1.0)
+            for free in (False, True):
+                a, b = _out(loop, t, z, free=free), _out(comp, t, z, free=free)
+                for k in range(3):
+                    _close(a[k], b[k], f"{OUTPUTS[k]} (spread {spread}, free {free})")
+        flared += int(np.sum(loop.plant.ground_clearance_m(base[:, :loop.n]) < 15.0))
+    assert flared == 3
+    off = rng.normal(0.0, 1e-6, (R, 3))
+    _close(loop(t, z, wind_offset=off), comp(t, z, wind_offset=off), "zdot with a wind offset")
+    zb = z.copy()
+    zb[2, 5] = np.nan
+    a, b = _out(loop, t, zb), _out(comp, t, zb)
+    assert np.all(np.isnan(b[0][2])) and np.all(np.isnan(b[1][2]))
+    for k in range(3):
+        _close(a[k], b[k], f"{OUTPUTS[k]} with a diverged row")
+    idx = np.array([4, 1, 4, 0])
+    sub_ref = loop.take(np.array([4, 1, 0])).take(np.array([0, 1, 0, 2]))
+    sub = comp.take(np.array([4, 1, 0])).take(np.array([0, 1, 0, 2]))
+    for k in range(3):
+        _close(_out(sub_ref, t[idx], z[idx])[k], _out(sub, t[idx], z[idx])[k], f"{OUTPUTS[k]} of a take of a take")
+    assert np.array_equal(sub(t[idx], z[idx]), comp(t, z)[idx])
+    for settings in (dict(ils_model="agard", ils_noise_ua=None), dict(protocol="calc-true-states")):
+        other = dataclasses.replace(protocol_baseline, settings=dataclasses.replace(protocol_baseline.settings,
+                                                                                      **settings))
+        ref = _protocol_loop(other, 3, 4, monkeypatch)
+        c = landing_loop(ref)
+        assert isinstance(c, CompiledBaselineLoop)
+        zz = ref.z0 + 0.01 * rng.normal(size=ref.z0.shape) * np.maximum(np.abs(ref.z0), 1.0)
+        for k in range(3):
+            _close(_out(ref, t[:3], zz)[k], _out(c, t[:3], zz)[k], f"{OUTPUTS[k]} ({settings})")
+    outputs_hold = dataclasses.replace(protocol_baseline, design=dataclasses.replace(protocol_baseline.design,
+                                                                                     flare_holds="outputs"))
+    ref = _protocol_loop(outputs_hold, 3, 4, monkeypatch)
+    assert ref.law.flare_holds == "outputs"  # the design's reading reaches the law flown
+    zz = ref.z0.copy()
+    zz[:, ih] -= 32.0
+    for k in range(3):
+        _close(_out(ref, t[:3], zz)[k], _out(landing_loop(ref), t[:3], zz)[k], f"{OUTPUTS[k]} (holds: outputs)")
+
+
+@pytest.mark.slow
+def test_protocol_landings_of_the_baseline_by_both_right_hand_sides_agree(protocol_baseline):
+    """Two protocol landings (from 40 m): the same outcomes, the benchmark's outputs within round-off's growth."""
+    from tsdesign.landing.flight import fly_landings
+
+    params = draw_runs(2, 5, dispersions="calc")
+    fast, slow = fly_landings(protocol_baseline, params), fly_landings(protocol_baseline, params, compiled=False)
+    for a, b in zip(fast, slow, strict=True):
+        assert a["status"] == b["status"] == "touched down"
+        for k in ("xtp_m", "vztp_ft_s", "ytp_m", "phi_deg", "sstp_deg"):
+            assert abs(a[k] - b[k]) <= 1e-6 * max(1.0, abs(b[k])), k

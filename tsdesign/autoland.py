@@ -237,6 +237,14 @@ def _engineering(bundle: AutolandDesign, recipe, step, aug):
     return engineering_verdict(bundle.design, aug, bundle.ts_model, step.plant, recipe)
 
 
+def _loop_verdict(bundle: AutolandDesign):
+    """The verdict of a law without a design model (the benchmark's baseline): its landing loop
+    linearised along the approach (:func:`tsdesign.landing.linearized.loop_verdict`); None for another."""
+    from .landing.linearized import loop_verdict
+
+    return loop_verdict(bundle) if isinstance(bundle.design, CalcBaseline) else None
+
+
 def _fly_kept(bundle: AutolandDesign, params: dict[str, Any]) -> dict[str, Any]:
     """A landing re-flown with its trajectory (the report's worst runs)."""
     return fly_landing(bundle, params, keep_trajectory=True)
@@ -276,7 +284,7 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
         bundle = dataclasses.replace(bundle, settings=with_crosswind_range(bundle.settings, crosswind_max_kt))
     timings["design"] = time.perf_counter() - t0
     t1 = time.perf_counter()
-    engineering = (None, []) if step is None else _engineering(bundle, recipe, step, aug)
+    engineering = (_loop_verdict(bundle), []) if step is None else _engineering(bundle, recipe, step, aug)
     timings["engineering"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     # the nominal cases and the worst runs are independent single-run flights: on the campaign's
@@ -312,7 +320,8 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
         baseline = {"name": gs.info.get("name", "classical gain schedule (independent LTI H-inf designs "
                                                   "interpolated in h)"),
                     "settings": gs.info, "design": gs.design.as_dict(), "runs": n_gs,
-                    "violations": violation_table(gs_camp["runs"]), "campaign": gs_camp["runs"]}
+                    "violations": violation_table(gs_camp["runs"]), "campaign": gs_camp["runs"],
+                    "engineering": _loop_verdict(gs)}
     results = {"recipe": recipe.name, "seed": seed, "runs": runs,
                "design": {**bundle.design.as_dict(), **bundle.info},
                "approach": dataclasses.asdict(bundle.settings),

@@ -245,9 +245,34 @@ class A310Model(NonlinearModel):
         return np.concatenate([x[..., :6], att, x[..., -3:]], axis=-1)
 
     def air_data(self, x: np.ndarray, wind: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """V_a (m/s), alpha, beta (rad) and H_LG (m) of state(s) ``x``."""
-        d = self._evaluate(x, np.zeros(4), wind, detail=True)
-        return {k: d[k] for k in ("Va", "alpha", "beta", "H_LG")}
+        """V_a (m/s), alpha, beta (rad) and H_LG (m) of state(s) ``x``: eqs. (16)-(17) alone (the
+        part of :meth:`derivatives` they are; one state by its floats path, as there)."""
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 1:
+            d = self._evaluate(x, np.zeros(4), wind, detail=True)
+            return {k: d[k] for k in ("Va", "alpha", "beta", "H_LG")}
+        *_, va, alpha, beta, h_lg = self._air(x[..., 0], x[..., 1], x[..., 2], x[..., -3], x[..., -1], self.dcm(x),
+                                              wind)
+        return {"Va": va, "alpha": alpha, "beta": beta, "H_LG": h_lg}
+
+    def _air(self, ub, vb, wb, x_pos, z_pos, R, wind):
+        """(V_ax, V_ay, V_az, V_a, alpha, beta, H_LG) of the body velocity, position and R_{b->v} elements R."""
+        P = self.params
+        r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
+        # eq. (16): air velocity in body axes, V_a = V - R_{v->b} W
+        if wind is None:
+            vax, vay, vaz = ub, vb, wb
+        else:
+            wind = np.asarray(wind, dtype=float)
+            wn, we, wd = wind[..., 0], wind[..., 1], wind[..., 2]
+            vax = ub - (r11 * wn + r21 * we + r31 * wd)
+            vay = vb - (r12 * wn + r22 * we + r32 * wd)
+            vaz = wb - (r13 * wn + r23 * we + r33 * wd)
+        va, alpha, beta = self.terms.air_data(vax, vay, vaz)
+        # the gear's height above the runway surface (gear_height_m): the ground effect's height
+        h_lg = (-(z_pos + r31 * P.gear_x_m + r33 * P.gear_z_m)
+                - P.runway_slope * (x_pos + r11 * P.gear_x_m + r13 * P.gear_z_m))
+        return vax, vay, vaz, va, alpha, beta, h_lg
 
     def forces_and_moments(self, x: np.ndarray, u: np.ndarray, wind: np.ndarray | None = None) -> dict:
         """Body-axes forces (N) and moments (N m) by origin, and the
@@ -288,20 +313,7 @@ class A310Model(NonlinearModel):
             att_args = [x[..., i] for i in range(6, 10 if self.attitude == "quaternion" else 8)]
             epr, da, de, dr = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
-
-        # eq. (16): air velocity in body axes, V_a = V - R_{v->b} W
-        if wind is None:
-            vax, vay, vaz = ub, vb, wb
-        else:
-            wind = np.asarray(wind, dtype=float)
-            wn, we, wd = wind[..., 0], wind[..., 1], wind[..., 2]
-            vax = ub - (r11 * wn + r21 * we + r31 * wd)
-            vay = vb - (r12 * wn + r22 * we + r32 * wd)
-            vaz = wb - (r13 * wn + r23 * we + r33 * wd)
-        va, alpha, beta = self.terms.air_data(vax, vay, vaz)
-        # the gear's height above the runway surface (gear_height_m): the ground effect's height
-        h_lg = (-(z_pos + r31 * P.gear_x_m + r33 * P.gear_z_m)
-                - P.runway_slope * (x_pos + r11 * P.gear_x_m + r13 * P.gear_z_m))
+        vax, vay, vaz, va, alpha, beta, h_lg = self._air(ub, vb, wb, x_pos, z_pos, R, wind)
 
         CL, CY, CD, Cl, Cm, Cn = self.terms.coefficients(alpha, beta, va, p, q, r, h_lg, da, de, dr)
 

@@ -75,7 +75,8 @@ class CalcBaseline:
     name: str = "CALC baseline (classical autoland of the benchmark)"
     flare_holds: str = "commands"  # FLARE_HOLDS
     condition: str = "none: a classical fixed-gain law with published gains ([CALC] section 5)"
-    certifies: str = "nothing (no LMI certificate; its margins are not computed by tsdesign's frozen-loop analysis)"
+    certifies: str = ("nothing (no LMI certificate; its margins are those of its landing loop linearised along the "
+                      "approach, landing.linearized)")
     gamma: float = float("nan")
     r: str = "-"
 
@@ -170,6 +171,22 @@ class CalcBaselineLaw(DynamicLaw):
         new.path = self.path.take(idx)
         new.ils = None if self.ils is None else self.ils.take(idx)
         return new
+
+    def as_rows(self) -> dict[str, np.ndarray]:
+        """The law's numbers per run and its constants (the compiled landing loop's packing):
+        ``rows`` (R, 6) = (V_a0, N_z0, N_y0, V_z0, √(ρ/ρ_cal), g), ``x_trim``, ``u_trim``, the four gain
+        matrices, ``constants`` = (glide gain, glide saturation, localizer gain, track gain, flare gain,
+        flare sink, decrab gain, flare height, decrab height, hold tracking time, N_y sign) and
+        ``flare_holds``."""
+        R = self.runs
+        G = CALC_BASELINE_GAINS
+        rows = np.stack([np.broadcast_to(np.asarray(v, float), (R,)) for v in
+                         (self._va0, self._nz0, self._ny0, self._vz0, self._vc, self._g)], axis=1)
+        constants = np.array([G["glide_gain_1_s"], G["glide_saturation_m"], G["localizer_gain_rad_m"],
+                              G["track_gain_rad_s_m"], G["flare_gain_rad_s_m"], G["flare_sink_m_s"],
+                              G["decrab_gain"], FLARE_HEIGHT_M, DECRAB_HEIGHT_M, HOLD_TRACKING_S, NY_SIGN])
+        return {"rows": rows, "x_trim": self.x_trim, "u_trim": self.u_trim, "K_LON": self._klon, "H_LON": self._hlon,
+                "K_LAT": self._klat, "H_LAT": self._hlat, "constants": constants, "flare_holds": self.flare_holds}
 
     def initial(self, x_trim: np.ndarray, u_trim: np.ndarray) -> np.ndarray:
         """The integrators and holds at the start: zero (every deviation is zero at the trim)."""

@@ -57,9 +57,17 @@ from ..sim.loop import ClosedLoop, Evaluation
 from .air_data import AirRelativePremises
 from .guidance import RunwayPath
 from .turbulence import Turbulence
-from .wind_profile import PROFILE_HEIGHTS_M, REFERENCE_HEIGHT_M, ROUGHNESS_M, WindShear
+from .wind_profile import (
+    CALC_FULL_HEIGHT_M,
+    CALC_START_FACTOR,
+    PROFILE_HEIGHTS_M,
+    REFERENCE_HEIGHT_M,
+    ROUGHNESS_M,
+    CalcBuildUp,
+    WindShear,
+)
 
-__all__ = ["CompiledLandingLoop", "landing_loop"]
+__all__ = ["CompiledBaselineLoop", "CompiledLandingLoop", "landing_loop"]
 
 # the aircraft's parameters the kernel reads, per run (A310Parameters' fields), in this order
 PLANT_FIELDS = ("mass_kg", "Ixx_kg_m2", "Iyy_kg_m2", "Izz_kg_m2", "Ixz_kg_m2", "wing_area_m2", "mean_chord_m",
@@ -626,9 +634,9 @@ class CompiledLandingLoop(ClosedLoop):
 _NO_OFFSET = np.zeros((0, 3))
 
 
-def _not_covered(loop: ClosedLoop) -> str | None:
-    """Why the kernel does not cover ``loop`` (module docstring), or None when it does."""
-    plant, law = loop.plant.model, loop.law
+def _plant_not_covered(loop: ClosedLoop) -> str | None:
+    """Why the plant, the guidance or the wind's base keep ``loop`` off both kernels, or None."""
+    plant = loop.plant.model
     full = getattr(plant, "full", None)
     if (full is None or not hasattr(plant, "parameters_of_runs") or full.attitude != "euler"
             or full.aero_axes != "stability"
@@ -636,13 +644,23 @@ def _not_covered(loop: ClosedLoop) -> str | None:
         return "the plant is not the A310's 6-DOF runway-frame model in Euler attitude"
     if not isinstance(loop.reference, RunwayPath):
         return "the guidance is not the runway path"
-    if loop.sensor is not None:
-        return "the law reads a sensor (ILS) block"
     wind = loop.wind
     base = None if wind is None else wind.base
     if not (base is None or isinstance(base, Turbulence) and base.columns is None
             or not callable(base) and np.shape(base)[-1] == 3):
         return "the wind is not a constant or a turbulent field of the three NED components"
+    return None
+
+
+def _not_covered(loop: ClosedLoop) -> str | None:
+    """Why the kernel does not cover ``loop`` (module docstring), or None when it does."""
+    law = loop.law
+    why = _plant_not_covered(loop)
+    if why is not None:
+        return why
+    if loop.sensor is not None:
+        return "the law reads a sensor (ILS) block"
+    wind = loop.wind
     if wind is not None and wind.increment is not None and not (
             isinstance(wind.increment, WindShear) and np.shape(wind.increment.mean)[-1] == 3):
         return "the wind's increment is not the logarithmic shear of the three components"
@@ -658,16 +676,370 @@ def _not_covered(loop: ClosedLoop) -> str | None:
     return None
 
 
+class CompiledBaselineLoop(ClosedLoop):
+    """:class:`~tsdesign.sim.loop.ClosedLoop` of a landing batch flown by the benchmark's baseline
+    (:class:`~.calc_baseline.CalcBaselineLaw`) whose evaluation is the compiled :func:`_baseline_rows`
+    (ClosedLoop's equations for a law with states of its own): the A310 6-DOF model, the mean wind
+    (constant or the run's field) with the benchmark's build-up, the ILS receiver (its noise, LOC
+    bias and calibration) or the true positions, the runway path with the build-up, the law, the
+    actuators, the reference model and the output-error integrals.  Build it by :func:`landing_loop`."""
+
+    def pack(self) -> None:
+        """The kernel's data from the blocks' public packing (as :meth:`CompiledLandingLoop.pack`)."""
+        law, plant, guide, wind, ils = self.law, self.plant.model, self.reference, self.wind, self.sensor
+        R = self.z0.shape[0]
+
+        def rows(a, shape=()) -> np.ndarray:
+            return np.ascontiguousarray(np.broadcast_to(np.asarray(a, float), (R,) + shape))
+
+        base = None if wind is None else wind.base
+        field = base if isinstance(base, Turbulence) else None
+        wmode = 0 if base is None else 2 if field is not None else 1
+        bu = None if wind is None else wind.increment
+        lr = law.as_rows()
+        none3 = np.zeros((R, 3))
+        self.k_rows = {
+            "P": np.ascontiguousarray(plant.parameters_of_runs(R, PLANT_FIELDS)),
+            "G": np.ascontiguousarray(guide.as_rows(R, GUIDANCE_FIELDS + BUILD_UP_FIELDS)),
+            "wconst": rows(base, (3,)) if wmode == 1 else none3,
+            "wmean": rows(field.mean_ned_m_s, (3,)) if wmode == 2 else none3,
+            "wrows": (np.ascontiguousarray(np.broadcast_to(field.series(), (R,))).astype(np.int64) if wmode == 2
+                      else np.zeros(R, dtype=np.int64)),
+            "bu_mean": rows(bu.mean, (3,)) if bu is not None else none3,
+            "bu_slope": rows(bu.slope) if bu is not None else np.zeros(R),
+            "bu_htd": rows(bu.h_td) if bu is not None else np.zeros(R),
+            "bu_start": rows(bu.start) if bu is not None else np.ones(R),
+            "I": (np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(getattr(ils, k), float), (R,))
+                                                 for k in ILS_FIELDS], axis=1)) if ils is not None
+                  else np.zeros((R, len(ILS_FIELDS)))),
+            "nrows": (np.ascontiguousarray(np.broadcast_to(ils.series(), (R,))).astype(np.int64) if ils is not None
+                      else np.zeros(R, dtype=np.int64)),
+            "law": rows(lr["rows"], (6,)), "xt": rows(lr["x_trim"], (self.n,)), "ut": rows(lr["u_trim"], (self.m,))}
+        act = self.act.as_arrays()
+        self.k_fixed = {
+            "A": np.array([float(getattr(plant.full.params.aero, f)) for f in AERO_FIELDS]), "wmode": wmode,
+            "samples": field.samples if wmode == 2 else np.zeros((1, 2, 3)),
+            "wdt": float(field.dt_s) if wmode == 2 else 1.0, "bu_on": bu is not None,
+            "ils_on": ils is not None,
+            "noise": np.ascontiguousarray(ils.noise_ua, dtype=float) if ils is not None else np.zeros((1, 2, 2)),
+            "ndt": float(ils.dt_s) if ils is not None else 1.0,
+            "klon": np.ascontiguousarray(lr["K_LON"], float), "hlon": np.ascontiguousarray(lr["H_LON"], float),
+            "klat": np.ascontiguousarray(lr["K_LAT"], float), "hlat": np.ascontiguousarray(lr["H_LAT"], float),
+            "cg": np.asarray(lr["constants"], float), "hold_mode": FLARE_HOLD_CODES[lr["flare_holds"]],
+            "inv_tau": np.asarray(act["inv_tau"], float), "direct": np.asarray(act["direct"], bool),
+            "rate_lim": np.asarray(act["rate"], float)}
+        self._kargs = None
+
+    def take(self, idx: np.ndarray) -> CompiledBaselineLoop:
+        idx = np.asarray(idx)
+        new = super().take(idx)
+        new.k_rows = {k: v[idx] for k, v in self.k_rows.items()}
+        new._kargs = None
+        return new
+
+    def _kernel_args(self) -> tuple:
+        r, f = self.k_rows, self.k_fixed
+        return (self.n, self.m, self.nm, self.ny, self.yi, self.lo, self.hi, self.Am, self.Bm, self.Cm, self.Dm,
+                f["inv_tau"], f["direct"], f["rate_lim"], r["P"], f["A"], f["wmode"], r["wconst"], r["wmean"],
+                f["samples"], r["wrows"], f["wdt"], f["bu_on"], r["bu_mean"], r["bu_slope"], r["bu_htd"],
+                r["bu_start"], r["G"], f["ils_on"], r["I"], f["noise"], r["nrows"], f["ndt"], r["law"], r["xt"],
+                r["ut"], f["klon"], f["hlon"], f["klat"], f["hlat"], f["cg"], f["hold_mode"])
+
+    def evaluate(self, t, z, *, free: bool = False, wind_offset: np.ndarray | None = None, held=None,
+                 frozen: bool = False) -> Evaluation:
+        """:meth:`ClosedLoop.evaluate` by the compiled kernel (the law runs continuously)."""
+        if held is not None:
+            raise ValueError("the compiled landing loop evaluates continuous laws only")
+        R, nz = z.shape
+        zd, ucmd = np.empty((R, nz)), np.empty((R, self.m))
+        rr, airless = np.empty((R, self.ny)), np.empty(R, dtype=np.bool_)
+        woff = _NO_OFFSET if wind_offset is None else np.ascontiguousarray(wind_offset, dtype=float)
+        args = self.__dict__.get("_kargs")
+        if args is None:
+            args = self._kargs = self._kernel_args()
+        _baseline_rows(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(z, dtype=float), self.z0,
+                       bool(free), woff, *args, zd, ucmd, rr, airless)
+        left = None
+        if airless.any():  # the numpy model's own words for the rows it cannot evaluate
+            rows = np.flatnonzero(airless)
+            left = [None] * R
+            for i in rows:
+                left[i] = "no airspeed (the aircraft model is not defined there)"
+        fro = np.zeros((R, self.ny), dtype=bool) if frozen else None
+        u = None if free else z[:, self.n:self.n + self.m].copy()
+        return Evaluation(zd, ucmd, rr, None, np.zeros(R, dtype=bool), None, None, fro, left, u)
+
+    def describe_rhs(self) -> str:
+        return "compiled (numba)"
+
+
+def _baseline_not_covered(loop: ClosedLoop) -> str | None:
+    """Why :class:`CompiledBaselineLoop` does not cover ``loop`` (a baseline's), or None when it does."""
+    from .calc_baseline import CalcBaselineLaw
+    from .ils import ILSReceiver
+
+    law = loop.law
+    if not isinstance(law, CalcBaselineLaw):
+        return "the law is not the benchmark's baseline"
+    if isinstance(loop.reference, RunwayPath) and np.any(np.asarray(loop.reference.wind_shear)):
+        return "the guidance follows the logarithmic profile"
+    if loop.sensor is not None and not (isinstance(loop.sensor, ILSReceiver) and loop.sensor.y_index == 10
+                                        and loop.sensor.h_index == 9 and loop.sensor.x_index == 11):
+        return "the sensor block is not the ILS receiver of the runway-frame states"
+    if law.ils is not loop.sensor or law.path is not loop.reference:
+        return "the law reads another ILS receiver or glide path than the loop's"
+    wind = loop.wind
+    if wind is not None and wind.increment is not None and not (
+            isinstance(wind.increment, CalcBuildUp) and np.shape(wind.increment.mean)[-1] == 3):
+        return "the wind's increment is not the benchmark's build-up of the three components"
+    return None
+
+
 def landing_loop(loop: ClosedLoop) -> ClosedLoop:
     """``loop`` evaluated by the compiled kernel where it covers it (module docstring): a
     :class:`CompiledLandingLoop` of the same blocks; otherwise ``loop`` itself, whose record
     then says which block keeps it on numpy."""
+    from .calc_baseline import CalcBaselineLaw
+
     why = _not_covered(loop)
+    cls = CompiledLandingLoop
+    if isinstance(loop.law, CalcBaselineLaw):
+        why = _plant_not_covered(loop) or _baseline_not_covered(loop)
+        cls = CompiledBaselineLoop
     if why is not None:
         loop.rhs_note = f"numpy (not compiled: {why})"
         return loop
-    new = object.__new__(CompiledLandingLoop)
+    new = object.__new__(cls)
     new.__dict__.update(loop.__dict__)
     new._tiled = {}
     new.pack()
     return new
+
+
+# -- the benchmark's protocol with its baseline autoland -------------------------------------------------------
+# (a law with states of its own, calc_baseline.CalcBaselineLaw, read through the ILS receiver, in the mean wind's
+# build-up: ClosedLoop._dynamic's equations)
+
+# the guidance's fields per run for the build-up (RunwayPath), after GUIDANCE_FIELDS
+BUILD_UP_FIELDS = ("build_up", "build_up_start_m", "build_up_north_m_s", "build_up_east_m_s", "build_up_cos_theta",
+                   "build_up_airspeed_m_s")
+# the ILS receiver's numbers per run (ils.ILSReceiver: its fields and the sensitivities it derives), in this order
+ILS_FIELDS = ("aim_point_m", "glide_slope_rad", "touchdown_cg_height_m", "flare_height_m", "runway_slope",
+              "localizer_x_m", "reference_height_m", "localizer_sensitivity_ua_per_rad",
+              "glide_slope_sensitivity_ua_per_rad")
+FLARE_HOLD_CODES = {"commands": 0, "outputs": 1}
+
+
+@numba.njit(cache=True)
+def _path_references(t, xs, G, trig, r):
+    """RunwayPath.__call__ of one run at the sensed state xs without the log shear, with the benchmark's
+    build-up (G: GUIDANCE_FIELDS then BUILD_UP_FIELDS): r (4,) = (u, h, y, ψ) references."""
+    u_app, gs, aim, tdh, lead, flare_h, sink, fs, rs, speed_lead = (G[0], G[1], G[2], G[3], G[4], G[5], G[6],
+                                                                     G[7], G[8], G[9])
+    crab, dh = G[13], G[14]
+    bu, h0, bn, be, bct, bva = G[15] != 0.0, G[16], G[17], G[18], G[19], G[20]
+    h, xpos = xs[9], xs[11]
+    r11, r12, r13 = _dcm(trig[0], trig[1], trig[2], trig[3], trig[4], trig[5])[:3]
+    vg = r11 * xs[0] + r12 * xs[1] + r13 * xs[2]
+    slope = math.tan(-gs)
+    above = h - tdh - rs * xpos
+    fade = 1.0 - math.exp(-t / fs) if fs > 0 else 1.0
+    tau = flare_h / max(vg * (slope + rs) - sink, 0.1)
+    if above > flare_h:
+        rate = -vg * slope
+        base = tdh + rs * aim + (aim - xpos) * slope
+    else:
+        fade = 1.0
+        rate = rs * vg - (above + tau * sink) / tau
+        base = h
+    r_u = u_app + fade * speed_lead * rate
+    if bu:  # guidance._build_up_crab
+        s = min(1.0, ((above - h0) / (h0 - 15.0)) ** 2)
+        wn = bn * (1.6 - 0.6 * s)
+        we = be * s
+        sp = -we / bva
+        body = bct * (math.sqrt(1.0 - sp * sp) * wn + sp * we)
+        r_u = r_u + (body - bct * 1.6 * bn)
+        crab = math.asin(sp)
+    frac = _clip(2.0 * above / dh - 1.0, 0.0, 1.0) if dh > 0 else 1.0
+    r[0] = r_u
+    r[1] = base + fade * lead * rate
+    r[2] = 0.0 * h
+    r[3] = crab * frac
+
+
+@numba.njit(cache=True)
+def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, Bm, Cm, Dm, inv_tau, direct, rate_lim,
+                   P, A, wmode, wconst, wmean, samples, wrows, wdt, bu_on, bu_mean, bu_slope, bu_htd, bu_start, G,
+                   ils_on, I, noise, nrows, ndt, law, xt, ut, klon, hlon, klat, hlat, cg, hold_mode,
+                   zd, ucmd, rr, airless):
+    R, nz = z.shape
+    zi = np.empty(nz)
+    xs = np.empty(n)
+    trig = np.empty(6)
+    r = np.empty(ny)
+    u = np.empty(m)
+    lo = np.empty(m)
+    hi = np.empty(m)
+    dx = np.empty(n)
+    w = np.empty(3)
+    lon_in = np.empty(6)
+    lat_in = np.empty(6)
+    cmd = np.empty(4)
+    ns = samples.shape[1]
+    nn = noise.shape[1]
+    for i in range(R):
+        bad = False
+        for k in range(nz):
+            if not math.isfinite(z[i, k]):
+                bad = True
+        for k in range(nz):
+            zi[k] = z0[i, k] if bad else z[i, k]
+        for c in range(m):
+            lo[c] = -np.inf if free else lo_all[i, c]
+            hi[c] = np.inf if free else hi_all[i, c]
+        trig[0], trig[1] = math.cos(zi[6]), math.sin(zi[6])
+        trig[2], trig[3] = math.cos(zi[7]), math.sin(zi[7])
+        trig[4], trig[5] = math.cos(zi[8]), math.sin(zi[8])
+        cf, sf, ct, st, cp, sp = trig[0], trig[1], trig[2], trig[3], trig[4], trig[5]
+        r11, r12, r13, r21, r22, r23, r31, r32, r33 = _dcm(cf, sf, ct, st, cp, sp)
+        # the wind (Wind.at): the mean or the run's field, the offset, the build-up's increment (CalcBuildUp)
+        if wmode == 0:
+            for c in range(3):
+                w[c] = 0.0
+        elif wmode == 1:
+            for c in range(3):
+                w[c] = wconst[i, c]
+        else:
+            s = min(max(t[i] / wdt, 0.0), ns - 1.0)
+            kc = min(int(math.floor(s + 1e-9)), ns - 2)
+            a = min(max(s - kc, 0.0), 1.0)
+            row = wrows[i]
+            for c in range(3):
+                w[c] = wmean[i, c] + (1.0 - a) * samples[row, kc, c] + a * samples[row, kc + 1, c]
+        if woff.shape[0] > 0:
+            for c in range(3):
+                w[c] = w[c] + woff[i, c]
+        if bu_on:
+            h0 = bu_start[i]
+            sb = min(1.0, ((zi[9] - bu_slope[i] * zi[11] - bu_htd[i] - h0) / (h0 - CALC_FULL_HEIGHT_M)) ** 2)
+            w[0] = w[0] + bu_mean[i, 0] * (CALC_START_FACTOR - 1.0) * (1.0 - sb)
+            w[1] = w[1] + bu_mean[i, 1] * (sb - 1.0)
+            w[2] = w[2] + 0.0
+        # the plant at the actuators' positions (lagged actuators: the plant receives them)
+        for c in range(m):
+            u[c] = zi[n + c]
+        _a310_runway_rates(zi[:n], u, w[0], w[1], w[2], P[i], A, trig, dx)
+        airless[i] = not bad and not math.isfinite(dx[0])
+        # the ILS receiver (ILSReceiver.currents_ua, __call__, deviations_m) or the true deviations
+        for k in range(n):
+            xs[k] = zi[k]
+        h, yy, xp = zi[9], zi[10], zi[11]
+        if ils_on:
+            aim, gs, tdh, fh, rs, locx, refh, SL, SG = (I[i, 0], I[i, 1], I[i, 2], I[i, 3], I[i, 4], I[i, 5],
+                                                        I[i, 6], I[i, 7], I[i, 8])
+            s = min(max(t[i] / ndt, 0.0), nn - 1.0)
+            kc = min(int(math.floor(s + 1e-9)), nn - 2)
+            a = min(max(s - kc, 0.0), 1.0)
+            row = nrows[i]
+            n0 = (1.0 - a) * noise[row, kc, 0] + a * noise[row, kc + 1, 0]
+            n1 = (1.0 - a) * noise[row, kc, 1] + a * noise[row, kc + 1, 1]
+            gsa = abs(gs)
+            i_g = SG * (math.atan2(h - refh, aim - xp) - gsa) + n1
+            i_l = SL * math.atan2(yy, locx - xp) + n0
+            d_g = aim - xp
+            h_gs = refh + d_g * math.tan(gsa + i_g / SG)
+            above = h - tdh - rs * xp
+            wgt = _clip((above - fh) / fh, 0.0, 1.0) * (1.0 if d_g > 1.0 else 0.0)
+            xs[9] = h + wgt * (h_gs - h)
+            dy = (locx - xp) * math.tan(i_l / SL)
+            xs[10] = dy
+            dz = (aim - xp) * (math.tan(gsa + i_g / SG) - math.tan(gsa))
+        else:
+            dy = yy
+            dz = h - (G[i, 3] + G[i, 8] * G[i, 2] + (G[i, 2] - xp) * math.tan(-G[i, 1]))
+        _path_references(t[i], xs, G[i], trig, r)
+        # the law ([CALC] section 5, CalcBaselineLaw.evaluate)
+        p, q, rq, phi, psi = zi[3], zi[4], zi[5], zi[6], zi[8]
+        ub, vb, wb = zi[0], zi[1], zi[2]
+        va0, nz0, ny0, vz0, vcr, g = law[i, 0], law[i, 1], law[i, 2], law[i, 3], law[i, 4], law[i, 5]
+        nyl = cg[10] * ((dx[1] + rq * ub - p * wb) / g - sf * ct)
+        nzl = -((dx[2] + p * vb - q * ub) / g - cf * ct)
+        vz = dx[9]
+        vgl = math.hypot(dx[11], dx[10])
+        chi = math.atan2(dx[10], dx[11])
+        vax = ub - (r11 * w[0] + r21 * w[1] + r31 * w[2])
+        vay = vb - (r12 * w[0] + r22 * w[1] + r32 * w[2])
+        vaz = wb - (r13 * w[0] + r23 * w[1] + r33 * w[2])
+        d_vc = vcr * (math.sqrt(vax * vax + vay * vay + vaz * vaz) - va0)
+        d_vz = vz - vz0
+        gx, gz, slope = P[i, 9], P[i, 10], P[i, 15]
+        hlg = -(-zi[9] + r31 * gx + r33 * gz) - slope * (zi[11] + r11 * gx + r13 * gz)
+        c0 = n + m + nm + ny
+        hold_a, hold_b = zi[c0 + 4], zi[c0 + 5]
+        flare = hlg <= cg[7]
+        vz_c_live = -cg[0] * _clip(dz, -cg[1], cg[1])
+        vz_c = (hold_a if flare else vz_c_live) if hold_mode == 0 else vz_c_live
+        vc_c = 0.0 * vz_c
+        e_c, e_z = vc_c - d_vc, vz_c - d_vz
+        lon_in[0], lon_in[1], lon_in[2], lon_in[3] = zi[c0], zi[c0 + 1], d_vc, d_vz
+        lon_in[4], lon_in[5] = q - xt[i, 4], nzl - nz0
+        k0 = 0.0
+        k1 = 0.0
+        for j in range(6):
+            k0 += lon_in[j] * klon[0, j]
+            k1 += lon_in[j] * klon[1, j]
+        lon0 = (vc_c * hlon[0, 0] + vz_c * hlon[0, 1]) + k0
+        lon1 = (vc_c * hlon[1, 0] + vz_c * hlon[1, 1]) + k1
+        flare_de = cg[4] * (vz + cg[5])
+        if hold_mode == 0:
+            epr = hold_b if flare else lon0
+            de = lon1 + (flare_de if flare else 0.0)
+            tr_a, tr_b = vz_c_live, lon0
+            stop = False
+        else:
+            epr = hold_a if flare else lon0
+            de = hold_b + flare_de if flare else lon1
+            tr_a, tr_b = lon0, lon1
+            stop = flare
+        decrab = hlg <= cg[8]
+        phi_c = 0.0 if decrab else -(cg[2] * dy + cg[3] * vgl * chi)
+        ny_c = cg[6] * psi if decrab else 0.0
+        d_ny, d_phi = nyl - ny0, phi - xt[i, 6]
+        lat_in[0], lat_in[1], lat_in[2] = zi[c0 + 2], zi[c0 + 3], d_ny
+        lat_in[3], lat_in[4], lat_in[5] = p - xt[i, 3], rq - xt[i, 5], d_phi
+        k0 = 0.0
+        k1 = 0.0
+        for j in range(6):
+            k0 += lat_in[j] * klat[0, j]
+            k1 += lat_in[j] * klat[1, j]
+        lat0 = (ny_c * hlat[0, 0] + phi_c * hlat[0, 1]) + k0
+        lat1 = (ny_c * hlat[1, 0] + phi_c * hlat[1, 1]) + k1
+        cmd[0], cmd[1], cmd[2], cmd[3] = epr, lat0, de, lat1
+        for c in range(m):
+            ucmd[i, c] = ut[i, c] + cmd[c]
+        # the actuators (ActuatorSet.output_and_rates at the command within the position limits)
+        for c in range(m):
+            rate = (_clip(ucmd[i, c], lo[c], hi[c]) - zi[n + c]) * inv_tau[c]
+            zd[i, n + c] = min(max(rate, -rate_lim[c]), rate_lim[c])
+        for k in range(n):
+            zd[i, k] = dx[k]
+        # the reference model and the output-error integrals at the sensed state (the baseline does not read them)
+        for j in range(nm):
+            zd[i, n + m + j] = _two_products(Am, Bm, j, zi, n + m, r)
+        for j in range(ny):
+            zd[i, n + m + nm + j] = xs[yi[j]] - _two_products(Cm, Dm, j, zi, n + m, r)
+        # the law's states: its integrators and its two track-and-holds
+        zd[i, c0] = 0.0 if stop else e_c
+        zd[i, c0 + 1] = 0.0 if stop else e_z
+        zd[i, c0 + 2] = ny_c - d_ny
+        zd[i, c0 + 3] = phi_c - d_phi
+        zd[i, c0 + 4] = 0.0 if flare else (tr_a - hold_a) / cg[9]
+        zd[i, c0 + 5] = 0.0 if flare else (tr_b - hold_b) / cg[9]
+        for k in range(ny):
+            rr[i, k] = r[k]
+        if bad:
+            for k in range(nz):
+                zd[i, k] = np.nan
+            for c in range(m):
+                ucmd[i, c] = np.nan

@@ -54,8 +54,8 @@ from .protocol import PROTOCOLS
 from .turbulence import TURBULENCE_MODELS, Turbulence
 from .wind_profile import CALC_START_FACTOR, WIND_PROFILES, CalcBuildUp, WindShear, log_profile_factor
 
-__all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "OnGround", "flight_model", "flight_models", "fly_landing",
-           "fly_landings", "refly_landing"]
+__all__ = ["AutolandDesign", "LandingSettings", "OUTPUTS", "OnGround", "batch_loop", "flight_model", "flight_models",
+           "fly_landing", "fly_landings", "refly_landing", "set_up_run"]
 
 # How a campaign's batches are integrated (tsdesign.sim.closed_loop_batch): ROS2, L-stable (the law designed
 # with the actuator lags has frozen poles of tens to hundreds of rad/s, where RK4 needs tens of
@@ -369,6 +369,12 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
                      np.array(wind_start, dtype=float))
 
 
+def set_up_run(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
+    """One run set up as a landing flies it: its aircraft trimmed at the start, guidance, ILS
+    receiver and wind (raises :class:`~tsdesign.errors.TsdesignError` when it cannot start)."""
+    return _approach(bundle, params)
+
+
 def _law(bundle: AutolandDesign, aps: list[_Approach], plant, guide, sensor):
     """The law block of runs ``aps`` (one, or a batch with its stacked ``plant``, ``guide`` and
     ``sensor``): the PDC blend of the bundle's design with each run's offsets and premise map, or
@@ -379,7 +385,8 @@ def _law(bundle: AutolandDesign, aps: list[_Approach], plant, guide, sensor):
         if bundle.channel != "runway":
             raise InvalidInput("the CALC baseline flies the 6-DOF runway channel")
         return CalcBaselineLaw(plant, np.array([a.trim.x for a in aps]), np.array([a.trim.u for a in aps]),
-                               np.array([a.trim_wind for a in aps]), guide, sensor, name=bundle.design.name)
+                               np.array([a.trim_wind for a in aps]), guide, sensor, name=bundle.design.name,
+                               flare_holds=bundle.design.flare_holds)
     if len(aps) == 1:
         return PDCLaw(bundle.design, bundle.ts_model, offset=aps[0].offset, name="autoland", premises=aps[0].premises)
     return PDCLaw(bundle.design, bundle.ts_model, offset=(np.array([a.offset[0] for a in aps]),
@@ -491,7 +498,8 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
         res = closed_loop(plant, law, bundle.reference, outputs=bundle.outputs, trim=ap.trim, reference=ap.guide,
                           t_final=ap.t_final_s, dt=s.dt_s, anti_windup=bundle.anti_windup,
                           tracking_time_s=bundle.tracking_time_s, wind=ap.wind_block(), end=on_ground,
-                          progress=False, integration=_integration(s), sensor=ap.sensor)
+                          progress=False, integration=_integration(s), sensor=ap.sensor,
+                          evaluation=_single_run_evaluation(bundle))
     except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
         return _not_flown(out, exc, t0, bundle.channel == "runway")
     _judged(out, res, ap, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0],
@@ -500,6 +508,16 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
     if keep_trajectory:
         out["trajectory"] = res
     return out
+
+
+def _single_run_evaluation(bundle: AutolandDesign):
+    """How the single-run runtime evaluates the loop: the benchmark's baseline by the compiled kernel
+    (:class:`~.compiled.CompiledBaselineLoop`, where it covers the loop); a TS/LMI law by the numpy
+    loop's single-state arithmetic (the arithmetic that runtime has always flown)."""
+    from .calc_baseline import CalcBaseline
+    from .compiled import landing_loop
+
+    return landing_loop if isinstance(bundle.design, CalcBaseline) else None
 
 
 ON_GROUND = "main gear on the runway"
@@ -539,6 +557,23 @@ def _batch_wind(aps: list[_Approach]):
     if all(a.field is None for a in aps):
         return np.array([a.wind for a in aps])
     return Turbulence.of([a.field for a in aps], columns=aps[0].wind_columns)
+
+
+def batch_loop(bundle: AutolandDesign, aps: list[_Approach]) -> ClosedLoop:
+    """The numpy closed loop (:class:`~tsdesign.sim.loop.ClosedLoop`) of the runs ``aps`` as one batch:
+    their plants, guidance, ILS receivers, winds and law stacked (a run's turbulence still to build
+    is drawn here, the runs' together)."""
+    pending = [a for a in aps if a.field_spec is not None]  # the runs' turbulence, drawn together
+    for a, f in zip(pending, Turbulence.along_approaches([a.field_spec for a in pending]), strict=True):
+        a.field, a.field_spec = f, None
+    plant = type(aps[0].plant).stack([a.plant for a in aps])
+    shear = None if aps[0].shear is None else type(aps[0].shear).of([a.shear for a in aps])
+    guide = type(aps[0].guide).of([a.guide for a in aps])
+    sensor = None if aps[0].sensor is None else ILSReceiver.of([a.sensor for a in aps])
+    law = _law(bundle, aps, plant, guide, sensor)
+    return ClosedLoop(PlantRows(plant), law, bundle.reference, bundle.outputs, np.array([a.trim.x for a in aps]),
+                      np.array([a.trim.u for a in aps]), guide, wind=Wind(_batch_wind(aps), shear), sensor=sensor,
+                      anti_windup=bundle.anti_windup, tracking_time_s=bundle.tracking_time_s, end=OnGround(plant))
 
 
 def refly_landing(bundle: AutolandDesign, params: dict[str, float]) -> dict[str, Any]:
@@ -582,18 +617,7 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refl
             _not_flown(outs[k], exc, t0, bundle.channel == "runway")
     if ready:
         aps = [a for _, a in ready]
-        pending = [a for a in aps if a.field_spec is not None]  # the runs' turbulence, drawn together
-        for a, f in zip(pending, Turbulence.along_approaches([a.field_spec for a in pending]), strict=True):
-            a.field, a.field_spec = f, None
-        plant = type(aps[0].plant).stack([a.plant for a in aps])
-        shear = None if aps[0].shear is None else type(aps[0].shear).of([a.shear for a in aps])
-        guide = type(aps[0].guide).of([a.guide for a in aps])
-        sensor = None if aps[0].sensor is None else ILSReceiver.of([a.sensor for a in aps])
-        law = _law(bundle, aps, plant, guide, sensor)
-        loop = ClosedLoop(PlantRows(plant), law, bundle.reference, bundle.outputs, np.array([a.trim.x for a in aps]),
-                          np.array([a.trim.u for a in aps]), guide, wind=Wind(_batch_wind(aps), shear),
-                          sensor=sensor,
-                          anti_windup=bundle.anti_windup, tracking_time_s=bundle.tracking_time_s, end=OnGround(plant))
+        loop = batch_loop(bundle, aps)
         if compiled:
             loop = landing_loop(loop)
         batch_settings = IntegrationSettings(method="rk4", rtol=s.check_rtol, max_refinements=BATCH_REFINEMENTS,

@@ -32,7 +32,8 @@ from .margins import (
     siso_margins,
 )
 
-__all__ = ["FrozenLoop", "SENSOR_ERRORS", "analyze_design", "frozen_loop", "loop_figures", "noise_to_command"]
+__all__ = ["FrozenLoop", "SENSOR_ERRORS", "analyze_design", "analyze_loops", "frozen_loop", "loop_figures",
+           "noise_to_command"]
 
 # Typical sensor errors (1 sigma, SI) by state name, with where the figure comes from; the
 # noise-to-command table multiplies them by the law's proportional gains.
@@ -149,31 +150,46 @@ def analyze_design(design, aug, points: dict[str, np.ndarray], lags_s: np.ndarra
                    sensors: bool = True) -> dict[str, Any]:
     """results.json's ``engineering``: the margins of every break at every frozen point (``points``:
     name -> β), the worst of each break over the points, and the frozen poles' summary."""
-    from .analysis import pole_summary
-
-    loops, poles = [], []
+    loops = {}
     for name, beta in points.items():
         fl = frozen_loop(design, aug, beta, lags_s, name)
-        lam = np.linalg.eigvals(fl.closed_A)
+        loops[name] = (fl.closed_A, {"actuator": (fl.actuators, fl.input_names),
+                                     **({"sensor": (fl.sensors, fl.sensor_names)} if sensors else {})})
+    out = analyze_loops(loops)
+    lags = None if lags_s is None else [float(t) for t in lags_s]
+    return {**{k: out[k] for k in ("points", "loops", "worst", "poles")}, "actuator_lags_s": lags,
+            "method": out["method"]}
+
+
+def analyze_loops(loops: dict[str, tuple[np.ndarray, dict[str, tuple[tuple, tuple[str, ...]]]]],
+                  method: str | None = None) -> dict[str, Any]:
+    """The verdict of frozen loops given as state space: ``loops`` maps a point's name to (the
+    closed loop's A, {kind: ((A, B, C, D) of L at that break, its channels' names)}), kind
+    "actuator" or "sensor".  The margins of every break at every point (loop at a time and all
+    channels at once), the worst of each break over the points, the frozen poles' summary."""
+    from .analysis import pole_summary
+
+    rows, poles = [], []
+    for name, (closed_A, breaks) in loops.items():
+        lam = np.linalg.eigvals(closed_A)
         poles.append(lam)
         stable = bool(np.max(lam.real) < 0)
-        w = frequency_grid(fl.closed_A)
-        loops += _break_rows(fl.actuators, w, fl.input_names, "actuator", name, stable)
-        if sensors:
-            loops += _break_rows(fl.sensors, w, fl.sensor_names, "sensor", name, stable)
+        w = frequency_grid(closed_A)
+        for kind, (loop, names) in breaks.items():
+            rows += _break_rows(loop, w, names, kind, name, stable)
     worst: dict[str, dict[str, Any]] = {}
-    for r in loops:
+    for r in rows:
         for key in ("gain_margin_db", "phase_margin_deg", "disk_margin_db", "delay_margin_s"):
             cur = worst.setdefault(r["break"], {})
             v = abs(r[key]) if key == "phase_margin_deg" else r[key]
             if key not in cur or v < cur[key]:
                 cur[key] = v
                 cur[f"{key}_point"] = r["point"]
-    return {"points": list(points), "loops": loops, "worst": worst,
+    return {"points": list(loops), "loops": rows, "worst": worst,
             "poles": pole_summary(np.concatenate(poles)) if poles else {},
-            "actuator_lags_s": None if lags_s is None else [float(t) for t in lags_s],
-            "method": "frozen loops: loop at a time (1/S_jj - 1), all loops (disk margin, mu upper bound with "
-                      "diagonal scaling; the same delay in every channel), frequency grid refined at crossings"}
+            "method": method or ("frozen loops: loop at a time (1/S_jj - 1), all loops (disk margin, mu upper "
+                                 "bound with diagonal scaling; the same delay in every channel), frequency grid "
+                                 "refined at crossings")}
 
 
 def noise_to_command(design, aug, points: dict[str, np.ndarray],

@@ -38,10 +38,11 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
     low = [b for b, v in worst.items() if v["gain_margin_db"] < 6.0 or v["phase_margin_deg"] < 45.0]
     every = [worst[b] for b in ("all actuators", "all sensors") if b in worst]
     delay = min((v["delay_margin_s"] for v in worst.values()), default=math.inf)
-    rep.paragraph(
+    scope = eng.get("scope") or (
         f"Frozen loops at {len(eng['points'])} points (the vertices, the box centre and the initial trim where "
-        f"there is one), the actuators' lags {'added' if eng.get('actuator_lags_s') else 'of the design model'}. "
-        f"Smallest time-delay margin {_f(delay * 1000)} ms; "
+        f"there is one), the actuators' lags {'added' if eng.get('actuator_lags_s') else 'of the design model'}.")
+    rep.paragraph(
+        f"{scope} Smallest time-delay margin {_f(delay * 1000)} ms; "
         + (f"{len(low)} of {len(worst)} breaks below {GUIDE}: {', '.join(low)}." if low else
            f"every break meets {GUIDE}.")
         + (f" All loops at once: disk margin {_f(min(v['disk_margin_db'] for v in every))} dB." if every else ""),
@@ -53,8 +54,9 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
                 _f(v["delay_margin_s"] * 1000), v["delay_margin_s_point"]] for b, v in worst.items()])
     rep.paragraph("Loop at a time: one channel broken, the others closed; all loops: every channel perturbed "
                   "at once (disk margin: gain and phase together, a guaranteed lower bound; delay: the same delay "
-                  "in every channel). Sensors: the states the law reads, each broken where it enters the law "
-                  "and its integrators.", cls="note")
+                  "in every channel). " + (f"Sensors: {eng['sensor_breaks']}." if eng.get("sensor_breaks") else
+                                           "Sensors: the states the law reads, each broken where it enters the law "
+                                           "and its integrators."), cls="note")
     p = eng.get("poles") or {}
     if p:
         rep.table(["slowest frozen pole: max Re λ [rad/s]", "least damping ζ", "fastest: max |λ| [rad/s]"],

@@ -188,6 +188,7 @@ def closed_loop(
     integration: IntegrationSettings | None = None,
     end: Callable[[float, np.ndarray], str | None] | None = None,
     sensor: Callable[[float, np.ndarray], np.ndarray] | None = None,
+    evaluation: Callable[[ClosedLoop], ClosedLoop] | None = None,
 ) -> ClosedLoopResult:
     """Fly the nonlinear plant under a scheduled model-reference law (one run).
 
@@ -233,6 +234,10 @@ def closed_loop(
         The plant state as the law, the guidance and the output-error
         integrals see it (e.g. :class:`~tsdesign.landing.ils.ILSReceiver`); the
         plant flies its true state, and the result records the true state.
+    evaluation : callable (ClosedLoop) -> ClosedLoop, optional
+        Replaces the loop built from the blocks by one that evaluates the same equations
+        otherwise (e.g. :func:`tsdesign.landing.compiled.landing_loop`, compiled); the
+        record's ``rhs`` says which one flew.
 
     Returns
     -------
@@ -256,6 +261,8 @@ def closed_loop(
     loop = ClosedLoop(plant, law, reference_model, outputs, trim.x, trim.u, ref_block, wind=wind_block,
                       sensor=sensor, anti_windup=anti_windup, tracking_time_s=tracking_time_s,
                       end=None if end is None else EndOfRun(end), single_run=True)
+    if evaluation is not None:
+        loop = evaluation(loop)
     steps = int(math.ceil(t_final / dt - 1e-9))
     method = settings.method
     schedule = np.zeros((1, max(steps, 1)), dtype=int)
