@@ -171,11 +171,13 @@ def run_campaign(bundle: AutolandDesign, runs: int, seed: int, *, workers: int =
 
 def core_seconds_per_landing(settings) -> str:
     """What one batched landing costs with ``settings`` (LandingSettings), as the campaign's cost line
-    says it (measured on this machine's class: the compiled 6-DOF kernel about 0.05 core-seconds; the
-    numpy loop that an ILS block, the benchmark's wind build-up or the baseline law keep it on, 2-4)."""
-    numpy = (settings.ils_model == "calc" or settings.ils_noise_ua is not None or settings.wind_profile == "calc"
-             or settings.law != "ts-lmi")
+    says it (measured on this machine's class: the compiled kernels about 0.05 core-seconds, the
+    baseline's under its protocol about 0.06 on two busy cores; the numpy loop that an ILS block or
+    the benchmark's wind build-up keep a TS law on, 0.4-4)."""
+    if settings.law == "calc-baseline":
+        return "a batched landing of the benchmark's baseline takes about 0.06 core-seconds (compiled)"
+    numpy = settings.ils_model == "calc" or settings.ils_noise_ua is not None or settings.wind_profile == "calc"
     return ("a batched 6-DOF landing takes about 0.4 core-seconds in batches of 500 and up to 4 in small ones (the "
-            "loop runs on numpy: the ILS block, the wind build-up or the baseline law is outside the compiled "
-            "kernel)" if numpy else
+            "loop runs on numpy: a TS law read through the ILS block or in the wind build-up is outside the "
+            "compiled kernel)" if numpy else
             "a batched 6-DOF landing takes about 0.05 core-seconds")

@@ -41,6 +41,17 @@ that are not states) is flown by the numpy loop: :func:`landing_loop` returns
 the loop as it is, and the record says so (``rhs``: "numpy (...)", with the
 reason).  The PDC design and the gain-scheduled baseline's vertex blend are both
 covered (u = Σβ_j(K_j ξ + N_j r)).
+
+A second kernel, :class:`CompiledBaselineLoop` (:func:`_baseline_rows`), flies the
+benchmark's own autoland (:mod:`.calc_baseline`, a law with states of its own:
+ClosedLoop's equations for such a law) under the benchmark's protocol: the same
+aircraft, the mean wind (constant or the run's field) with the benchmark's
+build-up (:class:`.wind_profile.CalcBuildUp`), the ILS receiver's currents, sensed
+positions and deviations (:class:`.ils.ILSReceiver`, its noise series
+interpolated in time) or the true ones, the runway path with the build-up, the
+law's couplers, inner loops, flare and decrab, the actuators, the reference model
+and the output-error integrals.  ``tests/test_compiled.py`` checks it against the
+numpy loop as for the first.
 """
 
 from __future__ import annotations

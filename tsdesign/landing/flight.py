@@ -75,6 +75,12 @@ BATCH_METHOD = "ros2"
 BATCH_STEPS_PER_INTERVAL = 2
 BATCH_REFINEMENTS = 2
 BATCH_JACOBIAN_INTERVAL_S = 2.0
+# The benchmark's baseline is not stiff (its loop linearised along the approach, landing.linearized: fastest
+# pole 16 rad/s, |h lambda| = 0.8 at the output interval, inside RK4's 2.785): its batches are integrated by RK4
+# at one step per output interval, with the same step-halving check.  Measured on the protocol's first 200 runs
+# (seed 0, batches of 200): 0.040 s per landing instead of ROS2's 0.080, every run converged by both, the same
+# outcomes, the benchmark's outputs within 0.05 ft/s (VZTP), 0.9 m (XTP), 0.02 m (YTP) of ROS2's.
+BASELINE_BATCH_METHOD = ("rk4", 1)
 
 
 # the guidance's leads (LandingSettings.lead)
@@ -559,6 +565,16 @@ def _batch_wind(aps: list[_Approach]):
     return Turbulence.of([a.field for a in aps], columns=aps[0].wind_columns)
 
 
+def _batch_method(bundle: AutolandDesign) -> tuple[str, int]:
+    """(method, steps per output interval) of a batch: :data:`BASELINE_BATCH_METHOD` for the
+    benchmark's baseline, else ROS2 at :data:`BATCH_STEPS_PER_INTERVAL` (the constants' comments)."""
+    from .calc_baseline import CalcBaseline
+
+    if isinstance(bundle.design, CalcBaseline):
+        return BASELINE_BATCH_METHOD
+    return BATCH_METHOD, BATCH_STEPS_PER_INTERVAL
+
+
 def batch_loop(bundle: AutolandDesign, aps: list[_Approach]) -> ClosedLoop:
     """The numpy closed loop (:class:`~tsdesign.sim.loop.ClosedLoop`) of the runs ``aps`` as one batch:
     their plants, guidance, ILS receivers, winds and law stacked (a run's turbulence still to build
@@ -580,7 +596,7 @@ def refly_landing(bundle: AutolandDesign, params: dict[str, float]) -> dict[str,
     """A run the batched integration did not converge, flown by the single-run runtime
     (:func:`fly_landing`), its record saying so."""
     out = fly_landing(bundle, params)
-    out["integration"] += f" (the batched {BATCH_METHOD.upper()} did not converge)"
+    out["integration"] += f" (the batched {_batch_method(bundle)[0].upper()} did not converge)"
     return out
 
 
@@ -593,9 +609,10 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refl
 
     The batch is integrated by :data:`BATCH_METHOD` (ROS2: the recipe's law has frozen
     poles of tens to hundreds of rad/s) with :data:`BATCH_STEPS_PER_INTERVAL` steps per
-    output interval.  A run whose batched integration does not converge after
-    :data:`BATCH_REFINEMENTS` halving(s) is flown again by the single-run runtime
-    (:func:`fly_landing`: LSODA where the loop is stiff), which decides its verdict;
+    output interval; the benchmark's baseline by :data:`BASELINE_BATCH_METHOD`.  A run whose
+    batched integration does not converge after :data:`BATCH_REFINEMENTS` halving(s) is flown
+    again by the single-run runtime (:func:`fly_landing`: LSODA where the loop is stiff), which
+    decides its verdict;
     ``integration`` says which one did (the constants' comment gives the measurement
     behind them).  ``refly=False`` leaves those runs to the caller: their records are the
     run's parameters with ``"refly": True`` (a Dask campaign flies each as its own task,
@@ -620,11 +637,12 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refl
         loop = batch_loop(bundle, aps)
         if compiled:
             loop = landing_loop(loop)
+        method, per_interval = _batch_method(bundle)
         batch_settings = IntegrationSettings(method="rk4", rtol=s.check_rtol, max_refinements=BATCH_REFINEMENTS,
-                                             max_step_s=s.dt_s / BATCH_STEPS_PER_INTERVAL,
+                                             max_step_s=s.dt_s / per_interval,
                                              jacobian_interval_s=BATCH_JACOBIAN_INTERVAL_S)
         runs = closed_loop_batch(loop, t_final_s=np.array([a.t_final_s for a in aps]), dt=s.dt_s,
-                                 integration=batch_settings, method=BATCH_METHOD)
+                                 integration=batch_settings, method=method)
         for (k, a), res in zip(ready, runs, strict=True):
             if res.status == RunStatus.NOT_CONVERGED:
                 if refly:
@@ -632,7 +650,7 @@ def fly_landings(bundle: AutolandDesign, params: list[dict[str, float]], *, refl
                 else:
                     outs[k]["refly"] = True
                 continue
-            _judged(outs[k], res, a, s, res.saturated_fraction, f"{BATCH_METHOD} (batched)", bundle.ts_model)
+            _judged(outs[k], res, a, s, res.saturated_fraction, f"{method} (batched)", bundle.ts_model)
             outs[k]["integration_check"] = (f"step halving up to {BATCH_REFINEMENTS}x, rtol {s.check_rtol} of the "
                                             "tracking error")
     wall = (time.perf_counter() - t0) / max(len(params), 1)
