@@ -253,8 +253,11 @@ def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
                    f"{law}; premises {f.get('premises')}, "
                    f"wind profile {f.get('wind_profile')}, turbulence {f.get('turbulence')}"
                    + (f", ILS noise {f['ils_noise_ua']} µA" if f.get("ils_noise_ua") else "")
-                   + (f", **the benchmark's protocol '{proto}'**; softer than the benchmark where: "
-                      + "; ".join(f.get("softer_than_benchmark") or []) if proto != "tsdesign" else
+                   + (f", **the benchmark's protocol '{proto}'**; "
+                      + ("softer than the benchmark where: " + "; ".join(f["softer_than_benchmark"])
+                         if f.get("softer_than_benchmark") else "nowhere softer than the benchmark that tsdesign "
+                         "knows of (its deterministic cases flown beside the campaign)")
+                      if proto != "tsdesign" else
                       ", **the benchmark's Table 5 dispersions with clipping, runway altitude, approach-speed rule and "
                       "the start 30 m below the beam** (not the lateral start offset, the benchmark's turbulence and "
                       "ILS models, or the measured-output rule)" if f.get("dispersions") == "calc" else "")

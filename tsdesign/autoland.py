@@ -226,7 +226,7 @@ def _design(recipe_path: str | Path, progress: bool | None, *, protocol: str | N
 def _fly_case(bundle: AutolandDesign, params: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
     """A nominal case: the landing ``params`` with the recipe's approach, ``changes`` replacing its settings."""
     settings = dataclasses.replace(bundle.settings, **changes)
-    return fly_landing(dataclasses.replace(bundle, settings=settings), params)
+    return fly_landing(dataclasses.replace(bundle, settings=settings), params, metrics=True)
 
 
 def _engineering(bundle: AutolandDesign, recipe, step, aug):

@@ -481,12 +481,15 @@ def _integration(s: LandingSettings) -> IntegrationSettings:
     return IntegrationSettings(rtol=s.check_rtol, max_refinements=s.max_refinements)
 
 
-def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajectory: bool = False) -> dict[str, Any]:
+def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajectory: bool = False,
+                metrics: bool = False) -> dict[str, Any]:
     """Fly one landing with ``params`` (a run of :func:`~.benchmark.draw_runs`
     or :func:`~.benchmark.nominal`) by the single-run runtime; returns the
     parameters, the outcome (``status``: "touched down" or why not), the
     touchdown values, each requirement's verdict (None where not evaluated),
-    the integration record and, with ``keep_trajectory``, the ClosedLoopResult.
+    the integration record and, with ``keep_trajectory``, the ClosedLoopResult; with
+    ``metrics``, ``flight_metrics`` (:func:`~.flight_quality.flight_metrics`: activity above 2 Hz,
+    time on the limits, load factor, oscillation).
     Campaigns fly their batches with :func:`fly_landings` instead."""
     t0 = time.perf_counter()
     s = bundle.settings
@@ -510,6 +513,11 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
         return _not_flown(out, exc, t0, bundle.channel == "runway")
     _judged(out, res, ap, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0],
             bundle.ts_model)
+    if metrics:
+        from .flight_quality import flight_metrics
+
+        params_of = getattr(getattr(plant, "full", plant), "params", None)
+        out["flight_metrics"] = flight_metrics(res, plant.actuators, float(getattr(params_of, "gravity_m_s2", 9.80665)))
     out["wall_s"] = time.perf_counter() - t0
     if keep_trajectory:
         out["trajectory"] = res

@@ -314,6 +314,7 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
               [[r.get("case", "-"), r["status"][:160], *_requirement_cells(r),
                 all(v for v in r["verdicts"].values() if v is not None), r.get("converged")] for r in nominal])
     _benchmark_outputs(rep, nominal)
+    _flight_qualities(rep, nominal)
     rep.heading("Violation probabilities")
     rep.table(["requirement", "runs evaluated", "violations", "estimate", "95 % Clopper-Pearson interval", "note"],
               [[v["requirement"], v["evaluated"], "-" if v["violations"] is None else v["violations"],
@@ -428,6 +429,38 @@ def _benchmark_outputs(rep: HtmlReport, nominal: list[dict[str, Any]]) -> None:
     rep.table(["case", "HTP60 (m)", "XTP (m)", "VZTP (ft/s)", "YTP (m)", "PHI (deg)", "SSTP (deg)"],
               [[r.get("case", "-"), *(cell(r.get(k), ".3g") for k in ("htp60_m", "xtp_m", "vztp_ft_s", "ytp_m",
                                                                         "phi_deg", "sstp_deg"))] for r in shown])
+
+
+def _flight_qualities(rep: HtmlReport, nominal: list[dict[str, Any]]) -> None:
+    """The nominal landings' flight qualities (tsdesign.landing.flight_quality)."""
+    from ..landing.flight_quality import MAX_HIGH_FREQUENCY_SHARE, MAX_LOAD_FACTOR_G
+
+    shown = [r for r in nominal if isinstance(r.get("flight_metrics"), dict) and "inputs" in r["flight_metrics"]]
+    if not shown:
+        return
+
+    def pct(v):
+        return f"{100.0 * v:.3g} %"
+
+    rows = []
+    for r in shown:
+        m = r["flight_metrics"]
+        top = m["largest_power_above_2_hz"]
+        pos = max(m["inputs"].items(), key=lambda kv: kv[1]["time_on_position_limit_share"])
+        rate = max(m["inputs"].items(), key=lambda kv: kv[1]["time_on_rate_limit_share"])
+        osc = m.get("oscillation", {})
+        rows.append([r.get("case", "-"), f"{pct(top['power_above_2_hz_share'])} ({top['input']})",
+                     f"{pct(pos[1]['time_on_position_limit_share'])} ({pos[0]})",
+                     f"{pct(rate[1]['time_on_rate_limit_share'])} ({rate[0]})", f"{m['peak_load_factor_g']:.3g}",
+                     *(f"{osc[a]['rate_reversals_per_min']:.3g} ({osc[a]['largest_swing_deg_s']:.2g} deg/s)"
+                       if a in osc else "-" for a in ("pitch", "bank"))])
+    rep.paragraph("Flight qualities of the same landings: the largest share of a surface's motion power above 2 Hz "
+                  f"(read against {100 * MAX_HIGH_FREQUENCY_SHARE:g} %), the longest time on a position and on a "
+                  f"rate limit, the peak normal load factor (limit {MAX_LOAD_FACTOR_G:g} g), and the pitch- and "
+                  "roll-rate reversals of more than 1 deg/s per minute with the largest swing "
+                  "(docs/margins.md, flight qualities).", cls="note")
+    rep.table(["case", "power above 2 Hz", "on a position limit", "on a rate limit", "peak n_z (g)",
+               "pitch reversals / min", "bank reversals / min"], rows)
 
 
 def _lead(lead: str, nominal: list[dict[str, Any]]) -> str:
