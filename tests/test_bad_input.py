@@ -31,6 +31,8 @@ CASES = [
     (["landing", "a310_autoland", "--protocol", "calc", "--dispersions", "campaign"],
      "--dispersions campaign: protocol 'calc' disperses the runs by 'calc'"),
     (["polytope", "a310_calc_baseline"], "section [polytope] is missing"),
+    (["analyze", "a310_autoland"], "CONTROLLER (the folder of the saved law) is needed"),
+    (["analyze", "a310_calc_baseline", "reports/x"], "no saved controller: give the recipe alone"),
     (["design", "a310_calc_baseline"], "is missing (needed to design and fly)"),
     (["crosswind", "a310_autoland"], "the crosswind capability is read on the 'calc' dispersions"),
     (["crosswind", "a310_calc_baseline", "--levels", "30,20"], "must be increasing numbers of knots"),

@@ -103,3 +103,14 @@ def test_the_baselines_gain_margin_is_where_its_linearised_loop_loses_stability(
     edges = [f for f in (10 ** (row["gain_margin_db"] / 20), 10 ** (-row["gain_margin_db"] / 20))
              if not unstable(f * (1 - 0.02) if f > 1 else f * 1.02) and unstable(f * 1.02 if f > 1 else f * 0.98)]
     assert edges, row
+
+
+def test_tsdesign_analyze_gives_the_baselines_verdict_without_a_controller(tmp_path):
+    import json
+
+    from tsdesign.cli import main
+
+    assert main(["analyze", "a310_calc_baseline", "--out", str(tmp_path / "an")]) == 0
+    res = json.loads((tmp_path / "an" / "results.json").read_text())
+    assert res["law"] == "calc-baseline" and "all actuators" in res["engineering"]["worst"]
+    assert "linearised" in (tmp_path / "an" / "report.html").read_text()

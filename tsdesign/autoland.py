@@ -37,7 +37,7 @@ from .recipe import load_recipe
 from .report.landing import landing_report, worst_runs
 from .stages import actuator_lags, build_polytope, ordered_weights, synthesize_recipe, unit_lookup
 
-__all__ = ["design_autoland", "design_baseline", "run_landing", "nominal_cases"]
+__all__ = ["analyze_baseline", "design_autoland", "design_baseline", "run_landing", "nominal_cases"]
 
 
 def nominal_cases(channel: str, turbulence: str = "none",
@@ -243,6 +243,18 @@ def _loop_verdict(bundle: AutolandDesign):
     from .landing.linearized import loop_verdict
 
     return loop_verdict(bundle) if isinstance(bundle.design, CalcBaseline) else None
+
+
+def analyze_baseline(recipe_path: str | Path) -> tuple[Any, dict[str, Any]]:
+    """``tsdesign analyze RECIPE`` of a recipe that flies the benchmark's baseline (``law =
+    "calc-baseline"``): (the recipe, its verdict on the landing loop linearised along the approach,
+    :func:`tsdesign.landing.linearized.loop_verdict`)."""
+    bundle, recipe, _, _ = _design(recipe_path, False)
+    verdict = _loop_verdict(bundle)
+    if verdict is None:
+        raise ModelDefinitionError(f"{recipe.path}: its law is a TS/LMI design: tsdesign analyze RECIPE CONTROLLER "
+                                   "takes the folder of its saved controller")
+    return recipe, verdict
 
 
 def _fly_kept(bundle: AutolandDesign, params: dict[str, Any]) -> dict[str, Any]:

@@ -4,7 +4,7 @@
     tsdesign trim AIRCRAFT [--airspeed M_S | --calibrated-airspeed M_S]
                   [--altitude M | --gear-height M] [--gamma-deg DEG]
     tsdesign polytope RECIPE [--out DIR]
-    tsdesign analyze RECIPE CONTROLLER [--law NAME] [--out DIR]
+    tsdesign analyze RECIPE [CONTROLLER] [--law NAME] [--out DIR]
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -266,6 +267,12 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else None
     if out is not None:
         check_destination(out)
+    if _flies_the_baseline(args.recipe):
+        return _analyze_baseline(args, out)
+    if args.controller is None:
+        raise ModelDefinitionError("tsdesign analyze: CONTROLLER (the folder of the saved law) is needed for a "
+                                   "TS/LMI recipe; only a recipe that flies the benchmark's baseline "
+                                   "(law = \"calc-baseline\") is analysed without one")
     a = analyze_saved(args.recipe, args.controller, law=args.law)
     results = {"recipe": a.recipe.name, "controller_folder": str(args.controller), "law": a.law,
                "engineering": a.engineering, "noise_to_command": a.noise, "wall_s": a.wall_time_s}
@@ -282,6 +289,43 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         (tmp / "results.json").write_text(dumps(results))
         analysis_report(tmp / "report.html", title=f"{a.recipe.title}: engineering verdict", eng=a.engineering,
                         noise=a.noise, unit_of=unit_lookup(a.recipe.plant.build()), law=a.law)
+    print(f"report: {out / 'report.html'}; results: {out / 'results.json'}")
+    return 0
+
+
+def _flies_the_baseline(recipe_path: str) -> bool:
+    """Whether the recipe's ``[landing] law`` is the benchmark's baseline (read before any work)."""
+    from .recipe import load_recipe
+
+    recipe = load_recipe(recipe_path)
+    return recipe.landing is not None and recipe.landing.law == "calc-baseline"
+
+
+def _analyze_baseline(args: argparse.Namespace, out: Path | None) -> int:
+    """``tsdesign analyze`` of the benchmark's baseline: its landing loop linearised along the approach."""
+    from ._json import dumps
+    from ._outputs import output_folder
+    from .autoland import analyze_baseline
+    from .report.engineering import analysis_report
+
+    if args.controller is not None or args.law is not None:
+        raise ModelDefinitionError(f"tsdesign analyze {args.recipe}: the benchmark's baseline has published gains and "
+                                   "no saved controller: give the recipe alone (no CONTROLLER, no --law)")
+    t0 = time.perf_counter()
+    recipe, eng = analyze_baseline(args.recipe)
+    results = {"recipe": recipe.name, "controller_folder": None, "law": "calc-baseline", "engineering": eng,
+               "noise_to_command": [], "wall_s": time.perf_counter() - t0}
+    v = eng["worst"]["all actuators"]
+    print(f"all actuators: disk margin {v['disk_margin_db']:.3g} dB at {v['disk_margin_db_point']}, delay margin "
+          f"{v['delay_margin_s'] * 1000:.3g} ms at {v['delay_margin_s_point']}")
+    if out is None:
+        print(dumps(results))
+        return 0
+    with output_folder(out) as tmp:
+        (tmp / "results.json").write_text(dumps(results))
+        analysis_report(tmp / "report.html", title=f"{recipe.title}: engineering verdict", eng=eng, noise=[],
+                        unit_of=None, law="the benchmark's baseline autoland (published gains), its landing loop "
+                                          "linearised along the approach")
     print(f"report: {out / 'report.html'}; results: {out / 'results.json'}")
     return 0
 
@@ -521,7 +565,8 @@ def _parser() -> argparse.ArgumentParser:
     an = sub.add_parser("analyze", help="margins (actuators, sensors, delay), frozen poles and noise to command of a "
                                         "saved law")
     an.add_argument("recipe", help="the recipe the controller was designed from")
-    an.add_argument("controller", help="folder with controller.npz/.json and ts_model.npz/.json")
+    an.add_argument("controller", nargs="?", help="folder with controller.npz/.json and ts_model.npz/.json (not "
+                                                  "for a recipe that flies the benchmark's baseline)")
     an.add_argument("--law", help="one of a comparison's other PDC laws (controllers/<law>.npz), by name")
     an.add_argument("--out", help="output folder: report.html and results.json (default: the JSON on standard "
                                   "output)")

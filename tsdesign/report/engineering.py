@@ -78,11 +78,12 @@ def analysis_report(path: str | Path, *, title: str, eng: dict[str, Any], noise:
                     unit_of, law: str) -> Path:
     """``tsdesign analyze``'s report.html: the verdict section and every break at every point."""
     rep = HtmlReport(title)
-    rep.paragraph(f"Law: {law}. What these figures cover: the frozen linear loops of the design model with the "
-                  "actuators' first-order lags; not the position and rate limits, the nonlinear aircraft between "
-                  "the frozen points, sampling or sensor dynamics. `tsdesign simulate --input-gain` and "
-                  "`--input-delay-s` fly the nonlinear loop with a gain or a delay on the commands to confirm a "
-                  "margin.", cls="note")
+    covers = ("the frozen linear loops of the design model with the actuators' first-order lags; not the position "
+              "and rate limits, the nonlinear aircraft between the frozen points, sampling or sensor dynamics. "
+              "`tsdesign simulate --input-gain` and `--input-delay-s` fly the nonlinear loop with a gain or a delay "
+              "on the commands to confirm a margin." if not eng.get("scope") else
+              eng["scope"] + " Not the position and rate limits, the flare and decrab, sampling or sensor noise.")
+    rep.paragraph(f"Law: {law}. What these figures cover: {covers}", cls="note")
     engineering_section(rep, eng, noise, unit_of)
     rep.heading("Every break at every point")
     rep.table(["point", "break", "gain margin dB", "phase margin deg", "disk margin dB", "disk margin deg",
