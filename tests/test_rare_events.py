@@ -106,3 +106,37 @@ def test_on_landings_subset_simulation_agrees_with_a_direct_campaign_at_1e_2():
 
     est = subset_simulation(limit_state(bundle, risk), 8, n_per_level=200, p0=0.1, seed=3, max_levels=3)
     assert lo <= est.p <= hi, (est.p, (lo, hi), k)
+
+
+def test_the_protocols_normal_space_is_the_benchmarks_draws():
+    """Under the benchmark's protocol the standard-normal map gives draw_calc's laws: every
+    dispersed parameter's marginal against 4000 protocol draws (two-sample Kolmogorov-Smirnov),
+    the clipping's atoms at the same bounds, the derived start and approach speed the same rule;
+    a limit fixes its parameter; the worst-case box is the laws' ranges."""
+    from scipy.stats import ks_2samp
+
+    from tsdesign.landing.benchmark import approach_speed_m_s, draw_runs
+    from tsdesign.landing.rare import CALC_DIMENSIONS, DispersionSpace
+
+    space = DispersionSpace("calc")
+    assert space.dim == len(CALC_DIMENSIONS) == 9
+    u = np.random.default_rng(5).standard_normal((4000, space.dim))
+    mapped = space.from_normal(u)
+    drawn = draw_runs(4000, 3, dispersions="calc")
+    for name in (*space.names, "runway_temperature_degC", "approach_speed_m_s"):
+        a = np.array([r[name] for r in mapped])
+        b = np.array([r[name] for r in drawn])
+        assert ks_2samp(a, b).pvalue > 1e-3, name
+        assert a.min() >= b.min() - 0.05 * (b.max() - b.min()) and a.max() <= b.max() + 0.05 * (b.max() - b.min())
+    head = np.array([r["headwind_m_s"] for r in mapped])
+    assert np.isclose(head.max(), 30.0 * 1852 / 3600)  # the clipping's atom, as the draws have it
+    for r in mapped[:50]:
+        assert r["beam_offset_m"] == -30.0 and r["lateral_offset_m"] == 20.0
+        assert r["approach_speed_m_s"] == approach_speed_m_s(r["mass_kg"], r["headwind_m_s"])
+    fixed = DispersionSpace("calc", limits={"crosswind_kt": 20.0}).from_normal(u[:20])
+    assert all(r["crosswind_m_s"] == pytest.approx(20.0 * 1852 / 3600) for r in fixed)
+    wide = DispersionSpace("calc", crosswind_max_kt=30.0)
+    assert wide.box[space.names.index("crosswind_m_s")][1] == pytest.approx(30.0 * 1852 / 3600)
+    assert space.box[space.names.index("runway_elevation_m")] == pytest.approx((-1000 * 0.3048, 9200 * 0.3048))
+    x = np.array([[np.mean(b) for b in space.box]])
+    assert space.from_box(x)[0]["mass_kg"] == pytest.approx(150e3)

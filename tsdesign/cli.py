@@ -425,8 +425,9 @@ def _cmd_worst_case(args: argparse.Namespace) -> int:
     from .autoland import design_autoland
     from .landing.benchmark import REQUIREMENTS
     from .landing.flight import fly_landing
-    from .landing.rare import DIMENSIONS
+    from .landing.rare import DispersionSpace
     from .landing.worst_case import worst_landings
+    from .recipe import load_recipe
     from .report.html import HtmlReport, figure_png
     from .report.landing import trajectory_figure
 
@@ -435,7 +436,8 @@ def _cmd_worst_case(args: argparse.Namespace) -> int:
         raise ModelDefinitionError(f"--requirement {args.requirement!r} is not one of "
                                    f"{[r.name for r in REQUIREMENTS]} (or their quantities "
                                    f"{[r.quantity for r in REQUIREMENTS]})")
-    minimum = 2 * 20 * len(DIMENSIONS)
+    landing = load_recipe(args.recipe).landing
+    minimum = 2 * 20 * (DispersionSpace() if landing is None else DispersionSpace.of(landing)).dim
     if args.budget < minimum:
         raise ModelDefinitionError(f"--budget must be an integer >= {minimum} (two generations of the search), "
                                    f"got {args.budget}")

@@ -24,7 +24,8 @@ from .guidance import north_speed
 __all__ = ["KT_M_S", "FT_M", "Requirement", "REQUIREMENTS", "DISPERSIONS", "NOT_FLOWN", "CRASH_SINK_RATE_M_S",
            "CALC_DISPERSIONS", "CALC_WIND_STEPS", "CRASH_BANK_RAD", "CRASH_DEFINITION", "DISPERSION_SETS",
            "approach_speed_m_s", "calc_case",
-           "LIMIT_PARAMETERS", "PARAMETER_KEYS", "check_limits", "crash_reason", "draw_calc",
+           "LIMIT_PARAMETERS", "PARAMETER_KEYS", "RUNWAY_ALTITUDE_BINS_FT", "check_limits", "crash_reason", "draw_calc",
+           "fix_limits",
            "draw_runs", "nominal", "requirement", "touchdown"]
 
 KT_M_S = 1852.0 / 3600.0  # one knot in m/s
@@ -221,7 +222,7 @@ def check_limits(limits: dict[str, float]) -> None:
             raise InvalidInput(f"--limit {name}={value!r}: must be a number in [{lo:g}, {hi:g}]")
 
 
-def _fix(run: dict[str, Any], limits: dict[str, float]) -> dict[str, Any]:
+def fix_limits(run: dict[str, Any], limits: dict[str, float]) -> dict[str, Any]:
     """A run with the limit parameters fixed (the approach speed of draw_calc recomputed)."""
     for name, value in limits.items():
         key, factor, _ = LIMIT_PARAMETERS[name]
@@ -253,7 +254,7 @@ def draw_runs(n: int, seed: int, *, start: int = 0, dispersions: str = "campaign
     if not (isinstance(crosswind_max_kt, int | float) and 0.0 < crosswind_max_kt <= 60.0):
         raise InvalidInput(f"crosswind_max_kt must be a number in (0, 60] kt, got {crosswind_max_kt!r}")
     draw = _draw if dispersions == "campaign" else (lambda rng: draw_calc(rng, crosswind_max_kt))
-    return [_fix({"run": i, **draw(np.random.default_rng(np.random.SeedSequence([seed, i])))}, limits)
+    return [fix_limits({"run": i, **draw(np.random.default_rng(np.random.SeedSequence([seed, i])))}, limits)
             for i in range(start, start + n)]
 
 

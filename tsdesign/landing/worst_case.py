@@ -2,7 +2,8 @@
 global search over the dispersion box (``tsdesign worst-case``).
 
 The search is scipy's differential evolution (Storn & Price 1997) over the box of
-:data:`~.rare.DIMENSIONS` (a uniform's bounds; a normal's clipping range of Table 5), every generation flown
+:class:`~.rare.DispersionSpace` of the landing (a uniform's bounds; a normal's clipping range of Table 5;
+under the benchmark's protocol also the runway altitude, ISA deviation and LOC displacement), every generation flown
 as one batch of landings (``vectorized``), minimising the requirement's margin
 m = min(quantity − low, high − quantity) to its allowed interval (a landing that does not touch
 down has the worst margin).  The turbulence and ILS-noise realisation is held (one disturbance
@@ -19,17 +20,14 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInput
-from .benchmark import KT_M_S
-from .rare import DIMENSIONS
+from .rare import DispersionSpace
 
 __all__ = ["BOX", "search_worst", "worst_landings"]
 
-# the search box, per dimension of DIMENSIONS (SI): a uniform's bounds; a normal's clipping range of
-# [CALC] Table 5 (winds 10 kt tail .. 30 kt head and ±20 kt across, runway slope ±2 %, glide slope
-# -3.15 .. -2.85 deg)
-_CLIP = {"headwind_m_s": (-10.0 * KT_M_S, 30.0 * KT_M_S), "crosswind_m_s": (-20.0 * KT_M_S, 20.0 * KT_M_S),
-         "runway_slope": (-0.02, 0.02), "glide_slope_deg": (-3.15, -2.85)}
-BOX = tuple((a, b) if law == "U" else _CLIP[name] for name, law, a, b in DIMENSIONS)
+# the search box of the "campaign" dispersions (rare.DIMENSIONS, SI): a uniform's bounds; a normal's clipping
+# range of [CALC] Table 5 (winds 10 kt tail .. 30 kt head and ±20 kt across, runway slope ±2 %, glide slope
+# -3.15 .. -2.85 deg); under the benchmark's protocol the box is its space's (rare.DispersionSpace.box)
+BOX = DispersionSpace().box
 _FAIL = 1e6  # the margin a landing that did not touch down is given (finite: the optimiser needs numbers)
 
 
@@ -69,11 +67,11 @@ def worst_landings(bundle, quantity: str, low: float, high: float, *, budget: in
     the ``keep`` best distinct cases (their parameters and margins) and the search's figures."""
     from .flight import fly_landings
 
-    names = [n for n, *_ in DIMENSIONS]
+    space = DispersionSpace.of(bundle.settings)
+    names, box = space.names, space.box
 
     def params(x: np.ndarray) -> list[dict[str, Any]]:
-        return [{"run": i, **{n: float(v) for n, v in zip(names, row, strict=True)},
-                 "disturbance_seed": int(disturbance_seed)} for i, row in enumerate(np.atleast_2d(x))]
+        return space.from_box(x, disturbance_seed)
 
     def margin(x: np.ndarray) -> np.ndarray:
         out = np.empty(len(x))
@@ -85,7 +83,7 @@ def worst_landings(bundle, quantity: str, low: float, high: float, *, budget: in
                 out[i] = min(q - low, high - q)
         return out
 
-    found = search_worst(margin, BOX, budget=budget, seed=seed)
+    found = search_worst(margin, box, budget=budget, seed=seed)
     order = np.argsort(found["values"], kind="stable")
     cases, seen = [], set()
     for k in order:
@@ -100,4 +98,4 @@ def worst_landings(bundle, quantity: str, low: float, high: float, *, budget: in
         c["run"] = i
     return {"quantity": quantity, "low": low, "high": high, "evaluations": found["evaluations"],
             "worst_margin": found["f"], "cases": cases, "message": found["message"],
-            "box": {n: list(b) for n, b in zip(names, BOX, strict=True)}}
+            "box": {n: list(b) for n, b in zip(names, box, strict=True)}, "dispersions": space.dispersions}
