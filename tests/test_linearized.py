@@ -70,11 +70,13 @@ def test_the_linearised_loop_predicts_the_nonlinear_loops_response(baseline_bund
 def test_the_baselines_verdict_has_every_actuator_break_at_every_point(baseline_bundle):
     from tsdesign.landing.linearized import LINEARIZATION_POINTS, linearized_loop, loop_verdict
 
-    v = loop_verdict(baseline_bundle, LINEARIZATION_POINTS[:2])
+    v, noise = loop_verdict(baseline_bundle, LINEARIZATION_POINTS[:2])
+    assert {r["sensor"] for r in noise} >= {"dY", "dZ", "q", "n_z"}
     assert v["points"] == [p[0] for p in LINEARIZATION_POINTS[:2]]
     breaks = {(r["point"], r["break"]) for r in v["loops"]}
     for point in v["points"]:
-        for b in ("actuator:epr", "actuator:da", "actuator:de", "actuator:dr", "all actuators"):
+        for b in ("actuator:epr", "actuator:da", "actuator:de", "actuator:dr", "all actuators", "sensor:dZ",
+                  "sensor:q", "all sensors"):
             assert (point, b) in breaks
     for r in v["loops"]:
         assert r["gain_margin_db"] > 0 and r["delay_margin_s"] > 0
@@ -91,7 +93,7 @@ def test_the_baselines_gain_margin_is_where_its_linearised_loop_loses_stability(
 
     point = ("180 t, 41 % MAC, 300 m", nominal(mass_kg=180e3, xcg_percent_mac=41.0), 300.0)
     lin = linearized_loop(baseline_bundle, point[1], point[2])
-    row = next(r for r in loop_verdict(baseline_bundle, [point])["loops"] if r["break"] == "actuator:de")
+    row = next(r for r in loop_verdict(baseline_bundle, [point])[0]["loops"] if r["break"] == "actuator:de")
     j = lin["input_names"].index("de")
 
     def unstable(k):
@@ -114,3 +116,23 @@ def test_tsdesign_analyze_gives_the_baselines_verdict_without_a_controller(tmp_p
     res = json.loads((tmp_path / "an" / "results.json").read_text())
     assert res["law"] == "calc-baseline" and "all actuators" in res["engineering"]["worst"]
     assert "linearised" in (tmp_path / "an" / "report.html").read_text()
+
+
+def test_the_baselines_sensor_breaks_close_to_the_same_loop_and_read_the_published_gains(baseline_bundle):
+    """Broken at its measured signals the loop closes to the actuator break's A_cl; the commands'
+    proportional answer to the glide deviation is the published gains' (H_LON column 2 times the
+    glide coupler's -0.13), and to the localizer deviation the lateral path's (H_LAT column 2
+    times -0.0006)."""
+    from tsdesign.landing.calc_baseline import CALC_BASELINE_GAINS as G
+    from tsdesign.landing.linearized import sensor_loop
+
+    lin = sensor_loop(baseline_bundle, nominal(), 300.0)
+    np.testing.assert_allclose(lin["A_s"] + lin["B_s"] @ lin["C_s"], lin["A_cl"], atol=1e-7)
+    sig, inp = list(lin["signal_names"]), list(lin["input_names"])
+    D = lin["D_u"]
+    kz, ky = sig.index("dZ"), sig.index("dY")
+    for u, row in (("epr", 0), ("de", 1)):
+        assert D[inp.index(u), kz] == pytest.approx(G["H_LON"][row][1] * -G["glide_gain_1_s"], rel=1e-5)
+    for u, row in (("da", 0), ("dr", 1)):
+        assert D[inp.index(u), ky] == pytest.approx(G["H_LAT"][row][1] * -G["localizer_gain_rad_m"], rel=1e-5,
+                                                    abs=1e-12)

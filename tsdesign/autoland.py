@@ -238,23 +238,24 @@ def _engineering(bundle: AutolandDesign, recipe, step, aug):
 
 
 def _loop_verdict(bundle: AutolandDesign):
-    """The verdict of a law without a design model (the benchmark's baseline): its landing loop
-    linearised along the approach (:func:`tsdesign.landing.linearized.loop_verdict`); None for another."""
+    """(engineering, noise to command) of a law without a design model (the benchmark's baseline): its
+    landing loop linearised along the approach (:func:`tsdesign.landing.linearized.loop_verdict`); None
+    for another."""
     from .landing.linearized import loop_verdict
 
     return loop_verdict(bundle) if isinstance(bundle.design, CalcBaseline) else None
 
 
-def analyze_baseline(recipe_path: str | Path) -> tuple[Any, dict[str, Any]]:
+def analyze_baseline(recipe_path: str | Path) -> tuple[Any, dict[str, Any], list[dict[str, Any]]]:
     """``tsdesign analyze RECIPE`` of a recipe that flies the benchmark's baseline (``law =
-    "calc-baseline"``): (the recipe, its verdict on the landing loop linearised along the approach,
-    :func:`tsdesign.landing.linearized.loop_verdict`)."""
+    "calc-baseline"``): (the recipe, its verdict on the landing loop linearised along the approach and
+    its noise-to-command table, :func:`tsdesign.landing.linearized.loop_verdict`)."""
     bundle, recipe, _, _ = _design(recipe_path, False)
     verdict = _loop_verdict(bundle)
     if verdict is None:
         raise ModelDefinitionError(f"{recipe.path}: its law is a TS/LMI design: tsdesign analyze RECIPE CONTROLLER "
                                    "takes the folder of its saved controller")
-    return recipe, verdict
+    return recipe, *verdict
 
 
 def _fly_kept(bundle: AutolandDesign, params: dict[str, Any]) -> dict[str, Any]:
@@ -296,7 +297,7 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
         bundle = dataclasses.replace(bundle, settings=with_crosswind_range(bundle.settings, crosswind_max_kt))
     timings["design"] = time.perf_counter() - t0
     t1 = time.perf_counter()
-    engineering = (_loop_verdict(bundle), []) if step is None else _engineering(bundle, recipe, step, aug)
+    engineering = (_loop_verdict(bundle) or (None, [])) if step is None else _engineering(bundle, recipe, step, aug)
     timings["engineering"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     # the nominal cases and the worst runs are independent single-run flights: on the campaign's
@@ -333,7 +334,7 @@ def run_landing(recipe_path: str | Path, out: str | Path, *, runs: int = 100, se
                                                   "interpolated in h)"),
                     "settings": gs.info, "design": gs.design.as_dict(), "runs": n_gs,
                     "violations": violation_table(gs_camp["runs"]), "campaign": gs_camp["runs"],
-                    "engineering": _loop_verdict(gs)}
+                    "engineering": (_loop_verdict(gs) or (None, None))[0]}
     results = {"recipe": recipe.name, "seed": seed, "runs": runs,
                "design": {**bundle.design.as_dict(), **bundle.info},
                "approach": dataclasses.asdict(bundle.settings),

@@ -312,9 +312,9 @@ def _analyze_baseline(args: argparse.Namespace, out: Path | None) -> int:
         raise ModelDefinitionError(f"tsdesign analyze {args.recipe}: the benchmark's baseline has published gains and "
                                    "no saved controller: give the recipe alone (no CONTROLLER, no --law)")
     t0 = time.perf_counter()
-    recipe, eng = analyze_baseline(args.recipe)
+    recipe, eng, noise = analyze_baseline(args.recipe)
     results = {"recipe": recipe.name, "controller_folder": None, "law": "calc-baseline", "engineering": eng,
-               "noise_to_command": [], "wall_s": time.perf_counter() - t0}
+               "noise_to_command": noise, "wall_s": time.perf_counter() - t0}
     v = eng["worst"]["all actuators"]
     print(f"all actuators: disk margin {v['disk_margin_db']:.3g} dB at {v['disk_margin_db_point']}, delay margin "
           f"{v['delay_margin_s'] * 1000:.3g} ms at {v['delay_margin_s_point']}")
@@ -323,7 +323,7 @@ def _analyze_baseline(args: argparse.Namespace, out: Path | None) -> int:
         return 0
     with output_folder(out) as tmp:
         (tmp / "results.json").write_text(dumps(results))
-        analysis_report(tmp / "report.html", title=f"{recipe.title}: engineering verdict", eng=eng, noise=[],
+        analysis_report(tmp / "report.html", title=f"{recipe.title}: engineering verdict", eng=eng, noise=noise,
                         unit_of=None, law="the benchmark's baseline autoland (published gains), its landing loop "
                                           "linearised along the approach")
     print(f"report: {out / 'report.html'}; results: {out / 'results.json'}")

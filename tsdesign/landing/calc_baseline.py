@@ -38,7 +38,7 @@ from ..sim.loop import DynamicLaw
 from .touchdown import sink_rate_of
 
 __all__ = ["CALC_BASELINE_GAINS", "CalcBaseline", "CalcBaselineLaw", "FLARE_HEIGHT_M", "DECRAB_HEIGHT_M",
-           "FLARE_HOLDS", "HOLD_TRACKING_S", "NY_SIGN"]
+           "FLARE_HOLDS", "HOLD_TRACKING_S", "NY_SIGN", "SIGNALS"]
 
 # [CALC] §5's published gains
 CALC_BASELINE_GAINS = {
@@ -56,6 +56,10 @@ NY_SIGN = -1.0  # the benchmark's N_y positive to the left (module docstring)
 HOLD_TRACKING_S = 0.1   # the track-and-hold's time constant above the flare height (not published: chosen short)
 
 _STATES = ("int_e_vc", "int_e_vz", "int_e_ny", "int_e_phi", "hold_a", "hold_b")
+# the measured signals the law reads ([CALC] §4), as CalcBaselineLaw.signals names them: body rates, bank, heading,
+# load factors (g), inertial vertical and ground speeds, track angle, the calibrated airspeed's deviation from the
+# trim's, the radio altimeter's gear height, the ILS deviations in m
+SIGNALS = ("p", "q", "r", "phi", "psi", "n_y", "n_z", "v_z", "v_g", "chi", "dv_c", "h_lg", "dY", "dZ")
 # (B5)'s two readings of "the longitudinal commands are frozen": "commands", the couplers' commands (vz_c) held
 # and the inner loop kept on, ΔEPR held (hold_a: vz_c, hold_b: ΔEPR); "outputs", the inner loop's outputs
 # [ΔEPR, δe] held and its integrators stopped (hold_a: ΔEPR, hold_b: δe)
@@ -205,10 +209,10 @@ class CalcBaselineLaw(DynamicLaw):
             return x[:, i["y"]], x[:, i["h"]] - self.path.path_height(x[:, i["x"]])
         return self.ils.deviations_m(t, x)
 
-    def evaluate(self, t, x, x_seen, xdot, wind, xc, r):
-        """(u_cmd, ẋ_c) of (B1)–(B6) (module docstring)."""
+    def signals(self, t, x, xdot, wind) -> dict[str, np.ndarray]:
+        """The measured signals the law reads (:data:`SIGNALS`, each (R,)) at the true states x,
+        the plant's derivative xdot and the wind (module docstring's sensors)."""
         i, g = self._i, self._g
-        x0 = self.x_trim
         p, q, rr, phi, theta, psi = (x[:, i[k]] for k in ("p", "q", "r", "phi", "theta", "psi"))
         u, v, w = x[:, i["u"]], x[:, i["v"]], x[:, i["w"]]
         vd, wd = xdot[:, i["v"]], xdot[:, i["w"]]
@@ -219,9 +223,18 @@ class CalcBaselineLaw(DynamicLaw):
         vx, vy = xdot[:, i["x"]], xdot[:, i["y"]]
         vg, chi = np.hypot(vx, vy), np.arctan2(vy, vx)         # ground speed and track to the runway axis
         d_vc = self._vc * (self._airspeed(x, wind) - self._va0)
-        d_vz = vz - self._vz0
-        hlg = self.plant.ground_clearance_m(x)
         dy, dz = self.deviations(t, x)
+        return {"p": p, "q": q, "r": rr, "phi": phi, "psi": psi, "n_y": ny, "n_z": nz, "v_z": vz, "v_g": vg,
+                "chi": chi, "dv_c": d_vc, "h_lg": self.plant.ground_clearance_m(x), "dY": dy, "dZ": dz}
+
+    def control(self, s: dict[str, np.ndarray], xc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(u_cmd, ẋ_c) of (B1)–(B6) from the measured signals ``s`` (:meth:`signals`) and the law's states."""
+        i = self._i
+        x0 = self.x_trim
+        p, q, rr, phi, psi = s["p"], s["q"], s["r"], s["phi"], s["psi"]
+        ny, nz, vz, vg, chi = s["n_y"], s["n_z"], s["v_z"], s["v_g"], s["chi"]
+        d_vc, hlg, dy, dz = s["dv_c"], s["h_lg"], s["dY"], s["dZ"]
+        d_vz = vz - self._vz0
         G = CALC_BASELINE_GAINS
         # (B1), (B2); (B5) below the flare height
         flare = hlg <= FLARE_HEIGHT_M
@@ -258,6 +271,10 @@ class CalcBaselineLaw(DynamicLaw):
                                                                                     strict=True)]
         dxc = np.stack([np.where(stop, 0.0, e_c), np.where(stop, 0.0, e_z), ny_c - d_ny, phi_c - d_phi, *holds], axis=1)
         return u_cmd, dxc
+
+    def evaluate(self, t, x, x_seen, xdot, wind, xc, r):
+        """(u_cmd, ẋ_c) of (B1)–(B6) (module docstring): :meth:`control` of :meth:`signals`."""
+        return self.control(self.signals(t, x, xdot, wind), xc)
 
     def _vertical_speed(self, x0: np.ndarray) -> np.ndarray:
         """The inertial vertical speed (up positive) of states x0 (R, n): minus their sink rate."""

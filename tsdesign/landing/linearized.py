@@ -17,7 +17,9 @@ L_u(s) = −C_u (sI − A_ol)⁻¹ B (docs/margins.md), whose margins
 :func:`~tsdesign.lmi.engineering.analyze_loops` gives as for a TS law's frozen loops.  x is
 dropped: the distance along the beam is not regulated (a zero eigenvalue of translation along
 the path), it only moves the point; the reference model and the output-error integrals of the
-loop are dropped too (the baseline does not read them).
+loop are dropped too (the baseline does not read them).  Broken at the measured signals
+(:func:`sensor_loop`: the law reads s(z) + v), ż = A_s z + B_s v, s = C_s z and
+L_y(s) = −C_s (sI − A_s)⁻¹ B_s; ∂u_c/∂s gives the noise-to-command table.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from ..errors import InvalidInput
 from ..lmi.engineering import analyze_loops
 from .benchmark import KT_M_S, nominal
 
-__all__ = ["LINEARIZATION_POINTS", "linearized_loop", "loop_verdict"]
+__all__ = ["LINEARIZATION_POINTS", "SIGNAL_ERRORS", "linearized_loop", "loop_verdict", "noise_rows", "sensor_loop"]
 
 # the points of the approach the verdict linearises at: (name, the run's parameters, gear height on the glide path)
 LINEARIZATION_POINTS = (
@@ -108,27 +110,124 @@ def linearized_loop(bundle, params: dict[str, Any], gear_height_m: float) -> dic
             "input_names": tuple(ap.plant.input_names)}
 
 
+def sensor_loop(bundle, params: dict[str, Any], gear_height_m: float) -> dict[str, Any]:
+    """The baseline's loop of :func:`linearized_loop` broken at its measured signals
+    (:data:`~.calc_baseline.SIGNALS`): with the law reading s = s(z) + v,
+    ż = f(z, s(z) + v), linearised as ż = A_s z + B_s v and s = C_s z, so that
+    L_y(s) = −C_s (sI − A_s)⁻¹ B_s and the closed loop A_s + B_s C_s is A_cl; ``D_u`` = ∂u_c/∂s,
+    the commands' proportional answer to a signal (the noise-to-command table); ``signal_names``."""
+    from .calc_baseline import SIGNALS
+    from .flight import batch_loop, set_up_run
+
+    lin = linearized_loop(bundle, params, gear_height_m)
+    bundle = dataclasses.replace(bundle, settings=_still(bundle.settings))
+    loop = batch_loop(bundle, [set_up_run(bundle, params)])
+    n, m, nm, ny, nc = loop.n, loop.m, loop.nm, loop.ny, loop.nc
+    names = tuple(loop.plant.state_names)
+    ix = names.index("x")
+    full0 = loop.z0[0].copy()
+    kept_plant = [i for i in range(n) if i != ix]
+    # the point: linearized_loop's (its kept states; x moved along the path with h)
+    z_full = full0.copy()
+    keep = np.array(kept_plant + list(range(n, n + m)) + list(range(n + m + nm + ny, n + m + nm + ny + nc)))
+    z_full[keep] = lin["z0"]
+    drop = full0[names.index("h")] - z_full[names.index("h")]
+    z_full[ix] = full0[ix] + drop / math.tan(-math.radians(params["glide_slope_deg"]))
+
+    def parts(z: np.ndarray, v: np.ndarray | None):
+        """(the kept states' rates, the signals, the commands) at full states z (K, nz), the law reading s + v."""
+        x, d, xc = z[:, :n], z[:, n:n + m], z[:, n + m + nm + ny:]
+        tt = np.zeros(z.shape[0])
+        tiled = loop.take(np.zeros(z.shape[0], dtype=int))
+        w = None if tiled.wind is None else tiled.wind.at(tt, x)
+        dx, _ = tiled.plant.evaluate(tt, x, d, w)
+        sig = tiled.law.signals(tt, x, dx, w)
+        read = sig if v is None else {k: sig[k] + v[:, j] for j, k in enumerate(SIGNALS)}
+        u_cmd, dxc = tiled.law.control(read, xc)
+        _, dd = tiled.act.output_and_rates(d, u_cmd)
+        rates = np.concatenate([dx, dd, dxc], axis=1)[:, [*kept_plant, *range(n, n + m + nc)]]
+        return rates, np.stack([sig[k] for k in SIGNALS], axis=1), u_cmd
+
+    k = keep.size
+    h = _STEP * np.maximum(1.0, np.abs(z_full[keep]))
+    Z = np.tile(z_full, (2 * k, 1))
+    Z[np.arange(k), keep] += h
+    Z[k + np.arange(k), keep] -= h
+    s0 = parts(z_full[None], None)[1]
+    _, sig_z, _ = parts(Z, None)
+    # A_s: the law reads the signals of the point (v = s0 - s(z)): its answer does not move with z
+    rates_held, _, _ = parts(Z, s0 - sig_z)
+    A_s = ((rates_held[:k] - rates_held[k:]) / (2 * h)[:, None]).T
+    C_s = ((sig_z[:k] - sig_z[k:]) / (2 * h)[:, None]).T
+    ns = len(SIGNALS)
+    hv = _STEP * np.maximum(1.0, np.abs(s0[0]))
+    Vp = np.zeros((2 * ns, ns))
+    Vp[np.arange(ns), np.arange(ns)] = hv
+    Vp[ns + np.arange(ns), np.arange(ns)] = -hv
+    rates_v, _, u_v = parts(np.tile(z_full, (2 * ns, 1)), Vp)
+    B_s = ((rates_v[:ns] - rates_v[ns:]) / (2 * hv)[:, None]).T
+    D_u = ((u_v[:ns] - u_v[ns:]) / (2 * hv)[:, None]).T
+    return {**lin, "A_s": A_s, "B_s": B_s, "C_s": C_s, "D_u": D_u, "signal_names": SIGNALS}
+
+
+# typical errors (1 sigma, SI) of the baseline's measured signals, with their basis (the noise-to-command table)
+SIGNAL_ERRORS: dict[str, tuple[float, str]] = {
+    "p": (math.radians(0.05), "IRS body rate, 0.05 deg/s"), "q": (math.radians(0.05), "IRS body rate, 0.05 deg/s"),
+    "r": (math.radians(0.05), "IRS body rate, 0.05 deg/s"), "phi": (math.radians(0.05), "IRS attitude, 0.05 deg"),
+    "psi": (math.radians(0.05), "IRS heading, 0.05 deg"), "n_y": (0.005, "IRS accelerometer, 0.005 g"),
+    "n_z": (0.005, "IRS accelerometer, 0.005 g"), "v_z": (0.3, "IRS/baro inertial vertical speed, 0.3 m/s"),
+    "v_g": (0.5, "IRS ground speed, 0.5 m/s"), "chi": (math.radians(0.1), "IRS track angle, 0.1 deg"),
+    "dv_c": (0.5, "air data calibrated airspeed, 0.5 m/s"), "h_lg": (0.3, "radio altimeter, 0.3 m"),
+    "dY": (1.75, "localizer noise 2.5 uA at the threshold (CALC: 1 uA = 0.7 m), 1.75 m"),
+    "dZ": (0.84, "glide deviation noise 10 uA at 3 km (CALC: 625 uA = 1 deg), 0.84 m"),
+}
+
+
 def _is_dynamic(bundle) -> bool:
     from .calc_baseline import CalcBaseline
 
     return isinstance(bundle.design, CalcBaseline)
 
 
-def loop_verdict(bundle, points=LINEARIZATION_POINTS) -> dict[str, Any]:
-    """results.json's ``engineering`` of a law with states of its own: the margins at the actuators
-    of its loop linearised at ``points`` ((name, parameters, gear height) each; module docstring)."""
-    loops = {}
+def loop_verdict(bundle, points=LINEARIZATION_POINTS) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """results.json's ``engineering`` and ``noise_to_command`` of the benchmark's baseline: the
+    margins at the actuators and at the measured signals of its loop linearised at ``points``
+    ((name, parameters, gear height) each; module docstring, :func:`sensor_loop`)."""
+    loops, D = {}, {}
     for name, params, height in points:
-        lin = linearized_loop(bundle, params, height)
-        loops[name] = (lin["A_cl"], {"actuator": ((lin["A_ol"], lin["B"], -lin["C_u"],
-                                                   np.zeros((lin["B"].shape[1],) * 2)), lin["input_names"])})
+        lin = sensor_loop(bundle, params, height)
+        m, ns = lin["B"].shape[1], len(lin["signal_names"])
+        loops[name] = (lin["A_cl"], {"actuator": ((lin["A_ol"], lin["B"], -lin["C_u"], np.zeros((m, m))),
+                                                  lin["input_names"]),
+                                     "sensor": ((lin["A_s"], lin["B_s"], -lin["C_s"], np.zeros((ns, ns))),
+                                                lin["signal_names"])})
+        D[name] = (lin["D_u"], lin["input_names"], lin["signal_names"])
     out = analyze_loops(loops, method="the nonlinear landing loop (aircraft, actuators, the law's states) linearised "
                                       "by central differences on the glide path in still air; broken at the "
                                       "actuators: loop at a time (1/S_jj - 1), all loops (disk margin, mu upper "
                                       "bound with diagonal scaling; the same delay in every channel)")
     out["scope"] = (f"The nonlinear landing loop (aircraft, actuators with their lags, the law's own states) "
                     f"linearised at {len(loops)} points on the glide path ({'; '.join(loops)}), in still air "
-                    "without ILS noise, above the flare.")
-    out["sensor_breaks"] = ("not computed: the law reads derived signals (load factors, vertical speed, track, "
-                            "calibrated airspeed, ILS deviations), not the plant's states one for one")
-    return out
+                    "without ILS noise, above the flare; broken at the actuators and at the measured signals.")
+    out["sensor_breaks"] = ("the law's measured signals (body rates, bank, heading, load factors, vertical and "
+                            "ground speeds, track, calibrated airspeed, radio altimeter, ILS deviations), each broken "
+                            "where the law reads it")
+    return out, noise_rows(D)
+
+
+def noise_rows(D: dict[str, tuple[np.ndarray, tuple[str, ...], tuple[str, ...]]]) -> list[dict[str, Any]]:
+    """The noise-to-command table of the baseline: |∂u_c/∂s| σ per signal and command, the largest
+    over the points (:data:`SIGNAL_ERRORS`; the integrators' slower answer to a bias is not in it)."""
+    rows = []
+    first = next(iter(D.values()))
+    inputs, signals = first[1], first[2]
+    for k, sname in enumerate(signals):
+        if sname not in SIGNAL_ERRORS:
+            continue
+        sigma, basis = SIGNAL_ERRORS[sname]
+        for j, u in enumerate(inputs):
+            vals = {p: abs(d[0][j, k]) * sigma for p, d in D.items()}
+            p = max(vals, key=vals.get)
+            rows.append({"sensor": sname, "error_SI": sigma, "basis": basis, "input": u, "command_SI": vals[p],
+                         "point": p})
+    return rows

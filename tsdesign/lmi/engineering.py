@@ -54,6 +54,9 @@ SENSOR_ERRORS: dict[str, tuple[float, str]] = {
 }
 
 
+ZERO_LOOP = 1e-9  # a loop-at-a-time response below this everywhere is a channel the law does not read
+
+
 @dataclass
 class FrozenLoop:
     """The two breaks of one frozen loop, as state-space (A, B, C, D) of L (negative feedback),
@@ -133,6 +136,12 @@ def _break_rows(loop, w: np.ndarray, names: tuple[str, ...], kind: str, point: s
         def channel(x, j=j):
             return loop_at_a_time(frequency_response(*loop, x))[:, j]
 
+        if not np.max(np.abs(lat[:, j])) > ZERO_LOOP:  # the law does not read this channel here
+            rows.append({"break": f"{kind}:{name}", "point": point, "gain_margin_db": math.inf,
+                         "phase_margin_deg": math.inf, "disk_margin_db": math.inf, "disk_margin_deg": 90.0,
+                         "delay_margin_s": math.inf, "crossover_rad_s": None,
+                         "note": "a zero loop at this point (the law does not read this channel here)"})
+            continue
         rows.append({"break": f"{kind}:{name}", "point": point, **siso_margins(lat[:, j], w, channel).as_dict()})
     alpha, dgm, dpm = multiloop_disk_margin(L)
     tau, wc = all_loop_delay_margin(L, w)

@@ -134,6 +134,8 @@ def siso_margins(l: np.ndarray, w: np.ndarray, response: Callable[[np.ndarray], 
         else:
             a = (level - g[k]) / (g[k + 1] - g[k])
             m = math.exp((1 - a) * math.log(mag[k] + 1e-300) + a * math.log(mag[k + 1] + 1e-300))
+        if m == 0.0:  # a loop of zero gain there (a signal the law does not read at this point): no limit
+            continue
         if m < 1:
             up = min(up, -20 * math.log10(m))
         elif m > 1:
