@@ -96,3 +96,22 @@ def test_a_limit_fixes_one_parameter_in_every_run_and_keeps_the_other_draws():
         draw_runs(1, 0, limits={"crosswind": 20.0})
     with pytest.raises(ValueError, match=r"must be a number in \[-60, 60\]"):
         draw_runs(1, 0, limits={"crosswind_kt": 99.0})
+
+
+def test_the_tail_diagnostics_flag_a_heavy_tail_and_pass_a_gaussian_one():
+    """A Gaussian sample: normality not rejected, about the expected count beyond 2.5 sigma; a
+    lognormal one (skewed, the heavy side toward a long landing): rejected, skewed, several times
+    the Gaussian's count beyond 2.5 sigma on the event's side; a lower-tail event counts its own side."""
+    from tsdesign.landing.calc_risk import CALC_RISKS, tail_diagnostics
+
+    long_landing = next(c for c in CALC_RISKS if c.quantity == "xtp_m")
+    short = next(c for c in CALC_RISKS if c.quantity == "htp60_m")
+    rng = np.random.default_rng(4)
+    g = tail_diagnostics(rng.normal(300.0, 100.0, 20000), long_landing)
+    assert g["normality_p"] > 1e-3 and abs(g["skewness"]) < 0.1
+    assert abs(g["observed_beyond"] - g["expected_beyond"]) < 4 * math.sqrt(g["expected_beyond"])
+    h = tail_diagnostics(np.exp(rng.normal(5.5, 0.4, 20000)), long_landing)
+    assert h["normality_p"] < 1e-6 and h["skewness"] > 0.5 and h["observed_beyond"] > 3 * h["expected_beyond"]
+    lower = tail_diagnostics(-np.exp(rng.normal(1.0, 0.4, 20000)), short)  # the heavy side is the low one
+    assert lower["observed_beyond"] > 3 * lower["expected_beyond"]
+    assert tail_diagnostics(np.ones(50), long_landing)["normality_p"] is None

@@ -25,7 +25,7 @@ from scipy.stats import norm
 
 from .risk import clopper_pearson
 
-__all__ = ["CALC_RISKS", "CalcRisk", "MIN_RUNS", "calc_risks", "gaussian_tail"]
+__all__ = ["CALC_RISKS", "CalcRisk", "MIN_RUNS", "TAIL_SIGMAS", "calc_risks", "gaussian_tail", "tail_diagnostics"]
 
 MIN_RUNS = 100  # the benchmark fits its Gaussians to at least 100 runs
 
@@ -88,11 +88,39 @@ def gaussian_tail(mean: float, std: float, limit: float, two_sided: bool) -> flo
     return min(p, 1.0)
 
 
+TAIL_SIGMAS = 2.5  # the tail diagnostics count the runs beyond this many standard deviations on the event's side
+
+
+def tail_diagnostics(values: np.ndarray, risk: CalcRisk) -> dict[str, Any]:
+    """Whether the Gaussian reading of ``values`` can be trusted in its tail: D'Agostino and
+    Pearson's K² test of normality (its p-value; from 20 runs), the sample skewness, and the runs
+    beyond :data:`TAIL_SIGMAS` standard deviations on the event's side(s) against the count a
+    Gaussian expects there (more observed than expected: a heavier tail than the reading assumes)."""
+    from scipy.stats import normaltest, skew
+
+    v = np.asarray(values, dtype=float)
+    out: dict[str, Any] = {"normality_p": None, "skewness": None, "beyond_sigmas": TAIL_SIGMAS,
+                           "observed_beyond": None, "expected_beyond": None}
+    if v.size < 20 or not np.std(v) > 1e-9 * max(1.0, abs(float(np.mean(v)))):  # (nearly) constant: no shape
+        return out
+    mu, sd = float(np.mean(v)), float(np.std(v, ddof=1))
+    z = (v - mu) / sd
+    if risk.two_sided:
+        observed, share = int(np.count_nonzero(np.abs(z) > TAIL_SIGMAS)), 2.0 * float(norm.sf(TAIL_SIGMAS))
+    else:
+        side = z < -TAIL_SIGMAS if risk.below else z > TAIL_SIGMAS
+        observed, share = int(np.count_nonzero(side)), float(norm.sf(TAIL_SIGMAS))
+    out.update(normality_p=float(normaltest(v).pvalue), skewness=float(skew(v)), observed_beyond=observed,
+               expected_beyond=share * v.size)
+    return out
+
+
 def calc_risks(runs: list[dict[str, Any]], *, confidence: float = 0.95,
                step: str = "average") -> list[dict[str, Any]]:
     """results.json's ``calc_risks``: a row per Table 6 risk with ``risk``, ``event``, ``mean``,
     ``std``, ``p_gaussian``, ``threshold_average``, ``threshold_limit``, ``violations``, ``runs``,
-    ``clopper_pearson_95``, ``margin_decades`` and ``note``.  ``step``: "average" (every parameter
+    ``clopper_pearson_95``, ``margin_decades``, ``tail`` (:func:`tail_diagnostics`) and ``note``.
+    ``step``: "average" (every parameter
     dispersed: the margin against the average threshold, else the limit one) or "limit" (one
     parameter at its extreme: against the limit threshold only).  A run that
     did not touch down counts as a violation of every risk and the Gaussian reading is then not
@@ -125,6 +153,7 @@ def calc_risks(runs: list[dict[str, Any]], *, confidence: float = 0.95,
             notes.append(f"{lost} runs did not touch down: no Gaussian reading")
         elif values.size < MIN_RUNS:
             notes.append(f"{values.size} runs: the benchmark fits its Gaussians to at least {MIN_RUNS}")
+        row["tail"] = tail_diagnostics(values, c)
         if not lost:
             p = c.tail(mu, sd)
             row["p_gaussian"] = p

@@ -224,12 +224,23 @@ def _calc_risk_section(rep: HtmlReport, runs: list[dict[str, Any]], risks: list[
                      "–" if r["violations"] is None else f"{r['violations']}/{r['runs']}",
                      "–" if r["clopper_pearson_95"] is None else
                      f"[{r['clopper_pearson_95'][0]:.3g}, {r['clopper_pearson_95'][1]:.3g}]",
-                     "–" if r["margin_decades"] is None else f"{r['margin_decades']:+.2f}", r["note"]])
+                     "–" if r["margin_decades"] is None else f"{r['margin_decades']:+.2f}", _tail_cell(r.get("tail")),
+                     r["note"]])
     rep.table(["risk", "event", "mean", "std", "Gaussian risk", "threshold average / limit",
-               "count", "95 % interval", "margin (decades)", "note"], rows)
+               "count", "95 % interval", "margin (decades)", "tail: normality p, skewness, beyond 2.5 sigma "
+               "(observed / Gaussian)", "note"], rows)
     fig = calc_risk_figure(runs, risks)
     if fig is not None:
         rep.image(figure_png(fig), "each output's histogram, its Gaussian fit (blue) and the limit (red)")
+
+
+def _tail_cell(t: dict[str, Any] | None) -> str:
+    """The tail diagnostics of a calc_risks row, in one cell (heavier than Gaussian: said so)."""
+    if not t or t.get("normality_p") is None:
+        return "–"
+    heavy = t["observed_beyond"] > max(3.0, 2.0 * t["expected_beyond"])
+    return (f"p = {t['normality_p']:.2g}, skew {t['skewness']:+.2f}, {t['observed_beyond']} / "
+            f"{t['expected_beyond']:.3g}" + (" (heavier than Gaussian)" if heavy else ""))
 
 
 def _box(x0: float, y0: float, w: float, h: float):
