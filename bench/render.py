@@ -339,20 +339,22 @@ def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
         out.append("\n## Risks below what counting reaches\n\n`python bench/landing_risk.py`: `tsdesign risk` "
                    "(subset simulation, then importance sampling at the design point it found; the turbulence "
                    "and noise realisation held; [docs/rare_events.md](../rare_events.md)), beside the Gaussian tail "
-                   "and the count of its direct level-0 campaign. The dispersions are the campaign's: Table 5's laws "
-                   "without its clipping (a tailwind beyond 10 kt is drawn), on the campaign's softer protocol; the "
-                   "failed samples of a run are in its record.\n\n")
+                   "and the count of its direct level-0 campaign. The dispersions are the recipe's: the campaign's "
+                   "(Table 5's laws without its clipping, a tailwind beyond 10 kt drawn, on tsdesign's softer "
+                   "protocol) or, under the benchmark's protocol, its own nine with their clipping (the record's "
+                   "`dispersions`); the failed samples of a run are in its record.\n\n")
         rows = []
         for n in risks:
             r = recs[n]["figures"]["risk"]
             sus, imp = r["subset"], r.get("importance") or {}
-            rows.append([r["risk"], r["event"], r["p_gaussian"],
+            rows.append([recs[n]["figures"]["command"].split()[2], r.get("dispersions", "campaign"), r["risk"],
+                         r["event"], r["p_gaussian"],
                          f"{r['direct_violations']}/{r['direct_runs']} {_interval(r['clopper_pearson_95'])}",
                          f"{num(sus['p'], 3)} (c.o.v. {num(sus['cov'], 2)}) {_interval(sus['interval_95'])}",
                          "–" if imp.get("p") is None else f"{num(imp['p'], 3)} (c.o.v. {num(imp['cov'], 2)})",
                          r["landings"], recs[n]["figures"]["wall_s"]])
-        out.append(table(["risk", "event", "Gaussian tail", "direct count", "subset simulation",
-                          "importance sampling", "landings", "wall s"], rows))
+        out.append(table(["recipe", "dispersions", "risk", "event", "Gaussian tail", "direct count",
+                          "subset simulation", "importance sampling", "landings", "wall s"], rows))
         out.append("\n" + "".join(provenance(recs[n]) + "\n" for n in risks))
     if mcs:
         out.append("\n## What a campaign costs\n\n`python bench/landing_mc.py`: the 6-DOF recipe's landings "
@@ -512,8 +514,10 @@ def readme_table(recs: dict[str, dict[str, Any]]) -> str:
             "landings.md")
     for name in sorted(n for n in recs if n.startswith("landing_risk_")):
         r = recs[name]["figures"]["risk"]
-        row(name, f"{r['risk']} ({r['event']}) of the 6-DOF autoland, below what counting reaches (unclipped "
-                  "dispersions)",
+        rec = recs[name]["figures"]["command"].split()[2]  # tsdesign risk RECIPE ...
+        space = ("the benchmark's protocol's dispersions" if r.get("dispersions") == "calc" else
+                 "unclipped dispersions")
+        row(name, f"{r['risk']} ({r['event']}) of {rec}, below what counting reaches ({space})",
             f"subset simulation {num(r['subset']['p'], 3)} (c.o.v. {num(r['subset']['cov'], 2)}), Gaussian tail "
             f"{num(r['p_gaussian'], 3)}; {r['landings']} landings", "landings.md")
     for name in sorted(n for n in recs if n.startswith("analyze_")):
