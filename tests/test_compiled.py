@@ -38,7 +38,7 @@ def runway_bundle(designed):
     return _short(designed[0])
 
 
-def _loop(bundle, runs: int, seed: int, monkeypatch):
+def _loop(bundle, runs: int, seed: int, monkeypatch, dispersions: str = "campaign"):
     """The numpy ClosedLoop that fly_landings builds for ``runs`` dispersed landings (not flown)."""
     got = {}
 
@@ -49,7 +49,7 @@ def _loop(bundle, runs: int, seed: int, monkeypatch):
     with monkeypatch.context() as m:
         m.setattr(flight, "closed_loop_batch", grab)
         with pytest.raises(KeyboardInterrupt):
-            flight.fly_landings(bundle, draw_runs(runs, seed), compiled=False)
+            flight.fly_landings(bundle, draw_runs(runs, seed, dispersions=dispersions), compiled=False)
     return got["loop"]
 
 
@@ -207,17 +207,7 @@ def protocol_baseline():
 
 
 def _protocol_loop(bundle, runs, seed, monkeypatch):
-    got = {}
-
-    def grab(loop, *args, **kw):
-        got["loop"] = loop
-        raise KeyboardInterrupt
-
-    with monkeypatch.context() as m:
-        m.setattr(flight, "closed_loop_batch", grab)
-        with pytest.raises(KeyboardInterrupt):
-            flight.fly_landings(bundle, draw_runs(runs, seed, dispersions="calc"), compiled=False)
-    return got["loop"]
+    return _loop(bundle, runs, seed, monkeypatch, dispersions="calc")
 
 
 def test_the_benchmarks_baseline_under_its_protocol_is_compiled_as_numpy_evaluates_it(protocol_baseline,

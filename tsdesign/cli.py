@@ -258,10 +258,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_analyze(args: argparse.Namespace) -> int:
     """The engineering verdict on a saved PDC law: margins at the actuators and the sensors, the
     delay margin, the frozen poles, noise to command (results.json key ``engineering``)."""
-    from ._json import dumps
-    from ._outputs import check_destination, output_folder
+    from ._outputs import check_destination
     from .design import analyze_saved
-    from .report.engineering import analysis_report
     from .stages import unit_lookup
 
     out = Path(args.out) if args.out is not None else None
@@ -282,13 +280,22 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
             v = worst[b]
             print(f"{b}: disk margin {v['disk_margin_db']:.3g} dB at {v['disk_margin_db_point']}, delay margin "
                   f"{v['delay_margin_s'] * 1000:.3g} ms at {v['delay_margin_s_point']}")
+    return _write_analysis(out, results, title=f"{a.recipe.title}: engineering verdict", eng=a.engineering,
+                           noise=a.noise, unit_of=unit_lookup(a.recipe.plant.build()), law=a.law)
+
+
+def _write_analysis(out: Path | None, results: dict, **report) -> int:
+    """``tsdesign analyze``'s outputs: the JSON on standard output, or ``out``/results.json and report.html."""
+    from ._json import dumps
+    from ._outputs import output_folder
+    from .report.engineering import analysis_report
+
     if out is None:
         print(dumps(results))
         return 0
     with output_folder(out) as tmp:
         (tmp / "results.json").write_text(dumps(results))
-        analysis_report(tmp / "report.html", title=f"{a.recipe.title}: engineering verdict", eng=a.engineering,
-                        noise=a.noise, unit_of=unit_lookup(a.recipe.plant.build()), law=a.law)
+        analysis_report(tmp / "report.html", **report)
     print(f"report: {out / 'report.html'}; results: {out / 'results.json'}")
     return 0
 
@@ -303,10 +310,7 @@ def _flies_the_baseline(recipe_path: str) -> bool:
 
 def _analyze_baseline(args: argparse.Namespace, out: Path | None) -> int:
     """``tsdesign analyze`` of the benchmark's baseline: its landing loop linearised along the approach."""
-    from ._json import dumps
-    from ._outputs import output_folder
     from .autoland import analyze_baseline
-    from .report.engineering import analysis_report
 
     if args.controller is not None or args.law is not None:
         raise ModelDefinitionError(f"tsdesign analyze {args.recipe}: the benchmark's baseline has published gains and "
@@ -318,16 +322,9 @@ def _analyze_baseline(args: argparse.Namespace, out: Path | None) -> int:
     v = eng["worst"]["all actuators"]
     print(f"all actuators: disk margin {v['disk_margin_db']:.3g} dB at {v['disk_margin_db_point']}, delay margin "
           f"{v['delay_margin_s'] * 1000:.3g} ms at {v['delay_margin_s_point']}")
-    if out is None:
-        print(dumps(results))
-        return 0
-    with output_folder(out) as tmp:
-        (tmp / "results.json").write_text(dumps(results))
-        analysis_report(tmp / "report.html", title=f"{recipe.title}: engineering verdict", eng=eng, noise=noise,
-                        unit_of=None, law="the benchmark's baseline autoland (published gains), its landing loop "
-                                          "linearised along the approach")
-    print(f"report: {out / 'report.html'}; results: {out / 'results.json'}")
-    return 0
+    return _write_analysis(out, results, title=f"{recipe.title}: engineering verdict", eng=eng, noise=noise,
+                           unit_of=None, law="the benchmark's baseline autoland (published gains), its landing loop "
+                                             "linearised along the approach")
 
 
 def _cmd_crosswind(args: argparse.Namespace) -> int:

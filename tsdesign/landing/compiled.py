@@ -526,7 +526,56 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
                 ucmd[i, c] = np.nan
 
 
-class CompiledLandingLoop(ClosedLoop):
+def _rows_of(R: int):
+    """rows(a, shape): ``a`` broadcast to (R,) + shape, contiguous floats (a kernel's per-run rows)."""
+    def rows(a, shape=()) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(a, float), (R,) + shape))
+
+    return rows
+
+
+class _KernelLoop(ClosedLoop):
+    """What both compiled loops share: their per-run rows (``k_rows``, indexed by :meth:`take`), the
+    same-for-every-run data (``k_fixed``), and the packing of the plant, the wind's base and the
+    actuators."""
+
+    def _pack_common(self, guidance_fields: tuple[str, ...]) -> tuple[dict, dict]:
+        plant, wind = self.plant.model, self.wind
+        R = self.z0.shape[0]
+        rows = _rows_of(R)
+        base = None if wind is None else wind.base
+        field = base if isinstance(base, Turbulence) else None
+        wmode = 0 if base is None else 2 if field is not None else 1
+        none3 = np.zeros((R, 3))
+        k_rows = {
+            "P": np.ascontiguousarray(plant.parameters_of_runs(R, PLANT_FIELDS)),
+            "G": np.ascontiguousarray(self.reference.as_rows(R, guidance_fields)),
+            "wconst": rows(base, (3,)) if wmode == 1 else none3,
+            "wmean": rows(field.mean_ned_m_s, (3,)) if wmode == 2 else none3,
+            "wrows": (np.ascontiguousarray(np.broadcast_to(field.series(), (R,))).astype(np.int64) if wmode == 2
+                      else np.zeros(R, dtype=np.int64))}
+        act = self.act.as_arrays()
+        k_fixed = {
+            "A": np.array([float(getattr(plant.full.params.aero, f)) for f in AERO_FIELDS]), "wmode": wmode,
+            "samples": field.samples if wmode == 2 else np.zeros((1, 2, 3)),
+            "wdt": float(field.dt_s) if wmode == 2 else 1.0,
+            "inv_tau": np.asarray(act["inv_tau"], float), "direct": np.asarray(act["direct"], bool),
+            "rate_lim": np.asarray(act["rate"], float)}
+        return k_rows, k_fixed
+
+    def take(self, idx: np.ndarray) -> _KernelLoop:
+        """:meth:`ClosedLoop.take` with the kernel's per-run rows indexed too."""
+        idx = np.asarray(idx)
+        new = super().take(idx)
+        new.k_rows = {k: v[idx] for k, v in self.k_rows.items()}
+        new._kargs = None
+        return new
+
+    def describe_rhs(self) -> str:
+        return "compiled (numba)"
+
+
+class CompiledLandingLoop(_KernelLoop):
     """:class:`~tsdesign.sim.loop.ClosedLoop` of a 6-DOF landing batch whose evaluation is the
     compiled :func:`_rhs_rows` (module docstring); everything else (limits, trims, ``take``, the
     blocks the steppers read) is the numpy loop's.  Build it by :func:`landing_loop`."""
@@ -534,16 +583,11 @@ class CompiledLandingLoop(ClosedLoop):
     def pack(self) -> None:
         """The kernel's data from the blocks' public packing: ``k_rows``, one row per run (indexed
         by :meth:`take`), and ``k_fixed``, the same for every run."""
-        law, plant, guide, wind = self.law, self.plant.model, self.reference, self.wind
+        law, wind = self.law, self.wind
         prem, ts, d = law.premises, law.ts, law.design  # d: a PDC Design or a VertexBlend
         R = self.z0.shape[0]
-
-        def rows(a, shape=()) -> np.ndarray:
-            return np.ascontiguousarray(np.broadcast_to(np.asarray(a, float), (R,) + shape))
-
-        base = None if wind is None else wind.base
-        field = base if isinstance(base, Turbulence) else None
-        wmode = 0 if base is None else 2 if field is not None else 1
+        rows = _rows_of(R)
+        common_rows, common_fixed = self._pack_common(GUIDANCE_FIELDS)
         sh = None if wind is None else wind.increment
         none3 = np.zeros((R, 3))
         if prem is None:
@@ -561,22 +605,14 @@ class CompiledLandingLoop(ClosedLoop):
         lo, hi = ts.validity_box()
         modes = ts.modes
         self.k_rows = {
-            "P": np.ascontiguousarray(plant.parameters_of_runs(R, PLANT_FIELDS)),
-            "G": np.ascontiguousarray(guide.as_rows(R, GUIDANCE_FIELDS)),
-            "wconst": rows(base, (3,)) if wmode == 1 else none3,
-            "wmean": rows(field.mean_ned_m_s, (3,)) if wmode == 2 else none3,
-            "wrows": (np.ascontiguousarray(np.broadcast_to(field.series(), (R,))).astype(np.int64) if wmode == 2
-                      else np.zeros(R, dtype=np.int64)),
+            **common_rows,
             "shear_mean": rows(sh.mean, (3,)) if sh is not None else none3,
             "shear_slope": rows(sh.slope) if sh is not None else np.zeros(R),
             "prem_wind": pw, "x0": rows(law.offset.x0, law.offset.x0.shape[1:]),
             "u0": rows(law.offset.u0, law.offset.u0.shape[1:])}
         flat = np.concatenate([np.stack(d.K).reshape(len(d.K), -1), np.stack(d.N).reshape(len(d.N), -1)], axis=1)
-        act = self.act.as_arrays()
         self.k_fixed = {
-            "A": np.array([float(getattr(plant.full.params.aero, f)) for f in AERO_FIELDS]), "wmode": wmode,
-            "samples": field.samples if wmode == 2 else np.zeros((1, 2, 3)),
-            "wdt": float(field.dt_s) if wmode == 2 else 1.0, "shear_on": sh is not None,
+            **common_fixed, "shear_on": sh is not None,
             "shear_h": sh.h_index if sh is not None else 0, "shear_x": sh.x_index if sh is not None else 0,
             "pidx": pidx, "body_col": np.ascontiguousarray(body[:, 0]), "body_k": np.ascontiguousarray(body[:, 1]),
             "att": att, "prem_h": ph,
@@ -588,18 +624,8 @@ class CompiledLandingLoop(ClosedLoop):
             "vals": np.concatenate([md.values.ravel() for md in modes]),
             "voff": np.cumsum([0] + [md.values.size for md in modes]).astype(np.int64),
             "rk": np.array([md.values.shape[1] for md in modes], dtype=np.int64),
-            "flat": np.ascontiguousarray(flat), "nrules": flat.shape[0],
-            "inv_tau": np.asarray(act["inv_tau"], float), "direct": np.asarray(act["direct"], bool),
-            "rate_lim": np.asarray(act["rate"], float)}
+            "flat": np.ascontiguousarray(flat), "nrules": flat.shape[0]}
         self._kargs = None
-
-    def take(self, idx: np.ndarray) -> CompiledLandingLoop:
-        """:meth:`ClosedLoop.take` with the kernel's per-run rows indexed too."""
-        idx = np.asarray(idx)
-        new = super().take(idx)
-        new.k_rows = {k: v[idx] for k, v in self.k_rows.items()}
-        new._kargs = None
-        return new
 
     def _kernel_args(self) -> tuple:
         """The kernel's arguments after the wind offset, in its order, built once per instance."""
@@ -637,9 +663,6 @@ class CompiledLandingLoop(ClosedLoop):
             for j, i in enumerate(rows):
                 left[i] = None if sub.left is None else sub.left[j]
         return Evaluation(zd, ucmd, rr, None, outside, None, None, fro if frozen else None, left)
-
-    def describe_rhs(self) -> str:
-        return "compiled (numba)"
 
 
 _NO_OFFSET = np.zeros((0, 3))
@@ -687,7 +710,7 @@ def _not_covered(loop: ClosedLoop) -> str | None:
     return None
 
 
-class CompiledBaselineLoop(ClosedLoop):
+class CompiledBaselineLoop(_KernelLoop):
     """:class:`~tsdesign.sim.loop.ClosedLoop` of a landing batch flown by the benchmark's baseline
     (:class:`~.calc_baseline.CalcBaselineLaw`) whose evaluation is the compiled :func:`_baseline_rows`
     (ClosedLoop's equations for a law with states of its own): the A310 6-DOF model, the mean wind
@@ -697,25 +720,15 @@ class CompiledBaselineLoop(ClosedLoop):
 
     def pack(self) -> None:
         """The kernel's data from the blocks' public packing (as :meth:`CompiledLandingLoop.pack`)."""
-        law, plant, guide, wind, ils = self.law, self.plant.model, self.reference, self.wind, self.sensor
+        law, wind, ils = self.law, self.wind, self.sensor
         R = self.z0.shape[0]
-
-        def rows(a, shape=()) -> np.ndarray:
-            return np.ascontiguousarray(np.broadcast_to(np.asarray(a, float), (R,) + shape))
-
-        base = None if wind is None else wind.base
-        field = base if isinstance(base, Turbulence) else None
-        wmode = 0 if base is None else 2 if field is not None else 1
+        rows = _rows_of(R)
+        common_rows, common_fixed = self._pack_common(GUIDANCE_FIELDS + BUILD_UP_FIELDS)
         bu = None if wind is None else wind.increment
         lr = law.as_rows()
         none3 = np.zeros((R, 3))
         self.k_rows = {
-            "P": np.ascontiguousarray(plant.parameters_of_runs(R, PLANT_FIELDS)),
-            "G": np.ascontiguousarray(guide.as_rows(R, GUIDANCE_FIELDS + BUILD_UP_FIELDS)),
-            "wconst": rows(base, (3,)) if wmode == 1 else none3,
-            "wmean": rows(field.mean_ned_m_s, (3,)) if wmode == 2 else none3,
-            "wrows": (np.ascontiguousarray(np.broadcast_to(field.series(), (R,))).astype(np.int64) if wmode == 2
-                      else np.zeros(R, dtype=np.int64)),
+            **common_rows,
             "bu_mean": rows(bu.mean, (3,)) if bu is not None else none3,
             "bu_slope": rows(bu.slope) if bu is not None else np.zeros(R),
             "bu_htd": rows(bu.h_td) if bu is not None else np.zeros(R),
@@ -726,27 +739,15 @@ class CompiledBaselineLoop(ClosedLoop):
             "nrows": (np.ascontiguousarray(np.broadcast_to(ils.series(), (R,))).astype(np.int64) if ils is not None
                       else np.zeros(R, dtype=np.int64)),
             "law": rows(lr["rows"], (6,)), "xt": rows(lr["x_trim"], (self.n,)), "ut": rows(lr["u_trim"], (self.m,))}
-        act = self.act.as_arrays()
         self.k_fixed = {
-            "A": np.array([float(getattr(plant.full.params.aero, f)) for f in AERO_FIELDS]), "wmode": wmode,
-            "samples": field.samples if wmode == 2 else np.zeros((1, 2, 3)),
-            "wdt": float(field.dt_s) if wmode == 2 else 1.0, "bu_on": bu is not None,
+            **common_fixed, "bu_on": bu is not None,
             "ils_on": ils is not None,
             "noise": np.ascontiguousarray(ils.noise_ua, dtype=float) if ils is not None else np.zeros((1, 2, 2)),
             "ndt": float(ils.dt_s) if ils is not None else 1.0,
             "klon": np.ascontiguousarray(lr["K_LON"], float), "hlon": np.ascontiguousarray(lr["H_LON"], float),
             "klat": np.ascontiguousarray(lr["K_LAT"], float), "hlat": np.ascontiguousarray(lr["H_LAT"], float),
-            "cg": np.asarray(lr["constants"], float), "hold_mode": FLARE_HOLD_CODES[lr["flare_holds"]],
-            "inv_tau": np.asarray(act["inv_tau"], float), "direct": np.asarray(act["direct"], bool),
-            "rate_lim": np.asarray(act["rate"], float)}
+            "cg": np.asarray(lr["constants"], float), "hold_mode": FLARE_HOLD_CODES[lr["flare_holds"]]}
         self._kargs = None
-
-    def take(self, idx: np.ndarray) -> CompiledBaselineLoop:
-        idx = np.asarray(idx)
-        new = super().take(idx)
-        new.k_rows = {k: v[idx] for k, v in self.k_rows.items()}
-        new._kargs = None
-        return new
 
     def _kernel_args(self) -> tuple:
         r, f = self.k_rows, self.k_fixed
@@ -779,9 +780,6 @@ class CompiledBaselineLoop(ClosedLoop):
         fro = np.zeros((R, self.ny), dtype=bool) if frozen else None
         u = None if free else z[:, self.n:self.n + self.m].copy()
         return Evaluation(zd, ucmd, rr, None, np.zeros(R, dtype=bool), None, None, fro, left, u)
-
-    def describe_rhs(self) -> str:
-        return "compiled (numba)"
 
 
 def _baseline_not_covered(loop: ClosedLoop) -> str | None:
