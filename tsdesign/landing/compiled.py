@@ -357,6 +357,49 @@ def _acted_on(Aw, ex, frozen):
 
 
 @numba.njit(cache=True)
+def _row_start(i, z, z0, free, lo_all, hi_all, zi, lo, hi, trig):
+    """Row i's state in ``zi`` (its start z0 where z is not finite: returns whether it was not), its
+    position limits (none with ``free``) and the cosines and sines of its attitude in ``trig``."""
+    nz = z.shape[1]
+    bad = False
+    for k in range(nz):
+        if not math.isfinite(z[i, k]):
+            bad = True
+    for k in range(nz):
+        zi[k] = z0[i, k] if bad else z[i, k]
+    for c in range(lo.size):
+        lo[c] = -np.inf if free else lo_all[i, c]
+        hi[c] = np.inf if free else hi_all[i, c]
+    trig[0], trig[1] = math.cos(zi[6]), math.sin(zi[6])  # the attitude's, read several times
+    trig[2], trig[3] = math.cos(zi[7]), math.sin(zi[7])
+    trig[4], trig[5] = math.cos(zi[8]), math.sin(zi[8])
+    return bad
+
+
+@numba.njit(cache=True)
+def _base_wind(i, t, woff, wmode, wconst, wmean, samples, wrows, wdt, w):
+    """Row i's wind before its increment (Wind.at): none, its constant mean, or its field interpolated
+    in time (turbulence.interpolate_cell and Turbulence.__call__), plus the Jacobian's wind offset."""
+    ns = samples.shape[1]
+    if wmode == 0:
+        for c in range(3):
+            w[c] = 0.0
+    elif wmode == 1:
+        for c in range(3):
+            w[c] = wconst[i, c]
+    else:
+        s = min(max(t[i] / wdt, 0.0), ns - 1.0)
+        kc = min(int(math.floor(s + 1e-9)), ns - 2)
+        a = min(max(s - kc, 0.0), 1.0)
+        row = wrows[i]
+        for c in range(3):
+            w[c] = wmean[i, c] + (1.0 - a) * samples[row, kc, c] + a * samples[row, kc + 1, c]
+    if woff.shape[0] > 0:
+        for c in range(3):
+            w[c] = w[c] + woff[i, c]
+
+
+@numba.njit(cache=True)
 def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x0, u0, xm0, y0, Am, Bm, Cm, Dm,
               aw, tt, inv_tau, direct, rate_lim, P, A, wmode, wconst, wmean, samples, wrows, wdt, shear_on,
               shear_mean, shear_slope, shear_h, shear_x, G, pidx, body_col, body_k, att, prem_h, prem_wind, prem_shared,
@@ -388,23 +431,11 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
     de = np.empty(ny)
     sol = np.empty(ny)
     lu = np.empty((m, ny + 1))
-    ns = samples.shape[1]
     for i in range(R):
-        bad = False
-        for k in range(nz):
-            if not math.isfinite(z[i, k]):
-                bad = True
-        for k in range(nz):
-            zi[k] = z0[i, k] if bad else z[i, k]
-        for c in range(m):
-            lo[c] = -np.inf if free else lo_all[i, c]
-            hi[c] = np.inf if free else hi_all[i, c]
+        bad = _row_start(i, z, z0, free, lo_all, hi_all, zi, lo, hi, trig)
         # the law (ClosedLoop.law_at): r, premises, weights, gains
         for j in range(nts):
             xs[j] = zi[ti[j]]
-        trig[0], trig[1] = math.cos(zi[6]), math.sin(zi[6])  # the attitude's, read three times below
-        trig[2], trig[3] = math.cos(zi[7]), math.sin(zi[7])
-        trig[4], trig[5] = math.cos(zi[8]), math.sin(zi[8])
         _references(t[i], zi, G[i], trig, r)
         _premises(xs, pidx, body_col, body_k, att, prem_h, prem_wind[i], prem_shared, trig, p)
         out = False
@@ -445,22 +476,7 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
             rate = (_clip(ucmd[i, c], lo[c], hi[c]) - zi[n + c]) * inv_tau[c]
             zd[i, n + c] = min(max(rate, -rate_lim[c]), rate_lim[c])
         # the wind: the mean or the run's turbulent field, an offset (the Jacobian's wind columns), the shear
-        if wmode == 0:
-            for c in range(3):
-                w[c] = 0.0
-        elif wmode == 1:
-            for c in range(3):
-                w[c] = wconst[i, c]
-        else:  # turbulence.interpolate_cell and Turbulence.__call__
-            s = min(max(t[i] / wdt, 0.0), ns - 1.0)
-            kc = min(int(math.floor(s + 1e-9)), ns - 2)
-            a = min(max(s - kc, 0.0), 1.0)
-            row = wrows[i]
-            for c in range(3):
-                w[c] = wmean[i, c] + (1.0 - a) * samples[row, kc, c] + a * samples[row, kc + 1, c]
-        if woff.shape[0] > 0:
-            for c in range(3):
-                w[c] = w[c] + woff[i, c]
+        _base_wind(i, t, woff, wmode, wconst, wmean, samples, wrows, wdt, w)
         if shear_on:  # WindShear.increment
             f = _log_factor(zi[shear_h] - shear_slope[i] * zi[shear_x]) - 1.0
             for c in range(3):
@@ -895,40 +911,13 @@ def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, B
     lon_in = np.empty(6)
     lat_in = np.empty(6)
     cmd = np.empty(4)
-    ns = samples.shape[1]
     nn = noise.shape[1]
     for i in range(R):
-        bad = False
-        for k in range(nz):
-            if not math.isfinite(z[i, k]):
-                bad = True
-        for k in range(nz):
-            zi[k] = z0[i, k] if bad else z[i, k]
-        for c in range(m):
-            lo[c] = -np.inf if free else lo_all[i, c]
-            hi[c] = np.inf if free else hi_all[i, c]
-        trig[0], trig[1] = math.cos(zi[6]), math.sin(zi[6])
-        trig[2], trig[3] = math.cos(zi[7]), math.sin(zi[7])
-        trig[4], trig[5] = math.cos(zi[8]), math.sin(zi[8])
+        bad = _row_start(i, z, z0, free, lo_all, hi_all, zi, lo, hi, trig)
         cf, sf, ct, st, cp, sp = trig[0], trig[1], trig[2], trig[3], trig[4], trig[5]
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = _dcm(cf, sf, ct, st, cp, sp)
         # the wind (Wind.at): the mean or the run's field, the offset, the build-up's increment (CalcBuildUp)
-        if wmode == 0:
-            for c in range(3):
-                w[c] = 0.0
-        elif wmode == 1:
-            for c in range(3):
-                w[c] = wconst[i, c]
-        else:
-            s = min(max(t[i] / wdt, 0.0), ns - 1.0)
-            kc = min(int(math.floor(s + 1e-9)), ns - 2)
-            a = min(max(s - kc, 0.0), 1.0)
-            row = wrows[i]
-            for c in range(3):
-                w[c] = wmean[i, c] + (1.0 - a) * samples[row, kc, c] + a * samples[row, kc + 1, c]
-        if woff.shape[0] > 0:
-            for c in range(3):
-                w[c] = w[c] + woff[i, c]
+        _base_wind(i, t, woff, wmode, wconst, wmean, samples, wrows, wdt, w)
         if bu_on:
             h0 = bu_start[i]
             sb = min(1.0, ((zi[9] - bu_slope[i] * zi[11] - bu_htd[i] - h0) / (h0 - CALC_FULL_HEIGHT_M)) ** 2)
