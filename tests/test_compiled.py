@@ -75,6 +75,19 @@ def _close(a, b, what):
     assert ok.all(), f"{what}: worst {np.nanmax(np.abs(a - b))}"
 
 
+def _offset_and_diverged_row(ref, comp, t, z, rng, outputs: int) -> None:
+    """Both loops with a wind offset (the Jacobian's wind columns), and with a diverged row (NaN, the others
+    their own numbers): the first ``outputs`` of OUTPUTS to round-off."""
+    off = rng.normal(0.0, 1e-6, (z.shape[0], 3))
+    _close(ref(t, z, wind_offset=off), comp(t, z, wind_offset=off), "zdot with a wind offset")
+    zb = z.copy()
+    zb[2, 5] = np.nan
+    a, b = _out(ref, t, zb), _out(comp, t, zb)
+    assert np.all(np.isnan(b[0][2])) and np.all(np.isnan(b[1][2]))
+    for k in range(outputs):
+        _close(a[k], b[k], f"{OUTPUTS[k]} with a diverged row")
+
+
 def test_the_compiled_right_hand_side_is_the_numpy_one(runway_bundle, monkeypatch):
     """Six dispersed runs (turbulence, log wind profile, air-relative premises, back-calculation):
     ż, u_cmd, r and the outside flag at states around the trims, and far enough from them that
@@ -96,14 +109,7 @@ def test_the_compiled_right_hand_side_is_the_numpy_one(runway_bundle, monkeypatc
             saturated += int(np.sum((a[1] > ref.hi) | (a[1] < ref.lo)))
             frozen += int(np.sum(a[4]))
     assert saturated > 0 and frozen > 0  # the back-calculation was exercised
-    off = rng.normal(0.0, 1e-6, (R, 3))
-    _close(ref(t, z, wind_offset=off), comp(t, z, wind_offset=off), "zdot with a wind offset")
-    zb = z.copy()
-    zb[2, 5] = np.nan
-    a, b = _out(ref, t, zb), _out(comp, t, zb)
-    assert np.all(np.isnan(b[0][2])) and np.all(np.isnan(b[1][2]))
-    for k in range(4):
-        _close(a[k], b[k], f"{OUTPUTS[k]} with a diverged row")
+    _offset_and_diverged_row(ref, comp, t, z, rng, 4)
     idx = np.array([4, 1, 4, 0])
     sub_ref, sub = ref.take(np.array([4, 1, 0])).take(np.array([0, 1, 0, 2])), comp.take(np.array([4, 1, 0]))
     sub = sub.take(np.array([0, 1, 0, 2]))
@@ -238,14 +244,7 @@ def test_the_benchmarks_baseline_under_its_protocol_is_compiled_as_numpy_evaluat
                     _close(a[k], b[k], f"{OUTPUTS[k]} (spread {spread}, free {free})")
         flared += int(np.sum(loop.plant.ground_clearance_m(base[:, :loop.n]) < 15.0))
     assert flared == 3
-    off = rng.normal(0.0, 1e-6, (R, 3))
-    _close(loop(t, z, wind_offset=off), comp(t, z, wind_offset=off), "zdot with a wind offset")
-    zb = z.copy()
-    zb[2, 5] = np.nan
-    a, b = _out(loop, t, zb), _out(comp, t, zb)
-    assert np.all(np.isnan(b[0][2])) and np.all(np.isnan(b[1][2]))
-    for k in range(3):
-        _close(a[k], b[k], f"{OUTPUTS[k]} with a diverged row")
+    _offset_and_diverged_row(loop, comp, t, z, rng, 3)
     idx = np.array([4, 1, 4, 0])
     sub_ref = loop.take(np.array([4, 1, 0])).take(np.array([0, 1, 0, 2]))
     sub = comp.take(np.array([4, 1, 0])).take(np.array([0, 1, 0, 2]))

@@ -197,22 +197,13 @@ def _a310_runway_rates(x, u, wn, we, wd, P, A, trig, out):
 
 
 @numba.njit(cache=True)
-def _references(t, x, G, trig, r):
-    """RunwayPath.__call__ of one run (G: its GUIDANCE_FIELDS): r (4,) = (u, h, y, ψ) references."""
+def _glide_references(t, h, xpos, vg, G):
+    """GlidePath.references of one run (G: its GUIDANCE_FIELDS) before the speed reference's wind
+    terms: (r_u, r_h, the c.g. height above the touchdown height)."""
     u_app, gs, aim, tdh, lead, flare_h, sink, fs, rs, speed_lead = (G[0], G[1], G[2], G[3], G[4], G[5], G[6],
                                                                      G[7], G[8], G[9])
-    sheared, ssf, ssp, crab, dh = G[10] != 0.0, G[11], G[12], G[13], G[14]
-    h, xpos = x[9], x[11]
-    above = h - tdh - rs * xpos
-    if sheared:
-        crab = math.asin(math.sin(crab) * _log_factor(h - rs * xpos) / ssf)
-    frac = _clip(2.0 * above / dh - 1.0, 0.0, 1.0) if dh > 0 else 1.0
-    psi_ref = crab * frac
-    # guidance.north_speed: the first row of R_{b->v} applied to (u, v, w) (trig: _a310_runway_rates')
-    r11, r12, r13 = _dcm(trig[0], trig[1], trig[2], trig[3], trig[4], trig[5])[:3]
-    vg = r11 * x[0] + r12 * x[1] + r13 * x[2]
-    # GlidePath.references
     slope = math.tan(-gs)
+    above = h - tdh - rs * xpos
     fade = 1.0 - math.exp(-t / fs) if fs > 0 else 1.0
     tau = flare_h / max(vg * (slope + rs) - sink, 0.1)
     if above > flare_h:
@@ -222,13 +213,28 @@ def _references(t, x, G, trig, r):
         fade = 1.0
         rate = rs * vg - (above + tau * sink) / tau
         base = h
-    r_u = u_app + fade * speed_lead * rate
+    return u_app + fade * speed_lead * rate, base + fade * lead * rate, above
+
+
+@numba.njit(cache=True)
+def _references(t, x, G, trig, r):
+    """RunwayPath.__call__ of one run (G: its GUIDANCE_FIELDS): r (4,) = (u, h, y, ψ) references."""
+    rs = G[8]
+    sheared, ssf, ssp, crab, dh = G[10] != 0.0, G[11], G[12], G[13], G[14]
+    h, xpos = x[9], x[11]
+    if sheared:
+        crab = math.asin(math.sin(crab) * _log_factor(h - rs * xpos) / ssf)
+    # guidance.north_speed: the first row of R_{b->v} applied to (u, v, w) (trig: _a310_runway_rates')
+    r11, r12, r13 = _dcm(trig[0], trig[1], trig[2], trig[3], trig[4], trig[5])[:3]
+    vg = r11 * x[0] + r12 * x[1] + r13 * x[2]
+    r_u, r_h, above = _glide_references(t, h, xpos, vg, G)
+    frac = _clip(2.0 * above / dh - 1.0, 0.0, 1.0) if dh > 0 else 1.0
     if sheared:
         r_u = r_u + ssp * (_log_factor(h - rs * xpos) - ssf)
     r[0] = r_u
-    r[1] = base + fade * lead * rate
+    r[1] = r_h
     r[2] = 0.0 * h
-    r[3] = psi_ref
+    r[3] = crab * frac
 
 
 @numba.njit(cache=True)
@@ -859,25 +865,12 @@ FLARE_HOLD_CODES = {"commands": 0, "outputs": 1}
 def _path_references(t, xs, G, trig, r):
     """RunwayPath.__call__ of one run at the sensed state xs without the log shear, with the benchmark's
     build-up (G: GUIDANCE_FIELDS then BUILD_UP_FIELDS): r (4,) = (u, h, y, ψ) references."""
-    u_app, gs, aim, tdh, lead, flare_h, sink, fs, rs, speed_lead = (G[0], G[1], G[2], G[3], G[4], G[5], G[6],
-                                                                     G[7], G[8], G[9])
     crab, dh = G[13], G[14]
     bu, h0, bn, be, bct, bva = G[15] != 0.0, G[16], G[17], G[18], G[19], G[20]
     h, xpos = xs[9], xs[11]
     r11, r12, r13 = _dcm(trig[0], trig[1], trig[2], trig[3], trig[4], trig[5])[:3]
     vg = r11 * xs[0] + r12 * xs[1] + r13 * xs[2]
-    slope = math.tan(-gs)
-    above = h - tdh - rs * xpos
-    fade = 1.0 - math.exp(-t / fs) if fs > 0 else 1.0
-    tau = flare_h / max(vg * (slope + rs) - sink, 0.1)
-    if above > flare_h:
-        rate = -vg * slope
-        base = tdh + rs * aim + (aim - xpos) * slope
-    else:
-        fade = 1.0
-        rate = rs * vg - (above + tau * sink) / tau
-        base = h
-    r_u = u_app + fade * speed_lead * rate
+    r_u, r_h, above = _glide_references(t, h, xpos, vg, G)
     if bu:  # guidance._build_up_crab
         s = min(1.0, ((above - h0) / (h0 - 15.0)) ** 2)
         wn = bn * (1.6 - 0.6 * s)
@@ -888,7 +881,7 @@ def _path_references(t, xs, G, trig, r):
         crab = math.asin(sp)
     frac = _clip(2.0 * above / dh - 1.0, 0.0, 1.0) if dh > 0 else 1.0
     r[0] = r_u
-    r[1] = base + fade * lead * rate
+    r[1] = r_h
     r[2] = 0.0 * h
     r[3] = crab * frac
 
