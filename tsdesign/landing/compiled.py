@@ -887,6 +887,17 @@ def _path_references(t, xs, G, trig, r):
 
 
 @numba.njit(cache=True)
+def _inner_loop(c0, c1, H, v, K):
+    """One of the baseline's inner loops, (B2) or (B4): H (c0, c1) + K v, two outputs."""
+    k0 = 0.0
+    k1 = 0.0
+    for j in range(v.size):
+        k0 += v[j] * K[0, j]
+        k1 += v[j] * K[1, j]
+    return (c0 * H[0, 0] + c1 * H[0, 1]) + k0, (c0 * H[1, 0] + c1 * H[1, 1]) + k1
+
+
+@numba.njit(cache=True)
 def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, Bm, Cm, Dm, inv_tau, direct, rate_lim,
                    P, A, wmode, wconst, wmean, samples, wrows, wdt, bu_on, bu_mean, bu_slope, bu_htd, bu_start, G,
                    ils_on, I, noise, nrows, ndt, law, xt, ut, klon, hlon, klat, hlat, cg, hold_mode,
@@ -975,13 +986,7 @@ def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, B
         e_c, e_z = vc_c - d_vc, vz_c - d_vz
         lon_in[0], lon_in[1], lon_in[2], lon_in[3] = zi[c0], zi[c0 + 1], d_vc, d_vz
         lon_in[4], lon_in[5] = q - xt[i, 4], nzl - nz0
-        k0 = 0.0
-        k1 = 0.0
-        for j in range(6):
-            k0 += lon_in[j] * klon[0, j]
-            k1 += lon_in[j] * klon[1, j]
-        lon0 = (vc_c * hlon[0, 0] + vz_c * hlon[0, 1]) + k0
-        lon1 = (vc_c * hlon[1, 0] + vz_c * hlon[1, 1]) + k1
+        lon0, lon1 = _inner_loop(vc_c, vz_c, hlon, lon_in, klon)
         flare_de = cg[4] * (vz + cg[5])
         if hold_mode == 0:
             epr = hold_b if flare else lon0
@@ -999,13 +1004,7 @@ def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, B
         d_ny, d_phi = nyl - ny0, phi - xt[i, 6]
         lat_in[0], lat_in[1], lat_in[2] = zi[c0 + 2], zi[c0 + 3], d_ny
         lat_in[3], lat_in[4], lat_in[5] = p - xt[i, 3], rq - xt[i, 5], d_phi
-        k0 = 0.0
-        k1 = 0.0
-        for j in range(6):
-            k0 += lat_in[j] * klat[0, j]
-            k1 += lat_in[j] * klat[1, j]
-        lat0 = (ny_c * hlat[0, 0] + phi_c * hlat[0, 1]) + k0
-        lat1 = (ny_c * hlat[1, 0] + phi_c * hlat[1, 1]) + k1
+        lat0, lat1 = _inner_loop(ny_c, phi_c, hlat, lat_in, klat)
         cmd[0], cmd[1], cmd[2], cmd[3] = epr, lat0, de, lat1
         for c in range(m):
             ucmd[i, c] = ut[i, c] + cmd[c]
