@@ -21,8 +21,10 @@ loop (large N); ``--dask-only`` runs the Dask path alone (the target:
 ``--protocol calc`` flies the benchmark's protocol (tsdesign.landing.protocol) with the
 law its measured-output rule admits, the benchmark's baseline (synthesis/a310_calc_baseline.toml);
 ``--protocol calc-true-states`` the same environment with ``--recipe NAME``'s law (default
-a310_autoland_ils, which reads the ILS through its complementary filter).  Those loops run on
-numpy (the ILS block and the wind build-up are outside the compiled kernel).
+a310_autoland_ils, which reads the ILS through its complementary filter).  The baseline's loop runs
+on its compiled kernel (RK4 at one step per output interval, landing.flight.BASELINE_BATCH_METHOD); a TS
+law read through the ILS block or in the wind build-up runs on numpy.  The protocol's target is
+measured with ``--dask-only`` (its batches: ``--batch-size`` over the 2 workers).
 
 Before timing, one landing is flown as a batch of one (``warm_up_s``): it compiles
 the numba kernels the batched path uses (tsdesign/landing/compiled.py; about 14 s
