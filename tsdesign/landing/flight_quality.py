@@ -66,7 +66,7 @@ def reversals(rate: np.ndarray, t: np.ndarray, swing: float = REVERSAL_SWING_RAD
         if abs(v - last) > swing:
             count += 1
             last = v
-    return count / ((t[-1] - t[0]) / 60.0), float(swings.max(initial=0.0))
+    return float(count / ((t[-1] - t[0]) / 60.0)), float(swings.max(initial=0.0))
 
 
 def normal_load_factor(res, gravity_m_s2: float) -> np.ndarray:
