@@ -59,3 +59,25 @@ def test_tsdesign_worst_case_keeps_cases_the_single_run_runtime_reproduces(tmp_p
             assert lo <= c[name] <= hi
         assert c["reflown_sink_rate_m_s"] == pytest.approx(res["high"] - c["margin"], rel=0.01)
     assert (tmp_path / "wc" / "report.html").is_file()
+
+
+def test_the_baselines_worst_landings_are_kept_as_regression_cases():
+    """The three worst sink-rate landings a search found for the benchmark's baseline under its protocol
+    (tests/regression/, with the command that made them), re-flown by the single-run runtime: each
+    still touches down at the sink rate the search saw (to 1 %), its integration converged — a change
+    of the aircraft, the protocol or the law that moves them shows here first."""
+    import json
+    from pathlib import Path
+
+    from tsdesign.autoland import design_autoland
+    from tsdesign.landing.flight import fly_landing
+
+    kept = json.loads((Path(__file__).parent / "regression" / "worst_cases_a310_calc_baseline_sink_rate.json")
+                      .read_text())
+    bundle, _ = design_autoland("a310_calc_baseline", progress=False)
+    assert kept["made_by"].startswith("tsdesign worst-case a310_calc_baseline")
+    for c in kept["cases"]:
+        params = {k: v for k, v in c.items() if not (k == "margin" or k.startswith("reflown_"))}
+        out = fly_landing(bundle, params)
+        assert out["status"] == c["reflown_status"] == "touched down" and out["converged"]
+        assert out["sink_rate_m_s"] == pytest.approx(c["reflown_sink_rate_m_s"], rel=0.01)
