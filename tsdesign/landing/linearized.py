@@ -54,10 +54,9 @@ def _still(settings):
                                protocol="tsdesign" if settings.protocol == "calc" else settings.protocol)
 
 
-def linearized_loop(bundle, params: dict[str, Any], gear_height_m: float) -> dict[str, Any]:
-    """The loop of the run ``params`` at gear height ``gear_height_m`` on its glide path,
-    linearised (module docstring): ``A_cl``, ``A_ol``, ``B``, ``C_u``, the kept states' ``names``,
-    ``z0`` and ``input_names``."""
+def _point(bundle, params: dict[str, Any], gear_height_m: float):
+    """(the loop of the run ``params`` in still air, its full state at gear height ``gear_height_m``
+    on the glide path, the kept states' indices, the run): the point both breaks linearise at."""
     from .flight import batch_loop, set_up_run
 
     if not _is_dynamic(bundle):
@@ -80,6 +79,21 @@ def linearized_loop(bundle, params: dict[str, Any], gear_height_m: float) -> dic
     n, m, nm, ny, nc = loop.n, loop.m, loop.nm, loop.ny, loop.nc
     keep = np.array([i for i in range(n) if i != ix] + list(range(n, n + m))
                     + list(range(n + m + nm + ny, n + m + nm + ny + nc)))
+    return loop, z0, keep, ap
+
+
+def linearized_loop(bundle, params: dict[str, Any], gear_height_m: float) -> dict[str, Any]:
+    """The loop of the run ``params`` at gear height ``gear_height_m`` on its glide path,
+    linearised (module docstring): ``A_cl``, ``A_ol``, ``B``, ``C_u``, the kept states' ``names``,
+    ``z0`` and ``input_names``."""
+    return _actuator_break(*_point(bundle, params, gear_height_m))
+
+
+def _actuator_break(loop, z0: np.ndarray, keep: np.ndarray, ap) -> dict[str, Any]:
+    """:func:`linearized_loop` at the point :func:`_point` gives."""
+    names = tuple(ap.plant.state_names)
+    ix = names.index("x")
+    n, m, nc = loop.n, loop.m, loop.nc
     k = keep.size
     h = _STEP * np.maximum(1.0, np.abs(z0[keep]))
     Z = np.tile(z0, (2 * k + 1, 1))
@@ -117,22 +131,12 @@ def sensor_loop(bundle, params: dict[str, Any], gear_height_m: float) -> dict[st
     L_y(s) = −C_s (sI − A_s)⁻¹ B_s and the closed loop A_s + B_s C_s is A_cl; ``D_u`` = ∂u_c/∂s,
     the commands' proportional answer to a signal (the noise-to-command table); ``signal_names``."""
     from .calc_baseline import SIGNALS
-    from .flight import batch_loop, set_up_run
 
-    lin = linearized_loop(bundle, params, gear_height_m)
-    bundle = dataclasses.replace(bundle, settings=_still(bundle.settings))
-    loop = batch_loop(bundle, [set_up_run(bundle, params)])
+    loop, z_full, keep, ap = _point(bundle, params, gear_height_m)
+    lin = _actuator_break(loop, z_full, keep, ap)
     n, m, nm, ny, nc = loop.n, loop.m, loop.nm, loop.ny, loop.nc
-    names = tuple(loop.plant.state_names)
-    ix = names.index("x")
-    full0 = loop.z0[0].copy()
+    ix = tuple(loop.plant.state_names).index("x")
     kept_plant = [i for i in range(n) if i != ix]
-    # the point: linearized_loop's (its kept states; x moved along the path with h)
-    z_full = full0.copy()
-    keep = np.array(kept_plant + list(range(n, n + m)) + list(range(n + m + nm + ny, n + m + nm + ny + nc)))
-    z_full[keep] = lin["z0"]
-    drop = full0[names.index("h")] - z_full[names.index("h")]
-    z_full[ix] = full0[ix] + drop / math.tan(-math.radians(params["glide_slope_deg"]))
 
     def parts(z: np.ndarray, v: np.ndarray | None):
         """(the kept states' rates, the signals, the commands) at full states z (K, nz), the law reading s + v."""
