@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from tsdesign.cli import main
@@ -217,3 +218,34 @@ def test_a_gain_bound_table_becomes_the_designs_bound(tmp_path):
         load_recipe(_write(tmp_path, text.replace("elevator = 0.35", "elevator = -1.0")))
     with pytest.raises(ModelDefinitionError, match=r"gain_bound.kappa"):
         load_recipe(_write(tmp_path, text.replace("kappa = 10.0", "kappa = 0.0")))
+
+
+def test_a_disturbance_table_becomes_the_augmented_systems_input(tmp_path):
+    """[lmi.disturbance] puts one column of B_w per named disturbance into the augmented system;
+    h2_bound needs a disturbance and a condition of one Lyapunov matrix; a state the TS model does
+    not have is refused, naming it."""
+    from tsdesign.lmi import ReferenceModel
+    from tsdesign.stages import augmented_model, build_polytope
+
+    base = load_recipe("f16_mrc_hinf").path.read_text()
+    text = base.replace("[controller]", "[lmi.disturbance]\ngust_alpha = { alpha = 1.0, q = -0.5 }\n\n"
+                        "[controller]", 1)
+    rec = load_recipe(_write(tmp_path, text))
+    assert rec.lmi.disturbance == {"gust_alpha": {"alpha": 1.0, "q": -0.5}} and rec.lmi.h2_bound is None
+    step = build_polytope(rec, progress=False)
+    rs = rec.require("reference")
+    aug = augmented_model(rec, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m))
+    names = step.ts_model.state_names
+    col = np.zeros(len(names))
+    col[names.index("alpha")], col[names.index("q")] = 1.0, -0.5
+    assert aug.disturbance_names == ("gust_alpha",)
+    np.testing.assert_array_equal(aug.disturbance_columns()[:, :len(names), 0], np.broadcast_to(col, (aug.r, col.size)))
+    with pytest.raises(ModelDefinitionError, match="one Lyapunov matrix"):
+        load_recipe(_write(tmp_path, text.replace('condition = "T1-Q"', 'condition = "T1-Q"\nh2_bound = 1.0')))
+    with pytest.raises(ModelDefinitionError, match=r"lmi.h2_bound' needs the disturbance"):
+        load_recipe(_write(tmp_path, base.replace('condition = "T1-Q"', 'condition = "quadratic"\nh2_bound = 1.0')))
+    quad = load_recipe(_write(tmp_path, text.replace('condition = "T1-Q"', 'condition = "quadratic"\nh2_bound = 2.5')))
+    assert quad.lmi.h2_bound == 2.5
+    bad = load_recipe(_write(tmp_path, text.replace("q = -0.5", "beta = -0.5")))
+    with pytest.raises(ModelDefinitionError, match=r"gust_alpha: \['beta'\] are not states"):
+        augmented_model(bad, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m))

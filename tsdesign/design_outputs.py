@@ -80,10 +80,16 @@ def design_scope(recipe, step, design, *, saved: bool = False):
              f"'{recipe.controller.anti_windup}')") if acts is not None else "none"
     constraints = "; ".join(f"{k}: " + ", ".join(f"{a} = {b}" for a, b in v.items() if isinstance(b, int | float))
                             for k, v in (design.constraints or {}).items() if design is not None)
+    exogenous = "the references r"
+    if ls.disturbance:
+        exogenous = (f"the references r and the disturbances w = ({', '.join(ls.disturbance)}) of [lmi.disturbance]: "
+                     "gamma bounds the frozen loops' gain from [r; w] to z")
+        if ls.h2_bound is not None:
+            exogenous += f"; the H2 norm from w to z at most {ls.h2_bound:g}"
     return Scope(certifies=design.certifies if design is not None else None,
                  model=f"the {kind}, {step.ts_model.n_vertices} vertices, in its premises' box",
                  plant=f"the nonlinear {recipe.plant.aircraft} aircraft", actuator_lags=ls.actuator_lags,
-                 flown_actuators=flown, constraints=constraints)
+                 flown_actuators=flown, constraints=constraints, exogenous=exogenous)
 
 
 LAW_INDEX_FORMAT = "tsdesign.controllers/1"

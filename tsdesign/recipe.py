@@ -397,6 +397,8 @@ class LMISpec:
     output_weights: dict[str, float] | None = None  # W_e of z = [W_e e_i; W_u u], by output name
     input_weights: dict[str, float] | None = None  # W_u = effort_weight diag(w), by input name (missing: 1)
     gain_bound: Any = None  # tsdesign.lmi.GainBound or None ([lmi.gain_bound])
+    disturbance: dict[str, dict[str, float]] | None = None  # [lmi.disturbance]: w name -> {state: dx/dt per unit}
+    h2_bound: float | None = None  # ||T_wz||_2 <= h2_bound (needs [lmi.disturbance])
 
 
 @dataclass(frozen=True)
@@ -559,8 +561,35 @@ def _lmi(t: TableReader) -> LMISpec:
     weights = output_weights_spec(t) if t.has("output_weights") else None
     in_weights = output_weights_spec(t, "input_weights") if t.has("input_weights") else None
     gain = gain_bound_spec(t.table("gain_bound")) if t.has("gain_bound") else None
+    dist = disturbance_spec(t.table("disturbance")) if t.has("disturbance") else None
+    h2 = t.optional_number("h2_bound", low=0.0, low_open=True)
+    if h2 is not None and dist is None:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.h2_bound' needs the disturbance inputs it bounds "
+                                   "([lmi.disturbance])")
+    if h2 is not None and not REGISTRY[cond].supports_h2:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.h2_bound' is available with the conditions of one "
+                                   f"Lyapunov matrix ('quadratic', 'lti'), not {cond!r}")
     t.finish()
-    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights, in_weights, gain)
+    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights, in_weights, gain, dist, h2)
+
+
+def disturbance_spec(t: TableReader) -> dict[str, dict[str, float]]:
+    """``[lmi.disturbance]``: one inline table per disturbance input w, named by its key, giving
+    the column of B_w by TS-model state: ``gust_w = { alpha = -0.01, q = 0.02 }`` (SI: each
+    state's derivative per unit of w).  The states are checked against the TS model at design."""
+    out: dict[str, dict[str, float]] = {}
+    for name in t.keys():
+        sub = t.table(name)
+        out[name] = {k: sub.number(k) for k in sub.keys()}
+        sub.finish()
+        if not out[name] or not any(out[name].values()):
+            raise ModelDefinitionError(f"{t.source}: table '{t.prefix}{name}' must give a non-zero entry of B_w "
+                                       "(state = d(state)/dt per unit of the disturbance)")
+    t.finish()
+    if not out:
+        raise ModelDefinitionError(f"{t.source}: table '{t.prefix.rstrip('.')}' is empty (one inline table per "
+                                   "disturbance input)")
+    return out
 
 
 def gain_bound_spec(t: TableReader):

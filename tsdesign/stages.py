@@ -141,7 +141,7 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
     bounds = input_bounds_for(ls.input_bounds, step.ts_model, ref.n_states, rs.outputs, step.plant, recipe.path.name)
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
                         relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
-                        input_bounds=bounds, gain_bound=ls.gain_bound)
+                        input_bounds=bounds, gain_bound=ls.gain_bound, h2_bound=ls.h2_bound)
     return ref, aug, design
 
 
@@ -155,9 +155,29 @@ def augmented_model(recipe: Recipe, step: PolytopeStep, ref, output_weights: lis
 
     rs, ls = recipe.require("reference"), recipe.require("lmi")
     own = recipe_weights(recipe, step)
+    Bd, names = disturbance_input(ls.disturbance, step.ts_model, recipe.path.name)
     return model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
                            output_weights=own["output_weights"] if output_weights is None else output_weights,
-                           input_weights=own["input_weights"] if input_weights is None else input_weights)
+                           input_weights=own["input_weights"] if input_weights is None else input_weights,
+                           disturbance_input=Bd, disturbance_names=names)
+
+
+def disturbance_input(spec: dict[str, dict[str, float]] | None, ts_model,
+                      source: str) -> tuple[np.ndarray | None, list[str] | None]:
+    """B_w (n, n_w) and the names of w from a recipe's ``[lmi.disturbance]`` (None, None without one);
+    a state the TS model does not have is refused, naming it."""
+    if not spec:
+        return None, None
+    states = list(ts_model.state_names)
+    Bd = np.zeros((len(states), len(spec)))
+    for k, (name, column) in enumerate(spec.items()):
+        bad = [s for s in column if s not in states]
+        if bad:
+            raise ModelDefinitionError(f"{source}: [lmi.disturbance] {name}: {bad} are not states of the TS model "
+                                       f"{states}")
+        for s, v in column.items():
+            Bd[states.index(s), k] = v
+    return Bd, list(spec)
 
 
 def recipe_weights(recipe: Recipe, step: PolytopeStep, spec: Any = None,

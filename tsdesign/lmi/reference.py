@@ -92,6 +92,8 @@ class AugmentedTS:
         r = E_r w_a.
     C, Du : (n_y, n), (n_y, m)
         The plant outputs y = C x + D_u u.
+    disturbance_names : tuple of n_w str
+        The names of w (the last n_w columns of B̄_w⁰), in order.
     """
 
     A: np.ndarray
@@ -110,6 +112,7 @@ class AugmentedTS:
     effort_weight: float
     output_names: tuple[str, ...]
     info: dict = field(default_factory=dict)
+    disturbance_names: tuple[str, ...] = ()
 
     @property
     def r(self) -> int:
@@ -130,6 +133,15 @@ class AugmentedTS:
     @property
     def n_r(self) -> int:
         return self.Er.shape[0]
+
+    @property
+    def n_w(self) -> int:
+        """The number of disturbance inputs w (the columns of w_a after r)."""
+        return self.Bw0.shape[2] - self.Er.shape[0]
+
+    def disturbance_columns(self) -> np.ndarray:
+        """B̄_wi⁰ restricted to w: (r, n_a, n_w), the same for every j (N_j acts on r only)."""
+        return self.Bw0[:, :, self.n_r:]
 
     @property
     def n_z(self) -> int:
@@ -172,6 +184,8 @@ def model_reference(
     disturbance: np.ndarray | None = None,
     output_weights: Sequence[float] | None = None,
     input_weights: Sequence[float] | None = None,
+    disturbance_input: np.ndarray | None = None,
+    disturbance_names: Sequence[str] | None = None,
 ) -> AugmentedTS:
     """Build the augmented system of [C] eq. (1) for every vertex of ``ts_model``.
 
@@ -184,8 +198,14 @@ def model_reference(
     effort_weight : float
         W_u = effort_weight · I in z = [e_i; W_u u]; 0 gives the paper's
         z = e_i (ill-posed, see the module docstring).  Default 0.1.
+    disturbance_input : (n, n_w) or (r, n, n_w) array, optional
+        B_w of the plant ẋ = Σβ_i(A_i x + B_ui u + B_wi w): one matrix for every rule or
+        one per rule, in SI units of ẋ per unit of w; w_a = [r; w].  γ then bounds the
+        frozen loop's gain from [r; w] to z (docs/disturbance_channels.md).
+    disturbance_names : sequence of n_w str, optional
+        The names of w's entries (default ``w1``, ``w2``, ...), kept in the design's record.
     disturbance : (n, n_w) array, optional
-        B_w of the plant (the same for every rule); w_a = [r; w].
+        The same as ``disturbance_input`` (its earlier name; give one of the two).
     output_weights : sequence of n_y positive numbers, optional
         W_e in z = [W_e e_i; W_u u] (default: the identity): the relative
         price of each tracked output's integrated error.
@@ -217,8 +237,8 @@ def model_reference(
     if not (np.isfinite(effort_weight) and effort_weight >= 0):
         raise InvalidInput(f"effort_weight must be >= 0, got {effort_weight}")
     nm, nr = reference.n_states, reference.n_references
-    Bw_p = np.zeros((n, 0)) if disturbance is None else np.asarray(disturbance, dtype=float).reshape(n, -1)
-    nw = Bw_p.shape[1]
+    Bw_p, dnames = _disturbance(disturbance_input, disturbance, disturbance_names, n, r)
+    nw = Bw_p.shape[2]
     Du = np.zeros((ny, m))
     na = n + nm + ny
     A = np.zeros((r, na, na))
@@ -244,4 +264,32 @@ def model_reference(
         Dzu = np.zeros((ny, m))
     return AugmentedTS(A=A, Bu=Bu, Bw0=Bw0, Cz=Cz, Dzu=Dzu, Er=Er, C=C, Du=Du, n=n, n_m=nm, n_y=ny,
                        ts_model=ts_model, reference=reference, effort_weight=float(effort_weight),
-                       output_names=names)
+                       output_names=names, disturbance_names=dnames)
+
+
+def _disturbance(given: np.ndarray | None, old: np.ndarray | None, names: Sequence[str] | None, n: int,
+                 r: int) -> tuple[np.ndarray, tuple[str, ...]]:
+    """(B_w per rule (r, n, n_w), the names of w) from model_reference's arguments, checked."""
+    if given is not None and old is not None:
+        raise InvalidInput("model_reference: give disturbance_input or disturbance (its earlier name), not both")
+    Bw = given if given is not None else old
+    if Bw is None:
+        if names:
+            raise InvalidInput(f"disturbance_names {list(names)} given without disturbance_input")
+        return np.zeros((r, n, 0)), ()
+    Bw = np.asarray(Bw, dtype=float)
+    if Bw.ndim == 1:
+        Bw = Bw[:, None]
+    if Bw.ndim == 2 and Bw.shape[0] == n:
+        Bw = np.broadcast_to(Bw, (r, *Bw.shape)).copy()
+    if Bw.ndim != 3 or Bw.shape[:2] != (r, n) or Bw.shape[2] == 0:
+        raise InvalidInput(f"disturbance_input must be (n, n_w) = ({n}, n_w) or (r, n, n_w) = ({r}, {n}, n_w) "
+                           f"with n_w >= 1, got shape {Bw.shape}")
+    if not np.all(np.isfinite(Bw)):
+        raise InvalidInput("disturbance_input has non-finite entries (NaN or inf)")
+    nw = Bw.shape[2]
+    labels = tuple(f"w{k + 1}" for k in range(nw)) if names is None else tuple(str(x) for x in names)
+    if len(labels) != nw or len(set(labels)) != nw or not all(labels):
+        raise InvalidInput(f"disturbance_names must be {nw} distinct non-empty names (one per column of "
+                           f"disturbance_input), got {list(labels)}")
+    return Bw, labels

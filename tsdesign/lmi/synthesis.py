@@ -29,6 +29,7 @@ from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition
 from .design_record import Design, DesignStatus
 from .direct import DirectProblem, direct_supported
 from .gain_bounds import GainBound
+from .h2 import H2Bound
 from .input_bounds import InputBounds
 from .mu_search import (
     ANCHOR_GRID,
@@ -66,6 +67,7 @@ def synthesize(
     input_bounds: InputBounds | None = None,
     assembly: str = "auto",
     gain_bound: float | GainBound | None = None,
+    h2_bound: float | None = None,
 ) -> Design:
     """Synthesise and verify a model-reference H∞ controller.
 
@@ -120,6 +122,10 @@ def synthesize(
         Every vertex gain with ‖K_j‖₂ ≤ κ (a float), or the scaled bound of a
         :class:`~tsdesign.lmi.gain_bounds.GainBound` (a sufficient LMI per vertex);
         recorded in ``Design.constraints``.
+    h2_bound : float, optional
+        ‖T_wz‖₂ ≤ ν from the disturbance inputs w of ``aug`` to z, for every frozen weight
+        vector (mixed H2/H∞, :mod:`tsdesign.lmi.h2`; the conditions of one Lyapunov matrix:
+        quadratic, lti); γ is then minimised under it.  Recorded in ``Design.constraints``.
 
     Returns
     -------
@@ -139,6 +145,8 @@ def synthesize(
         raise InvalidInput(f"margin (the back-off fraction) must be > 0, got {margin}")
     r = aug.r
     cond.check(aug)
+    if h2_bound is not None:
+        cond = cond.with_h2_bound(H2Bound.for_design(h2_bound, aug))
     resolved = input_bounds.resolve(aug) if input_bounds is not None else None
     phi_arr = cond.phi_vector(r)
     if cond.uses_mu:
@@ -304,6 +312,8 @@ def _problem(aug: AugmentedTS, cond: Condition, strictness: float, solver: str, 
 
 def _constraints(cond: Condition, bounds: InputBounds | None, level: float | None) -> dict[str, Any]:
     out: dict[str, Any] = {}
+    if cond.h2 is not None:
+        out["h2_bound"] = cond.h2.as_dict()
     if cond.gain_bound is not None:
         out["gain_bound"] = cond.gain_bound.as_dict()
     if cond.region is not None:

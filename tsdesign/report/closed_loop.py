@@ -100,6 +100,9 @@ def _constraint_text(kind: str, params: dict[str, Any]) -> str:
         return (f"Constraint input bounds (SI): |u - u_trim| within {lim} from every initial deviation {box}, "
                 f"with the reference held; invariant level {params.get('level')}"
                 f"{' (searched)' if params.get('level_searched') else ''}. {params.get('certifies', '')}.")
+    if kind == "h2_bound":
+        return (f"Constraint H2 bound: the H2 norm from the disturbances {', '.join(params.get('disturbances', []))} "
+                f"to z at most {params.get('nu'):.4g}. {params.get('certifies', '')}.")
     return f"Constraint {kind}: " + ", ".join(f"{k} = {v}" for k, v in params.items() if v is not None)
 
 

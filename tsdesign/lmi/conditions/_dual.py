@@ -38,6 +38,8 @@ class DualCondition(Condition):
         V = self._common_variables(aug)
         V.update(self.lyapunov(aug))
         V["Fs"] = [cp.Variable((aug.m, aug.n_a), name=f"F{j}") for j in range(aug.r)]
+        if self.h2 is not None:
+            V["W_h2"] = cp.Variable((aug.n_z, aug.n_z), symmetric=True, name="W_h2")
         return V
 
     def lmis(self, aug, V, mu, backend) -> list[LMI]:
@@ -49,7 +51,13 @@ class DualCondition(Condition):
                     for i, j, c in terms]
             out.append(LMI(f"{self.lmi_label}{name}", "<", sum(mats[1:], mats[0])))
         return (out + self.positivity(aug, V) + self.region_lmis(aug, V, mu, backend)
-                + self.input_bound_lmis(V, backend) + self.gain_bound_lmis(V, backend))
+                + self.input_bound_lmis(V, backend) + self.gain_bound_lmis(V, backend) + self.h2_lmis(aug, V, backend))
+
+    def h2_lmis(self, aug, V, backend) -> list[LMI]:
+        """The H2 bound's LMIs (:mod:`tsdesign.lmi.h2`; none without one)."""
+        if self.h2 is None:
+            return []
+        return self.h2.lmis(aug, V["Xs"][0], V["Fs"], V["W_h2"], backend)
 
     def gain_factors(self, V):
         """K_j = F_j X⁻¹ (the law's gains, :meth:`gains`, read the first X)."""

@@ -113,7 +113,9 @@ class Condition(ABC):
     region: Any = None  # a PoleRegion set by with_region (None: no pole constraint)
     bounds: Any = None  # a ResolvedInputBounds set by with_input_bounds (None: no amplitude bound)
     gain_bound: Any = None  # a ResolvedGainBound set by with_gain_bound (None: no gain bound)
+    h2: Any = None  # an H2Bound set by with_h2_bound (None: no H2 bound)
     supports_sector: ClassVar[bool] = False
+    supports_h2: ClassVar[bool] = False  # one Lyapunov matrix X and gains F_j X^-1 (tsdesign.lmi.h2)
     direct_assembly: ClassVar[bool] = False  # lmis() works on Affine leaves (tsdesign.lmi.direct)
 
     def __repr__(self) -> str:
@@ -184,6 +186,21 @@ class Condition(ABC):
             return []
         return [LMI(f"gain[{j + 1}]", ">", self.gain_bound.lmi(R, S, backend))
                 for j, (R, S) in enumerate(self.gain_factors(V))]
+
+    def with_h2_bound(self, bound: Any) -> Condition:
+        """A copy with the H2 LMIs of :mod:`tsdesign.lmi.h2` (``bound``: an H2Bound), solved by the
+        cvxpy assembly (the direct one does not build them)."""
+        import copy
+
+        if bound is None:
+            return self
+        if not self.supports_h2:
+            raise InvalidInput(f"h2_bound is available with the conditions of one Lyapunov matrix "
+                               f"('quadratic', 'lti'), not {self.name!r}")
+        out = copy.copy(self)
+        out.h2 = bound
+        out.direct_assembly = False
+        return out
 
     # -- set-up --------------------------------------------------------------------
     def phi_vector(self, r: int) -> np.ndarray | None:

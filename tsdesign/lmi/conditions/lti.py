@@ -15,6 +15,7 @@ __all__ = ["LTI"]
 @final
 class LTI(DualCondition):
     direct_assembly = True
+    supports_h2 = True
     name = "lti"
     certifies = "H-infinity bound of the single LTI model (bounded-real lemma, exact for state feedback)"
 

@@ -13,6 +13,7 @@ __all__ = ["Quadratic"]
 @final
 class Quadratic(DualCondition):
     direct_assembly = True
+    supports_h2 = True
     name = "quadratic"
     certifies = "stability and the H-infinity bound for arbitrarily time-varying weights (quadratic PDC)"
 
