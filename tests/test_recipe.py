@@ -249,3 +249,21 @@ def test_a_disturbance_table_becomes_the_augmented_systems_input(tmp_path):
     bad = load_recipe(_write(tmp_path, text.replace("q = -0.5", "beta = -0.5")))
     with pytest.raises(ModelDefinitionError, match=r"gust_alpha: \['beta'\] are not states"):
         augmented_model(bad, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m))
+
+
+def test_a_sampled_design_flies_at_its_own_period(tmp_path):
+    """[lmi] sample_time_s gives the controller its period; a different [controller] period, a
+    condition without a sampled form, or a pole region beside it are refused, naming the field."""
+    base = load_recipe("f16_mrc_hinf").path.read_text()
+    quad = base.replace('condition = "T1-Q"', 'condition = "quadratic"\nsample_time_s = 0.04')
+    r = load_recipe(_write(tmp_path, quad))
+    assert r.lmi.sample_time_s == 0.04 and r.controller.sample_time_s == 0.04
+    same = quad.replace('offsets = "fixed"', 'offsets = "fixed"\nsample_time_s = 0.04')
+    assert load_recipe(_write(tmp_path, same)).controller.sample_time_s == 0.04
+    with pytest.raises(ModelDefinitionError, match=r"controller.sample_time_s' = 0.02 differs"):
+        load_recipe(_write(tmp_path, quad.replace('offsets = "fixed"', 'offsets = "fixed"\nsample_time_s = 0.02')))
+    with pytest.raises(ModelDefinitionError, match=r"lmi.sample_time_s' \(a sampled design\)"):
+        load_recipe(_write(tmp_path, base.replace('condition = "T1-Q"', 'condition = "T1-Q"\nsample_time_s = 0.04')))
+    with pytest.raises(ModelDefinitionError, match="cannot be combined with pole_region"):
+        load_recipe(_write(tmp_path, quad.replace("[controller]", "[lmi.pole_region]\nmin_decay_rad_s = 0.1\n\n"
+                                                  "[controller]", 1)))

@@ -86,10 +86,17 @@ def design_scope(recipe, step, design, *, saved: bool = False):
                      "gamma bounds the frozen loops' gain from [r; w] to z")
         if ls.h2_bound is not None:
             exogenous += f"; the H2 norm from w to z at most {ls.h2_bound:g}"
+    sampling = {}
+    if ls.sample_time_s is not None:
+        sampling["design_sampling"] = (f"sampled every {ls.sample_time_s:g} s with a zero-order hold (the sampled TS "
+                                       "model); no computation delay")
+    if recipe.controller.sample_time_s is not None:
+        sampling["flown_sampling"] = (f"evaluated every {recipe.controller.sample_time_s:g} s and held (zero-order "
+                                      "hold); no computation delay")
     return Scope(certifies=design.certifies if design is not None else None,
                  model=f"the {kind}, {step.ts_model.n_vertices} vertices, in its premises' box",
                  plant=f"the nonlinear {recipe.plant.aircraft} aircraft", actuator_lags=ls.actuator_lags,
-                 flown_actuators=flown, constraints=constraints, exogenous=exogenous)
+                 flown_actuators=flown, constraints=constraints, exogenous=exogenous, **sampling)
 
 
 LAW_INDEX_FORMAT = "tsdesign.controllers/1"

@@ -13,7 +13,7 @@ unit suffix.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -261,10 +261,19 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
         raise ModelDefinitionError(f"{path.name}: '[[manoeuvres]]' needs a [simulation] section (its output "
                                    "interval dt_s and initial trim: [simulation.initial] V_m_s, h_m)")
     landing = _landing(section("landing")) if section("landing") is not None else None
+    lmi = _lmi(section("lmi")) if section("lmi") is not None else None
+    controller = _controller(section("controller"))
+    if lmi is not None and lmi.sample_time_s is not None:  # the sampled design flies at its own period
+        if controller.sample_time_s is None:
+            controller = replace(controller, sample_time_s=lmi.sample_time_s)
+        elif controller.sample_time_s != lmi.sample_time_s:
+            raise ModelDefinitionError(f"{path.name}: field 'controller.sample_time_s' = {controller.sample_time_s} "
+                                       f"differs from 'lmi.sample_time_s' = {lmi.sample_time_s}: the sampled "
+                                       "design is certified at its own period; give one of them")
     recipe = Recipe(
         name=name, path=path, plant=plant, polytope=poly, reference=reference,
-        lmi=_lmi(section("lmi")) if section("lmi") is not None else None,
-        controller=_controller(section("controller")),
+        lmi=lmi,
+        controller=controller,
         simulation=(_simulation(root, section("simulation"), () if reference is None else reference.outputs)
                     if section("simulation") is not None else None),
         baselines=_baselines(section("baselines")),
@@ -399,6 +408,7 @@ class LMISpec:
     gain_bound: Any = None  # tsdesign.lmi.GainBound or None ([lmi.gain_bound])
     disturbance: dict[str, dict[str, float]] | None = None  # [lmi.disturbance]: w name -> {state: dx/dt per unit}
     h2_bound: float | None = None  # ||T_wz||_2 <= h2_bound (needs [lmi.disturbance])
+    sample_time_s: float | None = None  # a sampled (discrete-time) design at this period; the controller flies it
 
 
 @dataclass(frozen=True)
@@ -569,8 +579,16 @@ def _lmi(t: TableReader) -> LMISpec:
     if h2 is not None and not REGISTRY[cond].supports_h2:
         raise ModelDefinitionError(f"{t.source}: field 'lmi.h2_bound' is available with the conditions of one "
                                    f"Lyapunov matrix ('quadratic', 'lti'), not {cond!r}")
+    sample = t.optional_number("sample_time_s", low=0.0, low_open=True)
+    if sample is not None and cond not in ("quadratic", "lti"):
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.sample_time_s' (a sampled design) is available with the "
+                                   f"conditions 'quadratic' and 'lti', not {cond!r}")
+    if sample is not None and (region is not None or bounds is not None or h2 is not None):
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.sample_time_s' cannot be combined with pole_region, "
+                                   "input_bounds or h2_bound")
     t.finish()
-    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights, in_weights, gain, dist, h2)
+    return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights, in_weights, gain, dist, h2,
+                   sample)
 
 
 def disturbance_spec(t: TableReader) -> dict[str, dict[str, float]]:

@@ -141,7 +141,8 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
     bounds = input_bounds_for(ls.input_bounds, step.ts_model, ref.n_states, rs.outputs, step.plant, recipe.path.name)
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
                         relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
-                        input_bounds=bounds, gain_bound=ls.gain_bound, h2_bound=ls.h2_bound)
+                        input_bounds=bounds, gain_bound=ls.gain_bound, h2_bound=ls.h2_bound,
+                        sample_time_s=ls.sample_time_s)
     return ref, aug, design
 
 

@@ -11,15 +11,17 @@ from .reference import AugmentedTS
 __all__ = ["frozen_closed_loop", "frozen_hinf", "hinf_norm", "pole_summary", "ramp_lag"]
 
 
-def hinf_norm(A, B, C, D, *, tol: float = 1e-6) -> float:
+def hinf_norm(A, B, C, D, *, tol: float = 1e-6, dt: float | None = None) -> float:
     """‖C(sI − A)⁻¹B + D‖∞ by python-control (Hamiltonian bisection; inf if A
-    is not Hurwitz).  D is padded with zero rows/columns to a square shape:
-    python-control 0.10's scipy method needs square D, and zero channels do
+    is not Hurwitz); with ``dt`` the discrete-time system's ‖C(zI − A)⁻¹B + D‖∞ (inf if A
+    has an eigenvalue on or outside the unit circle).  D is padded with zero rows/columns to a
+    square shape: python-control 0.10's scipy method needs square D, and zero channels do
     not change the norm."""
     import control
 
     A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C, D))
-    if np.max(np.linalg.eigvals(A).real) >= 0:
+    lam = np.linalg.eigvals(A)
+    if (np.max(np.abs(lam)) >= 1.0) if dt is not None else (np.max(lam.real) >= 0):
         return float("inf")
     p, m = D.shape
     k = max(p, m)
@@ -27,7 +29,8 @@ def hinf_norm(A, B, C, D, *, tol: float = 1e-6) -> float:
     Cp = np.vstack([C, np.zeros((k - p, A.shape[0]))])
     Dp = np.zeros((k, k))
     Dp[:p, :m] = D
-    return float(control.norm(control.ss(A, Bp, Cp, Dp), "inf", tol=tol))
+    sys = control.ss(A, Bp, Cp, Dp) if dt is None else control.ss(A, Bp, Cp, Dp, float(dt))
+    return float(control.norm(sys, "inf", tol=tol))
 
 
 def frozen_closed_loop(design: Design, aug: AugmentedTS, beta: np.ndarray):
@@ -56,8 +59,15 @@ def frozen_hinf(design: Design, aug: AugmentedTS, grid: int | np.ndarray = 5, *,
     dict with ``norms`` (per point), ``max``, ``unstable`` (count), ``points``,
     the design's ``gamma`` for comparison, ``poles`` ((points, n_a) complex: the
     eigenvalues of each frozen closed loop's A) and ``vertex_points`` (the first
-    ``r`` points are the vertices).
+    ``r`` points are the vertices).  A sampled design (``constraints["sampled"]``) is
+    checked on the loop sampled exactly at each point (the continuous model interpolated, then
+    discretised: :func:`~tsdesign.lmi.sampled.frozen_discrete_loop`), its discrete-time norm, and its
+    poles are given as s-plane equivalents ln(z)/T.
     """
+    from .sampled import frozen_discrete_loop
+
+    sampled = (design.constraints or {}).get("sampled")
+    T = None if sampled is None else float(sampled["sample_time_s"])
     ts = aug.ts_model
     betas = [np.eye(aug.r)[i] for i in range(aug.r)]
     if ts.modes:
@@ -69,9 +79,13 @@ def frozen_hinf(design: Design, aug: AugmentedTS, grid: int | np.ndarray = 5, *,
         betas += list(ts.weights(P))
     norms, unstable, poles = [], 0, []
     for b in betas:
-        loop = frozen_closed_loop(design, aug, b)
-        poles.append(np.linalg.eigvals(loop[0]))
-        h = hinf_norm(*loop, tol=tol)
+        if T is None:
+            loop = frozen_closed_loop(design, aug, b)
+            poles.append(np.linalg.eigvals(loop[0]))
+        else:
+            loop = frozen_discrete_loop(design, aug, b, T)
+            poles.append(np.log(np.linalg.eigvals(loop[0]).astype(complex)) / T)
+        h = hinf_norm(*loop, tol=tol, dt=T)
         unstable += int(not np.isfinite(h))
         norms.append(h)
     norms_arr = np.array(norms)

@@ -25,7 +25,7 @@ from ..errors import InfeasibleDesign, InvalidInput, SolverFailed
 from ..progress import progress_bar
 from ..status import design_status
 from .certificate import Certificate
-from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition
+from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition, sampled_condition
 from .design_record import Design, DesignStatus
 from .direct import DirectProblem, direct_supported
 from .gain_bounds import GainBound
@@ -44,6 +44,7 @@ from .mu_search import (
 from .problem import DIAG_BOX, Problem, balanced, check_solver, default_solver_options
 from .reference import AugmentedTS
 from .regions import PoleRegion
+from .sampled import discretize
 from .verification import verify
 
 __all__ = ["CONDITIONS", "CERTIFIES", "Design", "DesignStatus", "synthesize", "MU_GRID"]
@@ -68,6 +69,7 @@ def synthesize(
     assembly: str = "auto",
     gain_bound: float | GainBound | None = None,
     h2_bound: float | None = None,
+    sample_time_s: float | None = None,
 ) -> Design:
     """Synthesise and verify a model-reference H∞ controller.
 
@@ -126,6 +128,12 @@ def synthesize(
         ‖T_wz‖₂ ≤ ν from the disturbance inputs w of ``aug`` to z, for every frozen weight
         vector (mixed H2/H∞, :mod:`tsdesign.lmi.h2`; the conditions of one Lyapunov matrix:
         quadratic, lti); γ is then minimised under it.  Recorded in ``Design.constraints``.
+    sample_time_s : float, optional
+        A discrete-time law for a flight computer sampling every T seconds (ZOH): the
+        conditions ``quadratic`` and ``lti`` written on the sampled TS model (each vertex's
+        exact discretisation, :mod:`tsdesign.lmi.sampled`; the discrete bounded-real lemma), so
+        γ bounds the sampled loop's ℓ2 gain.  The gains act on ξ at the samples; fly the law
+        with ``[controller] sample_time_s`` equal to T.  Recorded in ``Design.constraints``.
 
     Returns
     -------
@@ -138,13 +146,19 @@ def synthesize(
     if bad:
         raise InvalidInput(f"synthesize: the augmented system's {', '.join(bad)} have non-finite entries (NaN or "
                            "inf); check the TS model's vertices and the reference model")
-    cond = make_condition(condition, phi=phi, relaxation=relaxation).with_region(pole_region)
+    cond = make_condition(condition, phi=phi, relaxation=relaxation)
+    if sample_time_s is not None:
+        cond = sampled_condition(cond)
+    cond = cond.with_region(pole_region)
     if not strictness > 0:
         raise InvalidInput(f"strictness (epsilon of the strict LMIs) must be > 0, got {strictness}")
     if margin is not None and not margin > 0:
         raise InvalidInput(f"margin (the back-off fraction) must be > 0, got {margin}")
     r = aug.r
-    cond.check(aug)
+    if sample_time_s is not None:
+        cond.check(discretize(aug, sample_time_s))  # the sample time's own check, before any work
+    else:
+        cond.check(aug)
     if h2_bound is not None:
         cond = cond.with_h2_bound(H2Bound.for_design(h2_bound, aug))
     resolved = input_bounds.resolve(aug) if input_bounds is not None else None
@@ -166,6 +180,8 @@ def synthesize(
     tvec = np.ones(aug.n_a)
     if scaling:
         aug, tvec = balanced(aug)
+    if sample_time_s is not None:  # the balanced coordinates commute with the discretisation (sampled.py)
+        aug = discretize(aug, sample_time_s)
     if resolved is not None:
         cond = cond.with_input_bounds(resolved.scaled(tvec))
     gb = None
@@ -249,7 +265,7 @@ def synthesize(
                   citations=cond.citations(), n_lmis=prob.n_lmis, lmi_size=prob.lmi_size,
                   relaxation=cond.relaxation_used, mu_search=trials, partition_sizes=(aug.n, aug.n_m, aug.n_y),
                   strictness=strictness, solver_options=dict(opts),
-                  constraints=_constraints(cond, input_bounds, level))
+                  constraints=_constraints(cond, input_bounds, level, sample_time_s))
     if not verified:
         last_check = outcomes[trials[-1]["mu"]][4]
         design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check, level,
@@ -310,8 +326,14 @@ def _problem(aug: AugmentedTS, cond: Condition, strictness: float, solver: str, 
     return Problem(aug, cond, strictness, solver, opts, **mode)
 
 
-def _constraints(cond: Condition, bounds: InputBounds | None, level: float | None) -> dict[str, Any]:
+def _constraints(cond: Condition, bounds: InputBounds | None, level: float | None,
+                 sample_time_s: float | None = None) -> dict[str, Any]:
     out: dict[str, Any] = {}
+    if getattr(cond, "sampled", False):
+        out["sampled"] = {"sample_time_s": float(sample_time_s),
+                          "certifies": "the l2 gain of the sampled TS model (exact ZOH discretisation of every "
+                                       "vertex); between the vertices the sampled interpolated model differs by "
+                                       "O(T^2) (checked on a premise grid by frozen_hinf)"}
     if cond.h2 is not None:
         out["h2_bound"] = cond.h2.as_dict()
     if cond.gain_bound is not None:

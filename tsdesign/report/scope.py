@@ -43,6 +43,8 @@ class Scope:
         What the flights disperse ("none: one nominal aircraft").
     constraints : str
         Pole-region and input-bound constraints of the design ("" if none).
+    design_sampling, flown_sampling : str
+        The sampling in the certificate and in the flights.
     """
 
     certifies: str | None
@@ -55,6 +57,8 @@ class Scope:
     flown_disturbances: str = "none"
     dispersions: str = "none: one nominal aircraft"
     constraints: str = ""
+    design_sampling: str = "none: a continuous-time law"
+    flown_sampling: str = "none: the law evaluated continuously"
 
 
 def scope_rows(s: Scope) -> list[list[str]]:
@@ -69,7 +73,7 @@ def scope_rows(s: Scope) -> list[list[str]]:
          else "none: the law's command is the surface (no lag, no position or rate limits)", s.flown_actuators],
         ["signals the law reads", "the whole augmented state ξ = (x, x_m, e_i), exactly", s.law_reads],
         ["sensor noise and bias", "none", "none" if "true" in s.law_reads else "as the receiver model says"],
-        ["sampling and computation delay", "none: a continuous-time law", "none: the law evaluated continuously"],
+        ["sampling and computation delay", s.design_sampling, s.flown_sampling],
         ["exogenous inputs", s.exogenous, s.flown_disturbances],
         ["dispersions (mass, c.g., wind, runway)", "none: one polytope", s.dispersions],
         ["design constraints", s.constraints or "none", "–"],
