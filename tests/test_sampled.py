@@ -118,3 +118,69 @@ def test_a_continuous_design_flown_slowly_sampled_is_worse_than_the_sampled_desi
 def test_sampled_refusals(kw, match):
     with pytest.raises(InvalidInput, match=match):
         synthesize(_ts_aug(4), **kw)
+
+
+# -- the engineering verdict of a sampled law -----------------------------------------------------
+
+@pytest.mark.parametrize("num, den", [([4.0], [1, 3, 3, 1]), ([1.0], [1, 1, 0]), ([0.5, 2.0], [1, 0.8, 4, 0.5])])
+def test_sampled_loop_margins_are_python_controls(num, den):
+    """A textbook loop sampled with a hold (T = 0.2 s): our discrete response, gain and phase
+    margins against python-control's on the discrete-time system."""
+    import math
+
+    import control
+
+    from tsdesign.lmi.margins import frequency_grid, frequency_response, siso_margins
+
+    T = 0.2
+    Lz = control.c2d(control.ss(control.tf(num, den)), T, "zoh")
+    w = frequency_grid(Lz.A, dt=T)
+    assert w[-1] < np.pi / T
+    resp = frequency_response(Lz.A, Lz.B, Lz.C, Lz.D, w, dt=T)[:, 0, 0]
+    np.testing.assert_allclose(resp[::97], [complex(Lz(np.exp(1j * x * T))) for x in w[::97]], rtol=1e-9)
+
+    def response(x):
+        return frequency_response(Lz.A, Lz.B, Lz.C, Lz.D, x, dt=T)[:, 0, 0]
+
+    m = siso_margins(resp, w, response)
+    gm, pm, *_ = control.stability_margins(Lz)
+    assert m.phase_margin_deg == pytest.approx(pm, abs=1e-2)
+    assert m.gain_margin_db == (pytest.approx(20 * math.log10(gm), abs=1e-2) if np.isfinite(gm) else math.inf)
+
+
+def test_a_sampled_designs_verdict_is_the_sampled_loops():
+    """The actuator break of a sampled design: scaling the held command by its gain margin puts the
+    sampled closed loop on the unit circle, and the sampled loop keeps less phase than the same
+    gains read continuously, by about the hold's lag ω_c T/2."""
+    import dataclasses
+    import math
+
+    from tsdesign.lmi.engineering import analyze_design, frozen_loop
+
+    aug = _lti_aug(0)
+    T = 0.05
+    d = synthesize(aug, condition="lti", sample_time_s=T)
+    beta = np.ones(1)
+    fl = frozen_loop(d, aug, beta, sample_time_s=T)
+    out = analyze_design(d, aug, {"trim": beta})
+    assert out["sample_time_s"] == T and "sampled-data loops" in out["method"]
+    rows = {r["break"]: r for r in out["loops"]}
+    Phi, Gam, C, _ = fl.actuators
+    for j, name in enumerate(aug.ts_model.input_names):
+        r = rows[f"actuator:{name}"]
+        if not math.isfinite(r["gain_margin_db"]):
+            continue
+        g = np.ones(aug.m)
+        g[j] = 10 ** (r["gain_margin_db"] / 20)
+        up = max(abs(np.linalg.eigvals(Phi - Gam @ np.diag(g) @ C)))
+        g[j] = 10 ** (-r["gain_margin_db"] / 20)
+        down = max(abs(np.linalg.eigvals(Phi - Gam @ np.diag(g) @ C)))
+        assert min(abs(up - 1.0), abs(down - 1.0)) < 1e-3  # one of the two edges is the margin's
+    plain = dataclasses.replace(d, constraints={})  # the same gains, read as a continuous law
+    crow = {r["break"]: r for r in analyze_design(plain, aug, {"trim": beta})["loops"]}
+    for name in aug.ts_model.input_names:
+        s, c = rows[f"actuator:{name}"], crow[f"actuator:{name}"]
+        if c["crossover_rad_s"] is None or s["crossover_rad_s"] is None:
+            continue
+        lag = math.degrees(c["crossover_rad_s"] * T / 2)
+        assert c["phase_margin_deg"] - s["phase_margin_deg"] == pytest.approx(lag, rel=0.25, abs=0.2)

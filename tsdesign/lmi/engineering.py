@@ -69,11 +69,17 @@ class FrozenLoop:
     input_names: tuple[str, ...]
     sensor_names: tuple[str, ...]
     K: np.ndarray = field(repr=False, default=None)
+    sample_time_s: float | None = None  # the loops are discrete-time (a sampled law) when set
 
 
-def frozen_loop(design, aug, beta: np.ndarray, lags_s: np.ndarray | None = None, point: str = "") -> FrozenLoop:
+def frozen_loop(design, aug, beta: np.ndarray, lags_s: np.ndarray | None = None, point: str = "",
+                sample_time_s: float | None = None) -> FrozenLoop:
     """The frozen loop at ``beta`` with actuator lags ``lags_s`` (m,) (0: none; None: the design
-    model's own actuators, as when it was designed with its lags)."""
+    model's own actuators, as when it was designed with its lags).  ``sample_time_s``: the law
+    is sampled and held (ZOH) at that period, so both breaks are the sampled-data loops at the
+    samples (docs/margins.md, "Sampled laws"): the plant, lags and the law's integrators and
+    reference model are discretised exactly with the command (and, at the sensor break, the
+    injected measurement) held over a sample; their A, B, C, D are then discrete-time."""
     beta = np.asarray(beta, dtype=float)
     A = np.tensordot(beta, aug.A, axes=1)
     Bu = np.tensordot(beta, aug.Bu, axes=1)
@@ -97,33 +103,51 @@ def frozen_loop(design, aug, beta: np.ndarray, lags_s: np.ndarray | None = None,
     Aq[na:, na:] = -Ti
     Bq = np.vstack([Bu @ Q, Ti @ E])
     Kq = np.hstack([K, np.zeros((m, mL))])
-    act = (Aq, Bq, -Kq, np.zeros((m, m)))
-    closed = Aq + Bq @ Kq
     # at the sensors: the law reads x_meas in K₁ and in the integrators' rows of A_ξ
     K1 = K[:, :n]
-    Kc = K.copy()
+    Kc = np.hstack([K, np.zeros((m, mL))])
     Kc[:, :n] = 0.0  # the law's part on (x_m, e_i) alone
-    A_ctrl_x = np.zeros((na, n))  # how x_meas enters ξ's controller rows (x_m, e_i)
-    A_ctrl_x[n:, :] = A[n:, :n]
-    A_noread = A.copy()
-    A_noread[n:, :n] = 0.0  # the controller rows no longer see the true x
-    As = np.zeros((nq, nq))
-    As[:na, :na] = A_noread + Bu @ Q @ Kc
-    As[:na, na:] = Bu @ P
-    As[na:, :na] = Ti @ E @ Kc
-    As[na:, na:] = -Ti
-    Bs = np.vstack([A_ctrl_x + Bu @ Q @ K1, Ti @ E @ K1])
+    Bx = np.zeros((nq, n))  # how x_meas enters ξ's controller rows (x_m, e_i)
+    Bx[n:na, :] = A[n:, :n]
+    Ao = Aq.copy()
+    Ao[n:na, :n] = 0.0  # the controller rows no longer see the true x
     Cs = np.zeros((n, nq))
     Cs[:, :n] = np.eye(n)
-    sens = (As, Bs, -Cs, np.zeros((n, n)))
-    return FrozenLoop(point, act, sens, closed, tuple(aug.ts_model.input_names), tuple(aug.ts_model.state_names), K)
+    if sample_time_s is not None:  # the sampled-data loops: (A, [B_u, B_x]) held over a sample
+        Aq, (Bq,) = _zoh(Aq, [Bq], sample_time_s)
+        Ao, (Bo, Bx) = _zoh(Ao, [np.vstack([Bu @ Q, Ti @ E]), Bx], sample_time_s)
+    else:
+        Bo = Bq
+    act = (Aq, Bq, -Kq, np.zeros((m, m)))
+    closed = Aq + Bq @ Kq
+    sens = (Ao + Bo @ Kc, Bx + Bo @ K1, -Cs, np.zeros((n, n)))
+    return FrozenLoop(point, act, sens, closed, tuple(aug.ts_model.input_names), tuple(aug.ts_model.state_names), K,
+                      sample_time_s)
+
+
+def _zoh(A: np.ndarray, Bs: list[np.ndarray], T: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """(e^{AT}, [∫₀ᵀ e^{As} ds B for B in Bs]): the exact discretisation with held inputs."""
+    from scipy.linalg import expm
+
+    n = A.shape[0]
+    widths = [B.shape[1] for B in Bs]
+    M = np.zeros((n + sum(widths), n + sum(widths)))
+    M[:n, :n] = A
+    M[:n, n:] = np.hstack(Bs) if Bs else np.zeros((n, 0))
+    Ed = expm(M * float(T))
+    out, c = [], n
+    for k in widths:
+        out.append(Ed[:n, c:c + k])
+        c += k
+    return Ed[:n, :n], out
 
 
 def _break_rows(loop, w: np.ndarray, names: tuple[str, ...], kind: str, point: str,
-                stable: bool) -> list[dict[str, Any]]:
-    """Loop at a time on each channel and all channels at once, one record each."""
+                stable: bool, dt: float | None = None) -> list[dict[str, Any]]:
+    """Loop at a time on each channel and all channels at once, one record each (``dt``: a
+    sampled loop's period)."""
     rows = []
-    L = frequency_response(*loop, w)
+    L = frequency_response(*loop, w, dt=dt)
     if not stable:
         zero = {"gain_margin_db": 0.0, "phase_margin_deg": 0.0, "disk_margin_db": 0.0, "disk_margin_deg": 0.0,
                 "delay_margin_s": 0.0, "crossover_rad_s": None}
@@ -134,7 +158,7 @@ def _break_rows(loop, w: np.ndarray, names: tuple[str, ...], kind: str, point: s
     lat = loop_at_a_time(L)
     for j, name in enumerate(names):
         def channel(x, j=j):
-            return loop_at_a_time(frequency_response(*loop, x))[:, j]
+            return loop_at_a_time(frequency_response(*loop, x, dt=dt))[:, j]
 
         if not np.max(np.abs(lat[:, j])) > ZERO_LOOP:  # the law does not read this channel here
             rows.append({"break": f"{kind}:{name}", "point": point, "gain_margin_db": math.inf,
@@ -159,33 +183,41 @@ def analyze_design(design, aug, points: dict[str, np.ndarray], lags_s: np.ndarra
                    sensors: bool = True) -> dict[str, Any]:
     """results.json's ``engineering``: the margins of every break at every frozen point (``points``:
     name -> β), the worst of each break over the points, and the frozen poles' summary."""
+    sampled = (design.constraints or {}).get("sampled")
+    T = None if sampled is None else float(sampled["sample_time_s"])
     loops = {}
     for name, beta in points.items():
-        fl = frozen_loop(design, aug, beta, lags_s, name)
+        fl = frozen_loop(design, aug, beta, lags_s, name, sample_time_s=T)
         loops[name] = (fl.closed_A, {"actuator": (fl.actuators, fl.input_names),
                                      **({"sensor": (fl.sensors, fl.sensor_names)} if sensors else {})})
-    out = analyze_loops(loops)
+    out = analyze_loops(loops, dt=T)
     lags = None if lags_s is None else [float(t) for t in lags_s]
     return {**{k: out[k] for k in ("points", "loops", "worst", "poles")}, "actuator_lags_s": lags,
-            "method": out["method"]}
+            "method": out["method"], "sample_time_s": T}
 
 
 def analyze_loops(loops: dict[str, tuple[np.ndarray, dict[str, tuple[tuple, tuple[str, ...]]]]],
-                  method: str | None = None) -> dict[str, Any]:
+                  method: str | None = None, dt: float | None = None) -> dict[str, Any]:
     """The verdict of frozen loops given as state space: ``loops`` maps a point's name to (the
     closed loop's A, {kind: ((A, B, C, D) of L at that break, its channels' names)}), kind
     "actuator" or "sensor".  The margins of every break at every point (loop at a time and all
-    channels at once), the worst of each break over the points, the frozen poles' summary."""
+    channels at once), the worst of each break over the points, the frozen poles' summary.
+    ``dt``: the loops are discrete-time at that period (a sampled law): responses on the unit
+    circle up to the Nyquist frequency, poles summarised by their s-plane equivalents ln z/dt."""
     from .analysis import pole_summary
 
     rows, poles = [], []
     for name, (closed_A, breaks) in loops.items():
         lam = np.linalg.eigvals(closed_A)
+        if dt is None:
+            stable = bool(np.max(lam.real) < 0)
+        else:
+            stable = bool(np.max(np.abs(lam)) < 1)
+            lam = np.log(lam.astype(complex)) / dt
         poles.append(lam)
-        stable = bool(np.max(lam.real) < 0)
-        w = frequency_grid(closed_A)
+        w = frequency_grid(closed_A, dt=dt)
         for kind, (loop, names) in breaks.items():
-            rows += _break_rows(loop, w, names, kind, name, stable)
+            rows += _break_rows(loop, w, names, kind, name, stable, dt)
     worst: dict[str, dict[str, Any]] = {}
     for r in rows:
         for key in ("gain_margin_db", "phase_margin_deg", "disk_margin_db", "delay_margin_s"):
@@ -196,9 +228,11 @@ def analyze_loops(loops: dict[str, tuple[np.ndarray, dict[str, tuple[tuple, tupl
                 cur[f"{key}_point"] = r["point"]
     return {"points": list(loops), "loops": rows, "worst": worst,
             "poles": pole_summary(np.concatenate(poles)) if poles else {},
-            "method": method or ("frozen loops: loop at a time (1/S_jj - 1), all loops (disk margin, mu upper "
-                                 "bound with diagonal scaling; the same delay in every channel), frequency grid "
-                                 "refined at crossings")}
+            "method": (method or ("frozen loops: loop at a time (1/S_jj - 1), all loops (disk margin, mu upper "
+                                  "bound with diagonal scaling; the same delay in every channel), frequency grid "
+                                  "refined at crossings"))
+            + ("" if dt is None else f"; sampled-data loops at the law's period {dt:g} s (ZOH), on the unit "
+                                     "circle up to the Nyquist frequency")}
 
 
 def noise_to_command(design, aug, points: dict[str, np.ndarray],

@@ -52,33 +52,42 @@ class LoopMargins:
         return asdict(self)
 
 
-def frequency_grid(A: np.ndarray, points: int = 2000) -> np.ndarray:
+def frequency_grid(A: np.ndarray, points: int = 2000, dt: float | None = None) -> np.ndarray:
     """ω [rad/s], log-spaced from a hundredth of the slowest nonzero pole to a hundred times the
-    fastest (at least 1e-3 .. 1e3)."""
-    lam = np.abs(np.linalg.eigvals(np.atleast_2d(A))) if np.size(A) else np.array([1.0])
+    fastest (at least 1e-3 .. 1e3); with ``dt`` (A of a sampled loop, its poles z) the poles'
+    s-plane equivalents |ln z|/dt set the range, which stops just below the Nyquist frequency π/dt."""
+    lam = np.linalg.eigvals(np.atleast_2d(A)) if np.size(A) else np.array([1.0])
+    if dt is not None:
+        lam = np.log(lam.astype(complex)) / dt
+    lam = np.abs(lam)
     lam = lam[lam > 1e-9]
     lo = min(1e-3, 0.01 * lam.min()) if lam.size else 1e-3
     hi = max(1e3, 100.0 * lam.max()) if lam.size else 1e3
+    if dt is not None:
+        hi = (1.0 - 1e-6) * math.pi / dt
+        lo = min(lo, 1e-3 * hi)
     return np.logspace(math.log10(lo), math.log10(hi), points)
 
 
-def frequency_response(A, B, C, D, w: np.ndarray) -> np.ndarray:
+def frequency_response(A, B, C, D, w: np.ndarray, dt: float | None = None) -> np.ndarray:
     """C (jωI − A)⁻¹ B + D at each ω: (len(w), p, m) complex; through A's eigenvectors when they
-    are well conditioned (one decomposition for the whole grid), by a solve per ω otherwise."""
+    are well conditioned (one decomposition for the whole grid), by a solve per ω otherwise.
+    With ``dt`` (a sampled loop) C (zI − A)⁻¹ B + D at z = e^{jω dt}."""
     A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C, D))
     w = np.asarray(w, dtype=float)
+    s = 1j * w if dt is None else np.exp(1j * w * dt)
     n = A.shape[0]
     if n == 0:
         return np.broadcast_to(D.astype(complex), (w.size, *D.shape)).copy()
     lam, V = np.linalg.eig(A)
     if np.linalg.cond(V) < 1e6:
         CV, W = C @ V, np.linalg.solve(V, B.astype(complex))
-        inv = 1.0 / (1j * w[:, None] - lam[None, :])  # (len(w), n)
+        inv = 1.0 / (s[:, None] - lam[None, :])  # (len(w), n)
         return np.einsum("pn,kn,nm->kpm", CV, inv, W, optimize=True) + D
     eye = np.eye(n)
     out = np.empty((w.size, C.shape[0], B.shape[1]), dtype=complex)
-    for k, wk in enumerate(w):
-        out[k] = C @ np.linalg.solve(1j * wk * eye - A, B) + D
+    for k, sk in enumerate(s):
+        out[k] = C @ np.linalg.solve(sk * eye - A, B) + D
     return out
 
 
