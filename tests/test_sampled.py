@@ -184,3 +184,69 @@ def test_a_sampled_designs_verdict_is_the_sampled_loops():
             continue
         lag = math.degrees(c["crossover_rad_s"] * T / 2)
         assert c["phase_margin_deg"] - s["phase_margin_deg"] == pytest.approx(lag, rel=0.25, abs=0.2)
+
+
+# -- the certified delay ---------------------------------------------------------------------------
+
+def test_the_delayed_vertex_matrix_is_the_late_command_recursion():
+    from tsdesign.lmi.delay import delayed_vertices
+
+    aug = _lti_aug(1)
+    T, N = 0.05, 3
+    d = synthesize(aug, condition="lti", sample_time_s=T)
+    (A,) = delayed_vertices(d, aug, T, N)
+    Phi, Gam = np.eye(aug.n_a) + T * discretize(aug, T).A[0], T * discretize(aug, T).Bu[0]
+    rng = np.random.default_rng(0)
+    xi, past = rng.standard_normal(aug.n_a), [rng.standard_normal(aug.m) for _ in range(N)]  # u_{k-1}..u_{k-N}
+    chi = np.concatenate([xi, *past])
+    for _ in range(12):
+        u = d.K[0] @ xi
+        xi = Phi @ xi + Gam @ past[-1]  # the command computed N samples ago reaches the plant
+        past = [u, *past[:-1]]
+        chi = A @ chi
+        np.testing.assert_allclose(chi, np.concatenate([xi, *past]), rtol=1e-12, atol=1e-12)
+
+
+def test_one_models_certified_delay_is_where_its_delayed_loop_loses_stability_and_its_margin_says():
+    """For one LTI model a common P exists iff the delayed loop is Schur-stable, so the certified N
+    is the last N before the spectral radius reaches 1 — and the sampled verdict's all-actuator
+    delay margin (a frequency-domain figure) says the same within one sample."""
+    from tsdesign.lmi.delay import certified_delay, delayed_vertices
+    from tsdesign.lmi.engineering import analyze_design
+
+    aug = _lti_aug(0)
+    T = 0.01
+    d = synthesize(aug, condition="lti", sample_time_s=T)
+    out = certified_delay(d, aug, T, max_samples=30)
+    N = out["certified_samples"]
+    assert 1 <= N < 30 and out["certified_delay_s"] == pytest.approx(N * T)
+    rho = [max(abs(np.linalg.eigvals(delayed_vertices(d, aug, T, k)[0]))) for k in (N, N + 1)]
+    assert rho[0] < 1 <= rho[1]
+    tau = {r["break"]: r for r in analyze_design(d, aug, {"trim": np.ones(1)})["loops"]}["all actuators"]
+    assert abs(tau["delay_margin_s"] / T - N) <= 1.0
+
+
+def test_a_ts_laws_certified_delay_holds_under_random_switching():
+    """A continuous TS law with a pole region (well damped), flown every 20 ms: its certified delay
+    grows as the region's radius (its bandwidth) shrinks, and any switching sequence at the
+    certified delay decays."""
+    from tsdesign.lmi.delay import certified_delay, delayed_vertices
+
+    aug = _ts_aug(4)
+    T = 0.02
+    found = []
+    for radius in (10.0, 3.0):
+        d = synthesize(aug, condition="quadratic", pole_region=PoleRegion(0.5, radius))
+        out = certified_delay(d, aug, T, max_samples=15)
+        N = out["certified_samples"]
+        assert N >= 1 and out["tried"][-1]["certified"] is (N == 15)
+        found.append(N)
+        As = delayed_vertices(d, aug, T, N)
+        rng = np.random.default_rng(2)
+        for _ in range(10):  # any switching sequence decays (the common P)
+            chi = rng.standard_normal(As[0].shape[0])
+            start = np.linalg.norm(chi)
+            for _ in range(1500):
+                chi = As[int(rng.integers(0, aug.r))] @ chi
+            assert np.linalg.norm(chi) < 1e-2 * start
+    assert found[1] > found[0]

@@ -597,11 +597,15 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe) -> tupl
     """results.json's ``engineering`` and ``noise_to_command`` of a PDC design: its frozen loops'
     margins at :func:`frozen_points`, the plant's actuator lags added where the model lacks them
     (:func:`~tsdesign.lmi.engineering.analyze_design`)."""
+    from .lmi.delay import CERTIFIED_DELAY_MAX_S, certified_delay
     from .lmi.engineering import analyze_design, noise_to_command
 
     points = frozen_points(ts, plant, recipe)
-    return (analyze_design(design, aug, points, actuator_lags_to_add(ts, plant)),
-            noise_to_command(design, aug, points))
+    eng = analyze_design(design, aug, points, actuator_lags_to_add(ts, plant))
+    T = eng.get("sample_time_s") or recipe.controller.sample_time_s
+    if T:  # a law flown sampled: the delay its certificate allows (lmi/delay.py)
+        eng["certified_delay"] = certified_delay(design, aug, T, max_samples=max(1, int(CERTIFIED_DELAY_MAX_S / T)))
+    return eng, noise_to_command(design, aug, points)
 
 
 def unit_lookup(plant):

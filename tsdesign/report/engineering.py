@@ -57,6 +57,17 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
                   "in every channel). " + (f"Sensors: {eng['sensor_breaks']}." if eng.get("sensor_breaks") else
                                            "Sensors: the states the law reads, each broken where it enters the law "
                                            "and its integrators."), cls="note")
+    if eng.get("sample_time_s"):
+        rep.paragraph(f"The law is sampled every {_f(eng['sample_time_s'] * 1000)} ms: these are the sampled-data "
+                      "loops' margins (the hold's lag included), on the unit circle up to the Nyquist frequency.",
+                      cls="note")
+    cd = eng.get("certified_delay")
+    if cd:
+        more = " (the largest tried)" if cd["reached_max"] else ""
+        rep.paragraph(f"Certified delay: every command may arrive {cd['certified_samples']} samples "
+                      f"({_f(cd['certified_delay_s'] * 1000)} ms){more} late with the sampled loop stable for "
+                      "arbitrarily time-varying weights (one Lyapunov matrix on the sampled vertices, "
+                      "docs/sampled_design.md §5); the frozen margins above are not a certificate.", cls="note")
     p = eng.get("poles") or {}
     if p:
         rep.table(["slowest frozen pole: max Re λ [rad/s]", "least damping ζ", "fastest: max |λ| [rad/s]"],
