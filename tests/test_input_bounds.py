@@ -196,3 +196,49 @@ def test_input_bound_arguments_are_checked_by_name():
     assert augmented_state_names(aug) == ("pos", "vel", "xm1", "int_pos")
     for ib in (InputBounds({"u": 0.3}, BOX), InputBounds({"u": 0.3}, BOX, level=20.0)):
         assert InputBounds.from_dict(ib.as_dict()) == ib
+
+
+# -- rate bounds on the actuator positions ----------------------------------------------------------
+
+def _lagged_double_integrator(tau=0.2):
+    """pos'' = δ, δ̇ = (u − δ)/τ: the actuator position a state of the design model."""
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0 / tau]])
+    B = np.array([[0.0], [0.0], [1.0 / tau]])
+    ts = TSModel.from_lti(A, B, state_names=("pos", "vel", "u_position"), input_names=("u",))
+    return model_reference(ts, ReferenceModel([[-0.5]], [[0.5]], [[1.0]]), outputs=["pos"], effort_weight=1.0)
+
+
+def _peak_rate(aug, d, x0s):
+    """max_t |δ̇(t)| of the closed loop from each ξ₀ (r = 0), δ̇ = row of (A + B K) ξ."""
+    A_cl = aug.A[0] + aug.Bu[0] @ d.K[0]
+    row = A_cl[2:3, :]  # the position state's derivative
+    return peak_input(A_cl, row, x0s)
+
+
+@pytest.mark.parametrize("condition, kw", [("lti", {}), ("T1-Q", {"mu": 0.3})])
+@pytest.mark.parametrize("rbar", [2.0, 0.5])
+def test_a_rate_bound_keeps_the_actuator_within_its_rate_from_every_box_vertex(condition, kw, rbar):
+    """Flown from the box's vertices (the linear loop integrated, not the LMIs), the certified
+    design's actuator rate stays within r̄ and comes within a factor 2 of it (the bound binds); the
+    unbounded design's rate exceeds it; two solvers agree on γ at a fixed level."""
+    aug = _lagged_double_integrator()
+    box = {"pos": 1.0, "vel": 0.5}
+    x0s = box_vertices(aug, box)
+    free = synthesize(aug, condition=condition, **kw)
+    assert _peak_rate(aug, free, x0s) > 10 * rbar
+    bounds = InputBounds({}, box, level=1.0, rates={"u": rbar})
+    d = synthesize(aug, condition=condition, input_bounds=bounds, **kw)
+    peak = _peak_rate(aug, d, x0s)
+    assert 0.5 * rbar <= peak <= rbar * (1 + 1e-6)
+    assert d.constraints["input_bounds"]["rates_SI_per_s"] == {"u": rbar}
+    assert any(name.startswith("rbound[u,") for name in d.margins)
+    other = synthesize(aug, condition=condition, input_bounds=bounds, solver="TSDESIGN-IPM", **kw)
+    assert other.gamma == pytest.approx(d.gamma, rel=1e-3)
+
+
+def test_a_rate_bound_needs_the_actuator_in_the_design_model():
+    aug = double_integrator()
+    with pytest.raises(Exception, match="no position state 'u_position'"):
+        synthesize(aug, condition="lti", input_bounds=InputBounds({}, BOX, rates={"u": 1.0}))
+    with pytest.raises(Exception, match="rates\\['u'\\] must be a number > 0"):
+        InputBounds({}, BOX, rates={"u": -1.0})

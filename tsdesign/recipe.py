@@ -468,10 +468,11 @@ def output_weights_spec(t: TableReader, key: str = "output_weights") -> dict[str
 
 @dataclass(frozen=True)
 class InputBoundsSpec:
-    """``[lmi.input_bounds]``: ``limits`` and ``initial_box`` inline tables whose
+    """``[lmi.input_bounds]``: ``limits``, ``initial_box`` and ``rates`` inline tables whose
     keys are input / augmented-state names with a unit suffix
     (``elevator_deg = 10``, ``throttle_1 = 0.2``, ``V_m_s = 5``; integrator
-    states ``int_<output>`` in SI with ``_1``), converted to SI here.
+    states ``int_<output>`` in SI with ``_1``; rates ``elevator_deg_s = 30``, the actuator
+    position's rate), converted to SI here.
     ``units`` maps each name to the SI unit its suffix claims and ``fields``
     to the recipe key it came from (checked against the model in design.py)."""
 
@@ -486,9 +487,13 @@ def input_bounds_spec(t: TableReader) -> InputBoundsSpec:
     vals: dict[str, dict[str, float]] = {}
     units: dict[str, str] = {}
     fields: dict[str, str] = {}
-    for part, low_open in (("limits", True), ("initial_box", False)):
-        sub = t.table(part)
+    for part, low_open in (("limits", True), ("initial_box", False), ("rates", True)):
         vals[part] = {}
+        if part == "rates" and not t.has(part):
+            continue
+        if part == "limits" and not t.has(part) and t.has("rates"):
+            continue
+        sub = t.table(part)
         for key in sub.keys():
             try:
                 name, factor = split_unit(key)
@@ -500,12 +505,17 @@ def input_bounds_spec(t: TableReader) -> InputBoundsSpec:
             if name in vals[part]:
                 raise ModelDefinitionError(f"{sub.source}: field '{sub.prefix}{key}': {name!r} is given twice")
             vals[part][name] = value * factor
-            units[name] = SUFFIX_SI_UNIT[next(s for s, _ in _UNITS if key.endswith(s))]
-            fields[name] = f"{sub.prefix}{key}"
+            unit = SUFFIX_SI_UNIT[next(s for s, _ in _UNITS if key.endswith(s))]
+            label = f"rate of {name}" if part == "rates" else name
+            if part == "rates" and not unit.endswith("/s"):
+                raise ModelDefinitionError(f"{sub.source}: field '{sub.prefix}{key}' must be a rate: end it in _deg_s, "
+                                           "_rad_s or _m_s")
+            units[label] = unit
+            fields[label] = f"{sub.prefix}{key}"
         sub.finish()
     t.finish()
     try:
-        bounds = InputBounds(vals["limits"], vals["initial_box"])
+        bounds = InputBounds(vals["limits"], vals["initial_box"], rates=vals["rates"])
     except ValueError as exc:
         raise ModelDefinitionError(f"{t.source}: field '{t.prefix.rstrip('.')}': {exc}") from None
     return InputBoundsSpec(bounds, units, fields)

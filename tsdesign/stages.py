@@ -218,13 +218,18 @@ def input_bounds_for(spec, ts_model, n_m: int, outputs, plant, source: str):
     units.update({n + POSITION_SUFFIX: plant.input_layout.unit(n) for n in plant.input_names})
     inputs = tuple(ts_model.input_names)
     states = augmented_state_names(states=ts_model.state_names, n_m=n_m, outputs=outputs)
-    for name, field_ in spec.fields.items():
-        allowed = inputs if name in spec.bounds.limits else states
+    for label, field_ in spec.fields.items():
+        rate = label.startswith("rate of ")
+        name = label[len("rate of "):] if rate else label
+        allowed = inputs if (name in spec.bounds.limits or rate) else states
         if name not in allowed:
             what = "an input of the design model" if allowed is inputs else "an augmented state"
             raise ModelDefinitionError(f"{source}: field {field_!r}: {name!r} is not {what}; allowed: "
                                        f"{list(allowed)} (with a unit suffix)")
         si = units.get(name)
+        if rate:
+            si = None if not si else ("rad/s" if si == "rad" else "m/s" if si == "m" else None)
+        name = label
         if si and si != spec.units[name] and not (si == "-" and spec.units[name] == "%"):
             raise ModelDefinitionError(f"{source}: field {field_!r}: {name!r} is in {si}, the suffix says "
                                        f"{spec.units[name]}")

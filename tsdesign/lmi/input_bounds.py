@@ -33,6 +33,20 @@ to −P̃, so we use the bound R P̃⁻¹ Rᵀ ⪰ −(R + Rᵀ) − P̃ (expand
 (Rᵀ + P̃)ᵀP̃⁻¹(Rᵀ + P̃) ⪰ 0) and impose
 [[1, ξ₀ᵀ], [ξ₀, −(R + Rᵀ) − P̃_j]] ⪰ 0: sufficient, exact when R = −P̃.
 
+**Rate bounds** (``rates``): |δ̇_k| ≤ r̄_k for an actuator position δ_k that is a state of the
+design model (``<input>_position``, the model built with its lags): δ̇_k = a_kᵀξ + b_kᵀu with
+the model's own row (the same at every vertex: a lag does not depend on the premises), so on
+{V ≤ ρ}, with u = F X⁻¹ ξ, max |δ̇_k| = ‖(a_kᵀX_j + b_kᵀF_j) X_j^{-1/2}‖ √ρ, and
+
+.. math::
+
+    \\begin{bmatrix} X_j & (a_k^T X_j + b_k^T F_j)^T \\\\ a_k^T X_j + b_k^T F_j & \\bar r_k^2/\\rho
+    \\end{bmatrix} \\succeq 0
+
+(Theorem 1: ξ = Rη, so the row is a_kᵀR + b_kᵀS_j beside P̃_j).  Inside the invariant set
+the actuators never reach their rate limits: the rate limiter, outside the LMIs, does not act
+on the certified trajectories (docs/gain_bounds.md, "Rate bounds").
+
 **What is certified.** The storage function's unit level set is used:
 the H∞ LMI gives V̇ + γ⁻²|z|² < 0 when w_a = 0, so containment also
 certifies ∫|z|²dt ≤ γ² from every point of the box — the box is tied to
@@ -89,11 +103,15 @@ class InputBounds:
         ρ of the invariant set {V ≤ ρ}; None (default): searched for the
         smallest γ (:func:`tsdesign.lmi.mu_search.search_log`, a cvxpy
         parameter, so each value re-solves without recompiling).
+    rates : mapping input name → r̄_k > 0 (SI per second), optional
+        |δ̇_k| ≤ r̄_k for the actuator position state ``<input>_position`` of the
+        design model (module docstring); limits may then be empty.
     """
 
     limits: Mapping[str, float]
     initial_box: Mapping[str, float] = field(default_factory=dict)
     level: float | None = None
+    rates: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.level is not None and not (isinstance(self.level, (int, float)) and math.isfinite(self.level)
@@ -102,8 +120,11 @@ class InputBounds:
         for k, v in self.limits.items():
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InvalidInput(f"InputBounds.limits[{k!r}] must be a number > 0 (SI), got {v!r}")
-        if not self.limits:
-            raise InvalidInput("InputBounds.limits must name at least one input")
+        for k, v in self.rates.items():
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InvalidInput(f"InputBounds.rates[{k!r}] must be a number > 0 (SI per second), got {v!r}")
+        if not self.limits and not self.rates:
+            raise InvalidInput("InputBounds.limits (or rates) must name at least one input")
         for k, v in self.initial_box.items():
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise InvalidInput(f"InputBounds.initial_box[{k!r}] must be a number >= 0 (SI), got {v!r}")
@@ -125,6 +146,20 @@ class InputBounds:
         for k in self.initial_box:
             if k not in states:
                 raise InvalidInput(f"InputBounds.initial_box: {k!r} is not an augmented state {list(states)}")
+        rate_rows = []
+        for k, rbar in self.rates.items():
+            pos = f"{k}_position"
+            if k not in inputs:
+                raise InvalidInput(f"InputBounds.rates: {k!r} is not an input of the design model {list(inputs)}")
+            if pos not in states:
+                raise InvalidInput(f"InputBounds.rates: {k!r} has no position state {pos!r} in the design model "
+                                   "(design with its actuator lags: [lmi] actuator_lags = true)")
+            s_i = states.index(pos)
+            a, b = aug.A[:, s_i, :], aug.Bu[:, s_i, :]
+            if not (np.allclose(a, a[0]) and np.allclose(b, b[0])):
+                raise InvalidInput(f"InputBounds.rates: the row of {pos!r} differs between the vertices (its rate is "
+                                   "not one linear function of the state and command)")
+            rate_rows.append((k, a[0].copy(), b[0].copy(), float(rbar)))
         idx = [states.index(k) for k, v in self.initial_box.items() if v > 0]
         half = np.array([v for v in self.initial_box.values() if v > 0], dtype=float)
         verts = []
@@ -137,21 +172,25 @@ class InputBounds:
         return ResolvedInputBounds(inputs=tuple(inputs.index(k) for k in self.limits),
                                    ubar=np.array(list(self.limits.values()), dtype=float),
                                    vertices=np.array(verts), names=tuple(self.limits),
-                                   level=1.0 if self.level is None else float(self.level))
+                                   level=1.0 if self.level is None else float(self.level), rate_rows=tuple(rate_rows))
 
     def as_dict(self, level: float | None = None) -> dict[str, Any]:
         """The record saved in the Design (``level``: the one used, when searched)."""
-        return {"limits_SI": dict(self.limits), "initial_box_SI": dict(self.initial_box),
-                "level": self.level if level is None else float(level), "level_searched": self.level is None,
-                "certifies": "|u_k - u_k,trim| <= limit and the output energy int |z|^2 dt <= level * gamma^2 "
-                             "from every initial deviation in the box, reference held (w_a = 0): the invariant "
-                             "set {V <= level}"}
+        out = {"limits_SI": dict(self.limits), "initial_box_SI": dict(self.initial_box),
+               "level": self.level if level is None else float(level), "level_searched": self.level is None,
+               "certifies": "|u_k - u_k,trim| <= limit and the output energy int |z|^2 dt <= level * gamma^2 "
+                            "from every initial deviation in the box, reference held (w_a = 0): the invariant "
+                            "set {V <= level}"}
+        if self.rates:
+            out["rates_SI_per_s"] = dict(self.rates)
+            out["certifies"] += "; every actuator named in rates within its rate there (the rate limiter inactive)"
+        return out
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> InputBounds:
         searched = d.get("level_searched", False)
         return cls(dict(d["limits_SI"]), dict(d.get("initial_box_SI") or {}),
-                   None if searched else d.get("level"))
+                   None if searched else d.get("level"), dict(d.get("rates_SI_per_s") or {}))
 
 
 @dataclass(frozen=True)
@@ -164,11 +203,13 @@ class ResolvedInputBounds:
     vertices: np.ndarray
     names: tuple[str, ...]
     level: float = 1.0
+    rate_rows: tuple[tuple[str, np.ndarray, np.ndarray, float], ...] = ()  # (input, a_k, b_k, r̄_k): δ̇ = aξ + bu
 
     def scaled(self, t: np.ndarray) -> ResolvedInputBounds:
-        """The same bounds for ξ = T ξ_s (T = diag(t)): vertices ξ₀/t."""
-        return ResolvedInputBounds(self.inputs, self.ubar, self.vertices / np.asarray(t)[None, :], self.names,
-                                   self.level)
+        """The same bounds for ξ = T ξ_s (T = diag(t)): vertices ξ₀/t; a rate's row a ξ = (a T) ξ_s."""
+        t = np.asarray(t)
+        return ResolvedInputBounds(self.inputs, self.ubar, self.vertices / t[None, :], self.names,
+                                   self.level, tuple((k, a * t, b, rb) for k, a, b, rb in self.rate_rows))
 
     def lmis(self, lyap: list[Any], gain: list[Any], backend: str, *, theorem1_R: Any = None, level: Any = None,
              inv_level: Any = None):
@@ -192,4 +233,8 @@ class ResolvedInputBounds:
                 row = G[k:k + 1, :]
                 out.append((f"ubound[{name},{j + 1}]",
                             symmetric([[L], [row, (ub**2 * inv) * np.ones((1, 1))]], backend)))
+            for name, a, b, rb in self.rate_rows:  # δ̇ = a ξ + b u = (a X + b F) X⁻¹ ξ, or (a R + b S) η
+                row = a[None, :] @ (L if theorem1_R is None else theorem1_R) + b[None, :] @ G
+                out.append((f"rbound[{name},{j + 1}]",
+                            symmetric([[L], [row, (rb**2 * inv) * np.ones((1, 1))]], backend)))
         return out
