@@ -127,7 +127,7 @@ def test_every_dimensional_field_has_a_unit_or_is_a_coefficient():
     dimensionless = {"aerodynamics", "fuzzy_bounds", "aircraft"}
     units = ("_kg", "_m2", "_m", "_mac", "_percent", "_N", "_K", "_degC", "_m_s", "_m_s2", "_kg_m3",
              "_kt", "_t", "_s", "_deg", "_deg_s", "_per_s", "_kg_m2", "_per_m", "_rad_m")
-    allowed_plain = {"lower", "upper", "limits_relative_to_trim", "Vaz_over_Vax", "Vay_over_Va"}
+    allowed_plain = {"lower", "upper", "limits_relative_to_trim", "Vaz_over_Vax", "Vay_over_Va", "basis"}
 
     def walk(table, path):
         for k, v in table.items():
@@ -247,3 +247,20 @@ def test_a_model_name_is_not_shadowed_by_a_folder_of_that_name_in_the_working_fo
     (tmp_path / "f16").mkdir()
     monkeypatch.chdir(tmp_path)
     assert tsdesign.load_aircraft("f16").name == tsdesign.load_aircraft(data_dir("models") / "f16.toml").name
+
+
+def test_the_sensors_table_is_read_in_si_and_checked(tmp_path):
+    """[sensors]: each measured state's error converted to SI with its basis kept; a unit outside
+    the list and a missing basis are named."""
+    a = tsdesign.load_aircraft("a310")
+    s = a.params.sensors
+    assert s["alpha"] == (pytest.approx(math.radians(0.25), rel=1e-15), "angle-of-attack vane, 0.25 deg")
+    assert s["h"][0] == 0.84 and s["y"][0] == 1.75 and s["q"][0] == pytest.approx(math.radians(0.05))
+    f16 = tsdesign.load_aircraft("f16").params.sensors
+    assert set(f16) == {"V", "alpha", "q", "theta", "h"} and "barometric" in f16["h"][1]
+    bad = _write_variant(tmp_path, lambda t: t.replace('h = { sigma_m = 0.84', 'h = { sigma_ft = 0.84'))
+    with pytest.raises(ModelDefinitionError, match=r"table 'sensors.h' needs one error field"):
+        tsdesign.load_aircraft(bad)
+    bad = _write_variant(tmp_path, lambda t: t.replace(', basis = "IRS heading, 0.05 deg"', ""))
+    with pytest.raises(ModelDefinitionError, match=r"sensors.psi.basis"):
+        tsdesign.load_aircraft(bad)

@@ -238,3 +238,29 @@ def test_tsdesign_analyze_reports_a_delay_margin_the_f16_flies_inside_and_depart
                        all(m["integration"]["converged"] for laws in runs.values() for m in laws.values()))
     assert verdicts[0.85] == (0, {"flown"}, True), verdicts
     assert verdicts[1.15][0] == 3 and verdicts[1.15][1] == {"left the envelope"} and verdicts[1.15][2], verdicts
+
+
+def test_the_verdict_states_the_sensor_set_and_the_noise_basis_of_the_aircraft():
+    """The F-16's model declares V, alpha, q, theta, h measured: its law reads only measured states,
+    and its altitude noise is the air-data altitude's (not the A310's glide deviation); a state no
+    sensor gives (an actuator position) is named as read unmeasured."""
+    from tsdesign.lmi import ReferenceModel, model_reference, synthesize
+    from tsdesign.polytope.ts_model import TSModel
+    from tsdesign.recipe import load_recipe
+    from tsdesign.stages import build_polytope, sensor_set
+
+    rec = load_recipe("f16_mrc_hinf")
+    step = build_polytope(rec, progress=False)
+    plant = step.plant
+    assert sensor_set(step.ts_model, plant) == {"measured": ["V", "alpha", "q", "theta", "h"], "read_unmeasured": [],
+                                                "declared_by": "the aircraft model's [sensors]"}
+    ts = TSModel.from_lti(-np.eye(2), np.ones((2, 1)), state_names=("q", "de_position"), input_names=("de",))
+    a310 = load_recipe("a310_autoland").plant.build()
+    assert sensor_set(ts, a310)["read_unmeasured"] == ["de_position"]
+    aug = model_reference(step.ts_model, ReferenceModel(-0.2 * np.eye(2), 0.2 * np.eye(2), np.eye(2)),
+                          outputs=["V", "h"])
+    d = synthesize(aug, condition="quadratic", solver="TSDESIGN-IPM")
+    rows = noise_to_command(d, aug, {"v1": np.eye(aug.r)[0]}, plant.sensor_errors)
+    h = [r for r in rows if r["sensor"] == "h"]
+    assert h and all("barometric" in r["basis"] and r["error_SI"] == 1.0 for r in h)
+    assert {r["sensor"] for r in rows} == {"V", "alpha", "q", "theta", "h"}

@@ -610,7 +610,18 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe) -> tupl
     T = eng.get("sample_time_s") or recipe.controller.sample_time_s
     if T:  # a law flown sampled: the delay its certificate allows (lmi/delay.py)
         eng["certified_delay"] = certified_delay(design, aug, T, max_samples=max(1, int(CERTIFIED_DELAY_MAX_S / T)))
-    return eng, noise_to_command(design, aug, points)
+    eng["sensor_set"] = sensor_set(ts, plant)
+    return eng, noise_to_command(design, aug, points, plant.sensor_errors)
+
+
+def sensor_set(ts: TSModel, plant) -> dict[str, Any]:
+    """Which of the TS model's states (the law reads all of them) the plant's model file declares
+    measured (``[sensors]``, tsdesign/aircraft/sensors.py), and which it reads that no sensor gives."""
+    declared = plant.sensor_errors or {}
+    states = list(ts.state_names)
+    return {"measured": [s for s in states if s in declared],
+            "read_unmeasured": [s for s in states if s not in declared],
+            "declared_by": "the aircraft model's [sensors]" if declared else "none: the model declares no sensors"}
 
 
 def unit_lookup(plant):

@@ -8,7 +8,7 @@ wrong types, non-physical values and unknown keys.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import ModelDefinitionError
 from .actuators import ActuatorSet, ActuatorSpec
 from .reader import TableReader
+from .sensors import read_sensors
 
 __all__ = ["A310Parameters", "A310Aero", "parse_a310"]
 
@@ -88,6 +89,7 @@ class A310Parameters:
     aero: A310Aero
     actuators: ActuatorSet
     fuzzy_bounds: dict[str, tuple[float, float]]
+    sensors: dict[str, tuple[float, str]] = field(default_factory=dict)  # [sensors]: state -> (sigma SI, basis)
     # the runway's slope dh/dx along the landing direction (positive: uphill; CALC Table 5's dispersion):
     # the gear height and the ground effect count from the runway surface at the gear's x (the terrain
     # before the threshold is taken as the runway plane extended); 0: a flat runway
@@ -244,4 +246,5 @@ def parse_a310(root: TableReader, path: Path | None = None) -> A310Parameters:
         aero=aero,
         actuators=ActuatorSet(tuple(specs)),
         fuzzy_bounds=bounds,
+        sensors=read_sensors(root.table("sensors")) if root.has("sensors") else {},
     )

@@ -127,6 +127,16 @@ class NonlinearModel(ABC):
         """The plant's :class:`~tsdesign.aircraft.actuators.ActuatorSet`, or None."""
         return None
 
+    @property
+    def sensor_errors(self) -> dict[str, tuple[float, str]] | None:
+        """The model file's ``[sensors]`` (:mod:`.sensors`): measured state -> (1-σ error in SI,
+        basis); None when the model declares none (its ``params.sensors``, or its full model's)."""
+        params = getattr(self, "params", None)
+        if params is None and getattr(self, "full", None) is not None:
+            params = getattr(self.full, "params", None)
+        found = getattr(params, "sensors", None)
+        return dict(found) if found else None
+
     def check_state(self, x: np.ndarray) -> None:  # noqa: B027 - optional hook
         """Raise (naming the quantity, its value and the allowed range) when a
         single state ``x`` cannot start a simulation of this model; the

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import ModelDefinitionError
 from .actuators import ActuatorSet, ActuatorSpec
 from .reader import TableReader, load_toml
+from .sensors import read_sensors
 from .tables import Axis, Table1D, Table2D
 
 __all__ = ["F16Parameters", "F16Tables", "parse_f16", "FT", "SLUG", "LBF"]
@@ -76,6 +77,7 @@ class F16Parameters:
     envelope: dict[str, tuple[float, float]]
     tables: F16Tables
     actuators: ActuatorSet
+    sensors: dict[str, tuple[float, str]] = field(default_factory=dict)  # [sensors]: state -> (sigma SI, basis)
 
 
 def _read_tables(path: Path) -> F16Tables:
@@ -216,4 +218,5 @@ def parse_f16(root: TableReader, path: Path) -> F16Parameters:
         rtau_fast=e["rtau_fast_per_s"], rtau_slow=e["rtau_slow_per_s"], rtau_knee_low=e["rtau_knee_low_percent"],
         rtau_knee_high=e["rtau_knee_high_percent"],
         envelope=envelope, tables=tables, actuators=ActuatorSet(tuple(specs)),
+        sensors=read_sensors(root.table("sensors")) if root.has("sensors") else {},
     )

@@ -35,8 +35,10 @@ from .margins import (
 __all__ = ["FrozenLoop", "SENSOR_ERRORS", "analyze_design", "analyze_loops", "frozen_loop", "loop_figures",
            "noise_to_command"]
 
-# Typical sensor errors (1 sigma, SI) by state name, with where the figure comes from; the
-# noise-to-command table multiplies them by the law's proportional gains.
+# Typical sensor errors (1 sigma, SI) by state name, with where the figure comes from, for a plant
+# whose model file declares no [sensors] (tsdesign/aircraft/sensors.py): the generic inertial and
+# air-data sensors; positions (h, y) have no generic sensor and so no row.  The noise-to-command table
+# multiplies them by the law's proportional gains.
 SENSOR_ERRORS: dict[str, tuple[float, str]] = {
     "V": (0.5, "air data airspeed, 0.5 m/s"),
     "u": (0.5, "body velocity from air data and IRS, 0.5 m/s"),
@@ -49,8 +51,6 @@ SENSOR_ERRORS: dict[str, tuple[float, str]] = {
     "p": (math.radians(0.05), "IRS body rate, 0.05 deg/s"),
     "q": (math.radians(0.05), "IRS body rate, 0.05 deg/s"),
     "r": (math.radians(0.05), "IRS body rate, 0.05 deg/s"),
-    "h": (0.84, "glide deviation noise 10 uA at 3 km (CALC: 625 uA = 1 deg), 0.84 m"),
-    "y": (1.75, "localizer noise 2.5 uA at the threshold (CALC: 1 uA = 0.7 m), 1.75 m"),
 }
 
 
@@ -237,7 +237,8 @@ def analyze_loops(loops: dict[str, tuple[np.ndarray, dict[str, tuple[tuple, tupl
 
 def noise_to_command(design, aug, points: dict[str, np.ndarray],
                      errors: dict[str, tuple[float, str]] | None = None) -> list[dict[str, Any]]:
-    """For each sensed state with a typical error σ (``errors``, default :data:`SENSOR_ERRORS`):
+    """For each sensed state with a typical error σ (``errors``: the plant model's ``[sensors]``;
+    None: :data:`SENSOR_ERRORS`):
     the surface command the law's proportional path K₁ makes of it, |K₁[j, k]| σ, the largest over
     the frozen points, per input (SI; the integrators' slower response to a bias is not in it)."""
     errors = SENSOR_ERRORS if errors is None else errors

@@ -52,6 +52,21 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
               [[b, _f(v["gain_margin_db"]), v["gain_margin_db_point"], _f(v["phase_margin_deg"]),
                 v["phase_margin_deg_point"], _f(v["disk_margin_db"]), v["disk_margin_db_point"],
                 _f(v["delay_margin_s"] * 1000), v["delay_margin_s_point"]] for b, v in worst.items()])
+    ss = eng.get("sensor_set")
+    if ss:
+        if not ss["read_unmeasured"]:
+            text = (f"Sensors ({ss['declared_by']}): {', '.join(ss['measured'])}: every state the law feeds back is "
+                    "measured (the reference model and the integrators are the law's own states).")
+        else:
+            text = (f"Sensors ({ss['declared_by']}): {', '.join(ss['measured']) or 'none'}. The law also reads "
+                    f"{', '.join(ss['read_unmeasured'])}, which no declared sensor gives: it is not a "
+                    "measured-output law as flown here (it reads them true).")
+        rep.paragraph(text, cls="note")
+    if low:
+        rep.paragraph("Why these margins can fall short: the LMIs bound the gain from the references (and any "
+                      "declared disturbance) to the tracking errors and commands; they say nothing about the "
+                      "loop's tolerance of gain, phase or delay at its actuators or sensors, which are measured "
+                      "here on the frozen loops, not designed for (docs/margins.md).", cls="note")
     rep.paragraph("Loop at a time: one channel broken, the others closed; all loops: every channel perturbed "
                   "at once (disk margin: gain and phase together, a guaranteed lower bound; delay: the same delay "
                   "in every channel). " + (f"Sensors: {eng['sensor_breaks']}." if eng.get("sensor_breaks") else
