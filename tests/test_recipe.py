@@ -126,7 +126,7 @@ def test_later_sections_name_the_bad_field_at_load_time(tmp_path, extra, match):
 
 
 @pytest.mark.parametrize("region, match", [
-    ("{ max_angle_deg = 30.0 }", r"'lmi.pole_region.max_angle_deg': the damping sector is available"),
+    ("{ max_angle_deg = 95.0 }", r"'lmi.pole_region.max_angle_deg'"),
     ("{ max_radius_rad_s = -1.0 }", r"'lmi.pole_region.max_radius_rad_s'"),
     ("{ max_radius = 10.0 }", r"unknown field\(s\) 'lmi.pole_region.max_radius'"),
 ])

@@ -36,9 +36,10 @@ def _feasible(cond, aug, K, mu=0.05):
     if isinstance(cond, T1Q):
         R = cp.Variable((na, na))
         V = {"R": R, "S": [K @ R], "P_decay": cp.Variable((na, na), symmetric=True),
-             "X_radius": cp.Variable((na, na), symmetric=True)}
+             "X_radius": cp.Variable((na, na), symmetric=True),
+             "P_sector": cp.Variable((2 * na, 2 * na), symmetric=True)}
         cons = [mu * (R + R.T) << -t * np.eye(na)]
-        box = [R, V["P_decay"], V["X_radius"]]
+        box = [R, V["P_decay"], V["X_radius"], V["P_sector"]]
     else:
         X = cp.Variable((na, na), symmetric=True)
         V = {"Xs": [X], "Fs": [K @ X]}
@@ -72,10 +73,6 @@ def test_region_lmis_are_exact_at_the_poles_of_a_fixed_loop(family, kind):
         if true < 5.0:
             pytest.skip("this loop has (almost) real poles")
         make = lambda f: PoleRegion(max_angle_deg=min(f * true, 89.0))  # noqa: E731
-    if family is T1Q and kind == "sector":
-        with pytest.raises(ValueError, match="sector"):
-            T1Q().with_region(make(1.1))
-        return
     inside, outside = make(1.1 if kind != "decay" else 0.9), make(0.9 if kind != "decay" else 1.1)
     assert np.all(inside.contains(lam)) and not np.all(outside.contains(lam))
     assert _feasible(family().with_region(inside), aug, K)
@@ -98,6 +95,27 @@ def test_constrained_designs_put_every_frozen_loop_in_the_region_at_a_cost_in_ga
         keep = [k for k in range(aug.n_a) if not aug.n <= k < aug.n + aug.n_m]
         assert np.all(region.contains(np.linalg.eigvals(A[np.ix_(keep, keep)]), tol=1e-6)), b1
     assert d.gamma >= free.gamma * (1 - 1e-4)
+
+
+@pytest.mark.parametrize("condition", ["T1-Q", "quadratic"])
+def test_a_damping_sector_puts_every_frozen_loop_above_its_damping(condition):
+    """A sector the free design violates (half its least-damped movable pole's angle): the
+    constrained design's frozen loops on a weight grid all have ζ ≥ cos θ (eigenvalues, not LMIs)."""
+    aug = random_ts_aug(1)
+    free = synthesize(aug, condition=condition, mu=0.1)
+    lam_free = np.concatenate([_movable_poles(aug, free.gains(b)[0], i) for i, b in enumerate(np.eye(2))])
+    worst = float(np.max(np.degrees(np.arctan2(np.abs(lam_free.imag), -lam_free.real))))
+    assert worst > 10.0  # the free design has complex poles to damp
+    region = PoleRegion(max_angle_deg=0.5 * worst)
+    d = synthesize(aug, condition=condition, mu=0.1, pole_region=region)
+    assert d.ok and d.constraints["pole_region"]["max_angle_deg"] == region.max_angle_deg
+    for b1 in np.linspace(0, 1, 11):
+        beta = np.array([b1, 1 - b1])
+        K = d.gains(beta)[0]
+        A = np.tensordot(beta, aug.A, axes=1) + np.tensordot(beta, aug.Bu, axes=1) @ K
+        keep = [k for k in range(aug.n_a) if not aug.n <= k < aug.n + aug.n_m]
+        lam = np.linalg.eigvals(A[np.ix_(keep, keep)])
+        assert np.all(np.degrees(np.arctan2(np.abs(lam.imag), -lam.real)) <= region.max_angle_deg + 1e-6), b1
 
 
 def test_the_reference_models_poles_are_not_constrained(monkeypatch):
@@ -145,8 +163,7 @@ _SCALAR_REGIONS = [
 
 
 @pytest.mark.parametrize("condition, region, pole",
-                         [(c, r, p) for c in ("lti", "quadratic", "T1-Q") for r, p in _SCALAR_REGIONS
-                          if not (c == "T1-Q" and r is not None and r.max_angle_deg is not None)])  # no sector in T1-Q
+                         [(c, r, p) for c in ("lti", "quadratic", "T1-Q") for r, p in _SCALAR_REGIONS])
 def test_a_scalar_plant_gets_its_known_optimal_pole_and_gamma(condition, region, pole):
     """u = kx on ẋ = −x + u + w, z = [x; u]: the closed loop s + q (q = 1 − k) has
     ‖T_zw‖∞ = √(1 + (q − 1)²)/q (at ω = 0), least at q* = 2 (γ = 1/√2) and increasing

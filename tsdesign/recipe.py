@@ -651,7 +651,7 @@ def pole_region_spec(t: TableReader, condition: str):
         raise ModelDefinitionError(f"{t.source}: field '{t.prefix}max_angle_deg' must be below 90, got {angle}")
     if angle is not None and not REGISTRY[condition].supports_sector:
         raise ModelDefinitionError(f"{t.source}: field '{t.prefix}max_angle_deg': the damping sector is available "
-                                   f"with quadratic, nonPDC-phi and lti, not {condition!r}")
+                                   f"with the conditions that support it, not {condition!r}")
     t.finish()
     return PoleRegion(decay, radius, angle)
 

@@ -21,7 +21,11 @@ for the dual conditions, AR = Ā'_i R + B̄_ui S_j for Theorem 1's variables):
 * disk |λ| < ρ, dual: [[−ρX_j, AX], [AXᵀ, −ρX_j]] ≺ 0; Theorem 1:
   [[−ρX_ρ, AR], [ARᵀ, ρ(He(R) + X_ρ)]] ≺ 0, X_ρ ≻ 0 (the discrete-time
   extended LMI of de Oliveira, Bernussou & Geromel 1999 for A_cl/ρ, slack −R);
-* sector, dual only: [[sinθ He(AX), cosθ(AX − AXᵀ)], [cosθ(AXᵀ − AX), sinθ He(AX)]] ≺ 0.
+* sector, dual: [[sinθ He(AX), cosθ(AX − AXᵀ)], [cosθ(AXᵀ − AX), sinθ He(AX)]] ≺ 0; Theorem 1:
+  the poles of A_cl are in the sector exactly when Θ ⊗ A_cl is Hurwitz, Θ = [[sinθ, cosθ],
+  [−cosθ, sinθ]] (its eigenvalues are λ(sinθ ± j cosθ)), and Θ ⊗ A_cl = Θ ⊗ A + (Θ ⊗ B)(I₂ ⊗ K),
+  so the decay's Finsler form is written for it with the slack I₂ ⊗ R, the numerator
+  Θ ⊗ (Ā'_i R + B̄_ui S_j) and its own P̃_θ ≻ 0 (2n_a × 2n_a) — linear in (R, S_j, P̃_θ).
 
 **What is certified:** with one Lyapunov matrix (T1-Q, quadratic) every
 frozen weight vector β gives closed-loop poles in the region; with

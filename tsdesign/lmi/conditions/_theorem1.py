@@ -5,13 +5,14 @@ and the membership-derivative term Δ."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from ..reference import AugmentedTS
 from .base import CITATIONS, LMI, Condition, Gains, relaxation_pairs
-from .blocks import symmetric, theta_blocks
+from .blocks import block, symmetric, theta_blocks
 
 __all__ = ["Theorem1"]
 
@@ -20,6 +21,7 @@ class Theorem1(Condition):
     """Base of T1-Q, T1-phi, T1-LI and T1-printed (not registered itself)."""
 
     uses_mu = True
+    supports_sector = True
 
     def lyapunov(self, aug: AugmentedTS) -> dict[str, Any]:
         """The cvxpy Lyapunov variables: ``P`` (a list of r matrices) and any extras."""
@@ -52,6 +54,8 @@ class Theorem1(Condition):
                 V["P_decay"] = cp.Variable((na, na), symmetric=True, name="P_decay")
             if self.region.max_radius is not None:
                 V["X_radius"] = cp.Variable((na, na), symmetric=True, name="X_radius")
+            if self.region.max_angle_deg is not None:
+                V["P_sector"] = cp.Variable((2 * na, 2 * na), symmetric=True, name="P_sector")
         return V
 
     def lmis(self, aug, V, mu, backend) -> list[LMI]:
@@ -99,10 +103,22 @@ class Theorem1(Condition):
                     mats.append(c * symmetric([[-rho * V["X_radius"]], [AR.T, rho * (R + R.T + V["X_radius"])]],
                                               backend))
                 out.append(LMI(f"radius{name}", "<", sum(mats[1:], mats[0])))
+            if reg.max_angle_deg is not None:  # Θ ⊗ A_cl Hurwitz, in the decay's Finsler form (regions.py)
+                th = math.radians(reg.max_angle_deg)
+                Th = np.array([[math.sin(th), math.cos(th)], [-math.cos(th), math.sin(th)]])
+                R2 = _kron_eye2(R, backend)
+                mats = []
+                for i, j, c in terms:
+                    AR2 = _kron(Th, A[i] @ R + aug.Bu[i] @ S[j], backend)
+                    mats.append(c * symmetric([[-(AR2 + AR2.T)], [V["P_sector"] + R2.T - mu * AR2,
+                                                                   mu * (R2 + R2.T)]], backend))
+                out.append(LMI(f"sector{name}", "<", sum(mats[1:], mats[0])))
         if reg.min_decay > 0:
             out.append(LMI("P_decay", ">", V["P_decay"]))
         if reg.max_radius is not None:
             out.append(LMI("X_radius", ">", V["X_radius"]))
+        if reg.max_angle_deg is not None:
+            out.append(LMI("P_sector", ">", V["P_sector"]))
         return out
 
     def gains(self, aug, values) -> Gains:
@@ -112,3 +128,13 @@ class Theorem1(Condition):
 
     def citations(self) -> list[str]:
         return [CITATIONS["T1"], CITATIONS["Tuan" if self.relaxation == "tuan" else "TW"]]
+
+
+def _kron(T: np.ndarray, M: Any, backend: str) -> Any:
+    """T ⊗ M for a 2 × 2 numeric T and a matrix M of either back-end."""
+    return block([[T[0, 0] * M, T[0, 1] * M], [T[1, 0] * M, T[1, 1] * M]], backend)
+
+
+def _kron_eye2(M: Any, backend: str) -> Any:
+    """I₂ ⊗ M."""
+    return _kron(np.eye(2), M, backend)

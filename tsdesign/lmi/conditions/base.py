@@ -130,8 +130,8 @@ class Condition(ABC):
         if region is None or not region.active:
             return self
         if region.max_angle_deg is not None and not self.supports_sector:
-            raise InvalidInput(f"condition {self.name!r}: the damping sector (max_angle_deg) is available with the "
-                             "dual conditions (quadratic, nonPDC-phi, lti); use min_decay / max_radius here")
+            raise InvalidInput(f"condition {self.name!r}: the damping sector (max_angle_deg) is not written for this "
+                             "condition; use min_decay / max_radius here")
         out = copy.copy(self)
         out.region = region
         return out

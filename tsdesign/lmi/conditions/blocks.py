@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["symmetric", "theta_blocks", "upsilon_blocks"]
+__all__ = ["block", "symmetric", "theta_blocks", "upsilon_blocks"]
 
 
 def symmetric(lower: list[list[Any]], backend: str):
@@ -42,6 +42,24 @@ def symmetric(lower: list[list[Any]], backend: str):
         for b in range(k):
             row.append(lower[a][b] if b <= a else lower[b][a].T)
         rows.append(row)
+    if backend == "numpy":
+        return np.block(rows)
+    if backend == "affine":
+        from ..affine import Affine, bmat
+
+        n = next(b.n for row in rows for b in row if isinstance(b, Affine))
+        return bmat(rows, n)
+    if backend == "factored":
+        from ..factored import fbmat
+
+        return fbmat(rows)
+    import cvxpy as cp
+
+    return cp.bmat(rows)
+
+
+def block(rows: list[list[Any]], backend: str):
+    """A block matrix from all its blocks (no symmetry implied), in either back-end."""
     if backend == "numpy":
         return np.block(rows)
     if backend == "affine":
