@@ -1,0 +1,96 @@
+"""The TS observer (tsdesign.lmi.observer, docs/observer.md): its decay against eigenvalues and a
+switching simulation, the separation of the observer-based loop against python-control, and its
+refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from tsdesign.errors import InfeasibleDesign, InvalidInput
+from tsdesign.lmi import ReferenceModel, model_reference, synthesize
+from tsdesign.lmi.analysis import frozen_closed_loop, hinf_norm
+from tsdesign.lmi.observer import design_observer, observer_loop
+from tsdesign.polytope.ts_model import GridWeights, TSModel
+
+
+def _ts(seed: int = 4, spread: float = 0.3, n: int = 3) -> TSModel:
+    rng = np.random.default_rng(seed)
+    A0, B0 = rng.standard_normal((n, n)), rng.standard_normal((n, 1))
+    A = np.stack([A0 + spread * rng.standard_normal((n, n)) for _ in range(2)])
+    B = np.stack([B0 + spread * rng.standard_normal((n, 1)) for _ in range(2)])
+    names = tuple(f"x{k + 1}" for k in range(n))
+    return TSModel(A, B, [GridWeights("x1", np.array([-1.0, 1.0]), np.eye(2))], names, ("u",), premise_states=("x1",))
+
+
+def test_the_observer_error_decays_at_its_certified_rate_at_every_vertex_and_when_switching():
+    ts = _ts()
+    obs = design_observer(ts, ["x1"], decay_rad_s=1.6)
+    assert obs.measured == ("x1",) and obs.C.shape == (1, 3)
+    for i in range(ts.n_vertices):  # each frozen error loop: eigenvalues left of -α
+        assert np.max(np.linalg.eigvals(ts.A[i] - obs.L[i] @ obs.C).real) <= -1.6 + 1e-6
+    rng = np.random.default_rng(0)
+    Es = [expm((ts.A[i] - obs.L[i] @ obs.C) * 0.05) for i in range(ts.n_vertices)]
+    for _ in range(10):  # switching every 0.05 s at random: V = e'Pe within e^{-2αt} V(0)
+        e = rng.standard_normal(3)
+        V0 = e @ obs.P @ e
+        for k in range(1, 201):
+            e = Es[int(rng.integers(0, 2))] @ e
+            assert e @ obs.P @ e <= V0 * np.exp(-2 * 1.6 * 0.05 * k) * (1 + 1e-9)
+    assert obs.gain_bound == pytest.approx(max(np.linalg.norm(x, 2) for x in obs.L))
+    assert obs.gain_bound > 0.1  # the plant alone does not decay this fast: the gains do work
+    assert max(np.max(np.linalg.eigvals(ts.A[i]).real) for i in range(2)) > -1.6
+
+
+def test_the_observer_based_loop_separates_and_keeps_the_reference_to_z_gain():
+    """Frozen at a vertex: the loop (ξ, e)'s poles are the state-feedback loop's and the
+    observer's, and its H∞ gain from w_a to z is the state-feedback loop's (python-control)."""
+    ts = _ts()
+    aug = model_reference(ts, ReferenceModel([[-0.5]], [[0.5]], [[1.0]]), outputs=["x1"])
+    d = synthesize(aug, condition="quadratic")
+    obs = design_observer(ts, ["x1"], decay_rad_s=1.6)
+    for beta in (np.array([1.0, 0.0]), np.array([0.3, 0.7])):
+        A, B, C, D = observer_loop(d, aug, obs, beta)
+        A_cl = frozen_closed_loop(d, aug, beta)[0]
+        A_err = np.tensordot(beta, ts.A, 1) - obs.gains(beta) @ obs.C
+        got = np.sort_complex(np.linalg.eigvals(A))
+        want = np.sort_complex(np.concatenate([np.linalg.eigvals(A_cl), np.linalg.eigvals(A_err)]))
+        np.testing.assert_allclose(got, want, rtol=1e-7, atol=1e-9)
+        sf = hinf_norm(*frozen_closed_loop(d, aug, beta), tol=1e-9)
+        assert hinf_norm(A, B, C, D, tol=1e-9) == pytest.approx(sf, rel=1e-6)
+        assert sf <= d.gamma * (1 + 1e-4)
+
+
+def test_a_faster_observer_needs_larger_gains():
+    ts = _ts()
+    slow, fast = (design_observer(ts, ["x1"], decay_rad_s=a) for a in (1.2, 2.0))
+    assert fast.gain_bound > slow.gain_bound
+
+
+def test_observer_refusals():
+    ts = _ts()
+    with pytest.raises(InvalidInput, match=r"premises \['x1'\] are not measured"):
+        design_observer(ts, ["x2", "x3"])
+    with pytest.raises(InvalidInput, match="measured must name states"):
+        design_observer(ts, ["x9"])
+    # an unstable mode that the measured state does not see cannot be estimated
+    A = np.stack([np.array([[-1.0, 0.0], [0.0, 0.5]])] * 2)
+    B = np.ones((2, 2, 1))
+    blind = TSModel(A, B, [GridWeights("x1", np.array([-1.0, 1.0]), np.eye(2))], ("x1", "x2"), ("u",),
+                    premise_states=("x1",))
+    with pytest.raises(InfeasibleDesign, match="observer"):
+        design_observer(blind, ["x1"], decay_rad_s=0.1)
+
+
+def test_an_f16_without_its_rate_gyro_gets_an_observer_for_q():
+    """The F-16's TS model (its premises V, alpha, theta, h measured), q estimated: every vertex's
+    error loop decays at the certified 1 rad/s."""
+    from tsdesign.recipe import load_recipe
+    from tsdesign.stages import build_polytope
+
+    ts = build_polytope(load_recipe("f16_mrc_hinf"), progress=False).ts_model
+    obs = design_observer(ts, ["V", "alpha", "theta", "h"], decay_rad_s=1.0)
+    worst = max(float(np.max(np.linalg.eigvals(ts.A[i] - obs.L[i] @ obs.C).real)) for i in range(ts.n_vertices))
+    assert worst <= -1.0 + 1e-6
+    assert obs.as_dict()["estimated"] == ["q"]

@@ -1,0 +1,166 @@
+"""A TS observer for laws that read measured outputs only: its gains by LMIs, its certificate, and
+what it certifies of the observer-based PDC loop (docs/observer.md).
+
+The plant's TS model ẋ = Σβ_i(p)(A_i x + B_i u) is measured through y = C x (C selects the
+measured states).  With premises p that are themselves measured, the observer
+
+    x̂̇ = Σβ_i(p)(A_i x̂ + B_i u + L_i (y − C x̂))                                  (eq. O-1)
+
+leaves the error e = x − x̂ the autonomous TS system ė = Σβ_i(p)(A_i − L_i C) e: neither u nor
+the reference enters it.  ``design_observer`` finds one P ≻ 0 and M_i with
+
+    He(P A_i − M_i C) + 2α P ≺ 0   for every vertex i,   L_i = P⁻¹ M_i            (eq. O-2)
+
+(affine in β, so the vertices suffice: V = eᵀPe decays at least as e^{−2αt} for arbitrarily
+time-varying weights), minimising a bound t on every ‖M_i‖ with P ⪰ I, so ‖L_i‖ ≤ t: the smallest
+gains that give the decay, which keeps measurement noise out of the estimate.
+
+**The observer-based law.** u = u0 + K(β)[x̂ − x0; x_m − x_m0; e_i] + N(β)(r − y0) with the
+design's gains.  The loop is the cascade ξ̇ = (A_cl)(β) ξ − B(β)K₁(β) e, ė = (A − LC)(β) e: the
+state-feedback certificate (a Lyapunov function of ξ for time-varying weights: T1-Q, quadratic,
+T1-phi within its φ) and eq. O-2 make it exponentially stable, and since e does not depend on
+r, the gain from r to z is the state-feedback loop's: γ still bounds it (from e(0) = 0).  What the
+observer adds: an initial estimation error's transient, and the response to what it does not
+model (sensor noise through L, model error, disturbances) — not in γ.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import InfeasibleDesign, InvalidInput
+from ..polytope.ts_model import TSModel
+
+__all__ = ["ObserverDesign", "design_observer", "observer_loop"]
+
+
+@dataclass
+class ObserverDesign:
+    """The observer of eq. (O-1): gains ``L`` (r, n, p) for the measured states ``measured``
+    (C = their selector, (p, n)), the decay α certified, the Lyapunov matrix P, each LMI's
+    verified margin, and the gain bound t (‖L_i‖ ≤ t)."""
+
+    L: np.ndarray
+    C: np.ndarray
+    measured: tuple[str, ...]
+    decay_rad_s: float
+    P: np.ndarray
+    margins: dict[str, float]
+    gain_bound: float
+    state_names: tuple[str, ...]
+    certifies: str = ("the estimation error decays at least as exp(-decay t) in the norm of P for arbitrarily "
+                      "time-varying weights, the premises being measured (one Lyapunov matrix, eq. O-2)")
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def gains(self, beta: np.ndarray) -> np.ndarray:
+        """L(β) = Σβ_i L_i (n, p)."""
+        return np.tensordot(np.asarray(beta, dtype=float), self.L, axes=1)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"measured": list(self.measured), "estimated": [s for s in self.state_names if s not in self.measured],
+                "decay_rad_s": self.decay_rad_s, "gain_bound": self.gain_bound,
+                "min_margin": min(self.margins.values()), "certifies": self.certifies}
+
+
+def _selector(ts: TSModel, measured: Sequence[str]) -> np.ndarray:
+    names = list(ts.state_names)
+    bad = [s for s in measured if s not in names]
+    if bad or not measured:
+        raise InvalidInput(f"measured must name states of the TS model {names}, got {list(measured)}")
+    C = np.zeros((len(measured), len(names)))
+    for k, s in enumerate(measured):
+        C[k, names.index(s)] = 1.0
+    return C
+
+
+def design_observer(ts: TSModel, measured: Sequence[str], *, decay_rad_s: float = 0.5, solver: str = "CLARABEL",
+                    strictness: float = 1e-6) -> ObserverDesign:
+    """The observer gains of eq. (O-2) for ``ts`` measured in the states ``measured``.
+
+    Raises InvalidInput when a premise is not measured (the separation of eq. O-1 needs the
+    premises measured) or the arguments are bad, InfeasibleDesign when no P gives the decay (the
+    unmeasured states are not detectable at that rate)."""
+    import cvxpy as cp
+
+    measured = tuple(measured)
+    C = _selector(ts, measured)
+    if not (isinstance(decay_rad_s, int | float) and math.isfinite(decay_rad_s) and decay_rad_s >= 0):
+        raise InvalidInput(f"decay_rad_s must be a number >= 0, got {decay_rad_s!r}")
+    premise_states = getattr(ts, "premise_states", None)
+    if ts.modes and premise_states is None and set(measured) != set(ts.state_names):
+        raise InvalidInput("the TS model's premises are a function of the state without named premise states: "
+                           "an observer needs them measured (measure every state, or name premise_states)")
+    unmeasured = [s for s in (premise_states or ()) if s not in measured]
+    if ts.modes and unmeasured:
+        raise InvalidInput(f"the premises {unmeasured} are not measured: the observer's error dynamics are "
+                           "autonomous only when the weights come from measured signals")
+    n, p, r = ts.n_states, C.shape[0], ts.n_vertices
+    P = cp.Variable((n, n), symmetric=True)
+    M = [cp.Variable((n, p)) for _ in range(r)]
+    t = cp.Variable(nonneg=True)
+    eps = float(strictness)
+    lmis = _observer_lmis(ts.A, C, P, M, t, decay_rad_s, "cvxpy")
+    cons = [m << -eps * np.eye(m.shape[0]) if sense == "<" else m >> eps * np.eye(m.shape[0])
+            for _, sense, m in lmis]
+    prob = cp.Problem(cp.Minimize(t), cons)
+    try:
+        prob.solve(solver=solver)
+    except cp.error.SolverError as exc:
+        raise InfeasibleDesign(f"observer: the solver failed ({exc})") from None
+    if P.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
+        raise InfeasibleDesign(f"observer: no P gives the decay {decay_rad_s} rad/s with the measured states "
+                               f"{list(measured)} (solver status {prob.status})")
+    Pv, Mv, tv = 0.5 * (P.value + P.value.T), [m.value for m in M], float(t.value)
+    margins = {}
+    bad = []
+    for name, sense, mat in _observer_lmis(ts.A, C, Pv, Mv, tv * (1 + 1e-6), decay_rad_s, "numpy"):
+        ev = np.linalg.eigvalsh(0.5 * (mat + mat.T))
+        margins[name] = float(-ev[-1] if sense == "<" else ev[0])
+        if margins[name] < 0.1 * eps:
+            bad.append(f"{name} margin {margins[name]:.3g}")
+    if bad:
+        raise InfeasibleDesign("observer: the solver's answer fails the numpy check: " + "; ".join(bad[:5]))
+    L = np.stack([np.linalg.solve(Pv, m) for m in Mv])
+    return ObserverDesign(L=L, C=C, measured=measured, decay_rad_s=float(decay_rad_s), P=Pv, margins=margins,
+                          gain_bound=float(max(np.linalg.norm(x, 2) for x in L)), state_names=tuple(ts.state_names))
+
+
+def _observer_lmis(A: np.ndarray, C: np.ndarray, P: Any, M: list[Any], t: Any, alpha: float,
+                   backend: str) -> list[tuple[str, str, Any]]:
+    """(name, sense, matrix) of eq. (O-2), P ⪰ I and [[tI, Mᵢᵀ], [Mᵢ, tI]] ⪰ 0."""
+    from .conditions.blocks import symmetric
+
+    n, p = C.shape[1], C.shape[0]
+    out = []
+    for i in range(A.shape[0]):
+        PA = P @ A[i] - M[i] @ C
+        out.append((f"decay[{i + 1}]", "<", PA + PA.T + 2.0 * alpha * P))
+        out.append((f"gain[{i + 1}]", ">", symmetric([[t * np.eye(p)], [M[i], t * np.eye(n)]], backend)))
+    out.append(("P>=I", ">", P - np.eye(n)))
+    return out
+
+
+def observer_loop(design, aug, observer: ObserverDesign, beta: np.ndarray):
+    """(A, B, C, D) of the observer-based loop frozen at β, state (ξ, e) with e = x − x̂, from the
+    references and disturbances to z: the separation of the module docstring, as matrices (the
+    independent check: its poles are the state-feedback loop's and the observer's, its transfer
+    from w_a to z the state-feedback loop's)."""
+    from .analysis import frozen_closed_loop
+
+    beta = np.asarray(beta, dtype=float)
+    A_cl, B_cl, C_cl, D_cl = frozen_closed_loop(design, aug, beta)
+    K, _ = design.gains(beta)
+    n, na = aug.n, aug.n_a
+    A = np.tensordot(beta, aug.ts_model.A, 1)
+    Bu = np.tensordot(beta, aug.Bu, 1)
+    L = observer.gains(beta)
+    # u = K ξ̂ = K ξ − K₁ e: the plant rows of ξ see −B K₁ e; z sees −D_zu K₁ e
+    top = np.hstack([A_cl, -Bu @ K[:, :n]])
+    bottom = np.hstack([np.zeros((n, na)), A - L @ observer.C])
+    return (np.vstack([top, bottom]), np.vstack([B_cl, np.zeros((n, B_cl.shape[1]))]),
+            np.hstack([C_cl, -aug.Dzu @ K[:, :n]]), D_cl)
