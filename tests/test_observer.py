@@ -94,3 +94,76 @@ def test_an_f16_without_its_rate_gyro_gets_an_observer_for_q():
     worst = max(float(np.max(np.linalg.eigvals(ts.A[i] - obs.L[i] @ obs.C).real)) for i in range(ts.n_vertices))
     assert worst <= -1.0 + 1e-6
     assert obs.as_dict()["estimated"] == ["q"]
+
+
+# -- the estimator as a block of the simulated loop --------------------------------------------------
+
+def _linear_loop_parts():
+    from test_closed_loop import REF, _plant_and_design, _trim
+
+    plant, ts, aug, d = _plant_and_design()
+    obs = design_observer(ts, ["x1", "x2"], decay_rad_s=1.5)
+    return plant, ts, aug, d, obs, REF, _trim(plant)
+
+
+def test_the_reference_does_not_excite_the_estimation_error_in_flight():
+    """On a linear plant the TS model is exact, so from x̂(0) = x(0) the estimate stays on the state
+    and the flight with the estimator is the full-state flight (to integration error)."""
+    from tsdesign.sim import PDCLaw, closed_loop
+    from tsdesign.sim.estimator import Estimator
+    from tsdesign.sim.references import Command, RampSequence
+
+    plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
+    law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))
+    ref = RampSequence([0.0, 0.0], [Command(0.0, 0, 1.0, 0.5), Command(1.0, 1, -0.5, 0.5)])
+    kw = dict(outputs=["x1", "x2"], trim=trim, reference=ref, t_final=8.0, dt=0.01, anti_windup=False)
+    full = closed_loop(plant, law, REF, **kw)
+    est = closed_loop(plant, law, REF, estimator=Estimator(ts, obs), **kw)
+    assert est.completed and est.info["estimated_states"] == ["x3"]
+    scale = np.abs(full.x).max()
+    np.testing.assert_allclose(est.x, full.x, atol=1e-6 * scale)
+    np.testing.assert_allclose(est.info["x_hat"], est.x, atol=1e-6 * scale)
+
+
+def test_an_initial_estimation_error_decays_as_the_observer_says():
+    """The loop's own right-hand side, x̂(0) = x(0) + δ, integrated by solve_ivp: e = x − x̂ is
+    exp((A − LC)t) δ, whatever the reference does, and the tracking error it causes dies out."""
+    from scipy.integrate import solve_ivp
+
+    from tsdesign.sim import PDCLaw
+    from tsdesign.sim.blocks import TimeFunction
+    from tsdesign.sim.estimator import Estimator
+    from tsdesign.sim.loop import ClosedLoop
+
+    plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
+    law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))
+    loop = ClosedLoop(plant, law, REF, ["x1", "x2"], trim.x[None], trim.u[None],
+                      TimeFunction(lambda t: np.array([0.3 * np.sin(t), 0.2])), anti_windup="none",
+                      estimator=Estimator(ts, obs))
+    delta = np.array([0.0, 0.0, 0.4])
+    z0 = loop.z0[0].copy()
+    off = loop.n + loop.m + loop.nm + loop.ny
+    z0[off:] += delta
+    t = np.linspace(0.0, 6.0, 61)
+    sol = solve_ivp(lambda tt, z: loop(np.array([tt]), z[None])[0], (0.0, 6.0), z0, t_eval=t, rtol=1e-10, atol=1e-12)
+    e = sol.y[:loop.n].T - sol.y[off:].T
+    A_err = ts.A[0] - obs.L[0] @ obs.C
+    want = np.array([expm(A_err * tk) @ -delta for tk in t])  # e(0) = x(0) − x̂(0) = −δ
+    np.testing.assert_allclose(e, want, atol=1e-7)
+    assert np.linalg.norm(e[-1]) < np.exp(-1.5 * 6.0) * 10 * np.linalg.norm(delta)
+
+
+def test_the_estimator_needs_a_pdc_law_and_its_own_states():
+    from tsdesign.sim import PDCLaw
+    from tsdesign.sim.blocks import TimeFunction
+    from tsdesign.sim.estimator import Estimator
+    from tsdesign.sim.loop import ClosedLoop
+
+    plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
+    other = TSModel.from_lti(ts.A[0], ts.B[0], state_names=("a", "b", "c"), input_names=("u1", "u2"))
+    with pytest.raises(InvalidInput, match="designed for the states"):
+        Estimator(other, obs)
+    law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))
+    loop = ClosedLoop(plant, law, REF, ["x1", "x2"], trim.x[None], trim.u[None], TimeFunction(lambda t: np.zeros(2)),
+                      estimator=Estimator(ts, obs))
+    assert loop.z0.shape[1] == loop.n + loop.m + loop.nm + loop.ny + 3

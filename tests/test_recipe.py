@@ -267,3 +267,18 @@ def test_a_sampled_design_flies_at_its_own_period(tmp_path):
     with pytest.raises(ModelDefinitionError, match="cannot be combined with pole_region"):
         load_recipe(_write(tmp_path, quad.replace("[controller]", "[lmi.pole_region]\nmin_decay_rad_s = 0.1\n\n"
                                                   "[controller]", 1)))
+
+
+def test_an_observer_table_is_read_and_its_measured_set_checked_before_the_design(tmp_path):
+    """[controller] observer: the measured TS states and the decay; an unmeasured premise is one
+    line naming the field before any LMI (exit 2, no output folder)."""
+    base = load_recipe("f16_mrc_hinf").path.read_text()
+    text = base.replace('offsets = "fixed"', 'offsets = "fixed"\nobserver = { measured = ["V", "alpha", "theta", "h"], '
+                        'decay_rad_s = 2.0 }', 1)
+    r = load_recipe(_write(tmp_path, text))
+    assert r.controller.observer.measured == ("V", "alpha", "theta", "h") and r.controller.observer.decay_rad_s == 2.0
+    bad = _write(tmp_path, text.replace('"V", "alpha", "theta", "h"', '"V", "theta", "h"'))
+    assert main(["design", str(bad), "--out", str(tmp_path / "o1")]) == 2
+    assert not (tmp_path / "o1").exists()
+    with pytest.raises(ModelDefinitionError, match="controller.observer.measured' must name"):
+        load_recipe(_write(tmp_path, text.replace('measured = ["V", "alpha", "theta", "h"]', 'measured = []')))

@@ -37,6 +37,7 @@ from .stages import (
     initial_trim,
     law_offsets,
     plant_offsets,
+    recipe_estimator,
     synthesis_step,
     trim_family_of,
 )
@@ -108,6 +109,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     if ls.actuator_lags:  # the design model carries the actuators' first-order lags (polytope/actuators.py)
         step.ts_model = with_actuator_lags(step.ts_model, actuator_lags(step.plant))
     timings["polytope"] = time.perf_counter() - t0
+    recipe_estimator(recipe, step)  # [controller] observer: its measured set and its LMIs before the design's
     for v in recipe.baselines.variants:  # the variants' bounds and weights checked before any LMI
         input_bounds_for(v.input_bounds, step.ts_model, len(rs.A_m), rs.outputs, step.plant, recipe.path.name)
         recipe_weights(recipe, step, v, "baselines.variants")

@@ -12,7 +12,7 @@ import numpy as np
 
 from ._json import dumps
 from .recipe import Recipe
-from .stages import PolytopeStep, engineering_verdict
+from .stages import PolytopeStep, engineering_verdict, recipe_estimator
 
 __all__ = ["LAW_INDEX_FORMAT", "SAVED_KINDS", "saved_kind", "setup_tables", "write_design", "write_laws",
            "write_polytope_outputs", "write_saved_flight"]
@@ -87,6 +87,11 @@ def design_scope(recipe, step, design, *, saved: bool = False):
         if ls.h2_bound is not None:
             exogenous += f"; the H2 norm from w to z at most {ls.h2_bound:g}"
     sampling = {}
+    obs = recipe.controller.observer
+    if obs is not None:
+        sampling["law_reads"] = (f"the measured states {', '.join(obs.measured)} and an observer's estimate of the "
+                                 f"others (decay {obs.decay_rad_s:g} rad/s, docs/observer.md); a gain schedule reads "
+                                 "its states true")
     if ls.sample_time_s is not None:
         sampling["design_sampling"] = (f"sampled every {ls.sample_time_s:g} s with a zero-order hold (the sampled TS "
                                        "model); no computation delay")
@@ -170,6 +175,13 @@ def write_design(out: Path, run, *, compare: bool, timings: dict[str, float], t0
     res["engineering"], res["noise_to_command"] = engineering_verdict(design, synth.augmented, step.ts_model,
                                                                       step.plant, recipe)
     timings["engineering"] = time.perf_counter() - t2
+    est = recipe_estimator(recipe, step)
+    if est is not None:
+        res["observer"] = est.observer.as_dict()
+        res["engineering"]["sensor_set"] = {**res["engineering"]["sensor_set"], "measured": list(est.measured),
+                                            "read_unmeasured": [], "estimated": list(est.estimated),
+                                            "note": "the frozen margins are the state-feedback law's: the observer "
+                                                    "is not in the verdict's loops"}
     paths["report"] = design_report(out / "report.html", title=recipe.title, summary=summary, design=design,
                                     polytope_summary=step.summary(), weights_png=weights_png, runs=run.runs,
                                     frozen=synth.frozen, timings=timings,

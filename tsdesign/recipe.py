@@ -412,11 +412,21 @@ class LMISpec:
 
 
 @dataclass(frozen=True)
+class ObserverSpec:
+    """``[controller] observer = { measured = [...], decay_rad_s = 1.0 }``: the PDC laws read the
+    measured TS states and an observer's estimate of the others (tsdesign.lmi.observer)."""
+
+    measured: tuple[str, ...]
+    decay_rad_s: float
+
+
+@dataclass(frozen=True)
 class ControllerSpec:
     offsets: str
     sample_time_s: float | None
     anti_windup: str  # "clamp", "back-calculation" or "none"
     tracking_time_s: float = 1.0
+    observer: ObserverSpec | None = None
 
 
 @dataclass(frozen=True)
@@ -672,8 +682,17 @@ def _controller(t: TableReader | None) -> ControllerSpec:
             raise ModelDefinitionError(f"{t.source}: field 'controller.anti_windup' must be one of 'clamp', "
                                        f"'back-calculation', 'none' (or true/false), got {raw!r}")
     tt = t.number("tracking_time_s", low=0.0, low_open=True, default=1.0)
+    obs = None
+    if t.has("observer"):
+        sub = t.table("observer")
+        measured = tuple(sub.strings("measured"))
+        if not measured:
+            raise ModelDefinitionError(f"{t.source}: field 'controller.observer.measured' must name the measured "
+                                       "TS states")
+        obs = ObserverSpec(measured, sub.number("decay_rad_s", low=0.0, default=1.0))
+        sub.finish()
     t.finish()
-    return ControllerSpec(off, ts, aw, tt)
+    return ControllerSpec(off, ts, aw, tt, obs)
 
 
 def _quantity(t: TableReader, name: str, si_unit: str, where: str, **limits: Any) -> float:

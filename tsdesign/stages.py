@@ -19,7 +19,7 @@ import numpy as np
 
 from .aircraft.base import NonlinearModel
 from .aircraft.trim import TrimFamily, TrimmablePlant
-from .errors import ModelDefinitionError, TsdesignError
+from .errors import InfeasibleDesign, ModelDefinitionError, TsdesignError
 from .polytope import (
     JacobianSampler,
     TPResult,
@@ -352,6 +352,7 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
     plant = step.plant
     if trim is None:
         trim = initial_trim(plant, ss)
+    estimator = recipe_estimator(recipe, step)
     y0 = [trim.x[plant.state_names.index(o)] for o in rs.outputs]
     limits = plant.actuators.limits(trim.u)
     tp = trimmable(plant, "the reference-feasibility check")
@@ -366,8 +367,9 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
                                                      altitude_index=rs.outputs.index(tp.altitude_state))
         for name, law in laws.items():
             one_bar = progress if workers == 1 and len(laws) * len(ss.manoeuvres) == 1 else False
+            est = estimator if estimator is not None and reads_estimate(law) else None
             tasks.append((plant, law, ref, tuple(rs.outputs), trim, r, man.t_final_s * t_final_scale, ss.dt_s,
-                          cs.sample_time_s, cs.anti_windup, cs.tracking_time_s, one_bar))
+                          cs.sample_time_s, cs.anti_windup, cs.tracking_time_s, one_bar, est))
             keys.append((man.name, name))
             names.append(f"{name} / {man.name}")
     flown = map_tasks(fly_one, tasks, workers=workers, progress=progress if len(tasks) > 1 else False,
@@ -380,13 +382,42 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
 
 
 def fly_one(plant, law, ref, outputs, trim, reference, t_final, dt, sample_time, anti_windup, tracking_time_s,
-            progress=False):
+            progress=False, estimator=None):
     """One closed-loop flight (a module-level function: it runs on worker processes)."""
     from .sim.closed_loop import closed_loop
 
     return closed_loop(plant, law, ref, outputs=list(outputs), trim=trim, reference=reference, t_final=t_final,
                        dt=dt, sample_time=sample_time, anti_windup=anti_windup, tracking_time_s=tracking_time_s,
-                       progress=progress)
+                       progress=progress, estimator=estimator)
+
+
+def reads_estimate(law) -> bool:
+    """Whether a law flies with the recipe's observer: a PDC blend (its weights schedule the
+    observer); a classical gain schedule reads its states true."""
+    from .sim.laws import PDCLaw
+
+    return isinstance(law, PDCLaw)
+
+
+def recipe_estimator(recipe: Recipe, step: PolytopeStep):
+    """The :class:`~tsdesign.sim.estimator.Estimator` of ``[controller] observer`` (None without
+    one): the observer designed on the recipe's TS model (tsdesign.lmi.observer)."""
+    spec = recipe.controller.observer
+    if spec is None:
+        return None
+    from .lmi.observer import design_observer
+    from .sim.estimator import Estimator
+
+    declared = step.plant.sensor_errors
+    if declared is not None and any(s not in declared for s in spec.measured):
+        bad = [s for s in spec.measured if s not in declared]
+        raise ModelDefinitionError(f"{recipe.path.name}: field 'controller.observer.measured': {bad} have no sensor "
+                                   f"in the aircraft model's [sensors] ({list(declared)})")
+    try:
+        obs = design_observer(step.ts_model, spec.measured, decay_rad_s=spec.decay_rad_s)
+    except (ValueError, InfeasibleDesign) as exc:
+        raise ModelDefinitionError(f"{recipe.path.name}: field 'controller.observer': {exc}") from None
+    return Estimator(step.ts_model, obs)
 
 
 def design_one(aug, condition: str, kwargs: dict[str, Any]):

@@ -716,6 +716,8 @@ def _not_covered(loop: ClosedLoop) -> str | None:
         return why
     if loop.sensor is not None:
         return "the law reads a sensor (ILS) block"
+    if getattr(loop, "estimator", None) is not None:
+        return "the law reads an estimator (observer) block"
     wind = loop.wind
     if wind is not None and wind.increment is not None and not (
             isinstance(wind.increment, WindShear) and np.shape(wind.increment.mean)[-1] == 3):

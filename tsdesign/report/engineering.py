@@ -54,7 +54,10 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
                 _f(v["delay_margin_s"] * 1000), v["delay_margin_s_point"]] for b, v in worst.items()])
     ss = eng.get("sensor_set")
     if ss:
-        if not ss["read_unmeasured"]:
+        if ss.get("estimated"):
+            text = (f"Sensors: {', '.join(ss['measured'])} measured; {', '.join(ss['estimated'])} estimated by the "
+                    f"recipe's observer (docs/observer.md). {ss.get('note', '')}.")
+        elif not ss["read_unmeasured"]:
             text = (f"Sensors ({ss['declared_by']}): {', '.join(ss['measured'])}: every state the law feeds back is "
                     "measured (the reference model and the integrators are the law's own states).")
         else:

@@ -189,6 +189,7 @@ def closed_loop(
     end: Callable[[float, np.ndarray], str | None] | None = None,
     sensor: Callable[[float, np.ndarray], np.ndarray] | None = None,
     evaluation: Callable[[ClosedLoop], ClosedLoop] | None = None,
+    estimator=None,
 ) -> ClosedLoopResult:
     """Fly the nonlinear plant under a scheduled model-reference law (one run).
 
@@ -238,6 +239,10 @@ def closed_loop(
         Replaces the loop built from the blocks by one that evaluates the same equations
         otherwise (e.g. :func:`tsdesign.landing.compiled.landing_loop`, compiled); the
         record's ``rhs`` says which one flew.
+    estimator : :class:`~tsdesign.sim.estimator.Estimator`, optional
+        The law feeds back the observer's estimate of the TS states instead of the states
+        (docs/observer.md); the estimate is recorded in ``info["x_hat"]`` (names in
+        ``info["estimated_states"]``: the states not measured).
 
     Returns
     -------
@@ -260,7 +265,7 @@ def closed_loop(
     wind_block = None if wind is None else (wind if isinstance(wind, Wind) else Wind(TimeFunction(wind)))
     loop = ClosedLoop(plant, law, reference_model, outputs, trim.x, trim.u, ref_block, wind=wind_block,
                       sensor=sensor, anti_windup=anti_windup, tracking_time_s=tracking_time_s,
-                      end=None if end is None else EndOfRun(end), single_run=True)
+                      end=None if end is None else EndOfRun(end), single_run=True, estimator=estimator)
     if evaluation is not None:
         loop = evaluation(loop)
     steps = int(math.ceil(t_final / dt - 1e-9))
@@ -304,6 +309,12 @@ def closed_loop(
         bar.close()
     info = {"dt": dt, "sample_time": sample_time, "anti_windup": loop.anti_windup,
             "tracking_time_s": loop.tt, "wind": wind is not None, "premise_names": list(law.premise_names)}
+    if estimator is not None:
+        off = loop.n + loop.m + loop.nm + loop.ny
+        kd = int(d.result.k_done[d.row])
+        info["x_hat"] = d.result.Z[d.row, :kd + 1, off:off + loop.ne]
+        info["estimated_states"] = list(estimator.estimated)
+        info["estimate_names"] = list(estimator.state_names)
     return _result(loop, 0, d, dt, {"method": described, "rhs": loop.describe_rhs()}, info)
 
 

@@ -27,6 +27,11 @@ actuator j is commanded beyond a position limit and K3[j, k]·ė_k would push it
 further; "none".  Rate limiting acts on neither.  Back-calculation is
 continuous in the state, clamping is not (docs/integration.md).
 
+An estimator (:class:`~tsdesign.sim.estimator.Estimator`, the observer of
+:mod:`tsdesign.lmi.observer`) appends the estimate x̂ of the TS states, z = [x, d, x_m, e_i, x̂]:
+the law then feeds back x̂ (its weights still from the premises as sensed), and x̂ follows the
+observer's equation from the command and the measured states.
+
 A law with states of its own (a classical law's integrators and mode holds:
 ``law.controller_states`` > 0, :class:`DynamicLaw`) appends them to the loop's
 state, z = [x, d, x_m, e_i, x_c], and computes its commands and ẋ_c itself from
@@ -127,8 +132,9 @@ class ClosedLoop:
 
     def __init__(self, plant, law, reference_model, outputs: Sequence[str], x_trim: np.ndarray, u_trim: np.ndarray,
                  reference, *, wind: Wind | None = None, sensor=None, anti_windup: str = "back-calculation",
-                 tracking_time_s: float = 1.0, end=None, single_run: bool = False):
+                 tracking_time_s: float = 1.0, end=None, single_run: bool = False, estimator=None):
         self.single_run = bool(single_run)
+        self.estimator = estimator
         self.plant = plant if isinstance(plant, PlantRows) else PlantRows(plant)
         self.law, self.reference, self.wind, self.sensor, self.end = law, reference, wind, sensor, end
         names = tuple(self.plant.state_names)
@@ -182,6 +188,16 @@ class ClosedLoop:
                 raise InvalidInput(f"the law {law.name!r} has states of its own: every actuator must have a lag "
                                    "(its command reaches the plant through the actuator state)")
             parts.append(np.asarray(law.initial(x_trim, u_trim), dtype=float).reshape(x_trim.shape[0], self.nc))
+        self.ne = 0
+        if estimator is not None:
+            if self.nc:
+                raise InvalidInput(f"the law {law.name!r} has states of its own: an estimator feeds a PDC law")
+            if tuple(estimator.state_names) != tuple(law.state_names):
+                raise InvalidInput(f"the estimator's states {list(estimator.state_names)} are not the law's "
+                                   f"{list(law.state_names)}")
+            start = np.concatenate(parts, axis=1)
+            parts.append(start[:, self.ti])  # x̂(0): the trim's TS states (the aircraft starts trimmed)
+            self.ne = estimator.n
         self.z0 = np.concatenate(parts, axis=1)
         self._tiled: dict[int, ClosedLoop] = {}
 
@@ -269,10 +285,12 @@ class ClosedLoop:
         """(u_cmd, schedule, r) of the law at the sensed loop state zs."""
         n, m, nm = self.n, self.m, self.nm
         one = self._one(zs) if one is None else one
-        xs, xm, ei = zs[:, self._ti], zs[:, n + m:n + m + nm], zs[:, n + m + nm:]
+        ny = self.ny
+        xs, xm, ei = zs[:, self._ti], zs[:, n + m:n + m + nm], zs[:, n + m + nm:n + m + nm + ny]
         r = self.references(t, zs, one)
-        sch = self.law.schedule(xs, xm, single=one)
-        xi = np.concatenate([xs - sch.x0, xm - self.xm0, ei], axis=1)
+        sch = self.law.schedule(xs, xm, single=one)  # the weights from the premises as measured
+        fed = xs if not self.ne else zs[:, n + m + nm + ny:]  # with an estimator the law feeds back x̂
+        xi = np.concatenate([fed - sch.x0, xm - self.xm0, ei], axis=1)
         if one:  # (u0 (1, m) + K ξ (m,)) + N (r − y0) (m,): the single-state products, broadcast to the row
             return sch.u0 + sch.K[0] @ xi[0] + sch.N[0] @ (r[0] - self.y0[0]), sch, r
         return sch.u0 + matvec(sch.K, xi) + matvec(sch.N, r - self.y0), sch, r
@@ -362,7 +380,12 @@ class ClosedLoop:
                 de[rows] += least_squares_rows(K3, excess[rows]) / self.tt
                 if frozen:
                     fro[rows] = np.abs(np.einsum("rji,rj->ri", K3, excess[rows])) > 0.0
-        return Evaluation(np.concatenate([dx, dd, dxm, de], axis=1), u_cmd, r, K, sch.outside, sch.beta, sch.p, fro,
+        parts = [dx, dd, dxm, de]
+        if self.ne:  # the estimate (sim/estimator.py): the command within its limits, the measured states
+            off = n + m + nm + self.ny
+            parts.append(self.estimator.derivative(z[:, off:off + self.ne], zs[:, self._ti], target, sch.beta,
+                                                   sch.x0, sch.u0))
+        return Evaluation(np.concatenate(parts, axis=1), u_cmd, r, K, sch.outside, sch.beta, sch.p, fro,
                           left, None if free else u)
 
     def __call__(self, t, z, free: bool = False, wind_offset: np.ndarray | None = None, held=None) -> np.ndarray:
