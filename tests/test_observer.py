@@ -167,3 +167,52 @@ def test_the_estimator_needs_a_pdc_law_and_its_own_states():
     loop = ClosedLoop(plant, law, REF, ["x1", "x2"], trim.x[None], trim.u[None], TimeFunction(lambda t: np.zeros(2)),
                       estimator=Estimator(ts, obs))
     assert loop.z0.shape[1] == loop.n + loop.m + loop.nm + loop.ny + 3
+
+
+# -- the engineering verdict of the observer-based law ----------------------------------------------
+
+def test_the_observer_based_verdicts_loops_are_the_interconnection_solved_by_hand():
+    """The frozen observer-based loop: its closed-loop poles are the state-feedback loop's and the
+    observer's (with no lags), and its actuator and sensor loop transfers at a few frequencies equal
+    the interconnection's equations solved directly (plant, integrators, observer, law)."""
+    from tsdesign.lmi.engineering import observer_frozen_loop
+    from tsdesign.lmi.margins import frequency_response
+
+    plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
+    beta = np.ones(1)
+    fl = observer_frozen_loop(d, aug, beta, obs)
+    A_cl = frozen_closed_loop(d, aug, beta)[0]
+    want = np.concatenate([np.linalg.eigvals(A_cl), np.linalg.eigvals(ts.A[0] - obs.L[0] @ obs.C)])
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(fl.closed_A)), np.sort_complex(want),
+                               rtol=1e-7, atol=1e-9)
+    A, B = ts.A[0], ts.B[0]
+    K = d.K[0]
+    n, m = 3, 2
+    K1, K3 = K[:, :n], K[:, n + aug.n_m:]
+    Cy = aug.C  # the tracked outputs x1, x2
+    L, Co = obs.L[0], obs.C
+    for w in (0.1, 1.0, 7.0):
+        s = 1j * w
+        # actuators: plant input u' injected; x = (s−A)⁻¹B u', e_i = Cy x / s, x̂ from the observer fed u_c
+        Lu = np.zeros((m, m), dtype=complex)
+        for k in range(m):
+            u_in = np.eye(m)[k]
+            x = np.linalg.solve(s * np.eye(n) - A, B @ u_in)
+            ei = Cy @ x / s
+            # (s − A + LC − B K1) x̂ = L C x + B K3 e_i  (x_m = 0: the reference is not an input)
+            xh = np.linalg.solve(s * np.eye(n) - A + L @ Co - B @ K1, L @ Co @ x + B @ K3 @ ei)
+            Lu[:, k] = -(K1 @ xh + K3 @ ei)
+        got = frequency_response(*fl.actuators, np.array([w]))[0]
+        np.testing.assert_allclose(got, Lu, rtol=1e-8, atol=1e-10)
+        # sensors: the measured y' injected where the integrators and the observer read it
+        p = Co.shape[0]
+        Ly = np.zeros((p, p), dtype=complex)
+        for k in range(p):
+            y_in = np.eye(p)[k]
+            ei = (Cy @ Co.T @ y_in) / s
+            xh = np.linalg.solve(s * np.eye(n) - A + L @ Co - B @ K1, L @ y_in + B @ K3 @ ei)
+            u = K1 @ xh + K3 @ ei
+            x = np.linalg.solve(s * np.eye(n) - A, B @ u)
+            Ly[:, k] = -(Co @ x)
+        got = frequency_response(*fl.sensors, np.array([w]))[0]
+        np.testing.assert_allclose(got, Ly, rtol=1e-8, atol=1e-10)

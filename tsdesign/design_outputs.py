@@ -180,8 +180,8 @@ def write_design(out: Path, run, *, compare: bool, timings: dict[str, float], t0
         res["observer"] = est.observer.as_dict()
         res["engineering"]["sensor_set"] = {**res["engineering"]["sensor_set"], "measured": list(est.measured),
                                             "read_unmeasured": [], "estimated": list(est.estimated),
-                                            "note": "the frozen margins are the state-feedback law's: the observer "
-                                                    "is not in the verdict's loops"}
+                                            "note": "the frozen margins are the observer-based law's, broken at "
+                                                    "the commands and at the measured states"}
     paths["report"] = design_report(out / "report.html", title=recipe.title, summary=summary, design=design,
                                     polytope_summary=step.summary(), weights_png=weights_png, runs=run.runs,
                                     frozen=synth.frozen, timings=timings,

@@ -637,7 +637,13 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe) -> tupl
     from .lmi.engineering import analyze_design, noise_to_command
 
     points = frozen_points(ts, plant, recipe)
-    eng = analyze_design(design, aug, points, actuator_lags_to_add(ts, plant))
+    spec = recipe.controller.observer
+    observer = None
+    if spec is not None:  # the observer-based law's loops (docs/observer.md, §6)
+        from .lmi.observer import design_observer
+
+        observer = design_observer(ts, spec.measured, decay_rad_s=spec.decay_rad_s)
+    eng = analyze_design(design, aug, points, actuator_lags_to_add(ts, plant), observer=observer)
     T = eng.get("sample_time_s") or recipe.controller.sample_time_s
     if T:  # a law flown sampled: the delay its certificate allows (lmi/delay.py)
         eng["certified_delay"] = certified_delay(design, aug, T, max_samples=max(1, int(CERTIFIED_DELAY_MAX_S / T)))

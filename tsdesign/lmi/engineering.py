@@ -33,7 +33,7 @@ from .margins import (
 )
 
 __all__ = ["FrozenLoop", "SENSOR_ERRORS", "analyze_design", "analyze_loops", "frozen_loop", "loop_figures",
-           "noise_to_command"]
+           "noise_to_command", "observer_frozen_loop"]
 
 # Typical sensor errors (1 sigma, SI) by state name, with where the figure comes from, for a plant
 # whose model file declares no [sensors] (tsdesign/aircraft/sensors.py): the generic inertial and
@@ -70,6 +70,57 @@ class FrozenLoop:
     sensor_names: tuple[str, ...]
     K: np.ndarray = field(repr=False, default=None)
     sample_time_s: float | None = None  # the loops are discrete-time (a sampled law) when set
+
+
+def observer_frozen_loop(design, aug, beta: np.ndarray, observer, lags_s: np.ndarray | None = None,
+                         point: str = "") -> FrozenLoop:
+    """The frozen loop of the observer-based law (docs/observer.md, §6): states (ξ, δ, x̂) with the
+    actuators' lags δ (``lags_s`` as in :func:`frozen_loop`), the law u_c = K₁x̂ + K₂x_m + K₃e_i,
+    the observer x̂̇ = A x̂ + B u_c + L C_y (x − x̂) fed the law's own command (its model has no lags).
+    At the actuators the commands are cut on their way to the actuators (the observer still sees
+    what the law sent: the usual break of an observer-based loop); at the sensors the measured
+    states are cut where the integrators and the observer read them."""
+    beta = np.asarray(beta, dtype=float)
+    A = np.tensordot(beta, aug.A, axes=1)
+    Bu = np.tensordot(beta, aug.Bu, axes=1)
+    K, _ = design.gains(beta)
+    n, na, m = aug.n, aug.n_a, aug.m
+    tau = np.zeros(m) if lags_s is None else np.asarray(lags_s, dtype=float)
+    lag = np.flatnonzero(tau > 0)
+    mL = lag.size
+    P = np.zeros((m, mL))
+    P[lag, np.arange(mL)] = 1.0
+    Q = np.diag((tau == 0).astype(float))
+    Ti = np.diag(1.0 / tau[lag]) if mL else np.zeros((0, 0))
+    Ap, Bp = A[:n, :n], Bu[:n]
+    L = observer.gains(beta)
+    Cy = observer.C
+    p = Cy.shape[0]
+    if np.linalg.norm(A[n:, :n] @ (np.eye(n) - Cy.T @ Cy)) > 0:
+        raise InvalidInput("the integrators read a state the observer does not measure (a tracked output must be "
+                           "measured)")
+    o = na + mL  # the observer's rows
+    nq = o + n
+    Kq = np.hstack([np.zeros((m, n)), K[:, n:], np.zeros((m, mL)), K[:, :n]])  # u_c on q = (ξ, δ, x̂)
+    Aq = np.zeros((nq, nq))
+    Aq[:na, :na] = A  # the plant without its command, the law's reference model and integrators
+    Aq[:na, na:o] = Bu @ P
+    Aq[na:o, na:o] = -Ti
+    Aq[o:, :n] = L @ Cy
+    Aq[o:, o:] = Ap - L @ Cy
+    Aq[o:] += Bp @ Kq  # the observer is fed the law's own command
+    Bq = np.vstack([Bu @ Q, Ti @ P.T, np.zeros((n, m))])
+    act = (Aq, Bq, -Kq, np.zeros((m, m)))
+    closed = Aq + Bq @ Kq
+    As = closed.copy()
+    As[n:na, :n] = 0.0  # the integrators no longer see the true x ...
+    As[o:, :n] = 0.0  # ... nor does the observer
+    Bs = np.zeros((nq, p))
+    Bs[n:na] = A[n:, :n] @ Cy.T
+    Bs[o:] = L
+    Cs = np.hstack([Cy, np.zeros((p, nq - n))])
+    sens = (As, Bs, -Cs, np.zeros((p, p)))
+    return FrozenLoop(point, act, sens, closed, tuple(aug.ts_model.input_names), tuple(observer.measured), K)
 
 
 def frozen_loop(design, aug, beta: np.ndarray, lags_s: np.ndarray | None = None, point: str = "",
@@ -180,20 +231,30 @@ def _break_rows(loop, w: np.ndarray, names: tuple[str, ...], kind: str, point: s
 
 
 def analyze_design(design, aug, points: dict[str, np.ndarray], lags_s: np.ndarray | None = None,
-                   sensors: bool = True) -> dict[str, Any]:
+                   sensors: bool = True, observer=None) -> dict[str, Any]:
     """results.json's ``engineering``: the margins of every break at every frozen point (``points``:
-    name -> β), the worst of each break over the points, and the frozen poles' summary."""
+    name -> β), the worst of each break over the points, and the frozen poles' summary.  With an
+    ``observer`` (tsdesign.lmi.observer) the loops are the observer-based law's
+    (:func:`observer_frozen_loop`)."""
     sampled = (design.constraints or {}).get("sampled")
     T = None if sampled is None else float(sampled["sample_time_s"])
+    if observer is not None and T is not None:
+        raise InvalidInput("the verdict of an observer-based sampled law is not written")
     loops = {}
     for name, beta in points.items():
+        if observer is not None:
+            fl = observer_frozen_loop(design, aug, beta, observer, lags_s, name)
+            loops[name] = (fl.closed_A, {"actuator": (fl.actuators, fl.input_names),
+                                         **({"sensor": (fl.sensors, fl.sensor_names)} if sensors else {})})
+            continue
         fl = frozen_loop(design, aug, beta, lags_s, name, sample_time_s=T)
         loops[name] = (fl.closed_A, {"actuator": (fl.actuators, fl.input_names),
                                      **({"sensor": (fl.sensors, fl.sensor_names)} if sensors else {})})
     out = analyze_loops(loops, dt=T)
     lags = None if lags_s is None else [float(t) for t in lags_s]
     return {**{k: out[k] for k in ("points", "loops", "worst", "poles")}, "actuator_lags_s": lags,
-            "method": out["method"], "sample_time_s": T}
+            "method": out["method"] + ("; the observer-based law (docs/observer.md)" if observer is not None else ""),
+            "sample_time_s": T}
 
 
 def analyze_loops(loops: dict[str, tuple[np.ndarray, dict[str, tuple[tuple, tuple[str, ...]]]]],
