@@ -33,6 +33,10 @@ Modes:
               4 inputs tracking 2 outputs (augmented state 20), T1-Q one μ
   --search    the r = 16 T1-Q automatic μ search only
   --a310 --factor-threads   the same, then again with the Schur matrix factored on one thread
+  --conditions  the capabilities beside plain T1-Q/quadratic on the r = 4 and r = 16 F-16 models:
+              a disturbance input with an H2 bound, a sampled design (50 Hz), the damping
+              sector under T1-Q, a rate bound on the elevator (its lag in the design model),
+              and the observer of q from V, α, θ, h
   --schur     one Schur-complement evaluation (random X, S ≻ 0) with the structured
               form (tsdesign.lmi.kron_schur) and with the general formula, on the
               r = 16 F-16 and the A310-size T1-Q problems at μ = 0.1 (best of 3)
@@ -112,6 +116,57 @@ def one(aug, condition: str, solver: str, mu=0.1, assembly: str = "auto", **opti
             "peak_rss_GB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, 2), **options}
 
 
+def labelled(label: str, aug, condition: str, solver: str = "TSDESIGN_IPM", **kw) -> dict:
+    """One design with the capability's arguments ``kw`` (synthesize's), timed and labelled."""
+    t0 = time.perf_counter()
+    d = synthesize(aug, condition=condition, solver=solver, throw=False, progress=False,
+                   **({"mu": 0.1} if condition.startswith("T1") else {}), **kw)
+    return {"label": label, "condition": condition, "solver": d.solver, "status": d.status.value,
+            "gamma": None if not d.ok else round(d.gamma, 6), "n_lmis": d.n_lmis, "lmi_size": d.lmi_size,
+            "build_s": round(d.compile_time_s, 2), "solve_s": round(d.solve_time_s, 2), "iterations": d.iterations,
+            "wall_s": round(time.perf_counter() - t0, 2),
+            "peak_rss_GB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, 2)}
+
+
+def conditions_rows(model) -> list[dict]:
+    """The --conditions rows (module docstring)."""
+    from tsdesign.lmi import InputBounds, PoleRegion, frozen_h2
+    from tsdesign.lmi.observer import design_observer
+    from tsdesign.polytope import with_actuator_lags
+
+    rows = []
+    for r in (4, 16):
+        ts = plant(model, r)
+        aug = model_reference(ts, REF, outputs=["V", "h"])
+        rows.append(labelled(f"r = {r}: quadratic", aug, "quadratic"))
+        rows.append(labelled(f"r = {r}: T1-Q", aug, "T1-Q"))
+        bw = np.zeros((ts.n_states, 1))
+        bw[ts.state_names.index("alpha"), 0] = 1.0  # a gust on alpha's rate, rad/s per unit
+        dist = model_reference(ts, REF, outputs=["V", "h"], disturbance_input=bw, disturbance_names=["gust_alpha"])
+        free = synthesize(dist, condition="quadratic", solver="TSDESIGN_IPM", throw=False, progress=False)
+        rows.append(labelled(f"r = {r}: quadratic, gust on alpha in the H-infinity channel", dist, "quadratic"))
+        if free.ok:
+            nu = 0.7 * frozen_h2(free, dist, grid=3)["max"]
+            rows.append(labelled(f"r = {r}: quadratic, H2 bound 0.7x the free design's ({nu:.4g})", dist,
+                                 "quadratic", h2_bound=nu))
+        rows.append(labelled(f"r = {r}: quadratic sampled at 50 Hz", aug, "quadratic", sample_time_s=0.02))
+        rows.append(labelled(f"r = {r}: T1-Q, damping sector 60 deg", aug, "T1-Q",
+                             pole_region=PoleRegion(max_angle_deg=60.0)))
+        lags = model_reference(with_actuator_lags(ts, {"elevator": 1.0 / 20.2, "throttle": 0.0}), REF,
+                               outputs=["V", "h"])
+        rows.append(labelled(f"r = {r}: T1-Q, elevator lag in the model", lags, "T1-Q"))
+        rows.append(labelled(f"r = {r}: T1-Q, elevator rate 60 deg/s from V ±5 m/s, h ±20 m", lags, "T1-Q",
+                             input_bounds=InputBounds({}, {"V": 5.0, "h": 20.0}, rates={"elevator": np.radians(60)})))
+        t0 = time.perf_counter()
+        obs = design_observer(ts, ["V", "alpha", "theta", "h"], decay_rad_s=2.0)
+        rows.append({"label": f"r = {r}: observer of q (decay 2 rad/s)", "condition": "observer (O-2)",
+                     "solver": "CLARABEL", "status": "verified", "gamma": None, "n_lmis": 2 * r + 1,
+                     "wall_s": round(time.perf_counter() - t0, 2), "gain_bound": round(obs.gain_bound, 4)})
+        for row in rows[-10:]:
+            print(json.dumps(row), file=sys.stderr)
+    return rows
+
+
 def _busy() -> subprocess.Popen:
     """One CPU-bound process (a pure-Python busy loop), as another user's job would be."""
     return subprocess.Popen([sys.executable, "-c", "while True: pass"])
@@ -187,6 +242,12 @@ def main() -> None:
         return
     if "--search" in args:
         out["f16_r16_T1-Q_mu_search"] = mu_search(model)
+        _done(out, load0)
+        return
+    if "--conditions" in args:
+        synthesize(model_reference(plant(model, 1), REF, outputs=["V", "h"]), condition="T1-Q", mu=0.1,
+                   solver="TSDESIGN_IPM", progress=False)  # warm-up (imports, caches)
+        out["conditions"] = conditions_rows(model)
         _done(out, load0)
         return
     if "--schur" in args:

@@ -117,6 +117,8 @@ def page_lmi_scaling(recs: dict[str, dict[str, Any]]) -> str | None:
         for key in ("r16", "r54", "r64"):
             if key in f:
                 rows.append(_design_row(f[key], f"F-16 r = {key[1:]} (TP build {num(f.get(key + '_tp_build_s'))} s)"))
+        for d in f.get("conditions", []):
+            rows.append(_design_row(d, d["label"]))
         for k, d in enumerate(f.get("assembly", [])):
             rows.append(_design_row(d, f"F-16 r = 16, {d.get('assembly')} assembly (run {k + 1})"))
         if "a310_size" in f and "structured_s" not in f["a310_size"]:
