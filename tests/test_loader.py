@@ -256,6 +256,7 @@ def test_the_sensors_table_is_read_in_si_and_checked(tmp_path):
     s = a.params.sensors
     assert s["alpha"] == (pytest.approx(math.radians(0.25), rel=1e-15), "angle-of-attack vane, 0.25 deg")
     assert s["h"][0] == 0.84 and s["y"][0] == 1.75 and s["q"][0] == pytest.approx(math.radians(0.05))
+    assert s["h"][2] == 0.5 and len(s["q"]) == 2  # the ILS noise's correlation time; none for the IRS
     f16 = tsdesign.load_aircraft("f16").params.sensors
     assert set(f16) == {"V", "alpha", "q", "theta", "h"} and "barometric" in f16["h"][1]
     bad = _write_variant(tmp_path, lambda t: t.replace('h = { sigma_m = 0.84', 'h = { sigma_ft = 0.84'))

@@ -264,3 +264,46 @@ def test_the_verdict_states_the_sensor_set_and_the_noise_basis_of_the_aircraft()
     h = [r for r in rows if r["sensor"] == "h"]
     assert h and all("barometric" in r["basis"] and r["error_SI"] == 1.0 for r in h)
     assert {r["sensor"] for r in rows} == {"V", "alpha", "q", "theta", "h"}
+
+
+def test_the_noise_rms_of_the_verdict_is_a_monte_carlo_of_the_closed_loop():
+    """First-order noise (σ, τ) on one sensed state of a frozen loop with an actuator lag: the
+    verdict's RMS command (a Lyapunov equation) against 4000 runs of the loop sampled exactly
+    (Van Loan's discretisation of the noise), after the transient; and the sensor break closed is the
+    frozen closed loop."""
+    from scipy.linalg import expm
+    from test_closed_loop import _plant_and_design
+
+    from tsdesign.lmi.engineering import frozen_loop, noise_rms
+
+    plant, ts, aug, d = _plant_and_design()
+    fl = frozen_loop(d, aug, np.ones(1), lags_s=np.array([0.1, 0.0]), point="trim")
+    As, Bs, mCs, _ = fl.sensors
+    A_cl = As + Bs @ (-mCs)
+    np.testing.assert_allclose(A_cl, fl.closed_A, atol=1e-12)
+    sigma, tau = 0.2, 0.5
+    rows = noise_rms([fl], {"x1": (sigma, "test")}, {"x1": tau})
+    assert {r["input"] for r in rows} == {"u1", "u2"} and all(r["sensor"] == "x1" for r in rows)
+    # the loop with the noise state, sampled every h exactly, 4000 runs from rest
+    Cu, Du = fl.sensor_command
+    Cs = -mCs
+    nq = A_cl.shape[0]
+    A = np.zeros((nq + 1, nq + 1))
+    A[:nq, :nq], A[:nq, nq] = A_cl, Bs[:, 0]
+    A[nq, nq] = -1.0 / tau
+    Bw = np.zeros((nq + 1, 1))
+    Bw[nq, 0] = np.sqrt(2.0 / tau) * sigma
+    h = 0.05
+    E = expm(np.block([[-A, Bw @ Bw.T], [np.zeros_like(A), A.T]]) * h)
+    Phi = E[nq + 1:, nq + 1:].T
+    Qd = Phi @ E[:nq + 1, nq + 1:]
+    Lq = np.linalg.cholesky(0.5 * (Qd + Qd.T) + 1e-15 * np.eye(nq + 1))
+    rng = np.random.default_rng(3)
+    x = np.zeros((4000, nq + 1))
+    for _ in range(int(60.0 / h)):
+        x = x @ Phi.T + rng.standard_normal(x.shape) @ Lq.T
+    u = x @ np.hstack([Cu + Du @ Cs, Du[:, :1]]).T
+    mc = u.std(axis=0)
+    for r in rows:
+        k = ["u1", "u2"].index(r["input"])
+        assert r["rms_SI"] == pytest.approx(mc[k], rel=0.05)

@@ -634,7 +634,7 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe) -> tupl
     margins at :func:`frozen_points`, the plant's actuator lags added where the model lacks them
     (:func:`~tsdesign.lmi.engineering.analyze_design`)."""
     from .lmi.delay import CERTIFIED_DELAY_MAX_S, certified_delay
-    from .lmi.engineering import analyze_design, noise_to_command
+    from .lmi.engineering import analyze_design, frozen_loops, noise_rms, noise_to_command
 
     points = frozen_points(ts, plant, recipe)
     spec = recipe.controller.observer
@@ -643,7 +643,12 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe) -> tupl
         from .lmi.observer import design_observer
 
         observer = design_observer(ts, spec.measured, decay_rad_s=spec.decay_rad_s)
-    eng = analyze_design(design, aug, points, actuator_lags_to_add(ts, plant), observer=observer)
+    lags = actuator_lags_to_add(ts, plant)
+    eng = analyze_design(design, aug, points, lags, observer=observer)
+    taus = plant.sensor_noise_time_constants
+    if taus:  # first-order sensor noise through the closed loop: the RMS command (docs/margins.md)
+        eng["noise_rms"] = noise_rms(frozen_loops(design, aug, points, lags, observer), plant.sensor_errors or {},
+                                     taus)
     T = eng.get("sample_time_s") or recipe.controller.sample_time_s
     if T:  # a law flown sampled: the delay its certificate allows (lmi/delay.py)
         eng["certified_delay"] = certified_delay(design, aug, T, max_samples=max(1, int(CERTIFIED_DELAY_MAX_S / T)))

@@ -135,7 +135,16 @@ class NonlinearModel(ABC):
         if params is None and getattr(self, "full", None) is not None:
             params = getattr(self.full, "params", None)
         found = getattr(params, "sensors", None)
-        return dict(found) if found else None
+        return {k: v[:2] for k, v in found.items()} if found else None
+
+    @property
+    def sensor_noise_time_constants(self) -> dict[str, float]:
+        """The ``tau_s`` of the model file's ``[sensors]`` entries that give one (first-order noise)."""
+        params = getattr(self, "params", None)
+        if params is None and getattr(self, "full", None) is not None:
+            params = getattr(self.full, "params", None)
+        found = getattr(params, "sensors", None) or {}
+        return {k: float(v[2]) for k, v in found.items() if len(v) > 2}
 
     def check_state(self, x: np.ndarray) -> None:  # noqa: B027 - optional hook
         """Raise (naming the quantity, its value and the allowed range) when a

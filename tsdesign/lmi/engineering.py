@@ -32,8 +32,9 @@ from .margins import (
     siso_margins,
 )
 
-__all__ = ["FrozenLoop", "SENSOR_ERRORS", "analyze_design", "analyze_loops", "frozen_loop", "loop_figures",
-           "noise_to_command", "observer_frozen_loop"]
+__all__ = ["FrozenLoop", "SENSOR_ERRORS", "analyze_design", "analyze_loops", "frozen_loop", "frozen_loops",
+           "loop_figures",
+           "noise_rms", "noise_to_command", "observer_frozen_loop"]
 
 # Typical sensor errors (1 sigma, SI) by state name, with where the figure comes from, for a plant
 # whose model file declares no [sensors] (tsdesign/aircraft/sensors.py): the generic inertial and
@@ -70,6 +71,8 @@ class FrozenLoop:
     sensor_names: tuple[str, ...]
     K: np.ndarray = field(repr=False, default=None)
     sample_time_s: float | None = None  # the loops are discrete-time (a sampled law) when set
+    sensor_command: tuple[np.ndarray, np.ndarray] | None = field(repr=False, default=None)
+    # (C_u, D_u): the law's command u_c = C_u q + D_u x_meas at the sensor break (its states q, the sensed states)
 
 
 def observer_frozen_loop(design, aug, beta: np.ndarray, observer, lags_s: np.ndarray | None = None,
@@ -120,7 +123,8 @@ def observer_frozen_loop(design, aug, beta: np.ndarray, observer, lags_s: np.nda
     Bs[o:] = L
     Cs = np.hstack([Cy, np.zeros((p, nq - n))])
     sens = (As, Bs, -Cs, np.zeros((p, p)))
-    return FrozenLoop(point, act, sens, closed, tuple(aug.ts_model.input_names), tuple(observer.measured), K)
+    return FrozenLoop(point, act, sens, closed, tuple(aug.ts_model.input_names), tuple(observer.measured), K,
+                      None, (Kq, np.zeros((m, p))))
 
 
 def frozen_loop(design, aug, beta: np.ndarray, lags_s: np.ndarray | None = None, point: str = "",
@@ -173,7 +177,7 @@ def frozen_loop(design, aug, beta: np.ndarray, lags_s: np.ndarray | None = None,
     closed = Aq + Bq @ Kq
     sens = (Ao + Bo @ Kc, Bx + Bo @ K1, -Cs, np.zeros((n, n)))
     return FrozenLoop(point, act, sens, closed, tuple(aug.ts_model.input_names), tuple(aug.ts_model.state_names), K,
-                      sample_time_s)
+                      sample_time_s, (Kc, K1))
 
 
 def _zoh(A: np.ndarray, Bs: list[np.ndarray], T: float) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -230,6 +234,19 @@ def _break_rows(loop, w: np.ndarray, names: tuple[str, ...], kind: str, point: s
     return rows
 
 
+def frozen_loops(design, aug, points: dict[str, np.ndarray], lags_s: np.ndarray | None = None,
+                 observer=None) -> list[FrozenLoop]:
+    """The frozen loop at every point (name -> β) the verdict reads: the observer-based law's with an
+    ``observer``, else the state-feedback law's, sampled when the design is."""
+    sampled = (design.constraints or {}).get("sampled")
+    T = None if sampled is None else float(sampled["sample_time_s"])
+    if observer is not None and T is not None:
+        raise InvalidInput("the verdict of an observer-based sampled law is not written")
+    if observer is not None:
+        return [observer_frozen_loop(design, aug, beta, observer, lags_s, name) for name, beta in points.items()]
+    return [frozen_loop(design, aug, beta, lags_s, name, sample_time_s=T) for name, beta in points.items()]
+
+
 def analyze_design(design, aug, points: dict[str, np.ndarray], lags_s: np.ndarray | None = None,
                    sensors: bool = True, observer=None) -> dict[str, Any]:
     """results.json's ``engineering``: the margins of every break at every frozen point (``points``:
@@ -238,18 +255,10 @@ def analyze_design(design, aug, points: dict[str, np.ndarray], lags_s: np.ndarra
     (:func:`observer_frozen_loop`)."""
     sampled = (design.constraints or {}).get("sampled")
     T = None if sampled is None else float(sampled["sample_time_s"])
-    if observer is not None and T is not None:
-        raise InvalidInput("the verdict of an observer-based sampled law is not written")
     loops = {}
-    for name, beta in points.items():
-        if observer is not None:
-            fl = observer_frozen_loop(design, aug, beta, observer, lags_s, name)
-            loops[name] = (fl.closed_A, {"actuator": (fl.actuators, fl.input_names),
+    for fl in frozen_loops(design, aug, points, lags_s, observer):
+        loops[fl.point] = (fl.closed_A, {"actuator": (fl.actuators, fl.input_names),
                                          **({"sensor": (fl.sensors, fl.sensor_names)} if sensors else {})})
-            continue
-        fl = frozen_loop(design, aug, beta, lags_s, name, sample_time_s=T)
-        loops[name] = (fl.closed_A, {"actuator": (fl.actuators, fl.input_names),
-                                     **({"sensor": (fl.sensors, fl.sensor_names)} if sensors else {})})
     out = analyze_loops(loops, dt=T)
     lags = None if lags_s is None else [float(t) for t in lags_s]
     return {**{k: out[k] for k in ("points", "loops", "worst", "poles")}, "actuator_lags_s": lags,
@@ -316,6 +325,49 @@ def noise_to_command(design, aug, points: dict[str, np.ndarray],
             rows.append({"sensor": s, "error_SI": sigma, "basis": basis, "input": u, "command_SI": vals[p],
                          "point": p})
     return rows
+
+
+def noise_rms(loops: list[FrozenLoop], errors: dict[str, tuple[float, str]],
+              time_constants: dict[str, float]) -> list[dict[str, Any]]:
+    """The RMS command each sensor's noise makes through the closed loop (docs/margins.md, "Noise
+    to command"): the sensed state j carries first-order noise of variance σ_j² and correlation
+    time τ_j (``time_constants``; sensors without one are left out), n_j' = −n_j/τ_j + √(2/τ_j) σ_j w;
+    with the loop closed at the sensor break, q' = A_cl q + B_s n and u_c = (C_u + D_u C_s) q + D_u n,
+    the stationary covariance of (q, n_j) (a Lyapunov equation) gives each command's variance.  The
+    largest over the frozen loops, per sensor and input (SI).  Continuous loops only."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    rows: dict[tuple[str, str], dict[str, Any]] = {}
+    for fl in loops:
+        if fl.sample_time_s is not None or fl.sensor_command is None:
+            continue
+        As, Bs, mCs, _ = fl.sensors
+        Cs = -mCs
+        A_cl = As + Bs @ Cs
+        if np.max(np.linalg.eigvals(A_cl).real) >= 0:
+            continue  # an unstable frozen loop has no stationary noise (its margins say so)
+        Cu, Du = fl.sensor_command
+        Cq = Cu + Du @ Cs
+        nq = A_cl.shape[0]
+        for j, s in enumerate(fl.sensor_names):
+            if s not in errors or s not in time_constants:
+                continue
+            sigma, basis = errors[s][:2]
+            tau = float(time_constants[s])
+            A = np.zeros((nq + 1, nq + 1))
+            A[:nq, :nq], A[:nq, nq] = A_cl, Bs[:, j]
+            A[nq, nq] = -1.0 / tau
+            Bw = np.zeros((nq + 1, 1))
+            Bw[nq, 0] = math.sqrt(2.0 / tau) * sigma
+            S = solve_continuous_lyapunov(A, -Bw @ Bw.T)
+            C = np.hstack([Cq, Du[:, j:j + 1]])
+            rms = np.sqrt(np.maximum(np.diag(C @ S @ C.T), 0.0))
+            for k, u in enumerate(fl.input_names):
+                key = (s, u)
+                if key not in rows or rms[k] > rows[key]["rms_SI"]:
+                    rows[key] = {"sensor": s, "input": u, "sigma_SI": sigma, "tau_s": tau, "basis": basis,
+                                 "rms_SI": float(rms[k]), "point": fl.point}
+    return list(rows.values())
 
 
 def loop_figures(loops: list[dict[str, Any]]) -> dict[str, float]:

@@ -90,6 +90,19 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
     if p:
         rep.table(["slowest frozen pole: max Re λ [rad/s]", "least damping ζ", "fastest: max |λ| [rad/s]"],
                   [[_f(p["max_real_rad_s"], 4), _f(p["min_damping"]), _f(p["max_modulus_rad_s"], 4)]])
+    nr = eng.get("noise_rms")
+    if nr:
+        rows = []
+        for r in nr:
+            iu, fi = display_unit(unit_of(r["input"]))
+            su, fs = display_unit(unit_of(r["sensor"]))
+            iu, su = ("" if x in ("", "-") else " " + x for x in (iu, su))
+            rows.append([r["sensor"], f"{_f(r['sigma_SI'] * fs)}{su}", _f(r["tau_s"]), r["input"],
+                         f"{_f(r['rms_SI'] * fi)}{iu}", r["point"]])
+        rep.paragraph("RMS command the sensors' noise makes through the closed loop (first-order noise of the "
+                      "given σ and correlation time, the frozen loop's stationary covariance; the largest over the "
+                      "frozen points):", cls="note")
+        rep.table(["sensor", "noise σ", "τ s", "command", "RMS", "at"], rows)
     if noise:
         rows = []
         for r in noise:
