@@ -282,3 +282,6 @@ def test_an_observer_table_is_read_and_its_measured_set_checked_before_the_desig
     assert not (tmp_path / "o1").exists()
     with pytest.raises(ModelDefinitionError, match="controller.observer.measured' must name"):
         load_recipe(_write(tmp_path, text.replace('measured = ["V", "alpha", "theta", "h"]', 'measured = []')))
+    sampled = text.replace('condition = "T1-Q"', 'condition = "quadratic"\nsample_time_s = 0.04')
+    with pytest.raises(ModelDefinitionError, match="controller.observer' with 'lmi.sample_time_s'"):
+        load_recipe(_write(tmp_path, sampled))

@@ -263,6 +263,9 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
     landing = _landing(section("landing")) if section("landing") is not None else None
     lmi = _lmi(section("lmi")) if section("lmi") is not None else None
     controller = _controller(section("controller"))
+    if lmi is not None and lmi.sample_time_s is not None and controller.observer is not None:
+        raise ModelDefinitionError(f"{path.name}: field 'controller.observer' with 'lmi.sample_time_s': the "
+                                   "observer-based sampled law's verdict is not written; give one of them")
     if lmi is not None and lmi.sample_time_s is not None:  # the sampled design flies at its own period
         if controller.sample_time_s is None:
             controller = replace(controller, sample_time_s=lmi.sample_time_s)
