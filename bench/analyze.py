@@ -6,7 +6,8 @@ recipe, ``tsdesign landing --runs 1`` for an autoland recipe: only the saved con
 used), runs ``tsdesign analyze`` on it (a recipe that flies the benchmark's baseline has no controller:
 ``tsdesign analyze RECIPE``), then prints and writes bench/results/analyze_<recipe>.json
 (docs/results/engineering.md): the worst margin of every break over the frozen points with the
-point, the frozen poles, the noise-to-command table.  The figures are the command's
+point, the frozen poles, the noise-to-command table, and where the verdict has them the sensor set, the
+RMS commands of the sensors' noise through the loop and a sampled law's certified delay.  The figures are the command's
 ``results.json``; nothing is recomputed.
 """
 
@@ -48,7 +49,8 @@ def main() -> None:
     figures = {"command": f"tsdesign analyze {recipe}" + ("" if baseline else " FOLDER"), "law": res["law"],
                "wall_s": round(wall, 1), "scope": eng.get("scope"), "sensor_breaks": eng.get("sensor_breaks"),
                "points": eng["points"], "worst": eng["worst"], "poles": eng["poles"],
-               "actuator_lags_s": eng.get("actuator_lags_s"), "noise_to_command": res["noise_to_command"]}
+               "actuator_lags_s": eng.get("actuator_lags_s"), "noise_to_command": res["noise_to_command"],
+               **{k: eng[k] for k in ("sensor_set", "noise_rms", "certified_delay", "sample_time_s") if eng.get(k)}}
     emit(f"analyze_{Path(recipe).stem}", figures, load_before=load0)
 
 

@@ -403,6 +403,16 @@ def page_engineering(recs: dict[str, dict[str, Any]]) -> str | None:
         out.append(table(["sensor", "error (SI)", "input", "command (SI)", "at"],
                          [[r["sensor"], num(r["error_SI"], 3), r["input"], num(r["command_SI"], 3), r["point"]]
                           for r in big]))
+        if f.get("noise_rms"):
+            out.append("\nRMS commands of the sensors' first-order noise through the closed loop (SI):\n\n")
+            out.append(table(["sensor", "σ (SI)", "τ s", "input", "RMS (SI)", "at"],
+                             [[r["sensor"], num(r["sigma_SI"], 3), num(r["tau_s"], 3), r["input"],
+                               num(r["rms_SI"], 3), r["point"]]
+                              for r in sorted(f["noise_rms"], key=lambda r: -r["rms_SI"])[:6]]))
+        if f.get("sensor_set"):
+            ss = f["sensor_set"]
+            out.append(f"\nSensors ({ss.get('declared_by')}): {', '.join(ss['measured'])}; read but not measured: "
+                       f"{', '.join(ss['read_unmeasured']) or 'none'}.\n")
         out.append("\n" + provenance(recs[n]))
     return "".join(out)
 
