@@ -285,3 +285,15 @@ def test_an_observer_table_is_read_and_its_measured_set_checked_before_the_desig
     sampled = text.replace('condition = "T1-Q"', 'condition = "quadratic"\nsample_time_s = 0.04')
     with pytest.raises(ModelDefinitionError, match="controller.observer' with 'lmi.sample_time_s'"):
         load_recipe(_write(tmp_path, sampled))
+
+
+@pytest.mark.parametrize("edit, field", [
+    (("[controller]", "[controller]\nsample_time_s = 0.04"), "controller.sample_time_s"),
+    (("[controller]", '[controller]\nobserver = { measured = ["u", "w", "h"] }'), "controller.observer"),
+])
+def test_a_landing_recipe_refuses_what_its_runtime_does_not_fly(tmp_path, edit, field):
+    """The landing runtime flies continuous laws: a sampled law or an observer in a [landing] recipe
+    would be certified one way and flown another, so it is refused at load, naming the field."""
+    text = load_recipe("a310_autoland").path.read_text().replace(*edit, 1)
+    with pytest.raises(ModelDefinitionError, match=f"field '{field}': the landing runtime flies continuous"):
+        load_recipe(_write(tmp_path, text))

@@ -263,6 +263,14 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
     landing = _landing(section("landing")) if section("landing") is not None else None
     lmi = _lmi(section("lmi")) if section("lmi") is not None else None
     controller = _controller(section("controller"))
+    if landing is not None:  # the landing runtime flies a continuous law on the states it is handed
+        flown = [k for k, v in (("controller.sample_time_s", controller.sample_time_s),
+                                ("controller.observer", controller.observer),
+                                ("lmi.sample_time_s", lmi.sample_time_s if lmi is not None else None)) if v is not None]
+        if flown:
+            raise ModelDefinitionError(f"{path.name}: field '{flown[0]}': the landing runtime flies continuous laws "
+                                       "on true or ILS-sensed states; a sampled law or an observer is flown by "
+                                       "tsdesign design/simulate only")
     if lmi is not None and lmi.sample_time_s is not None and controller.observer is not None:
         raise ModelDefinitionError(f"{path.name}: field 'controller.observer' with 'lmi.sample_time_s': the "
                                    "observer-based sampled law's verdict is not written; give one of them")
