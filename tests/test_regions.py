@@ -88,13 +88,18 @@ def test_constrained_designs_put_every_frozen_loop_in_the_region_at_a_cost_in_ga
     region = PoleRegion(min_decay=1.5 * float(np.min(-lam_free.real)), max_radius=50.0)
     d = synthesize(aug, condition=condition, mu=0.1, pole_region=region)
     assert d.ok and d.constraints["pole_region"]["min_decay_rad_s"] == region.min_decay
-    for b1 in np.linspace(0, 1, 11):
-        beta = np.array([b1, 1 - b1])
-        K = d.gains(beta)[0]
-        A = np.tensordot(beta, aug.A, axes=1) + np.tensordot(beta, aug.Bu, axes=1) @ K
-        keep = [k for k in range(aug.n_a) if not aug.n <= k < aug.n + aug.n_m]
-        assert np.all(region.contains(np.linalg.eigvals(A[np.ix_(keep, keep)]), tol=1e-6)), b1
+    for b1, lam in _frozen_movable_poles(aug, d):
+        assert np.all(region.contains(lam, tol=1e-6)), b1
     assert d.gamma >= free.gamma * (1 - 1e-4)
+
+
+def _frozen_movable_poles(aug, d, points: int = 11):
+    """(β₁, the movable poles of the loop frozen at β = (β₁, 1 − β₁)) on a grid of two-rule weights."""
+    keep = [k for k in range(aug.n_a) if not aug.n <= k < aug.n + aug.n_m]
+    for b1 in np.linspace(0, 1, points):
+        beta = np.array([b1, 1 - b1])
+        A = np.tensordot(beta, aug.A, axes=1) + np.tensordot(beta, aug.Bu, axes=1) @ d.gains(beta)[0]
+        yield b1, np.linalg.eigvals(A[np.ix_(keep, keep)])
 
 
 @pytest.mark.parametrize("condition", ["T1-Q", "quadratic"])
@@ -109,12 +114,7 @@ def test_a_damping_sector_puts_every_frozen_loop_above_its_damping(condition):
     region = PoleRegion(max_angle_deg=0.5 * worst)
     d = synthesize(aug, condition=condition, mu=0.1, pole_region=region)
     assert d.ok and d.constraints["pole_region"]["max_angle_deg"] == region.max_angle_deg
-    for b1 in np.linspace(0, 1, 11):
-        beta = np.array([b1, 1 - b1])
-        K = d.gains(beta)[0]
-        A = np.tensordot(beta, aug.A, axes=1) + np.tensordot(beta, aug.Bu, axes=1) @ K
-        keep = [k for k in range(aug.n_a) if not aug.n <= k < aug.n + aug.n_m]
-        lam = np.linalg.eigvals(A[np.ix_(keep, keep)])
+    for b1, lam in _frozen_movable_poles(aug, d):
         assert np.all(np.degrees(np.arctan2(np.abs(lam.imag), -lam.real)) <= region.max_angle_deg + 1e-6), b1
 
 

@@ -75,6 +75,25 @@ class FrozenLoop:
     # (C_u, D_u): the law's command u_c = C_u q + D_u x_meas at the sensor break (its states q, the sensed states)
 
 
+def _frozen_point(design, aug, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Ā(β), B̄_u(β), K(β)) of the frozen loop at ``beta``."""
+    beta = np.asarray(beta, dtype=float)
+    return np.tensordot(beta, aug.A, axes=1), np.tensordot(beta, aug.Bu, axes=1), design.gains(beta)[0]
+
+
+def _lags(lags_s: np.ndarray | None, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P, Q, T⁻¹) of the actuators' lags (m,) (0: none): the plant's input is P δ + Q u_c with the
+    lag states δ̇ = T⁻¹(Pᵀu_c − δ) of the lagged channels."""
+    tau = np.zeros(m) if lags_s is None else np.asarray(lags_s, dtype=float)
+    if tau.shape != (m,) or np.any(tau < 0) or not np.all(np.isfinite(tau)):
+        raise InvalidInput(f"lags_s must be {m} time constants >= 0, got {tau}")
+    lag = np.flatnonzero(tau > 0)
+    P = np.zeros((m, lag.size))
+    P[lag, np.arange(lag.size)] = 1.0
+    Ti = np.diag(1.0 / tau[lag]) if lag.size else np.zeros((0, 0))
+    return P, np.diag((tau == 0).astype(float)), Ti
+
+
 def observer_frozen_loop(design, aug, beta: np.ndarray, observer, lags_s: np.ndarray | None = None,
                          point: str = "") -> FrozenLoop:
     """The frozen loop of the observer-based law (docs/observer.md, §6): states (ξ, δ, x̂) with the
@@ -83,18 +102,10 @@ def observer_frozen_loop(design, aug, beta: np.ndarray, observer, lags_s: np.nda
     At the actuators the commands are cut on their way to the actuators (the observer still sees
     what the law sent: the usual break of an observer-based loop); at the sensors the measured
     states are cut where the integrators and the observer read them."""
-    beta = np.asarray(beta, dtype=float)
-    A = np.tensordot(beta, aug.A, axes=1)
-    Bu = np.tensordot(beta, aug.Bu, axes=1)
-    K, _ = design.gains(beta)
+    A, Bu, K = _frozen_point(design, aug, beta)
     n, na, m = aug.n, aug.n_a, aug.m
-    tau = np.zeros(m) if lags_s is None else np.asarray(lags_s, dtype=float)
-    lag = np.flatnonzero(tau > 0)
-    mL = lag.size
-    P = np.zeros((m, mL))
-    P[lag, np.arange(mL)] = 1.0
-    Q = np.diag((tau == 0).astype(float))
-    Ti = np.diag(1.0 / tau[lag]) if mL else np.zeros((0, 0))
+    P, Q, Ti = _lags(lags_s, m)
+    mL = P.shape[1]
     Ap, Bp = A[:n, :n], Bu[:n]
     L = observer.gains(beta)
     Cy = observer.C
@@ -135,20 +146,10 @@ def frozen_loop(design, aug, beta: np.ndarray, lags_s: np.ndarray | None = None,
     samples (docs/margins.md, "Sampled laws"): the plant, lags and the law's integrators and
     reference model are discretised exactly with the command (and, at the sensor break, the
     injected measurement) held over a sample; their A, B, C, D are then discrete-time."""
-    beta = np.asarray(beta, dtype=float)
-    A = np.tensordot(beta, aug.A, axes=1)
-    Bu = np.tensordot(beta, aug.Bu, axes=1)
-    K, _ = design.gains(beta)
+    A, Bu, K = _frozen_point(design, aug, beta)
     n, na, m = aug.n, aug.n_a, aug.m
-    tau = np.zeros(m) if lags_s is None else np.asarray(lags_s, dtype=float)
-    if tau.shape != (m,) or np.any(tau < 0) or not np.all(np.isfinite(tau)):
-        raise InvalidInput(f"lags_s must be {m} time constants >= 0, got {tau}")
-    lag = np.flatnonzero(tau > 0)
-    mL = lag.size
-    P = np.zeros((m, mL))
-    P[lag, np.arange(mL)] = 1.0
-    Q = np.diag((tau == 0).astype(float))
-    Ti = np.diag(1.0 / tau[lag]) if mL else np.zeros((0, 0))
+    P, Q, Ti = _lags(lags_s, m)
+    mL = P.shape[1]
     E = P.T  # the lagged channels of the command
     # states q = (ξ, δ); plant input u_p = P δ + Q u_c
     nq = na + mL

@@ -94,11 +94,8 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
     if nr:
         rows = []
         for r in nr:
-            iu, fi = display_unit(unit_of(r["input"]))
-            su, fs = display_unit(unit_of(r["sensor"]))
-            iu, su = ("" if x in ("", "-") else " " + x for x in (iu, su))
-            rows.append([r["sensor"], f"{_f(r['sigma_SI'] * fs)}{su}", _f(r["tau_s"]), r["input"],
-                         f"{_f(r['rms_SI'] * fi)}{iu}", r["point"]])
+            rows.append([r["sensor"], _shown(r["sigma_SI"], r["sensor"], unit_of), _f(r["tau_s"]), r["input"],
+                         _shown(r["rms_SI"], r["input"], unit_of), r["point"]])
         rep.paragraph("RMS command the sensors' noise makes through the closed loop (first-order noise of the "
                       "given σ and correlation time, the frozen loop's stationary covariance; the largest over the "
                       "frozen points):", cls="note")
@@ -106,14 +103,17 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
     if noise:
         rows = []
         for r in noise:
-            su, fs = display_unit(unit_of(r["sensor"]))
-            iu, fi = display_unit(unit_of(r["input"]))
-            su, iu = ("" if x in ("", "-") else " " + x for x in (su, iu))
-            rows.append([r["sensor"], f"{_f(r['error_SI'] * fs)}{su}", r["basis"], r["input"],
-                         f"{_f(r['command_SI'] * fi)}{iu}", r["point"]])
+            rows.append([r["sensor"], _shown(r["error_SI"], r["sensor"], unit_of), r["basis"], r["input"],
+                         _shown(r["command_SI"], r["input"], unit_of), r["point"]])
         rep.paragraph("Noise to command: the surface command the law's proportional gains make of a typical "
                       "sensor error (1 sigma), the largest over the frozen points.")
         rep.table(["sensor", "typical error", "basis", "input", "command", "at"], rows)
+
+
+def _shown(value_si: float, name: str, unit_of) -> str:
+    """A value of ``name``'s SI unit in its display unit, with the unit (none for a dimensionless one)."""
+    unit, factor = display_unit(unit_of(name))
+    return f"{_f(value_si * factor)}{'' if unit in ('', '-') else ' ' + unit}"
 
 
 def analysis_report(path: str | Path, *, title: str, eng: dict[str, Any], noise: list[dict[str, Any]],

@@ -36,26 +36,7 @@ __all__ = ["block", "symmetric", "theta_blocks", "upsilon_blocks"]
 def symmetric(lower: list[list[Any]], backend: str):
     """Full symmetric block matrix from its lower blocks (``None`` above)."""
     k = len(lower)
-    rows = []
-    for a in range(k):
-        row = []
-        for b in range(k):
-            row.append(lower[a][b] if b <= a else lower[b][a].T)
-        rows.append(row)
-    if backend == "numpy":
-        return np.block(rows)
-    if backend == "affine":
-        from ..affine import Affine, bmat
-
-        n = next(b.n for row in rows for b in row if isinstance(b, Affine))
-        return bmat(rows, n)
-    if backend == "factored":
-        from ..factored import fbmat
-
-        return fbmat(rows)
-    import cvxpy as cp
-
-    return cp.bmat(rows)
+    return block([[lower[a][b] if b <= a else lower[b][a].T for b in range(k)] for a in range(k)], backend)
 
 
 def block(rows: list[list[Any]], backend: str):
