@@ -242,3 +242,30 @@ def test_a_rate_bound_needs_the_actuator_in_the_design_model():
         synthesize(aug, condition="lti", input_bounds=InputBounds({}, BOX, rates={"u": 1.0}))
     with pytest.raises(Exception, match="rates\\['u'\\] must be a number > 0"):
         InputBounds({}, BOX, rates={"u": -1.0})
+
+
+# -- rate weights in the performance output ------------------------------------------------------------
+
+def test_a_rate_weight_is_the_actuators_rate_in_z_and_slows_the_surface():
+    """model_reference(rate_weights=...) adds w·δ̇ to z: the row equals w times the design model's
+    own derivative of the position (random states and commands); a heavy weight lowers the surface's
+    peak rate from the box's vertices (the loop integrated), at a cost in γ."""
+    aug0 = _lagged_double_integrator()
+    ts = aug0.ts_model
+    ref = ReferenceModel([[-0.5]], [[0.5]], [[1.0]])
+    aug = model_reference(ts, ref, outputs=["pos"], effort_weight=1.0, rate_weights={"u": 3.0})
+    assert aug.n_z == aug0.n_z + 1
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        xi, u = rng.standard_normal(aug.n_a), rng.standard_normal(1)
+        dpos = (ts.A[0] @ xi[:3] + ts.B[0] @ u)[2]
+        assert (aug.Cz[-1] @ xi + aug.Dzu[-1] @ u) == pytest.approx(3.0 * dpos, rel=1e-12)
+    x0s = box_vertices(aug, {"pos": 1.0, "vel": 0.5})
+    peaks = {}
+    for w in (None, 30.0):
+        a = aug0 if w is None else model_reference(ts, ref, outputs=["pos"], effort_weight=1.0, rate_weights={"u": w})
+        d = synthesize(a, condition="quadratic")
+        peaks[w] = (_peak_rate(aug0, d, x0s), d.gamma)
+    assert peaks[30.0][0] < 0.1 * peaks[None][0] and peaks[30.0][1] > peaks[None][1]
+    with pytest.raises(Exception, match="no position state"):
+        model_reference(double_integrator().ts_model, ref, outputs=["pos"], rate_weights={"u": 1.0})

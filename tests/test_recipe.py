@@ -297,3 +297,12 @@ def test_a_landing_recipe_refuses_what_its_runtime_does_not_fly(tmp_path, edit, 
     text = load_recipe("a310_autoland").path.read_text().replace(*edit, 1)
     with pytest.raises(ModelDefinitionError, match=f"field '{field}': the landing runtime flies continuous"):
         load_recipe(_write(tmp_path, text))
+
+
+def test_rate_weights_are_read_and_need_the_actuators_in_the_model(tmp_path):
+    base = load_recipe("f16_mrc_hinf").path.read_text()
+    text = base.replace("effort_weight = 10.0\n", "effort_weight = 10.0\nactuator_lags = true\n"
+                        "rate_weights = { elevator = 1.0 }\n", 1)
+    assert load_recipe(_write(tmp_path, text)).lmi.rate_weights == {"elevator": 1.0}
+    with pytest.raises(ModelDefinitionError, match="lmi.rate_weights' weighs the actuators' rates"):
+        load_recipe(_write(tmp_path, text.replace("actuator_lags = true\n", "")))

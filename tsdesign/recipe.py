@@ -420,6 +420,7 @@ class LMISpec:
     disturbance: dict[str, dict[str, float]] | None = None  # [lmi.disturbance]: w name -> {state: dx/dt per unit}
     h2_bound: float | None = None  # ||T_wz||_2 <= h2_bound (needs [lmi.disturbance])
     sample_time_s: float | None = None  # a sampled (discrete-time) design at this period; the controller flies it
+    rate_weights: dict[str, float] | None = None  # w·(actuator rate) added to z, by input name (lags in the model)
 
 
 @dataclass(frozen=True)
@@ -617,9 +618,13 @@ def _lmi(t: TableReader) -> LMISpec:
     if sample is not None and (region is not None or bounds is not None or h2 is not None):
         raise ModelDefinitionError(f"{t.source}: field 'lmi.sample_time_s' cannot be combined with pole_region, "
                                    "input_bounds or h2_bound")
+    rates = output_weights_spec(t, "rate_weights") if t.has("rate_weights") else None
+    if rates is not None and not lags:
+        raise ModelDefinitionError(f"{t.source}: field 'lmi.rate_weights' weighs the actuators' rates: it needs "
+                                   "actuator_lags = true (the positions as states of the design model)")
     t.finish()
     return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights, in_weights, gain, dist, h2,
-                   sample)
+                   sample, rates)
 
 
 def disturbance_spec(t: TableReader) -> dict[str, dict[str, float]]:

@@ -160,7 +160,7 @@ def augmented_model(recipe: Recipe, step: PolytopeStep, ref, output_weights: lis
     return model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
                            output_weights=own["output_weights"] if output_weights is None else output_weights,
                            input_weights=own["input_weights"] if input_weights is None else input_weights,
-                           disturbance_input=Bd, disturbance_names=names)
+                           disturbance_input=Bd, disturbance_names=names, rate_weights=ls.rate_weights)
 
 
 def disturbance_input(spec: dict[str, dict[str, float]] | None, ts_model,

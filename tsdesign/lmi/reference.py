@@ -186,6 +186,7 @@ def model_reference(
     input_weights: Sequence[float] | None = None,
     disturbance_input: np.ndarray | None = None,
     disturbance_names: Sequence[str] | None = None,
+    rate_weights: dict[str, float] | None = None,
 ) -> AugmentedTS:
     """Build the augmented system of [C] eq. (1) for every vertex of ``ts_model``.
 
@@ -206,6 +207,11 @@ def model_reference(
         The names of w's entries (default ``w1``, ``w2``, ...), kept in the design's record.
     disturbance : (n, n_w) array, optional
         The same as ``disturbance_input`` (its earlier name; give one of the two).
+    rate_weights : {input name: w > 0}, optional
+        Adds w·δ̇ to z for the actuator position δ of each named input (a state ``<input>_position``
+        of a design model with its lags): δ̇ = a ξ + b u is the model's own row, the same at every
+        vertex, so the weight is a high-pass (s·w) weight on the surface's motion with no state of
+        its own (docs/disturbance_channels.md, §5).  In the input's unit per second.
     output_weights : sequence of n_y positive numbers, optional
         W_e in z = [W_e e_i; W_u u] (default: the identity): the relative
         price of each tracked output's integrated error.
@@ -262,9 +268,35 @@ def model_reference(
     else:
         Cz = np.hstack([np.zeros((ny, n + nm)), We])
         Dzu = np.zeros((ny, m))
+    if rate_weights:
+        Cr, Dr = _rate_rows(ts_model, rate_weights, na)
+        Cz, Dzu = np.vstack([Cz, Cr]), np.vstack([Dzu, Dr])
     return AugmentedTS(A=A, Bu=Bu, Bw0=Bw0, Cz=Cz, Dzu=Dzu, Er=Er, C=C, Du=Du, n=n, n_m=nm, n_y=ny,
                        ts_model=ts_model, reference=reference, effort_weight=float(effort_weight),
                        output_names=names, disturbance_names=dnames)
+
+
+def _rate_rows(ts: TSModel, weights: dict[str, float], na: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rows w·(a ξ + b u) of z for the rate of each weighted input's actuator position."""
+    rows_c, rows_d = [], []
+    for u, w in weights.items():
+        pos = f"{u}_position"
+        if u not in ts.input_names:
+            raise InvalidInput(f"rate_weights: {u!r} is not an input of the TS model {list(ts.input_names)}")
+        if pos not in ts.state_names:
+            raise InvalidInput(f"rate_weights: {u!r} has no position state {pos!r} (design with the actuators' "
+                               "lags: [lmi] actuator_lags = true)")
+        if not (isinstance(w, int | float) and np.isfinite(w) and w > 0):
+            raise InvalidInput(f"rate_weights[{u!r}] must be a number > 0, got {w!r}")
+        k = ts.state_names.index(pos)
+        a, b = ts.A[:, k, :], ts.B[:, k, :]
+        if not (np.allclose(a, a[0]) and np.allclose(b, b[0])):
+            raise InvalidInput(f"rate_weights: the row of {pos!r} differs between the vertices")
+        c = np.zeros(na)
+        c[:ts.n_states] = a[0]
+        rows_c.append(w * c)
+        rows_d.append(w * b[0])
+    return np.array(rows_c), np.array(rows_d)
 
 
 def _disturbance(given: np.ndarray | None, old: np.ndarray | None, names: Sequence[str] | None, n: int,
