@@ -367,6 +367,11 @@ def test_cli_compare_end_to_end(tmp_path, capsys):
     cost = res["baselines"][variant]["constraint_cost"]  # what the region costs in γ, against the main design
     assert cost["against"] == "PDC T1-Q" and cost["gamma_without"] == res["design"]["gamma"]
     assert cost["gamma"] == res["baselines"][variant]["gamma"] and cost["ratio"] > 1.0 - 1e-4
+    ce = res["comparison_engineering"]  # every compared law's verdict, or why not (the gain schedule)
+    assert set(ce) == laws - {"PDC T1-Q"} and "note" in ce["gain scheduling"]
+    for law in ("vertex blend", "quadratic", variant):
+        assert ce[law]["all actuators"]["disk_margin_db"] > 0 and ce[law]["all sensors"]["delay_margin_s"] > 0
+    assert "The engineering verdict of every compared law" in html
     for law in laws:
         m = next(iter(res["manoeuvres"].values()))[law]
         assert m["status"] in ("flown", "left the envelope", "numerically unstable", "not converged")

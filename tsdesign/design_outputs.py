@@ -174,6 +174,8 @@ def write_design(out: Path, run, *, compare: bool, timings: dict[str, float], t0
     t2 = time.perf_counter()
     res["engineering"], res["noise_to_command"] = engineering_verdict(design, synth.augmented, step.ts_model,
                                                                       step.plant, recipe)
+    if compare:
+        res["comparison_engineering"] = comparison_verdicts(laws, synth, step, recipe)
     timings["engineering"] = time.perf_counter() - t2
     est = recipe_estimator(recipe, step)
     if est is not None:
@@ -192,6 +194,28 @@ def write_design(out: Path, run, *, compare: bool, timings: dict[str, float], t0
     (out / "results.json").write_text(dumps(res))
     paths["results"] = out / "results.json"
     return paths
+
+
+def comparison_verdicts(laws, synth, step, recipe) -> dict[str, Any]:
+    """The engineering verdict's worst all-loop figures of every compared law with vertex gains (the
+    other conditions, the variants, the vertex blend; :func:`~tsdesign.stages.engineering_verdict`
+    on the same frozen points); a gain schedule's loops are its grid points' own designs, not
+    analysed here (said in the record)."""
+    out: dict[str, Any] = {}
+    for name, d in laws.designs.items():
+        if not hasattr(d, "K") or not isinstance(getattr(d, "K", None), list):
+            out[name] = {"note": "a gain schedule: its frozen loops are its grid points' LTI designs (not analysed "
+                                 "here)"}
+            continue
+        try:
+            eng, _ = engineering_verdict(d, synth.augmented, step.ts_model, step.plant, recipe)
+        except ValueError as exc:  # a law the verdict cannot read (a non-PDC design's X(β)): say why
+            out[name] = {"note": f"not analysed: {exc}"}
+            continue
+        out[name] = {b: {k: eng["worst"][b][k] for k in ("gain_margin_db", "phase_margin_deg", "disk_margin_db",
+                                                         "delay_margin_s")}
+                     for b in ("all actuators", "all sensors") if b in eng["worst"]}
+    return out
 
 
 def _saved_model_text(ts) -> str:

@@ -239,7 +239,7 @@ def frozen_loops(design, aug, points: dict[str, np.ndarray], lags_s: np.ndarray 
                  observer=None) -> list[FrozenLoop]:
     """The frozen loop at every point (name -> β) the verdict reads: the observer-based law's with an
     ``observer``, else the state-feedback law's, sampled when the design is."""
-    sampled = (design.constraints or {}).get("sampled")
+    sampled = (getattr(design, "constraints", None) or {}).get("sampled")
     T = None if sampled is None else float(sampled["sample_time_s"])
     if observer is not None and T is not None:
         raise InvalidInput("the verdict of an observer-based sampled law is not written")
@@ -254,7 +254,7 @@ def analyze_design(design, aug, points: dict[str, np.ndarray], lags_s: np.ndarra
     name -> β), the worst of each break over the points, and the frozen poles' summary.  With an
     ``observer`` (tsdesign.lmi.observer) the loops are the observer-based law's
     (:func:`observer_frozen_loop`)."""
-    sampled = (design.constraints or {}).get("sampled")
+    sampled = (getattr(design, "constraints", None) or {}).get("sampled")
     T = None if sampled is None else float(sampled["sample_time_s"])
     loops = {}
     for fl in frozen_loops(design, aug, points, lags_s, observer):

@@ -330,6 +330,20 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
             head, rows = comparison_rows(results)
             rep.table(head, rows)
         rep.table(["law", "what it is", "design cost"], [[k, v["what"], v["cost"]] for k, v in comparison.items()])
+        ce = (results or {}).get("comparison_engineering")
+        if ce:
+            rep.paragraph("The engineering verdict of every compared law, on the same frozen points as the design's "
+                          "(the worst over the points, every loop at once; docs/margins.md):")
+            rows = []
+            for law, v in ce.items():
+                if "note" in v:
+                    rows.append([law, v["note"], "", "", ""])
+                    continue
+                a, s_ = v.get("all actuators", {}), v.get("all sensors", {})
+                rows.append([law, a.get("disk_margin_db"), a.get("delay_margin_s", 0.0) * 1000,
+                             s_.get("disk_margin_db"), s_.get("delay_margin_s", 0.0) * 1000])
+            rep.table(["law", "all actuators: disk margin dB", "delay margin ms", "all sensors: disk margin dB",
+                       "delay margin ms"], rows)
     else:
         rep.paragraph("No baselines in this recipe (see [baselines]; `tsdesign compare`).")
     rep.heading("Run times")
