@@ -57,6 +57,7 @@ class DesignRun:
     timings: dict[str, float]
     trim: Any = None
     paths: dict[str, Path] = field(default_factory=dict)
+    estimator: Any = None  # [controller] observer's Estimator (stages.recipe_estimator), designed once
 
     @property
     def design(self):
@@ -109,7 +110,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     if ls.actuator_lags:  # the design model carries the actuators' first-order lags (polytope/actuators.py)
         step.ts_model = with_actuator_lags(step.ts_model, actuator_lags(step.plant))
     timings["polytope"] = time.perf_counter() - t0
-    recipe_estimator(recipe, step)  # [controller] observer: its measured set and its LMIs before the design's
+    estimator = recipe_estimator(recipe, step.ts_model, step.plant)  # [controller] observer, before any LMI
     for v in recipe.baselines.variants:  # the variants' bounds and weights checked before any LMI
         input_bounds_for(v.input_bounds, step.ts_model, len(rs.A_m), rs.outputs, step.plant, recipe.path.name)
         recipe_weights(recipe, step, v, "baselines.variants")
@@ -121,9 +122,9 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
         timings["baselines"] = laws.wall_time_s
     t1 = time.perf_counter()
     runs = fly_recipe(recipe, step, synth.reference_model, laws.laws, trim=trim, progress=progress,
-                      t_final_scale=t_final_scale, workers=workers)
+                      t_final_scale=t_final_scale, workers=workers, estimator=estimator)
     timings["closed_loop"] = time.perf_counter() - t1
-    run = DesignRun(recipe, step, synth, laws, runs, timings, trim=trim)
+    run = DesignRun(recipe, step, synth, laws, runs, timings, trim=trim, estimator=estimator)
     with output_folder(final) as tmp:  # complete or not at all (tsdesign/_outputs.py)
         paths = write_design(tmp, run, compare=compare, timings=timings, t0=t0)
     run.paths = {k: final / Path(p).relative_to(tmp) for k, p in paths.items()}
@@ -254,7 +255,7 @@ def fly_saved(recipe_path: str | Path, folder: str | Path, *, progress: bool | N
         flown.name = name
     t0 = time.perf_counter()
     runs = fly_recipe(recipe, step, ReferenceModel(rs.A_m, rs.B_m, rs.C_m), {name: flown}, trim=trim,
-                      progress=progress, t_final_scale=t_final_scale)
+                      progress=progress, t_final_scale=t_final_scale, estimator=recipe_estimator(recipe, ts, plant))
     certified = saved if isinstance(saved, Design) else (design if saved is None else None)
     return SavedFlight(runs, name, certified, ts, recipe, trim, {"closed_loop": time.perf_counter() - t0})
 
@@ -296,5 +297,5 @@ def analyze_saved(recipe_path: str | Path, folder: str | Path, *, law: str | Non
     if design.K and np.shape(design.K[0]) != (ts.n_inputs, aug.n_a):
         raise ModelDefinitionError(f"controller folder {folder}: controller gains are {np.shape(design.K[0])}, the "
                                    f"recipe's augmented system needs {(ts.n_inputs, aug.n_a)} (another recipe?)")
-    eng, noise = engineering_verdict(design, aug, ts, plant, recipe)
+    eng, noise = engineering_verdict(design, aug, ts, plant, recipe, recipe_estimator(recipe, ts, plant))
     return Analysis(recipe, law or f"PDC {design.condition}", eng, noise, design, aug, time.perf_counter() - t0)

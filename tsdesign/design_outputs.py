@@ -12,7 +12,7 @@ import numpy as np
 
 from ._json import dumps
 from .recipe import Recipe
-from .stages import PolytopeStep, engineering_verdict, recipe_estimator
+from .stages import PolytopeStep, engineering_verdict
 
 __all__ = ["LAW_INDEX_FORMAT", "SAVED_KINDS", "saved_kind", "setup_tables", "write_design", "write_laws",
            "write_polytope_outputs", "write_saved_flight"]
@@ -173,17 +173,12 @@ def write_design(out: Path, run, *, compare: bool, timings: dict[str, float], t0
     res["frozen_hinf"] = synth.frozen
     t2 = time.perf_counter()
     res["engineering"], res["noise_to_command"] = engineering_verdict(design, synth.augmented, step.ts_model,
-                                                                      step.plant, recipe)
+                                                                      step.plant, recipe, run.estimator)
     if compare:
-        res["comparison_engineering"] = comparison_verdicts(laws, synth, step, recipe)
+        res["comparison_engineering"] = comparison_verdicts(laws, synth, step, recipe, run.estimator)
     timings["engineering"] = time.perf_counter() - t2
-    est = recipe_estimator(recipe, step)
-    if est is not None:
-        res["observer"] = est.observer.as_dict()
-        res["engineering"]["sensor_set"] = {**res["engineering"]["sensor_set"], "measured": list(est.measured),
-                                            "read_unmeasured": [], "estimated": list(est.estimated),
-                                            "note": "the frozen margins are the observer-based law's, broken at "
-                                                    "the commands and at the measured states"}
+    if run.estimator is not None:
+        res["observer"] = run.estimator.observer.as_dict()
     paths["report"] = design_report(out / "report.html", title=recipe.title, summary=summary, design=design,
                                     polytope_summary=step.summary(), weights_png=weights_png, runs=run.runs,
                                     frozen=synth.frozen, timings=timings,
@@ -196,7 +191,7 @@ def write_design(out: Path, run, *, compare: bool, timings: dict[str, float], t0
     return paths
 
 
-def comparison_verdicts(laws, synth, step, recipe) -> dict[str, Any]:
+def comparison_verdicts(laws, synth, step, recipe, estimator=None) -> dict[str, Any]:
     """The engineering verdict's worst all-loop figures of every compared law with vertex gains (the
     other conditions, the variants, the vertex blend; :func:`~tsdesign.stages.engineering_verdict`
     on the same frozen points); a gain schedule's loops are its grid points' own designs, not
@@ -208,7 +203,7 @@ def comparison_verdicts(laws, synth, step, recipe) -> dict[str, Any]:
                                  "here)"}
             continue
         try:
-            eng, _ = engineering_verdict(d, synth.augmented, step.ts_model, step.plant, recipe)
+            eng, _ = engineering_verdict(d, synth.augmented, step.ts_model, step.plant, recipe, estimator)
         except ValueError as exc:  # a law the verdict cannot read (a non-PDC design's X(β)): say why
             out[name] = {"note": f"not analysed: {exc}"}
             continue

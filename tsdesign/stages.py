@@ -337,11 +337,12 @@ def initial_trim(plant: NonlinearModel, ss):
 
 def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *, trim=None,
                progress: bool | None = None, t_final_scale: float = 1.0,
-               workers: int = 1) -> dict[str, dict[str, Any]]:
+               workers: int = 1, estimator=None) -> dict[str, dict[str, Any]]:
     """Every manoeuvre of the recipe with every law, on the nonlinear plant,
     from ``trim`` (default: the recipe's [simulation] initial trim); the
     flights are independent and run on ``workers`` processes
-    (:mod:`tsdesign.parallel`)."""
+    (:mod:`tsdesign.parallel`).  ``estimator`` (:func:`recipe_estimator`): the PDC laws fly
+    on its estimate."""
     from .parallel import map_tasks
     from .sim.feasibility import reference_feasibility
     from .sim.references import RampSequence
@@ -352,7 +353,6 @@ def fly_recipe(recipe: Recipe, step: PolytopeStep, ref, laws: dict[str, Any], *,
     plant = step.plant
     if trim is None:
         trim = initial_trim(plant, ss)
-    estimator = recipe_estimator(recipe, step)
     y0 = [trim.x[plant.state_names.index(o)] for o in rs.outputs]
     limits = plant.actuators.limits(trim.u)
     tp = trimmable(plant, "the reference-feasibility check")
@@ -399,25 +399,27 @@ def reads_estimate(law) -> bool:
     return isinstance(law, PDCLaw)
 
 
-def recipe_estimator(recipe: Recipe, step: PolytopeStep):
+def recipe_estimator(recipe: Recipe, ts_model: TSModel, plant):
     """The :class:`~tsdesign.sim.estimator.Estimator` of ``[controller] observer`` (None without
-    one): the observer designed on the recipe's TS model (tsdesign.lmi.observer)."""
+    one): the observer designed on the TS model (tsdesign.lmi.observer), its measured states checked
+    against the plant model's ``[sensors]``.  Designed once per run and handed to the flights and
+    the verdict."""
     spec = recipe.controller.observer
     if spec is None:
         return None
     from .lmi.observer import design_observer
     from .sim.estimator import Estimator
 
-    declared = step.plant.sensor_errors
+    declared = plant.sensor_errors
     if declared is not None and any(s not in declared for s in spec.measured):
         bad = [s for s in spec.measured if s not in declared]
         raise ModelDefinitionError(f"{recipe.path.name}: field 'controller.observer.measured': {bad} have no sensor "
                                    f"in the aircraft model's [sensors] ({list(declared)})")
     try:
-        obs = design_observer(step.ts_model, spec.measured, decay_rad_s=spec.decay_rad_s)
+        obs = design_observer(ts_model, spec.measured, decay_rad_s=spec.decay_rad_s)
     except (ValueError, InfeasibleDesign) as exc:
         raise ModelDefinitionError(f"{recipe.path.name}: field 'controller.observer': {exc}") from None
-    return Estimator(step.ts_model, obs)
+    return Estimator(ts_model, obs)
 
 
 def design_one(aug, condition: str, kwargs: dict[str, Any]):
@@ -629,20 +631,17 @@ def actuator_lags_to_add(ts: TSModel, plant) -> np.ndarray | None:
     return np.array([specs[u].time_constant_s if u in specs else 0.0 for u in ts.input_names])
 
 
-def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe) -> tuple[dict[str, Any], list]:
+def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
+                        estimator=None) -> tuple[dict[str, Any], list]:
     """results.json's ``engineering`` and ``noise_to_command`` of a PDC design: its frozen loops'
     margins at :func:`frozen_points`, the plant's actuator lags added where the model lacks them
-    (:func:`~tsdesign.lmi.engineering.analyze_design`)."""
+    (:func:`~tsdesign.lmi.engineering.analyze_design`); with the run's ``estimator``
+    (:func:`recipe_estimator`) the observer-based law's loops (docs/observer.md, §6)."""
     from .lmi.delay import CERTIFIED_DELAY_MAX_S, certified_delay
     from .lmi.engineering import analyze_design, frozen_loops, noise_rms, noise_to_command
 
     points = frozen_points(ts, plant, recipe)
-    spec = recipe.controller.observer
-    observer = None
-    if spec is not None:  # the observer-based law's loops (docs/observer.md, §6)
-        from .lmi.observer import design_observer
-
-        observer = design_observer(ts, spec.measured, decay_rad_s=spec.decay_rad_s)
+    observer = None if estimator is None else estimator.observer
     lags = actuator_lags_to_add(ts, plant)
     eng = analyze_design(design, aug, points, lags, observer=observer)
     taus = plant.sensor_noise_time_constants
@@ -653,6 +652,11 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe) -> tupl
     if T:  # a law flown sampled: the delay its certificate allows (lmi/delay.py)
         eng["certified_delay"] = certified_delay(design, aug, T, max_samples=max(1, int(CERTIFIED_DELAY_MAX_S / T)))
     eng["sensor_set"] = sensor_set(ts, plant)
+    if estimator is not None:  # the law reads the measured states and the estimate of the others
+        eng["sensor_set"] = {**eng["sensor_set"], "measured": list(estimator.measured), "read_unmeasured": [],
+                             "estimated": list(estimator.estimated),
+                             "note": "the frozen margins are the observer-based law's, broken at the commands and "
+                                     "at the measured states"}
     return eng, noise_to_command(design, aug, points, plant.sensor_errors)
 
 
