@@ -1,8 +1,10 @@
 """Dryden turbulence (tsdesign.landing.turbulence): the closed-form discretisation against
 Van Loan's exponential, the samples' correlation against the Dryden formulas (exactly, from
 the recursion's own covariance, and statistically from a long series), the low-altitude
-scales, the mean-wind frame, the stacked field against each run's interpolated by hand, and a
-batched closed loop driven by a time-varying wind against the single-run runtime."""
+scales, the Gauss–Markov recursion of one series (compiled) against the same arithmetic on
+Python floats and against the batch's rows, the mean-wind frame, the stacked field against
+each run's interpolated by hand, and a batched closed loop driven by a time-varying wind against
+the single-run runtime."""
 
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from tsdesign.landing.turbulence import (
     dryden_correlation,
     dryden_scales,
     dryden_series,
+    gauss_markov,
     unit_processes,
 )
 
@@ -259,3 +262,18 @@ def test_the_batch_rate_is_the_slope_of_each_cell_and_zero_once_held():
     assert np.any(batch.rate(np.array([0.3, 0.3])) != 0.0)
     lon = Turbulence.of(fields, columns=(0, 2))
     np.testing.assert_array_equal(lon.rate(np.array([1.0, 1.0])), batch.rate(np.array([1.0, 1.0]))[:, [0, 2]])
+
+
+def test_one_gauss_markov_series_is_the_recursion_and_the_batchs_column_bit_for_bit():
+    rng = np.random.default_rng(5)
+    for a in (np.full(400, math.exp(-0.05 / 2.5)), rng.uniform(0.05, 0.999, 400), np.zeros(0)):
+        xi = rng.standard_normal(a.size + 1)
+        x, want = float(xi[0]), [float(xi[0])]
+        for k in range(a.size):  # the docstring's recursion, written out on Python floats
+            x = float(a[k]) * x + math.sqrt(1.0 - float(a[k]) ** 2) * float(xi[k + 1])
+            want.append(x)
+        got = gauss_markov(a, xi)
+        assert got.shape == (a.size + 1,)
+        assert np.array_equal(got, np.array(want))
+        batch = gauss_markov(np.stack([a, a[::-1]], axis=1), np.stack([xi, xi[::-1]], axis=1))
+        assert np.array_equal(batch[:, 0], got)

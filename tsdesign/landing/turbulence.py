@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import scipy.linalg
 
@@ -187,19 +188,32 @@ def gauss_markov(a: np.ndarray, xi: np.ndarray) -> np.ndarray:
     x_{k+1} = a_k x_k + √(1 − a_k²) ξ_{k+1} (a (K,), ξ (K + 1,) standard normal): with
     a = e^{−Δt/T} the exact samples of 1/(1 + Ts) white noise scaled to unit variance.
     a (K, R) and ξ (K + 1, R): R independent series (a batch's runs), each the same
-    numbers as alone."""
+    numbers as alone (one series runs compiled, :func:`_gauss_markov_series`: the same two
+    products and one sum per sample as the batch's rows)."""
     a, xi = np.asarray(a, dtype=float), np.asarray(xi, dtype=float)
     b = np.sqrt(1.0 - a * a)
-    if a.ndim == 1:  # one series: the recursion on Python floats (numpy's per-call cost would dominate)
-        av, bv, e = a.tolist(), b.tolist(), xi.tolist()
-    else:  # a batch: one contiguous row of every series per step
-        av, bv, e = np.ascontiguousarray(a), np.ascontiguousarray(b), np.ascontiguousarray(xi)
+    if a.ndim == 1:
+        out = np.empty(a.size + 1)
+        _gauss_markov_series(np.ascontiguousarray(a), np.ascontiguousarray(b), np.ascontiguousarray(xi), out)
+        return out
+    av, bv, e = np.ascontiguousarray(a), np.ascontiguousarray(b), np.ascontiguousarray(xi)  # one row per step
     x = e[0]
     out = [x]
     for k in range(len(av)):
         x = av[k] * x + bv[k] * e[k + 1]
         out.append(x)
     return np.array(out)
+
+
+@numba.njit(cache=True)
+def _gauss_markov_series(a, b, e, out):
+    """:func:`gauss_markov`'s recursion of one series into ``out`` (K + 1,) (a campaign draws
+    five per run: as a Python loop it was a tenth of a protocol batch's time)."""
+    x = e[0]
+    out[0] = x
+    for k in range(a.size):
+        x = a[k] * x + b[k] * e[k + 1]
+        out[k + 1] = x
 
 
 def unit_processes(T: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
