@@ -306,3 +306,31 @@ def test_rate_weights_are_read_and_need_the_actuators_in_the_model(tmp_path):
     assert load_recipe(_write(tmp_path, text)).lmi.rate_weights == {"elevator": 1.0}
     with pytest.raises(ModelDefinitionError, match="lmi.rate_weights' weighs the actuators' rates"):
         load_recipe(_write(tmp_path, text.replace("actuator_lags = true\n", "")))
+
+
+def test_coverage_is_read_and_every_corner_is_checked_before_any_work(tmp_path, capsys):
+    """[lmi.coverage]: aircraft keys with [low, high]; a bad range, too many keys, or a corner the
+    aircraft file refuses stop the design with one line naming the field, before any sampling."""
+    from tsdesign.stages import coverage_corners
+
+    base = load_recipe("f16_mrc_hinf").path.read_text()
+    cov = '[lmi.coverage]\n"mass.mass_slug" = [600.0, 680.0]\n"mass.xcg_mac" = [0.30, 0.38]\n\n[controller]'
+    rec = load_recipe(_write(tmp_path, base.replace("[controller]", cov, 1)))
+    assert rec.lmi.coverage == {"mass.mass_slug": (600.0, 680.0), "mass.xcg_mac": (0.30, 0.38)}
+    corners = coverage_corners(rec)
+    assert [c[1] for c in corners] == [{"mass.mass_slug": a, "mass.xcg_mac": b}
+                                       for a in (600.0, 680.0) for b in (0.30, 0.38)]
+    assert corners[0][0] == "mass_slug=600 xcg_mac=0.3"
+    with pytest.raises(ModelDefinitionError, match=r"lmi.coverage.mass.mass_slug' must have lower < upper"):
+        load_recipe(_write(tmp_path, base.replace("[controller]", cov.replace("[600.0, 680.0]", "[680.0, 600.0]"), 1)))
+    four = cov.replace('[lmi.coverage]\n', '[lmi.coverage]\n"a.b" = [0, 1]\n"c.d" = [0, 1]\n')
+    with pytest.raises(ModelDefinitionError, match="1 to 3 aircraft keys"):
+        load_recipe(_write(tmp_path, base.replace("[controller]", four, 1)))
+    unknown = _write(tmp_path, base.replace("[controller]", cov.replace("mass.xcg_mac", "mass.xcg_typo"), 1))
+    with pytest.raises(ModelDefinitionError, match="lmi.coverage': the corner"):
+        coverage_corners(load_recipe(unknown))
+    capsys.readouterr()
+    assert main(["design", str(unknown), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "lmi.coverage" in err[0] and "xcg_typo" in err[0]
+    assert not (tmp_path / "o").exists()

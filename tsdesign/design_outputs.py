@@ -71,7 +71,7 @@ def design_scope(recipe, step, design, *, saved: bool = False):
     """What the certificate of a recipe's design covers beside what its flights include
     (:class:`~tsdesign.report.scope.Scope`); ``step`` needs ``tp``, ``ts_model`` and ``plant``
     (``saved``: the TS model of a saved folder, whatever made it)."""
-    from .report.scope import Scope
+    from .report.scope import Scope, coverage_phrase
 
     ls = recipe.require("lmi")
     kind = "saved TS model" if saved else "TP polytope" if step.tp is not None else "sector-nonlinearity model"
@@ -101,7 +101,8 @@ def design_scope(recipe, step, design, *, saved: bool = False):
     return Scope(certifies=design.certifies if design is not None else None,
                  model=f"the {kind}, {step.ts_model.n_vertices} vertices, in its premises' box",
                  plant=f"the nonlinear {recipe.plant.aircraft} aircraft", actuator_lags=ls.actuator_lags,
-                 flown_actuators=flown, constraints=constraints, exogenous=exogenous, **sampling)
+                 flown_actuators=flown, constraints=constraints, exogenous=exogenous,
+                 design_dispersions=coverage_phrase(design.constraints if design is not None else None), **sampling)
 
 
 LAW_INDEX_FORMAT = "tsdesign.controllers/1"

@@ -421,6 +421,10 @@ class LMISpec:
     h2_bound: float | None = None  # ||T_wz||_2 <= h2_bound (needs [lmi.disturbance])
     sample_time_s: float | None = None  # a sampled (discrete-time) design at this period; the controller flies it
     rate_weights: dict[str, float] | None = None  # w·(actuator rate) added to z, by input name (lags in the model)
+    coverage: dict[str, tuple[float, float]] | None = None  # [lmi.coverage]: aircraft key -> (low, high)
+
+
+COVERAGE_MAX_KEYS = 3  # 2^3 = 8 corners, each sampled like the nominal aircraft (its cost is said first)
 
 
 @dataclass(frozen=True)
@@ -622,9 +626,25 @@ def _lmi(t: TableReader) -> LMISpec:
     if rates is not None and not lags:
         raise ModelDefinitionError(f"{t.source}: field 'lmi.rate_weights' weighs the actuators' rates: it needs "
                                    "actuator_lags = true (the positions as states of the design model)")
+    cover = coverage_spec(t.table("coverage")) if t.has("coverage") else None
     t.finish()
     return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights, in_weights, gain, dist, h2,
-                   sample, rates)
+                   sample, rates, cover)
+
+
+def coverage_spec(t: TableReader) -> dict[str, tuple[float, float]]:
+    """``[lmi.coverage]``: the aircraft file's keys to cover, each ``[low, high]`` in the file's own
+    units (``"mass.mass_kg" = [130000.0, 170000.0]``): the LMIs are imposed on the TS model of the
+    aircraft at every corner of that box too (tsdesign.lmi.coverage).  The keys are checked against
+    the aircraft file before any sampling."""
+    out: dict[str, tuple[float, float]] = {}
+    for key in t.keys():
+        out[key] = t.interval(key)
+    t.finish()
+    if not out or len(out) > COVERAGE_MAX_KEYS:
+        raise ModelDefinitionError(f"{t.source}: table '{t.prefix.rstrip('.')}' must give 1 to {COVERAGE_MAX_KEYS} "
+                                   f"aircraft keys to cover (2^k corners), got {len(out)}")
+    return out
 
 
 def disturbance_spec(t: TableReader) -> dict[str, dict[str, float]]:

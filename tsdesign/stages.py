@@ -33,11 +33,13 @@ from .polytope import (
 from .polytope.actuators import POSITION_SUFFIX
 from .recipe import Recipe, load_recipe
 
-__all__ = ["ComparisonStep", "PolytopeStep", "SynthesisStep", "actuator_lags", "augmented_model", "build_polytope",
-           "check_before_work", "check_flight_cost", "check_time_scale", "compare_laws", "constraint_costs",
+__all__ = ["ComparisonStep", "CoveredCorner", "PolytopeStep", "SynthesisStep", "actuator_lags", "augmented_model",
+           "build_polytope", "check_before_work", "check_flight_cost", "check_time_scale", "compare_laws",
+           "constraint_costs",
            "design_one", "fly_one", "fly_recipe", "initial_trim", "input_bounds_for", "law_file_stem", "law_files",
            "law_offsets", "ordered_weights", "plant_offsets", "recipe_weights", "synthesis_step", "synthesize_recipe",
-           "trim_family_of", "trimmable", "frozen_points", "actuator_lags_to_add", "engineering_verdict",
+           "trim_family_of", "trimmable", "coverage_corners", "coverage_models",
+           "frozen_points", "actuator_lags_to_add", "engineering_verdict",
            "unit_lookup"]
 
 
@@ -126,8 +128,10 @@ def load_and_build_polytope(path: str | Path, *, progress: bool | None = None) -
     return build_polytope(load_recipe(path), progress=progress)
 
 
-def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | None = None):
-    """(AugmentedTS, Design) of the recipe's [reference] and [lmi]."""
+def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | None = None,
+                      covered: list | None = None):
+    """(ReferenceModel, AugmentedTS, Design) of the recipe's [reference] and [lmi]; ``covered`` (a
+    list) receives the [lmi.coverage] corners (:class:`CoveredCorner`) the design covers."""
     from .lmi import ReferenceModel, synthesize
 
     rs = recipe.require("reference")
@@ -139,25 +143,110 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
                                    f"model {step.ts_model.state_names}")
     aug = augmented_model(recipe, step, ref)
     bounds = input_bounds_for(ls.input_bounds, step.ts_model, ref.n_states, rs.outputs, step.plant, recipe.path.name)
+    covers = coverage_models(recipe, step, progress=progress) if ls.coverage else []
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
                         relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
                         input_bounds=bounds, gain_bound=ls.gain_bound, h2_bound=ls.h2_bound,
-                        sample_time_s=ls.sample_time_s)
+                        sample_time_s=ls.sample_time_s,
+                        coverage=[augmented_model(recipe, step, ref, ts_model=c.ts_model) for c in covers] or None,
+                        coverage_labels=[c.label for c in covers] or None)
+    if covers and design.constraints.get("coverage") is not None:
+        design.constraints["coverage"]["corners"] = [c.as_dict() for c in covers]
+    if covered is not None:
+        covered.extend(covers)
     return ref, aug, design
 
 
+@dataclass
+class CoveredCorner:
+    """The aircraft at one corner of ``[lmi.coverage]``: its overrides, its TS model on the nominal
+    weighting functions (:func:`tsdesign.polytope.tp.tp_project`) and the projection's residual."""
+
+    label: str
+    overrides: dict[str, float]
+    ts_model: TSModel
+    projection_residual: dict[str, float]
+    sampling_s: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"label": self.label, "overrides": dict(self.overrides),
+                "projection_residual": dict(self.projection_residual), "sampling_s": round(self.sampling_s, 3)}
+
+
+def coverage_corners(recipe: Recipe) -> list[tuple[str, dict[str, float]]]:
+    """(label, aircraft overrides) of every corner of ``[lmi.coverage]`` (none without it); each
+    corner's aircraft is loaded here (unknown keys and non-physical values refused before any work)."""
+    import itertools
+
+    from .aircraft import load_aircraft
+
+    ls = recipe.lmi
+    if ls is None or not ls.coverage:
+        return []
+    where = f"{recipe.path.name}: table 'lmi.coverage'"
+    poly = recipe.polytope
+    if poly is None or poly.method != "tp":
+        raise ModelDefinitionError(f"{where} covers the aircraft's dispersions on a TP model's weighting functions "
+                                   "(polytope.method = 'tp'); a sector model's weights depend on the parameters")
+    keys = list(ls.coverage)
+    out = []
+    for corner in itertools.product(*(ls.coverage[k] for k in keys)):
+        over = {**(recipe.plant.overrides or {}), **dict(zip(keys, corner, strict=True))}
+        try:
+            load_aircraft(recipe.plant.aircraft, overrides=over)
+        except TsdesignError as exc:
+            raise ModelDefinitionError(f"{where}: the corner {dict(zip(keys, corner, strict=True))}: {exc}") from None
+        out.append((" ".join(f"{k.rsplit('.', 1)[-1]}={v:g}" for k, v in zip(keys, corner, strict=True)),
+                    dict(zip(keys, corner, strict=True))))
+    return out
+
+
+def coverage_models(recipe: Recipe, step: PolytopeStep, *, progress: bool | None = None) -> list[CoveredCorner]:
+    """The TS model of the aircraft at every corner of ``[lmi.coverage]``: the corner's plant, its
+    own trim family and Jacobians on the nominal grid (each costs the nominal polytope's sampling),
+    written on the nominal weighting functions (:func:`tsdesign.polytope.tp.tp_project`), with the
+    actuators' lags when the design model has them."""
+    import dataclasses
+
+    from .polytope import with_actuator_lags
+    from .polytope.tp import tp_project
+
+    ls, spec = recipe.require("lmi"), recipe.require("polytope")
+    if step.tp is None:
+        raise ModelDefinitionError(f"{recipe.path.name}: table 'lmi.coverage' needs the TP model's weighting "
+                                   "functions (polytope.method = 'tp')")
+    where = f"{recipe.path.name}: lmi.coverage"
+    out = []
+    for label, corner in coverage_corners(recipe):
+        t0 = time.perf_counter()
+        plant_spec = dataclasses.replace(recipe.plant, overrides={**(recipe.plant.overrides or {}), **corner})
+        plant = plant_spec.build()
+        fam = trim_family_of(plant, spec, where)
+        tp_plant = trimmable(plant, where)
+        sampler = JacobianSampler(plant, spec.params, nearest_trim(fam, airspeed=tp_plant.speed_state,
+                                                                   altitude=tp_plant.altitude_state),
+                                  side=spec.jacobian_side)
+        ts, residual = tp_project(step.tp, sampler, progress=progress)
+        if ls.actuator_lags:
+            ts = with_actuator_lags(ts, actuator_lags(plant))
+        out.append(CoveredCorner(label, corner, ts, residual, time.perf_counter() - t0))
+    return out
+
+
 def augmented_model(recipe: Recipe, step: PolytopeStep, ref, output_weights: list[float] | None = None,
-                    input_weights: list[float] | None = None):
+                    input_weights: list[float] | None = None, ts_model: TSModel | None = None):
     """The recipe's augmented TS model (its [lmi] effort, output and input weights);
     ``output_weights`` (in the order of the tracked outputs) and ``input_weights``
     (in the order of the inputs) replace the recipe's, as a ``[[baselines.variants]]``
-    entry does; what is not given stays the recipe's."""
+    entry does; what is not given stays the recipe's.  ``ts_model``: another TS model with the
+    step's states (a covered corner's, :func:`coverage_models`) in place of the step's."""
     from .lmi import model_reference
 
     rs, ls = recipe.require("reference"), recipe.require("lmi")
     own = recipe_weights(recipe, step)
-    Bd, names = disturbance_input(ls.disturbance, step.ts_model, recipe.path.name)
-    return model_reference(step.ts_model, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
+    ts = step.ts_model if ts_model is None else ts_model
+    Bd, names = disturbance_input(ls.disturbance, ts, recipe.path.name)
+    return model_reference(ts, ref, outputs=list(rs.outputs), effort_weight=ls.effort_weight,
                            output_weights=own["output_weights"] if output_weights is None else output_weights,
                            input_weights=own["input_weights"] if input_weights is None else input_weights,
                            disturbance_input=Bd, disturbance_names=names, rate_weights=ls.rate_weights)
@@ -305,6 +394,7 @@ def check_before_work(recipe: Recipe, rs):
                     raise ModelDefinitionError(
                         f"{recipe.path.name}: field 'simulation.initial': the initial trim has {name} = {v:.6g} "
                         f"(SI), outside the polytope domain [{lo:.6g}, {hi:.6g}] of 'polytope.domain'")
+    coverage_corners(recipe)  # [lmi.coverage]: every corner's aircraft loads (keys, ranges) before any sampling
     return plant, ss, trim
 
 
@@ -518,11 +608,18 @@ def synthesis_step(recipe: Recipe, step: PolytopeStep, *, progress: bool | None 
     from .lmi.analysis import pole_summary
 
     t0 = time.perf_counter()
-    ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
+    covers: list[CoveredCorner] = []
+    ref, aug, design = synthesize_recipe(recipe, step, progress=progress, covered=covers)
     t1 = time.perf_counter()
     fz = frozen_hinf(design, aug, 3)
     frozen = {"points": fz["points"], "max": fz["max"], "median": float(np.median(fz["norms"])),
               "unstable": fz["unstable"], "poles": pole_summary(fz["poles"])}
+    if covers and (design.constraints or {}).get("coverage") is not None:  # the same check on every corner's loops
+        frozen["coverage"] = {}
+        for c in covers:
+            fc = frozen_hinf(design, augmented_model(recipe, step, ref, ts_model=c.ts_model), 3)
+            frozen["coverage"][c.label] = {"max": fc["max"], "unstable": fc["unstable"],
+                                           "median": float(np.median(fc["norms"]))}
     return SynthesisStep(ref, aug, design, frozen, {"lmi": t1 - t0, "frozen_hinf": time.perf_counter() - t1},
                          frozen_poles=fz["poles"])
 

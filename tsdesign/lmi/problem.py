@@ -19,12 +19,12 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from .conditions.base import LMI, Condition
+from .coverage import scaled_by
 from .reference import AugmentedTS
 from .sdp import SOLVER_NAME
 from .sdp_cvxpy import TsdesignIPM
@@ -118,9 +118,7 @@ def balanced(aug: AugmentedTS) -> tuple[AugmentedTS, np.ndarray]:
     d = balance_vector(G)
     d = d[:na] / d[na]  # the port keeps its scale
     t = 1.0 / d  # xi = T xi_s with xi_s = D xi, D = T^-1
-    scaled = replace(aug, A=aug.A * t[None, None, :] * d[None, :, None], Bu=aug.Bu * d[None, :, None],
-                     Bw0=aug.Bw0 * d[None, :, None], Cz=aug.Cz * t[None, :])
-    return scaled, t
+    return scaled_by(aug, t), t
 
 
 def values_of(V: dict[str, Any], value: Callable[[Any], Any] = lambda obj: obj.value) -> dict[str, Any]:

@@ -26,6 +26,7 @@ from ..progress import progress_bar
 from ..status import design_status
 from .certificate import Certificate
 from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition, sampled_condition
+from .coverage import CoveredCondition, check_coverage, scaled_by
 from .design_record import Design, DesignStatus
 from .direct import DirectProblem, direct_supported
 from .gain_bounds import GainBound
@@ -70,6 +71,8 @@ def synthesize(
     gain_bound: float | GainBound | None = None,
     h2_bound: float | None = None,
     sample_time_s: float | None = None,
+    coverage: Sequence[AugmentedTS] | None = None,
+    coverage_labels: Sequence[str] | None = None,
 ) -> Design:
     """Synthesise and verify a model-reference H∞ controller.
 
@@ -134,6 +137,14 @@ def synthesize(
         exact discretisation, :mod:`tsdesign.lmi.sampled`; the discrete bounded-real lemma), so
         γ bounds the sampled loop's ℓ2 gain.  The gains act on ξ at the samples; fly the law
         with ``[controller] sample_time_s`` equal to T.  Recorded in ``Design.constraints``.
+    coverage : sequence of AugmentedTS, optional
+        Further vertex sets of the same TS rules and weighting functions (the aircraft at the
+        corners of its mass, c.g. and density dispersions): the condition's LMIs are imposed on
+        each with the same variables, so the law and its certificate cover every plant in the
+        convex hull of the nominal and covered sets (:mod:`tsdesign.lmi.coverage`, eq. C-1 of
+        docs/coverage.md).  Recorded in ``Design.constraints``.
+    coverage_labels : sequence of str, optional
+        The covered sets' names in the LMIs (``X[1]@label``) and the record (default cover1, ...).
 
     Returns
     -------
@@ -146,6 +157,7 @@ def synthesize(
     if bad:
         raise InvalidInput(f"synthesize: the augmented system's {', '.join(bad)} have non-finite entries (NaN or "
                            "inf); check the TS model's vertices and the reference model")
+    covers, cover_labels = check_coverage(aug, coverage, coverage_labels) if coverage is not None else ([], [])
     cond = make_condition(condition, phi=phi, relaxation=relaxation)
     if sample_time_s is not None:
         cond = sampled_condition(cond)
@@ -155,10 +167,11 @@ def synthesize(
     if margin is not None and not margin > 0:
         raise InvalidInput(f"margin (the back-off fraction) must be > 0, got {margin}")
     r = aug.r
-    if sample_time_s is not None:
-        cond.check(discretize(aug, sample_time_s))  # the sample time's own check, before any work
-    else:
-        cond.check(aug)
+    for a in [aug, *covers]:
+        if sample_time_s is not None:
+            cond.check(discretize(a, sample_time_s))  # the sample time's own check, before any work
+        else:
+            cond.check(a)
     if h2_bound is not None:
         cond = cond.with_h2_bound(H2Bound.for_design(h2_bound, aug))
     resolved = input_bounds.resolve(aug) if input_bounds is not None else None
@@ -180,14 +193,18 @@ def synthesize(
     tvec = np.ones(aug.n_a)
     if scaling:
         aug, tvec = balanced(aug)
+        covers = [scaled_by(c, tvec) for c in covers]  # the nominal's coordinates: one X, one law
     if sample_time_s is not None:  # the balanced coordinates commute with the discretisation (sampled.py)
         aug = discretize(aug, sample_time_s)
+        covers = [discretize(c, sample_time_s) for c in covers]
     if resolved is not None:
         cond = cond.with_input_bounds(resolved.scaled(tvec))
     gb = None
     if gain_bound is not None:
         gb = gain_bound if isinstance(gain_bound, GainBound) else GainBound(gain_bound)
         cond = cond.with_gain_bound(gb.resolve(aug, tvec))
+    if covers:
+        cond = CoveredCondition(cond, covers, cover_labels)
     t0 = time.perf_counter()
     prob = _problem(aug, cond, strictness, solver, opts, assembly)
     timing = {"compile": time.perf_counter() - t0, "solve": 0.0}
@@ -265,7 +282,7 @@ def synthesize(
                   citations=cond.citations(), n_lmis=prob.n_lmis, lmi_size=prob.lmi_size,
                   relaxation=cond.relaxation_used, mu_search=trials, partition_sizes=(aug.n, aug.n_m, aug.n_y),
                   strictness=strictness, solver_options=dict(opts),
-                  constraints=_constraints(cond, input_bounds, level, sample_time_s))
+                  constraints=_constraints(cond, input_bounds, level, sample_time_s, cover_labels))
     if not verified:
         last_check = outcomes[trials[-1]["mu"]][4]
         design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check, level,
@@ -327,8 +344,13 @@ def _problem(aug: AugmentedTS, cond: Condition, strictness: float, solver: str, 
 
 
 def _constraints(cond: Condition, bounds: InputBounds | None, level: float | None,
-                 sample_time_s: float | None = None) -> dict[str, Any]:
+                 sample_time_s: float | None = None, cover_labels: Sequence[str] = ()) -> dict[str, Any]:
     out: dict[str, Any] = {}
+    if cover_labels:
+        out["coverage"] = {"covered": list(cover_labels), "vertex_sets": 1 + len(cover_labels),
+                           "certifies": "the bound and the certificate for every plant in the convex hull of the "
+                                        "nominal and covered vertex sets (same weighting functions, constant "
+                                        "parameters; docs/coverage.md)"}
     if getattr(cond, "sampled", False):
         out["sampled"] = {"sample_time_s": float(sample_time_s),
                           "certifies": "the l2 gain of the sampled TS model (exact ZOH discretisation of every "

@@ -38,7 +38,7 @@ from .hosvd import hosvd_modes, mode_product, truncation_ranks
 from .hulls import HULLS, hull_weights
 from .ts_model import GridWeights, TPFunction, TSModel
 
-__all__ = ["JacobianSampler", "TPResult", "check_grid_memory", "nearest_trim", "tp_transform"]
+__all__ = ["JacobianSampler", "TPResult", "check_grid_memory", "nearest_trim", "tp_project", "tp_transform"]
 
 _CHUNK = 8192  # grid points per sampling batch (bounds the memory of 21^4 grids)
 
@@ -413,3 +413,58 @@ def tp_transform(
         ts.info["sampler"] = {"params": list(sampler.params), "side": sampler.side,
                               "equilibria": getattr(sampler.equilibria, "description", "user callable")}
     return res
+
+
+def tp_project(result: TPResult, source: Callable | JacobianSampler, *, progress: bool | None = None
+               ) -> tuple[TSModel, dict[str, float]]:
+    """Another plant on ``result``'s grid, written on ``result``'s weighting functions: its sampled
+    matrices S' (a :class:`JacobianSampler` of the other aircraft, or a qLPV ``lpv(P) -> (A, B)``
+    as :func:`tp_transform` takes) times the nominal model's (hull) weighting matrices' pseudo-
+    inverses, S' ×_k W_k⁺ — the operation that gave the nominal vertices, hence the least-squares
+    fit of S' on the grid by Σβ_i(p)[A_i B_i] (docs/coverage.md §2).  Returns the TS model (the
+    nominal's modes, names and premises; the other plant's vertices, no offsets) and its residual on
+    the grid (max and mean ‖[A B] − [Â B̂]‖₂, relative Frobenius): the part of the other plant no
+    certificate on these weights covers.
+
+    Used by the LMIs' coverage of the dispersions (:mod:`tsdesign.lmi.coverage`): the aircraft at
+    a corner of its mass, c.g. or density range, sampled like the nominal one."""
+    ts = result.ts_model
+    n, m = len(ts.state_names), len(ts.input_names)
+    if isinstance(source, JacobianSampler):
+        if tuple(source.params) != tuple(ts.premise_states or ()):
+            raise InvalidInput(f"tp_project: the sampler's parameters {tuple(source.params)} are not the TP model's "
+                               f"premises {tuple(ts.premise_states or ())}")
+        if (source.model.n_states, source.model.n_inputs) != (n, m):
+            raise InvalidInput(f"tp_project: the plant has {source.model.n_states} states and "
+                               f"{source.model.n_inputs} inputs, the TP model {n} and {m}")
+    axes = result.grid
+    Ns = [a.size for a in axes]
+    mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+    if isinstance(source, JacobianSampler):
+        smp = source(mesh, progress=progress)
+        A, B = smp["A"], smp["B"]
+    else:
+        A, B = (np.asarray(v, dtype=float) for v in source(mesh))
+        if A.shape != (mesh.shape[0], n, n) or B.shape != (mesh.shape[0], n, m):
+            raise InvalidInput(f"tp_project: lpv(P) must return A ({mesh.shape[0]}, {n}, {n}) and B "
+                               f"({mesh.shape[0]}, {n}, {m}), got {A.shape} and {B.shape}")
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+        raise InvalidInput("tp_project: the other plant's sampled matrices contain non-finite values")
+    xs = np.asarray(result.scale["x"], dtype=float) if result.scale else np.ones(n)
+    us = np.asarray(result.scale["u"], dtype=float) if result.scale else np.ones(m)
+    S = np.concatenate([A * xs[None, None, :] / xs[None, :, None], B * us[None, None, :] / xs[None, :, None]],
+                       axis=-1).reshape(*Ns, n, n + m)
+    core = S
+    for k, mode in enumerate(ts.modes):
+        core = mode_product(core, np.linalg.pinv(mode.values), k)
+    V = core.reshape(-1, n, n + m)
+    Av = V[:, :, :n] * xs[None, :, None] / xs[None, None, :]
+    Bv = V[:, :, n:] * xs[None, :, None] / us[None, None, :]
+    out = TSModel(Av, Bv, ts.modes, ts.state_names, ts.input_names, premise_states=ts.premise_states)
+    AB = np.concatenate([A, B], axis=-1)
+    AB_hat = np.concatenate([*out.evaluate(mesh, outside="clamp")], axis=-1)
+    e = np.linalg.norm(AB - AB_hat, ord=2, axis=(1, 2))
+    residual = {"max_2norm": float(e.max()), "mean_2norm": float(e.mean()),
+                "relative_frobenius": float(np.linalg.norm(AB - AB_hat) / max(np.linalg.norm(AB), 1e-300))}
+    out.info.update({"builder": "tp_project", "projection_residual": residual})
+    return out, residual

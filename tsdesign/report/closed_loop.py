@@ -246,6 +246,16 @@ def design_report(path: str | Path, *, title: str, summary: dict[str, Any], desi
             rep.paragraph(f"Frozen-weight closed-loop H-infinity norm (python-control) on {frozen['points']} "
                           f"weight vectors: max {frozen['max']:.4g}, median {frozen['median']:.4g}, against "
                           f"gamma = {design.gamma:.4g}.")
+            if frozen.get("coverage"):
+                cov = (design.constraints or {}).get("coverage") or {}
+                res = {c["label"]: c["projection_residual"] for c in cov.get("corners", [])}
+                rep.paragraph("The covered corners of [lmi.coverage] (docs/coverage.md): the same check on each "
+                              "corner's TS model (its Jacobians fitted on the nominal weighting functions; the fit's "
+                              "residual is outside the certificate).")
+                fit = {k: r.get("relative_frobenius", "-") for k, r in res.items()}
+                rep.table(["corner", "frozen max", "median", "unstable", "fit residual (rel. Frobenius)"],
+                          [[name, v["max"], v["median"], v["unstable"], fit.get(name, "-")]
+                           for name, v in frozen["coverage"].items()])
     if scope is not None:
         rep.paragraph("What the certificate covers, and what the flights add:")
         rep.table(SCOPE_HEADER, scope_rows(scope))

@@ -23,7 +23,7 @@ from ..landing.risk import violation_table
 from ..landing.touchdown import sink_rate_of
 from ..layout import display_unit
 from .html import HtmlReport, figure_png
-from .scope import SCOPE_HEADER, Scope, scope_rows
+from .scope import SCOPE_HEADER, Scope, coverage_phrase, scope_rows
 
 __all__ = ["landing_report", "requirement_usage", "touchdown_figure", "trajectory_figure", "worst_runs"]
 
@@ -418,7 +418,8 @@ def _scope(design, law_info, fed: str, turbulence: str, wind_profile: str, later
                  actuator_lags=lags, flown_actuators="first-order lags, position and rate limits",
                  law_reads=fed, flown_disturbances=flown, constraints=constraints,
                  dispersions="the benchmark's: mass, c.g., winds, glide slope, beam offset, runway slope "
-                             "(see Dispersions)")
+                             "(see Dispersions)",
+                 design_dispersions=coverage_phrase(getattr(design, "constraints", None)))
 
 
 def _benchmark_outputs(rep: HtmlReport, nominal: list[dict[str, Any]]) -> None:

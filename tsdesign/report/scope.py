@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Scope", "scope_rows", "SCOPE_HEADER"]
+__all__ = ["Scope", "coverage_phrase", "scope_rows", "SCOPE_HEADER"]
 
 SCOPE_HEADER = ["aspect", "in the certificate (the LMIs)", "in the flights of this report"]
 
@@ -45,6 +45,8 @@ class Scope:
         Pole-region and input-bound constraints of the design ("" if none).
     design_sampling, flown_sampling : str
         The sampling in the certificate and in the flights.
+    design_dispersions : str
+        The aircraft the certificate covers (:func:`coverage_phrase` of the design's constraints).
     """
 
     certifies: str | None
@@ -59,6 +61,24 @@ class Scope:
     constraints: str = ""
     design_sampling: str = "none: a continuous-time law"
     flown_sampling: str = "none: the law evaluated continuously"
+    design_dispersions: str = "none: one polytope"
+
+
+def coverage_phrase(constraints: dict | None) -> str:
+    """What a design's certificate covers of the aircraft's dispersions (its ``constraints``'
+    "coverage" entry, tsdesign.lmi.coverage): one polytope, or the hull of the nominal and the
+    covered corners, with their projection residual (outside the certificate) where recorded."""
+    cov = (constraints or {}).get("coverage")
+    if not cov:
+        return "none: one polytope"
+    text = (f"every plant in the convex hull of the nominal polytope and {len(cov['covered'])} covered corner(s) "
+            f"({'; '.join(cov['covered'])}), one law for all")
+    res = [c["projection_residual"]["relative_frobenius"] for c in cov.get("corners", [])
+           if c.get("projection_residual")]
+    if res:
+        text += (f"; each corner's Jacobians fitted on the nominal weighting functions within {100 * max(res):.3g} % "
+                 "(relative Frobenius; the residual is outside the certificate)")
+    return text
 
 
 def scope_rows(s: Scope) -> list[list[str]]:
@@ -75,6 +95,6 @@ def scope_rows(s: Scope) -> list[list[str]]:
         ["sensor noise and bias", "none", "none" if "true" in s.law_reads else "as the receiver model says"],
         ["sampling and computation delay", s.design_sampling, s.flown_sampling],
         ["exogenous inputs", s.exogenous, s.flown_disturbances],
-        ["dispersions (mass, c.g., wind, runway)", "none: one polytope", s.dispersions],
+        ["dispersions (mass, c.g., wind, runway)", s.design_dispersions, s.dispersions],
         ["design constraints", s.constraints or "none", "–"],
     ]
