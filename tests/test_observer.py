@@ -216,3 +216,49 @@ def test_the_observer_based_verdicts_loops_are_the_interconnection_solved_by_han
             Ly[:, k] = -(Co @ x)
         got = frequency_response(*fl.sensors, np.array([w]))[0]
         np.testing.assert_allclose(got, Ly, rtol=1e-8, atol=1e-10)
+
+
+def test_the_sensors_noise_in_the_estimate_matches_a_simulation():
+    """estimate_noise (eqs. O-3, O-4): the steady estimation error from a held sensor error against
+    the error dynamics integrated to rest (solve_ivp), and the RMS from first-order noise against a
+    Monte Carlo of the exactly sampled error and noise (8000 paths, within 5 %)."""
+    from scipy.integrate import solve_ivp
+
+    from tsdesign.lmi.observer import estimate_noise
+
+    ts = _ts()
+    obs = design_observer(ts, ["x1"], decay_rad_s=1.6)
+    beta = np.array([0.3, 0.7])
+    sigma, tau = 0.2, 0.5
+    rows = estimate_noise(obs, ts, {"inside": beta, "vertex 1": np.array([1.0, 0.0])},
+                          {"x1": (sigma, "a test sensor")}, {"x1": tau})
+    assert {r["state"] for r in rows} == {"x1", "x2", "x3"} and all(r["sensor"] == "x1" for r in rows)
+    one = estimate_noise(obs, ts, {"inside": beta}, {"x1": (sigma, "a test sensor")}, {"x1": tau})
+    Ao = np.tensordot(beta, ts.A, 1) - obs.gains(beta) @ obs.C
+    L = obs.gains(beta)[:, 0]
+    rest = solve_ivp(lambda t, e: Ao @ e - L * sigma, (0.0, 60.0), np.zeros(3), rtol=1e-10, atol=1e-12).y[:, -1]
+    for r in one:
+        k = ["x1", "x2", "x3"].index(r["state"])
+        assert r["steady_SI"] == pytest.approx(abs(rest[k]), rel=1e-6)
+    # Monte Carlo: (e, n) sampled exactly every 0.05 s (Van Loan's block exponential for the noise)
+    n, dt = 3, 0.05
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n], A[:n, n], A[n, n] = Ao, -L, -1.0 / tau
+    Bw = np.zeros((n + 1, 1))
+    Bw[n, 0] = np.sqrt(2.0 / tau) * sigma
+    M = expm(np.block([[-A, Bw @ Bw.T], [np.zeros_like(A), A.T]]) * dt)
+    Phi = M[n + 1:, n + 1:].T
+    Q = Phi @ M[:n + 1, n + 1:]
+    Lq = np.linalg.cholesky(0.5 * (Q + Q.T) + 1e-18 * np.eye(n + 1))
+    rng = np.random.default_rng(2)
+    X = np.zeros((8000, n + 1))
+    X[:, n] = sigma * rng.standard_normal(8000)  # the noise starts stationary, the error at rest
+    for _ in range(400):  # 20 s: a dozen of the slowest time constants
+        X = X @ Phi.T + rng.standard_normal((8000, n + 1)) @ Lq.T
+    for r in one:
+        k = ["x1", "x2", "x3"].index(r["state"])
+        assert r["rms_SI"] == pytest.approx(float(np.std(X[:, k])), rel=0.05)
+    # without a correlation time only the held-error figure; a sensor the errors do not list is left out
+    held = estimate_noise(obs, ts, {"inside": beta}, {"x1": (sigma, "a test sensor")})
+    assert all(r["rms_SI"] is None and r["steady_SI"] > 0 for r in held)
+    assert estimate_noise(obs, ts, {"inside": beta}, {}) == []

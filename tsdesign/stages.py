@@ -754,6 +754,10 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
                              "estimated": list(estimator.estimated),
                              "note": "the frozen margins are the observer-based law's, broken at the commands and "
                                      "at the measured states"}
+        from .lmi.observer import estimate_noise
+
+        eng["estimate_noise"] = estimate_noise(estimator.observer, ts, points, plant.sensor_errors or {},
+                                               plant.sensor_noise_time_constants)
     return eng, noise_to_command(design, aug, points, plant.sensor_errors)
 
 

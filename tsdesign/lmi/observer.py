@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import InfeasibleDesign, InvalidInput
 from ..polytope.ts_model import TSModel
 
-__all__ = ["ObserverDesign", "design_observer", "observer_loop"]
+__all__ = ["ObserverDesign", "design_observer", "estimate_noise", "observer_loop"]
 
 
 @dataclass
@@ -164,3 +164,57 @@ def observer_loop(design, aug, observer: ObserverDesign, beta: np.ndarray):
     bottom = np.hstack([np.zeros((n, na)), A - L @ observer.C])
     return (np.vstack([top, bottom]), np.vstack([B_cl, np.zeros((n, B_cl.shape[1]))]),
             np.hstack([C_cl, -aug.Dzu @ K[:, :n]]), D_cl)
+
+
+def estimate_noise(observer: ObserverDesign, ts: TSModel, points: dict[str, np.ndarray],
+                   errors: dict[str, tuple[float, str]], time_constants: dict[str, float] | None = None
+                   ) -> list[dict[str, Any]]:
+    """What the measured sensors' errors do to the estimate (docs/observer.md, §7): at each frozen
+    point β the error obeys ė = A_o e − L n with A_o = A(β) − L(β)C (eq. O-1 with y = Cx + n), so
+
+    * a sensor error held at its 1-σ value σ_j gives the steady estimation error
+      e_∞ = A_o⁻¹ L_j σ_j (``steady_SI``, every state's);                              (eq. O-3)
+    * first-order noise of variance σ_j² and correlation time τ_j (``time_constants``:
+      n' = −n/τ + √(2/τ) σ w) gives the stationary covariance S of (e, n_j) from
+      A S + S Aᵀ + B Bᵀ = 0 with A = [[A_o, −L_j], [0, −1/τ_j]], B = [0; √(2/τ_j) σ_j],
+      and the RMS estimation error √S_kk (``rms_SI``).                                   (eq. O-4)
+
+    One row per (sensor, state), the largest over ``points`` (name -> β), SI units; the measured
+    states' own rows included (the observer filters what it is given).  Sensors ``errors`` does
+    not list are left out."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    taus = time_constants or {}
+    names = list(observer.state_names)
+    rows: dict[tuple[str, str], dict[str, Any]] = {}
+    for point, beta in points.items():
+        beta = np.asarray(beta, dtype=float)
+        L = observer.gains(beta)
+        Ao = np.tensordot(beta, ts.A, 1) - L @ observer.C
+        if np.max(np.linalg.eigvals(Ao).real) >= 0:
+            continue  # (eq. O-2 certifies the decay: not reached for a verified observer)
+        n = Ao.shape[0]
+        for j, s in enumerate(observer.measured):
+            if s not in errors:
+                continue
+            sigma, basis = errors[s][:2]
+            steady = np.abs(np.linalg.solve(Ao, L[:, j])) * sigma
+            rms = None
+            if s in taus:
+                tau = float(taus[s])
+                A = np.zeros((n + 1, n + 1))
+                A[:n, :n], A[:n, n], A[n, n] = Ao, -L[:, j], -1.0 / tau
+                Bw = np.zeros((n + 1, 1))
+                Bw[n, 0] = math.sqrt(2.0 / tau) * sigma
+                S = solve_continuous_lyapunov(A, -Bw @ Bw.T)
+                rms = np.sqrt(np.maximum(np.diag(S)[:n], 0.0))
+            for k, state in enumerate(names):
+                key = (s, state)
+                row = rows.setdefault(key, {"sensor": s, "state": state, "sigma_SI": float(sigma), "basis": basis,
+                                            "tau_s": taus.get(s), "steady_SI": 0.0, "steady_point": point,
+                                            "rms_SI": None, "rms_point": None})
+                if steady[k] > row["steady_SI"]:
+                    row["steady_SI"], row["steady_point"] = float(steady[k]), point
+                if rms is not None and (row["rms_SI"] is None or rms[k] > row["rms_SI"]):
+                    row["rms_SI"], row["rms_point"] = float(rms[k]), point
+    return list(rows.values())

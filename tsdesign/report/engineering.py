@@ -100,6 +100,19 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
                       "given σ and correlation time, the frozen loop's stationary covariance; the largest over the "
                       "frozen points):", cls="note")
         rep.table(["sensor", "noise σ", "τ s", "command", "RMS", "at"], rows)
+    est = eng.get("estimate_noise")
+    if est:
+        shown_states = set((eng.get("sensor_set") or {}).get("estimated") or [r["state"] for r in est])
+        rows = [[r["sensor"], _shown(r["sigma_SI"], r["sensor"], unit_of), r["state"],
+                 _shown(r["steady_SI"], r["state"], unit_of),
+                 "-" if r["rms_SI"] is None else _shown(r["rms_SI"], r["state"], unit_of), r["steady_point"]]
+                for r in est if r["state"] in shown_states]
+        if rows:
+            rep.paragraph("What the sensors' errors do to the observer's estimate of the states the law does not "
+                          "measure (docs/observer.md §7): the estimation error from a 1-σ error held constant, and "
+                          "the RMS from first-order noise where the sensor has a correlation time; the largest over "
+                          "the frozen points.", cls="note")
+            rep.table(["sensor", "error σ", "estimated state", "held σ: estimate error", "noise: RMS", "at"], rows)
     if noise:
         rows = []
         for r in noise:
