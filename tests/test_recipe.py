@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -334,3 +335,22 @@ def test_coverage_is_read_and_every_corner_is_checked_before_any_work(tmp_path, 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "lmi.coverage" in err[0] and "xcg_typo" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_command_weights_are_read_and_refused_where_they_are_not_written(tmp_path):
+    base = load_recipe("f16_mrc_hinf").path.read_text().replace('condition = "T1-Q"', 'condition = "quadratic"', 1)
+    line = 'command_weights = { elevator = { gain = 2.0, corner_rad_s = 12.6 } }\n'
+    text = base.replace("effort_weight = 10.0\n", "effort_weight = 10.0\n" + line, 1)
+    assert load_recipe(_write(tmp_path, text)).lmi.command_weights == {"elevator": (2.0, 12.6)}
+    with pytest.raises(ModelDefinitionError, match="command_weights' is available with the conditions"):
+        load_recipe(_write(tmp_path, text.replace('condition = "quadratic"', 'condition = "T1-Q"')))
+    with pytest.raises(ModelDefinitionError, match="cannot be combined with sample_time_s"):
+        load_recipe(_write(tmp_path, text.replace(line, line + "sample_time_s = 0.04\n")))
+    with pytest.raises(ModelDefinitionError, match="corner_rad_s"):
+        load_recipe(_write(tmp_path, text.replace("corner_rad_s = 12.6", "corner_rad_s = 0.0")))
+    from tsdesign.stages import command_weights_of
+
+    rec = load_recipe(_write(tmp_path, text.replace("elevator = {", "de = {")))
+    step = SimpleNamespace(input_names=("throttle", "elevator"))
+    with pytest.raises(ModelDefinitionError, match=r"lmi.command_weights': \['de'\] are not inputs"):
+        command_weights_of(rec.lmi.command_weights, step, rec.path.name)

@@ -78,8 +78,8 @@ def design_scope(recipe, step, design, *, saved: bool = False):
     acts = step.plant.actuators
     flown = ("first-order lags, position and rate limits (anti-windup "
              f"'{recipe.controller.anti_windup}')") if acts is not None else "none"
-    constraints = "; ".join(f"{k}: " + ", ".join(f"{a} = {b}" for a, b in v.items() if isinstance(b, int | float))
-                            for k, v in (design.constraints or {}).items() if design is not None)
+    constraints = "; ".join(_constraint_phrase(k, v) for k, v in (design.constraints or {}).items()
+                            if design is not None)
     exogenous = "the references r"
     if ls.disturbance:
         exogenous = (f"the references r and the disturbances w = ({', '.join(ls.disturbance)}) of [lmi.disturbance]: "
@@ -103,6 +103,14 @@ def design_scope(recipe, step, design, *, saved: bool = False):
                  plant=f"the nonlinear {recipe.plant.aircraft} aircraft", actuator_lags=ls.actuator_lags,
                  flown_actuators=flown, constraints=constraints, exogenous=exogenous,
                  design_dispersions=coverage_phrase(design.constraints if design is not None else None), **sampling)
+
+
+def _constraint_phrase(key: str, v: dict[str, Any]) -> str:
+    """One design constraint of the record, in the scope table's words (its numbers; a command weight's
+    transfer function)."""
+    if key == "command_weights":
+        return f"{key}: " + ", ".join(f"{w['input']}: {w['transfer']}" for w in v.get("weights", []))
+    return f"{key}: " + ", ".join(f"{a} = {b}" for a, b in v.items() if isinstance(b, int | float))
 
 
 LAW_INDEX_FORMAT = "tsdesign.controllers/1"

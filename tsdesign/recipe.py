@@ -422,6 +422,7 @@ class LMISpec:
     sample_time_s: float | None = None  # a sampled (discrete-time) design at this period; the controller flies it
     rate_weights: dict[str, float] | None = None  # w·(actuator rate) added to z, by input name (lags in the model)
     coverage: dict[str, tuple[float, float]] | None = None  # [lmi.coverage]: aircraft key -> (low, high)
+    command_weights: dict[str, tuple[float, float]] | None = None  # input -> (gain, corner rad/s): k s/(s + w) in z
 
 
 COVERAGE_MAX_KEYS = 3  # 2^3 = 8 corners, each sampled like the nominal aircraft (its cost is said first)
@@ -627,9 +628,35 @@ def _lmi(t: TableReader) -> LMISpec:
         raise ModelDefinitionError(f"{t.source}: field 'lmi.rate_weights' weighs the actuators' rates: it needs "
                                    "actuator_lags = true (the positions as states of the design model)")
     cover = coverage_spec(t.table("coverage")) if t.has("coverage") else None
+    shaped = command_weights_spec(t.table("command_weights")) if t.has("command_weights") else None
+    if shaped is not None:
+        if cond not in ("quadratic", "lti"):
+            raise ModelDefinitionError(f"{t.source}: field 'lmi.command_weights' is available with the conditions "
+                                       f"'quadratic' and 'lti', not {cond!r}")
+        given = [k for k, v in (("input_bounds", bounds), ("gain_bound", gain),
+                                ("h2_bound", h2), ("sample_time_s", sample), ("coverage", cover)) if v is not None]
+        if given:
+            raise ModelDefinitionError(f"{t.source}: field 'lmi.command_weights' cannot be combined with "
+                                       f"{', '.join(given)} (docs/frequency_weights.md)")
     t.finish()
     return LMISpec(cond, mu, phi, w, solver, margin, rel, region, lags, bounds, weights, in_weights, gain, dist, h2,
-                   sample, rates, cover)
+                   sample, rates, cover, shaped)
+
+
+def command_weights_spec(t: TableReader) -> dict[str, tuple[float, float]]:
+    """``[lmi] command_weights = { de = { gain = 1.0, corner_rad_s = 12.6 } }``: a high-pass weight
+    gain·s/(s + corner) on each named input's command in z (tsdesign.lmi.frequency_weights); the
+    inputs are checked against the TS model at design."""
+    out: dict[str, tuple[float, float]] = {}
+    for name in t.keys():
+        sub = t.table(name)
+        out[name] = (sub.number("gain", low=0.0, low_open=True), sub.number("corner_rad_s", low=0.0, low_open=True))
+        sub.finish()
+    t.finish()
+    if not out:
+        raise ModelDefinitionError(f"{t.source}: table '{t.prefix.rstrip('.')}' is empty (one inline table "
+                                   "{ gain, corner_rad_s } per weighted input)")
+    return out
 
 
 def coverage_spec(t: TableReader) -> dict[str, tuple[float, float]]:

@@ -38,7 +38,7 @@ __all__ = ["ComparisonStep", "CoveredCorner", "PolytopeStep", "SynthesisStep", "
            "constraint_costs",
            "design_one", "fly_one", "fly_recipe", "initial_trim", "input_bounds_for", "law_file_stem", "law_files",
            "law_offsets", "ordered_weights", "plant_offsets", "recipe_weights", "synthesis_step", "synthesize_recipe",
-           "trim_family_of", "trimmable", "coverage_corners", "coverage_models",
+           "trim_family_of", "trimmable", "command_weights_of", "coverage_corners", "coverage_models",
            "frozen_points", "actuator_lags_to_add", "engineering_verdict",
            "unit_lookup"]
 
@@ -149,12 +149,27 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
                         input_bounds=bounds, gain_bound=ls.gain_bound, h2_bound=ls.h2_bound,
                         sample_time_s=ls.sample_time_s,
                         coverage=[augmented_model(recipe, step, ref, ts_model=c.ts_model) for c in covers] or None,
-                        coverage_labels=[c.label for c in covers] or None)
+                        coverage_labels=[c.label for c in covers] or None,
+                        command_weights=command_weights_of(ls.command_weights, step.ts_model, recipe.path.name))
     if covers and design.constraints.get("coverage") is not None:
         design.constraints["coverage"]["corners"] = [c.as_dict() for c in covers]
     if covered is not None:
         covered.extend(covers)
     return ref, aug, design
+
+
+def command_weights_of(spec: dict[str, tuple[float, float]] | None, ts: TSModel, source: str):
+    """The recipe's ``[lmi] command_weights`` as :class:`tsdesign.lmi.frequency_weights.CommandWeight`
+    (None without them); an input the TS model does not have is one line naming the field."""
+    from .lmi.frequency_weights import CommandWeight
+
+    if not spec:
+        return None
+    bad = [k for k in spec if k not in ts.input_names]
+    if bad:
+        raise ModelDefinitionError(f"{source}: field 'lmi.command_weights': {bad} are not inputs of the TS model "
+                                   f"{list(ts.input_names)}")
+    return [CommandWeight(k, gain=g, corner_rad_s=w) for k, (g, w) in spec.items()]
 
 
 @dataclass

@@ -109,8 +109,13 @@ class PoleRegion:
 
 
 def movable_A(aug, region: PoleRegion) -> np.ndarray:
-    """Ā'_i: the A_m block of every Ā_i replaced by −c I (module docstring)."""
+    """Ā'_i: the A_m block of every Ā_i replaced by −c I (module docstring), and so the block of
+    the command weights' filters when ``aug`` carries them (their poles −ω are fixed whatever the
+    law, which does not read them: :mod:`tsdesign.lmi.frequency_weights`)."""
     A = np.array(aug.A, dtype=float, copy=True)
     n, nm = aug.n, aug.n_m
     A[:, n:n + nm, n:n + nm] = -region.inner_point() * np.eye(nm)
+    q = int(((aug.info or {}).get("command_weights") or {}).get("states", 0))
+    if q:
+        A[:, -q:, -q:] = -region.inner_point() * np.eye(q)
     return A

@@ -29,6 +29,7 @@ from .conditions import CERTIFIES, CONDITIONS, Condition, make_condition, sample
 from .coverage import CoveredCondition, check_coverage, scaled_by
 from .design_record import Design, DesignStatus
 from .direct import DirectProblem, direct_supported
+from .frequency_weights import CommandWeight, StructuredWeights, weighted_system
 from .gain_bounds import GainBound
 from .h2 import H2Bound
 from .input_bounds import InputBounds
@@ -73,6 +74,7 @@ def synthesize(
     sample_time_s: float | None = None,
     coverage: Sequence[AugmentedTS] | None = None,
     coverage_labels: Sequence[str] | None = None,
+    command_weights: Sequence[CommandWeight] | None = None,
 ) -> Design:
     """Synthesise and verify a model-reference H∞ controller.
 
@@ -145,6 +147,12 @@ def synthesize(
         docs/coverage.md).  Recorded in ``Design.constraints``.
     coverage_labels : sequence of str, optional
         The covered sets' names in the LMIs (``X[1]@label``) and the record (default cover1, ...).
+    command_weights : sequence of CommandWeight, optional
+        High-pass weights k·s/(s + ω) on commands, with states of their own, in z (eq. W-1 of
+        :mod:`tsdesign.lmi.frequency_weights`): γ then bounds the gain to [z; z_w]; the law does
+        not read the filters' states (structured X and F_j, eq. W-3).  Conditions ``quadratic``
+        and ``lti``, continuous, with a pole region but no bounds or coverage.  Recorded in
+        ``Design.constraints``.
 
     Returns
     -------
@@ -159,6 +167,15 @@ def synthesize(
                            "inf); check the TS model's vertices and the reference model")
     covers, cover_labels = check_coverage(aug, coverage, coverage_labels) if coverage is not None else ([], [])
     cond = make_condition(condition, phi=phi, relaxation=relaxation)
+    n_plain = aug.n_a  # the law's ξ (command weights append their filters' states after it)
+    if command_weights is not None:
+        others = {"coverage": coverage, "sample_time_s": sample_time_s, "input_bounds": input_bounds,
+                  "gain_bound": gain_bound, "h2_bound": h2_bound}
+        given = [k for k, v in others.items() if v is not None]
+        if given:
+            raise InvalidInput(f"command_weights cannot be combined with {', '.join(given)} (not written for the "
+                               "structured variables of docs/frequency_weights.md)")
+        aug = weighted_system(aug, command_weights)
     if sample_time_s is not None:
         cond = sampled_condition(cond)
     cond = cond.with_region(pole_region)
@@ -205,6 +222,8 @@ def synthesize(
         cond = cond.with_gain_bound(gb.resolve(aug, tvec))
     if covers:
         cond = CoveredCondition(cond, covers, cover_labels)
+    if aug.n_a > n_plain:  # the law does not read the weights' filter states (eq. W-3)
+        cond = StructuredWeights(cond, aug.n_a - n_plain)
     t0 = time.perf_counter()
     prob = _problem(aug, cond, strictness, solver, opts, assembly)
     timing = {"compile": time.perf_counter() - t0, "solve": 0.0}
@@ -282,7 +301,7 @@ def synthesize(
                   citations=cond.citations(), n_lmis=prob.n_lmis, lmi_size=prob.lmi_size,
                   relaxation=cond.relaxation_used, mu_search=trials, partition_sizes=(aug.n, aug.n_m, aug.n_y),
                   strictness=strictness, solver_options=dict(opts),
-                  constraints=_constraints(cond, input_bounds, level, sample_time_s, cover_labels))
+                  constraints=_constraints(cond, input_bounds, level, sample_time_s, cover_labels, aug))
     if not verified:
         last_check = outcomes[trials[-1]["mu"]][4]
         design = _failure(aug, cond, strictness, solver, opts, trials, mus, timing, common, last_check, level,
@@ -315,6 +334,12 @@ def synthesize(
     g = cond.gains(aug, vals)
     # back to the original coordinates: u = K_s xi_s = K_s T^-1 xi
     K = [Kj / tvec[None, :] for Kj in g.K]
+    if aug.n_a > n_plain:  # the command weights' filter states: columns zero by construction (eq. W-3)
+        for Kj in K:
+            if np.max(np.abs(Kj[:, n_plain:]), initial=0.0) > 1e-9 * max(np.max(np.abs(Kj)), 1.0):
+                raise SolverFailed("command_weights: the gains read the weight filters' states (the structured "
+                                   "solution was not recovered)")
+        K = [Kj[:, :n_plain].copy() for Kj in K]
     X = [tvec[:, None] * Xk for Xk in g.X] if g.X is not None else None  # F (T X)^-1 = F X^-1 T^-1
     return Design(status=st, gamma=gamma, K=K, N=list(vals["N"]), mu=chosen_mu, margins=margins,
                   min_margin=min(margins.values()) if margins else -math.inf, cond_R=g.cond,
@@ -344,8 +369,14 @@ def _problem(aug: AugmentedTS, cond: Condition, strictness: float, solver: str, 
 
 
 def _constraints(cond: Condition, bounds: InputBounds | None, level: float | None,
-                 sample_time_s: float | None = None, cover_labels: Sequence[str] = ()) -> dict[str, Any]:
+                 sample_time_s: float | None = None, cover_labels: Sequence[str] = (),
+                 aug: AugmentedTS | None = None) -> dict[str, Any]:
     out: dict[str, Any] = {}
+    weights = (aug.info or {}).get("command_weights") if aug is not None else None
+    if weights:
+        out["command_weights"] = {"weights": weights["weights"],
+                                  "certifies": "gamma bounds the gain from [r; w] to [z; W(s) u] with the weights' "
+                                               "filters as states of the certificate, not of the law"}
     if cover_labels:
         out["coverage"] = {"covered": list(cover_labels), "vertex_sets": 1 + len(cover_labels),
                            "certifies": "the bound and the certificate for every plant in the convex hull of the "
