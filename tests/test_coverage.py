@@ -150,3 +150,31 @@ def test_the_projection_is_the_least_squares_fit_on_the_weights():
     fit = (W @ V).reshape(9, 2, 3)
     want = np.max(np.linalg.norm(np.concatenate([A, B], axis=-1) - fit, ord=2, axis=(1, 2)))
     assert residual["max_2norm"] == pytest.approx(want, rel=1e-9) and want > 1e-3
+
+
+@pytest.mark.slow
+def test_a_covered_recipe_design_records_checks_and_reports_every_corner(tmp_path):
+    """`[lmi.coverage]` end to end (the F-16 demo, quadratic, mass ±6 %, a short time scale): the
+    record lists the corners with their fit residuals, the frozen-loop check holds γ on each, the
+    verdict gives each corner's all-loop margins, and the report and its scope row say so."""
+    import json
+
+    from tsdesign import run_design
+    from tsdesign.recipe import load_recipe
+
+    text = load_recipe("f16_mrc_hinf").path.read_text().replace('condition = "T1-Q"', 'condition = "quadratic"', 1)
+    text = text.replace("[controller]", '[lmi.coverage]\n"mass.mass_slug" = [600.0, 680.0]\n\n[controller]', 1)
+    path = tmp_path / "f16_covered.toml"
+    path.write_text(text)
+    run = run_design(path, tmp_path / "out", t_final_scale=0.1)
+    res = json.loads((tmp_path / "out" / "results.json").read_text())
+    cov = res["design"]["constraints"]["coverage"]
+    assert cov["covered"] == ["mass_slug=600", "mass_slug=680"] and cov["vertex_sets"] == 3
+    assert all(0 < c["projection_residual"]["relative_frobenius"] < 0.5 for c in cov["corners"])
+    gamma = run.design.gamma
+    assert set(res["frozen_hinf"]["coverage"]) == set(cov["covered"])
+    assert all(v["unstable"] == 0 and v["max"] <= gamma * (1 + 1e-4) for v in res["frozen_hinf"]["coverage"].values())
+    corners = res["engineering"]["coverage"]
+    assert set(corners) == set(cov["covered"]) and all("all actuators" in v for v in corners.values())
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "covered corners" in html and "every plant in the convex hull" in html

@@ -327,6 +327,10 @@ def test_coverage_is_read_and_every_corner_is_checked_before_any_work(tmp_path, 
     four = cov.replace('[lmi.coverage]\n', '[lmi.coverage]\n"a.b" = [0, 1]\n"c.d" = [0, 1]\n')
     with pytest.raises(ModelDefinitionError, match="1 to 3 aircraft keys"):
         load_recipe(_write(tmp_path, base.replace("[controller]", four, 1)))
+    observed = base.replace("[controller]", cov, 1).replace('offsets = "fixed"', 'offsets = "fixed"\nobserver = '
+                                                           '{ measured = ["V", "alpha", "theta", "h"] }', 1)
+    with pytest.raises(ModelDefinitionError, match="controller.observer' with 'lmi.coverage'"):
+        load_recipe(_write(tmp_path, observed))
     unknown = _write(tmp_path, base.replace("[controller]", cov.replace("mass.xcg_mac", "mass.xcg_typo"), 1))
     with pytest.raises(ModelDefinitionError, match="lmi.coverage': the corner"):
         coverage_corners(load_recipe(unknown))

@@ -271,6 +271,10 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
             raise ModelDefinitionError(f"{path.name}: field '{flown[0]}': the landing runtime flies continuous laws "
                                        "on true or ILS-sensed states; a sampled law or an observer is flown by "
                                        "tsdesign design/simulate only")
+    if lmi is not None and lmi.coverage and controller.observer is not None:
+        raise ModelDefinitionError(f"{path.name}: field 'controller.observer' with 'lmi.coverage': the observer is "
+                                   "designed on the nominal TS model only, so its certificate would not cover the "
+                                   "corners the law's does; give one of them")
     if lmi is not None and lmi.sample_time_s is not None and controller.observer is not None:
         raise ModelDefinitionError(f"{path.name}: field 'controller.observer' with 'lmi.sample_time_s': the "
                                    "observer-based sampled law's verdict is not written; give one of them")

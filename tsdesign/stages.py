@@ -54,6 +54,7 @@ class PolytopeStep:
     equilibrium: Any = None  # the trim of a sector (deviation) model
     report: dict[str, Any] = field(default_factory=dict)
     wall_time_s: float = 0.0
+    covered: list = field(default_factory=list)  # the [lmi.coverage] corners (CoveredCorner), set by the LMI stage
 
     def summary(self) -> str:
         if self.tp is not None:
@@ -155,6 +156,7 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
         design.constraints["coverage"]["corners"] = [c.as_dict() for c in covers]
     if covered is not None:
         covered.extend(covers)
+    step.covered = covers
     return ref, aug, design
 
 
@@ -744,11 +746,13 @@ def actuator_lags_to_add(ts: TSModel, plant) -> np.ndarray | None:
 
 
 def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
-                        estimator=None) -> tuple[dict[str, Any], list]:
+                        estimator=None, corners=None) -> tuple[dict[str, Any], list]:
     """results.json's ``engineering`` and ``noise_to_command`` of a PDC design: its frozen loops'
     margins at :func:`frozen_points`, the plant's actuator lags added where the model lacks them
     (:func:`~tsdesign.lmi.engineering.analyze_design`); with the run's ``estimator``
-    (:func:`recipe_estimator`) the observer-based law's loops (docs/observer.md, §6)."""
+    (:func:`recipe_estimator`) the observer-based law's loops (docs/observer.md, §6).  ``corners``
+    ((label, augmented model) of the [lmi.coverage] corners): the all-loop margins at the same
+    frozen points of every corner's model too (``coverage``)."""
     from .lmi.delay import CERTIFIED_DELAY_MAX_S, certified_delay
     from .lmi.engineering import analyze_design, frozen_loops, noise_rms, noise_to_command
 
@@ -756,6 +760,9 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
     observer = None if estimator is None else estimator.observer
     lags = actuator_lags_to_add(ts, plant)
     eng = analyze_design(design, aug, points, lags, observer=observer)
+    if corners:  # the covered corners' loops at the same weights (the law reads the nominal weights)
+        eng["coverage"] = {label: {b: v for b, v in analyze_design(design, a, points, lags)["worst"].items()
+                                   if b in ("all actuators", "all sensors")} for label, a in corners}
     taus = plant.sensor_noise_time_constants
     if taus:  # first-order sensor noise through the closed loop: the RMS command (docs/margins.md)
         eng["noise_rms"] = noise_rms(frozen_loops(design, aug, points, lags, observer), plant.sensor_errors or {},

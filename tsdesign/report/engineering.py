@@ -52,6 +52,14 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
               [[b, _f(v["gain_margin_db"]), v["gain_margin_db_point"], _f(v["phase_margin_deg"]),
                 v["phase_margin_deg_point"], _f(v["disk_margin_db"]), v["disk_margin_db_point"],
                 _f(v["delay_margin_s"] * 1000), v["delay_margin_s_point"]] for b, v in worst.items()])
+    cov = eng.get("coverage")
+    if cov:
+        rep.paragraph("At the covered corners of [lmi.coverage] (their TS models, the same frozen weights): the "
+                      "all-loop margins of the same law.", cls="note")
+        rep.table(["corner", "all actuators: disk dB", "delay ms", "all sensors: disk dB"],
+                  [[label, _f(v["all actuators"]["disk_margin_db"]) if "all actuators" in v else "-",
+                    _f(v["all actuators"]["delay_margin_s"] * 1000) if "all actuators" in v else "-",
+                    _f(v["all sensors"]["disk_margin_db"]) if "all sensors" in v else "-"] for label, v in cov.items()])
     ss = eng.get("sensor_set")
     if ss:
         if ss.get("estimated"):
