@@ -269,3 +269,16 @@ def test_a_rate_weight_is_the_actuators_rate_in_z_and_slows_the_surface():
     assert peaks[30.0][0] < 0.1 * peaks[None][0] and peaks[30.0][1] > peaks[None][1]
     with pytest.raises(Exception, match="no position state"):
         model_reference(double_integrator().ts_model, ref, outputs=["pos"], rate_weights={"u": 1.0})
+
+
+def test_the_chosen_level_is_not_solved_twice_and_is_the_fixed_level_design():
+    """A μ-free design's level search ends with the chosen level solved once (its last trial, not a
+    repeat), and its gains are those of the design with that level fixed (one solve, independent)."""
+    aug = double_integrator()
+    d = synthesize(aug, condition="quadratic", input_bounds=InputBounds({"u": 0.3}, BOX))
+    levels = [t["level"] for t in d.mu_search]
+    assert len(levels) == len(set(levels))  # every trial at its own level
+    chosen = d.constraints["input_bounds"]["level"]
+    fixed = synthesize(aug, condition="quadratic", input_bounds=InputBounds({"u": 0.3}, BOX, level=chosen))
+    assert fixed.gamma == pytest.approx(d.gamma, rel=1e-9)
+    np.testing.assert_allclose(fixed.K[0], d.K[0], rtol=1e-6, atol=1e-9)

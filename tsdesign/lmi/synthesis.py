@@ -257,6 +257,7 @@ def synthesize(
         return gamma if st is DesignStatus.VERIFIED else math.inf
 
     search_level = resolved is not None and input_bounds.level is None
+    at_levels: dict[float, tuple] = {}  # the level search's outcomes (μ-free conditions reuse the chosen one's)
     n_steps = n_search_steps(len(mus), search) + (n_search_steps(len(LEVEL_GRID), True) if search_level else 0)
     bar = progress_bar(n_steps, progress, unit="solve", desc=f"{cond.name} mu")
     level = None
@@ -265,7 +266,9 @@ def synthesize(
 
         def at_level(lv: float) -> float:
             prob.set_level(lv)
-            return attempt(mu0)
+            g_lv = attempt(mu0)
+            at_levels[lv] = outcomes[mu0]
+            return g_lv
 
         found = search_log(at_level, LEVEL_GRID, limits=LEVEL_LIMITS)
         ok_levels = [lv for lv, g in found.items() if math.isfinite(g)]
@@ -292,6 +295,9 @@ def synthesize(
         at_anchor(min(ok_anchors, key=lambda a: found[a]) if ok_anchors else 1.0)
     if cond.uses_mu:
         done = search_mu(attempt, mus, search=search)
+    elif gb is None and level in at_levels:  # solved at this level by the search: the same problem, not again
+        outcomes[None] = at_levels[level]
+        done = {None: at_levels[level][1] if at_levels[level][0] is DesignStatus.VERIFIED else math.inf}
     else:
         done = {None: attempt(None)}
     if bar is not None:
