@@ -105,7 +105,7 @@ def main() -> None:
     t0 = time.perf_counter()
     bundle, _ = design_autoland(recipe, progress=False, protocol=protocol)
     target = ("1000 landings <= 60 s on 2 cores" if protocol == "tsdesign" else
-              "2000 protocol landings <= 60 s on 2 cores")
+              "2000 protocol landings <= 30 s on 2 cores")
     res: dict[str, object] = {"target": target, "protocol": protocol, "recipe": recipe, "runs": runs,
                               "batch_size": batch, "design_s": round(time.perf_counter() - t0, 1)}
     t0 = time.perf_counter()
