@@ -130,12 +130,10 @@ class CoveredCondition:
     def lmis(self, aug: AugmentedTS, V: dict[str, Any], mu: Any, backend: str) -> list[Any]:
         """The base condition's LMIs on ``aug``, then on every covered system (named ``…@label``);
         the LMIs that read no plant data (the input and gain bounds) are stated once."""
-        from dataclasses import replace as dc_replace
-
         out = list(self.base.lmis(aug, V, mu, backend))
         plant_only = _without_plant_free(self.base)
         for lab, c in zip(self.labels, self.covers, strict=True):
-            out += [dc_replace(lmi, name=f"{lmi.name}@{lab}") for lmi in plant_only.lmis(c, V, mu, backend)]
+            out += [replace(lmi, name=f"{lmi.name}@{lab}") for lmi in plant_only.lmis(c, V, mu, backend)]
         return out
 
 
