@@ -26,7 +26,7 @@ on its compiled kernel (RK4 at one step per output interval, landing.flight.BASE
 law read through the ILS block or in the wind build-up runs on numpy.  The protocol's target is
 measured with ``--dask-only`` (its batches: ``--batch-size`` over the 2 workers).
 
-Before timing, one landing is flown as a batch of one (``warm_up_s``): it compiles
+Before timing, two landings are flown as a batch of two (``warm_up_s``): it compiles
 the numba kernels the batched path uses (tsdesign/landing/compiled.py; about 14 s
 on a machine's first use) or loads them from numba's on-disk cache (under a
 second), and the Dask workers then load the cache it wrote.  The timed figures are
@@ -109,7 +109,7 @@ def main() -> None:
     res: dict[str, object] = {"target": target, "protocol": protocol, "recipe": recipe, "runs": runs,
                               "batch_size": batch, "design_s": round(time.perf_counter() - t0, 1)}
     t0 = time.perf_counter()
-    run_campaign(bundle, 1, seed=0, batch_size=1, progress=False)  # compiles or loads the kernels (docstring)
+    run_campaign(bundle, 2, seed=0, batch_size=2, progress=False)  # compiles or loads the kernels (docstring)
     res["warm_up_s"] = round(time.perf_counter() - t0, 1)
     dask_only = "--dask-only" in sys.argv
     if not dask_only:

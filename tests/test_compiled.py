@@ -281,3 +281,41 @@ def test_protocol_landings_of_the_baseline_by_both_right_hand_sides_agree(protoc
         assert a["status"] == b["status"] == "touched down"
         for k in ("xtp_m", "vztp_ft_s", "ytp_m", "phi_deg", "sstp_deg"):
             assert abs(a[k] - b[k]) <= 1e-6 * max(1.0, abs(b[k])), k
+
+
+def test_the_baselines_fused_rk4_substeps_are_the_numpy_steps_bit_for_bit(protocol_baseline, monkeypatch):
+    """CompiledBaselineLoop.fused_substeps (one compiled call per output interval) against the
+    stepper's numpy substeps on the same compiled right-hand side: rows with 1, 2 and 3 substeps,
+    an inactive row (kept as it is), and in still air a row without airspeed (its NaNs carried
+    alike; the pass stops such a row at the interval's start), the same states to the last bit."""
+    import copy
+
+    from tsdesign.sim.steppers.base import Stages
+    from tsdesign.sim.steppers.rk4 import rk4_step
+
+    rng = np.random.default_rng(7)
+    dt, k = 0.05, 17
+    sub = np.array([1, 2, 3, 2, 1])
+    active = np.array([True, True, True, True, False])
+    h = dt / np.maximum(sub, 1)
+    loop = _protocol_loop(protocol_baseline, 5, 3, monkeypatch)
+    still = copy.copy(loop)
+    still.wind, still._tiled = None, {}
+    for numpy_loop, airless in ((loop, None), (still, 3)):
+        comp = landing_loop(numpy_loop)
+        z = comp.z0 + 0.01 * rng.normal(size=comp.z0.shape) * np.maximum(np.abs(comp.z0), 1.0)
+        if airless is not None:
+            z[airless, :3] = 0.0
+        ev = comp.evaluate(np.full(5, k * dt), z)
+        assert (ev.left is not None and ev.left[3] is not None) == (airless is not None)
+        f = Stages(comp, None)
+        want = z.copy()
+        for q in range(int(sub[active].max())):  # ExplicitStepper.advance's numpy branch, written out
+            go = f.go = active & (q < sub)
+            new = rk4_step(f, k * dt + q * h, want, h, k1=ev.zdot if q == 0 else None, hx=h[:, None])
+            want = np.where(go[:, None], new, want)
+        got, left = comp.fused_substeps("rk4", k * dt, h, z, sub, active, ev.zdot)
+        assert np.array_equal(got, want, equal_nan=True) and np.array_equal(got[4], z[4])
+        assert np.isnan(got[3]).any() == (airless is not None)
+        assert left == sorted(f.left)
+        assert comp.fused_substeps("ros2", k * dt, h, z, sub, active, ev.zdot) is None

@@ -51,7 +51,10 @@ positions and deviations (:class:`.ils.ILSReceiver`, its noise series
 interpolated in time) or the true ones, the runway path with the build-up, the
 law's couplers, inner loops, flare and decrab, the actuators, the reference model
 and the output-error integrals.  ``tests/test_compiled.py`` checks it against the
-numpy loop as for the first.
+numpy loop as for the first.  Its batches' RK4 substeps of an output interval run in one compiled
+call too (:meth:`CompiledBaselineLoop.fused_substeps`, :func:`_baseline_rk4`: the stepper's
+arithmetic operation for operation, the same states to the last bit; a third of a protocol
+batch's time was the numpy stages' per-call overhead).
 """
 
 from __future__ import annotations
@@ -65,6 +68,7 @@ from ..aircraft.a310 import gyroscopic_moments
 from ..aircraft.rotations import dcm_of_cosines
 from ..sim.laws import FixedOffsets, PDCLaw
 from ..sim.loop import ClosedLoop, Evaluation
+from ..sim.steppers.base import AIRLESS
 from .air_data import AirRelativePremises
 from .guidance import RunwayPath
 from .turbulence import Turbulence
@@ -800,10 +804,84 @@ class CompiledBaselineLoop(_KernelLoop):
             rows = np.flatnonzero(airless)
             left = [None] * R
             for i in rows:
-                left[i] = "no airspeed (the aircraft model is not defined there)"
+                left[i] = AIRLESS
         fro = np.zeros((R, self.ny), dtype=bool) if frozen else None
         u = None if free else z[:, self.n:self.n + self.m].copy()
         return Evaluation(zd, ucmd, rr, None, np.zeros(R, dtype=bool), None, None, fro, left, u)
+
+
+    def fused_substeps(self, method: str, t0: float, h: np.ndarray, z: np.ndarray, sub: np.ndarray,
+                       active: np.ndarray, k1: np.ndarray) -> tuple[np.ndarray, list[int]] | None:
+        """One output interval's substeps of ``method`` for every row in one compiled call
+        (:func:`_baseline_rk4`: the arithmetic of :func:`tsdesign.sim.steppers.rk4.rk4_step` and
+        :meth:`~tsdesign.sim.steppers.base.ExplicitStepper.advance`, operation for operation), or
+        None for a method it does not fuse.  Returns the states and the rows whose plant could not
+        be evaluated at a stage they advanced through (the stepper stops them)."""
+        if method != "rk4":
+            return None
+        args = self.__dict__.get("_kargs")
+        if args is None:
+            args = self._kargs = self._kernel_args()
+        out = np.array(z, dtype=float, order="C", copy=True)
+        left = np.zeros(z.shape[0], dtype=np.bool_)
+        _baseline_rk4(float(t0), np.ascontiguousarray(h, dtype=float), out, np.ascontiguousarray(sub, dtype=np.int64),
+                      np.ascontiguousarray(active, dtype=np.bool_), np.ascontiguousarray(k1, dtype=float), self.z0,
+                      _NO_OFFSET, args, left)
+        return out, [int(i) for i in np.flatnonzero(left)]
+
+
+@numba.njit(cache=True)
+def _baseline_rk4(t0, h, z, sub, active, k1_0, z0, woff, args, left):
+    """The substeps of ExplicitStepper.advance with rk4_step, in place on ``z`` (R, nz): for
+    q < max(sub[active]), the rows with active & q < sub advance by classical RK4 from the stage
+    times t0 + q·h (every row evaluated at every stage, as the numpy step does; the others keep
+    their state); ``left`` marks the advancing rows with no airspeed at a stage."""
+    R, nz = z.shape
+    m, ny = args[1], args[3]
+    k1, k2, k3, k4 = np.empty((R, nz)), np.empty((R, nz)), np.empty((R, nz)), np.empty((R, nz))
+    xs = np.empty((R, nz))
+    tq, ts = np.empty(R), np.empty(R)
+    ucmd, rr, airless = np.empty((R, m)), np.empty((R, ny)), np.empty(R, dtype=np.bool_)
+    go = np.empty(R, dtype=np.bool_)
+    nsub = 0
+    for i in range(R):
+        if active[i] and sub[i] > nsub:
+            nsub = sub[i]
+    for q in range(nsub):
+        for i in range(R):
+            go[i] = active[i] and q < sub[i]
+            tq[i] = t0 + q * h[i]
+        if q == 0:
+            for i in range(R):
+                for j in range(nz):
+                    k1[i, j] = k1_0[i, j]
+        else:
+            _baseline_rows(tq, z, z0, False, woff, *args, k1, ucmd, rr, airless)
+            for i in range(R):
+                left[i] = left[i] or (go[i] and airless[i])
+        for i in range(R):  # x + 0.5 * hx * k1 at t + 0.5 * h
+            ts[i] = tq[i] + 0.5 * h[i]
+            a = 0.5 * h[i]
+            for j in range(nz):
+                xs[i, j] = z[i, j] + a * k1[i, j]
+        _baseline_rows(ts, xs, z0, False, woff, *args, k2, ucmd, rr, airless)
+        for i in range(R):
+            left[i] = left[i] or (go[i] and airless[i])
+            a = 0.5 * h[i]
+            for j in range(nz):
+                xs[i, j] = z[i, j] + a * k2[i, j]
+        _baseline_rows(ts, xs, z0, False, woff, *args, k3, ucmd, rr, airless)
+        for i in range(R):  # x + hx * k3 at t + h
+            left[i] = left[i] or (go[i] and airless[i])
+            ts[i] = tq[i] + h[i]
+            for j in range(nz):
+                xs[i, j] = z[i, j] + h[i] * k3[i, j]
+        _baseline_rows(ts, xs, z0, False, woff, *args, k4, ucmd, rr, airless)
+        for i in range(R):  # x + hx * (k1 + 2 k2 + 2 k3 + k4) / 6 where the row advances
+            left[i] = left[i] or (go[i] and airless[i])
+            if go[i]:
+                for j in range(nz):
+                    z[i, j] = z[i, j] + h[i] * (k1[i, j] + 2.0 * k2[i, j] + 2.0 * k3[i, j] + k4[i, j]) / 6.0
 
 
 def _baseline_not_covered(loop: ClosedLoop) -> str | None:

@@ -25,9 +25,10 @@ import numpy as np
 
 from ..jacobian import spectral_radius
 
-__all__ = ["ExplicitStepper", "Stages", "Stepper", "Stop", "substeps_for"]
+__all__ = ["AIRLESS", "ExplicitStepper", "Stages", "Stepper", "Stop", "substeps_for"]
 
 Stop = tuple[int, str, str]  # (row, how, message): a run the stepper stopped in this interval
+AIRLESS = "no airspeed (the aircraft model is not defined there)"  # a compiled loop's rows without a plant
 
 
 class Stages:
@@ -166,6 +167,7 @@ class ExplicitStepper(Stepper):
     The law is evaluated at every stage (continuous) or held (a sampled law)."""
 
     step: ClassVar[Callable[..., np.ndarray]]  # the one-step map (f, t, x, h, k1=None, hx=None)
+    fused: ClassVar[str | None] = None  # the name a loop's compiled substeps know this method by (loop.fused_substeps)
 
     def advance(self, loop, k, t, z, ev, active, g, held):
         if g.size == 1:
@@ -177,8 +179,15 @@ class ExplicitStepper(Stepper):
         for i, _, _ in stops:
             active[i] = False
         h = self.dt / np.maximum(sub, 1)
-        hh = h[:, None]
         f = Stages(loop, held)
+        fuse = getattr(loop, "fused_substeps", None) if held is None and self.fused is not None else None
+        done = fuse(self.fused, k * self.dt, h, z, sub, active, ev.zdot) if fuse is not None else None
+        if done is not None:  # the loop's compiled substeps: the same arithmetic in one call (no Python per stage)
+            z, left = done
+            for i in left:
+                f.left.setdefault(i, AIRLESS)
+            return z, stops + f.stops(self, k, active, self.steps, g)
+        hh = h[:, None]
         step = type(self).step
         for q in range(int(sub[active].max()) if active.any() else 0):
             go = f.go = active & (q < sub)

@@ -28,3 +28,4 @@ class RK4(ExplicitStepper):
     order = 4
     stability = RK4_REAL_STABILITY
     step = staticmethod(rk4_step)
+    fused = "rk4"
