@@ -524,3 +524,16 @@ def test_a_run_that_diverges_stops_alone_and_leaves_its_batch_unchanged(method):
     for j, i in enumerate(keep):
         assert runs[i].status == RunStatus.FLOWN
         assert np.array_equal(runs[i].x, alone[j].x) and runs[i].integration == alone[j].integration
+
+
+def test_a_pass_record_array_is_a_writable_zero_float_array_of_its_shape():
+    """record_array (tsdesign.sim.passes): small and large (an anonymous mapping on Linux) alike."""
+    from tsdesign.sim.passes import record_array
+
+    for shape in ((3, 4, 5), (40, 3001, 30)):  # 480 B and 29 MB
+        a = record_array(shape)
+        assert a.shape == shape and a.dtype == np.float64 and a.flags.writeable and not a.any()
+        a[:, 2] = 1.5
+        assert a.sum() == 1.5 * shape[0] * shape[2]
+        b = a[np.array([2, 0])]  # a take copies into ordinary memory
+        assert np.array_equal(b[1], a[0]) and b.base is not a

@@ -76,11 +76,11 @@ def fly_pass(loop, stepper, dt: float, steps: np.ndarray, *, hold_steps: int = 0
     kmax = int(steps.max())
     g = np.arange(R)  # the run (row of the outputs) of each row of the loop: compacted as runs end
     stepper.start(loop, dt, steps)
-    Z = np.zeros((R, kmax + 1, nz))
-    U_cmd = np.zeros((R, kmax + 1, m))
-    U = np.zeros((R, kmax + 1, m))
+    Z = record_array((R, kmax + 1, nz))
+    U_cmd = record_array((R, kmax + 1, m))
+    U = record_array((R, kmax + 1, m))
     SAT = np.zeros((R, kmax + 1, m), dtype=bool)
-    Rr = np.zeros((R, kmax + 1, loop.ny))
+    Rr = record_array((R, kmax + 1, loop.ny))
     OUT = np.zeros((R, kmax + 1), dtype=bool)
     FRZ = np.zeros((R, kmax + 1, loop.ny), dtype=bool)
     P = B = None
@@ -174,6 +174,25 @@ def fly_pass(loop, stepper, dt: float, steps: np.ndarray, *, hold_steps: int = 0
                 on_interval()
     h_min, h_max = stepper.step_range(k_done)
     return PassResult(Z, U_cmd, U, SAT, Rr, OUT, FRZ, k_done, how, msg, h_min, h_max, P, B, stepper.extra())
+
+
+def record_array(shape: tuple[int, ...]) -> np.ndarray:
+    """A zero float array for a pass's records, in small pages where the platform allows it.
+
+    A pass writes its records one sample at a time across every run, so its first touch of each
+    page is a page fault; for arrays numpy backs with transparent huge pages (Linux, above 4 MB) each
+    fault may compact and zero 2 MB, measured at about 0.4 s per 144 MB of a 200-landing pass against
+    0.09 s in 4 kB pages.  The array is an anonymous mapping advised MADV_NOHUGEPAGE (this array only;
+    no process-wide setting), zero-filled by the system; elsewhere, and for small arrays, np.zeros."""
+    import mmap
+
+    nbytes = int(np.prod(shape)) * 8
+    advice = getattr(mmap, "MADV_NOHUGEPAGE", None)
+    if nbytes < (1 << 22) or advice is None:
+        return np.zeros(shape)
+    buf = mmap.mmap(-1, nbytes, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+    buf.madvise(advice)
+    return np.frombuffer(buf, dtype=float).reshape(shape)
 
 
 def _left(ev, active: np.ndarray) -> list[int]:
