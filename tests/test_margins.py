@@ -9,6 +9,7 @@ import math
 import control
 import numpy as np
 import pytest
+from noise_paths import noise_walk
 
 from tsdesign.lmi.engineering import analyze_design, frozen_loop, noise_to_command
 from tsdesign.lmi.margins import (
@@ -271,7 +272,6 @@ def test_the_noise_rms_of_the_verdict_is_a_monte_carlo_of_the_closed_loop():
     verdict's RMS command (a Lyapunov equation) against 4000 runs of the loop sampled exactly
     (Van Loan's discretisation of the noise), after the transient; and the sensor break closed is the
     frozen closed loop."""
-    from scipy.linalg import expm
     from test_closed_loop import _plant_and_design
 
     from tsdesign.lmi.engineering import frozen_loop, noise_rms
@@ -288,20 +288,8 @@ def test_the_noise_rms_of_the_verdict_is_a_monte_carlo_of_the_closed_loop():
     Cu, Du = fl.sensor_command
     Cs = -mCs
     nq = A_cl.shape[0]
-    A = np.zeros((nq + 1, nq + 1))
-    A[:nq, :nq], A[:nq, nq] = A_cl, Bs[:, 0]
-    A[nq, nq] = -1.0 / tau
-    Bw = np.zeros((nq + 1, 1))
-    Bw[nq, 0] = np.sqrt(2.0 / tau) * sigma
-    h = 0.05
-    E = expm(np.block([[-A, Bw @ Bw.T], [np.zeros_like(A), A.T]]) * h)
-    Phi = E[nq + 1:, nq + 1:].T
-    Qd = Phi @ E[:nq + 1, nq + 1:]
-    Lq = np.linalg.cholesky(0.5 * (Qd + Qd.T) + 1e-15 * np.eye(nq + 1))
-    rng = np.random.default_rng(3)
-    x = np.zeros((4000, nq + 1))
-    for _ in range(int(60.0 / h)):
-        x = x @ Phi.T + rng.standard_normal(x.shape) @ Lq.T
+    x = noise_walk(A_cl, Bs[:, 0], sigma, tau, 0.05, np.zeros((4000, nq + 1)), int(60.0 / 0.05),
+                   np.random.default_rng(3))
     u = x @ np.hstack([Cu + Du @ Cs, Du[:, :1]]).T
     mc = u.std(axis=0)
     for r in rows:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from noise_paths import noise_walk
 from scipy.linalg import expm
 
 from tsdesign.errors import InfeasibleDesign, InvalidInput
@@ -240,21 +241,12 @@ def test_the_sensors_noise_in_the_estimate_matches_a_simulation():
     for r in one:
         k = ["x1", "x2", "x3"].index(r["state"])
         assert r["steady_SI"] == pytest.approx(abs(rest[k]), rel=1e-6)
-    # Monte Carlo: (e, n) sampled exactly every 0.05 s (Van Loan's block exponential for the noise)
-    n, dt = 3, 0.05
-    A = np.zeros((n + 1, n + 1))
-    A[:n, :n], A[:n, n], A[n, n] = Ao, -L, -1.0 / tau
-    Bw = np.zeros((n + 1, 1))
-    Bw[n, 0] = np.sqrt(2.0 / tau) * sigma
-    M = expm(np.block([[-A, Bw @ Bw.T], [np.zeros_like(A), A.T]]) * dt)
-    Phi = M[n + 1:, n + 1:].T
-    Q = Phi @ M[:n + 1, n + 1:]
-    Lq = np.linalg.cholesky(0.5 * (Q + Q.T) + 1e-18 * np.eye(n + 1))
+    # Monte Carlo: (e, n) sampled exactly every 0.05 s for 20 s (a dozen of the slowest time constants),
+    # the noise started stationary and the error at rest
     rng = np.random.default_rng(2)
-    X = np.zeros((8000, n + 1))
-    X[:, n] = sigma * rng.standard_normal(8000)  # the noise starts stationary, the error at rest
-    for _ in range(400):  # 20 s: a dozen of the slowest time constants
-        X = X @ Phi.T + rng.standard_normal((8000, n + 1)) @ Lq.T
+    X = np.zeros((8000, 4))
+    X[:, 3] = sigma * rng.standard_normal(8000)
+    X = noise_walk(Ao, -L, sigma, tau, 0.05, X, 400, rng)
     for r in one:
         k = ["x1", "x2", "x3"].index(r["state"])
         assert r["rms_SI"] == pytest.approx(float(np.std(X[:, k])), rel=0.05)

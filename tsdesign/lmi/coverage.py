@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInput
+from .conditions.base import ConditionWrapper
 from .reference import AugmentedTS
 
 __all__ = ["CoveredCondition", "check_coverage", "scaled_by"]
@@ -87,17 +88,13 @@ def check_coverage(aug: AugmentedTS, covers: Sequence[AugmentedTS], labels: Sequ
     return covers, labels
 
 
-class CoveredCondition:
+class CoveredCondition(ConditionWrapper):
     """A condition imposed on the nominal system and on every covered one with the same variables
     (module docstring).  Everything but the LMIs and what it certifies is the base condition's."""
 
     def __init__(self, base: Any, covers: Sequence[AugmentedTS], labels: Sequence[str]):
-        self.base, self.covers, self.labels = base, tuple(covers), tuple(labels)
-
-    def __getattr__(self, name: str) -> Any:
-        if name in ("base", "covers", "labels"):
-            raise AttributeError(name)
-        return getattr(self.base, name)
+        super().__init__(base)
+        self.covers, self.labels = tuple(covers), tuple(labels)
 
     def __repr__(self) -> str:
         return f"CoveredCondition({self.base!r}, covers={list(self.labels)})"
@@ -106,21 +103,6 @@ class CoveredCondition:
     def certifies(self) -> str:
         return (f"{self.base.certifies}, for every plant in the convex hull of the nominal vertex set and "
                 f"{len(self.covers)} covered one(s) with the same weighting functions")
-
-    def _rewrap(self, base: Any) -> CoveredCondition:
-        return CoveredCondition(base, self.covers, self.labels)
-
-    def with_region(self, region: Any) -> CoveredCondition:
-        return self._rewrap(self.base.with_region(region))
-
-    def with_input_bounds(self, bounds: Any) -> CoveredCondition:
-        return self._rewrap(self.base.with_input_bounds(bounds))
-
-    def with_gain_bound(self, bound: Any) -> CoveredCondition:
-        return self._rewrap(self.base.with_gain_bound(bound))
-
-    def with_h2_bound(self, bound: Any) -> CoveredCondition:
-        return self._rewrap(self.base.with_h2_bound(bound))
 
     def check(self, aug: AugmentedTS) -> None:
         self.base.check(aug)

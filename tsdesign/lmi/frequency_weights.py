@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInput
+from .conditions.base import ConditionWrapper
 from .reference import AugmentedTS
 
 __all__ = ["CommandWeight", "StructuredWeights", "weighted_system"]
@@ -101,7 +102,7 @@ def weighted_system(aug: AugmentedTS, weights: Sequence[CommandWeight]) -> Augme
     return replace(aug, A=A, Bu=Bu, Bw0=Bw0, Cz=Cz, Dzu=Dzu, info=info)
 
 
-class StructuredWeights:
+class StructuredWeights(ConditionWrapper):
     """A dual condition whose X and F_j are structured so the law does not read the last ``q``
     states of ξ_e (eq. W-3); everything else is the base condition's."""
 
@@ -113,16 +114,9 @@ class StructuredWeights:
             if getattr(base, attr, None) is not None:
                 raise InvalidInput(f"command_weights cannot be combined with {what} (not written for the "
                                    "structured variables)")
-        self.base, self.q = base, int(q)
+        super().__init__(base)
+        self.q = int(q)
         self.direct_assembly = False  # the structured X is a cvxpy expression (the cvxpy assembly)
-
-    def __getattr__(self, name: str) -> Any:
-        if name in ("base", "q"):
-            raise AttributeError(name)
-        return getattr(self.base, name)
-
-    def __repr__(self) -> str:
-        return f"StructuredWeights({self.base!r}, q={self.q})"
 
     @property
     def certifies(self) -> str:

@@ -22,7 +22,8 @@ import numpy as np
 from ...errors import InvalidInput
 from ..reference import AugmentedTS
 
-__all__ = ["Condition", "Gains", "LMI", "PhiBound", "Sense", "Backend", "CITATIONS", "relaxation_pairs"]
+__all__ = ["Condition", "ConditionWrapper", "Gains", "LMI", "PhiBound", "Sense", "Backend", "CITATIONS",
+           "relaxation_pairs"]
 
 Sense = Literal["<", ">", ">="]
 """``"<"``: imposed ⪯ −εI; ``">"``: ⪰ εI; ``">="``: ⪰ (ε/10)I (a sound tightening of ⪰ 0)."""
@@ -298,3 +299,38 @@ class PhiBound:
         """M_k + Z ⪰ 0 (the condition under which the bound holds)."""
         return [LMI(f"{label}[{k + 1}]+{self.free_key[0]}", ">=", V[self.rule_key][k] + V[self.free_key])
                 for k in range(aug.r)]
+
+
+class ConditionWrapper:
+    """A condition built on another (``base``): whatever it does not define is the base's, and its
+    ``with_*`` copies wrap the base's copies (tsdesign.lmi.coverage, tsdesign.lmi.frequency_weights)."""
+
+    def __init__(self, base: Any):
+        self.base = base
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "base" or name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.base, name)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.base!r})"
+
+    def _rewrap(self, base: Any) -> ConditionWrapper:
+        import copy
+
+        out = copy.copy(self)
+        out.base = base
+        return out
+
+    def with_region(self, region: Any) -> ConditionWrapper:
+        return self._rewrap(self.base.with_region(region))
+
+    def with_input_bounds(self, bounds: Any) -> ConditionWrapper:
+        return self._rewrap(self.base.with_input_bounds(bounds))
+
+    def with_gain_bound(self, bound: Any) -> ConditionWrapper:
+        return self._rewrap(self.base.with_gain_bound(bound))
+
+    def with_h2_bound(self, bound: Any) -> ConditionWrapper:
+        return self._rewrap(self.base.with_h2_bound(bound))
