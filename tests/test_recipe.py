@@ -358,3 +358,17 @@ def test_command_weights_are_read_and_refused_where_they_are_not_written(tmp_pat
     step = SimpleNamespace(input_names=("throttle", "elevator"))
     with pytest.raises(ModelDefinitionError, match=r"lmi.command_weights': \['de'\] are not inputs"):
         command_weights_of(rec.lmi.command_weights, step, rec.path.name)
+
+
+def test_a_coverage_corner_that_does_not_trim_is_one_line_naming_the_corner(tmp_path, capsys):
+    """A corner the aircraft cannot fly over the polytope's domain (the covered A310 autoland at
+    0.84 kg/m^3 and 180 t: 30 deg of incidence at the domain's slowest ground speed): one line naming
+    the table and the corner, exit 2, no output folder."""
+    base = load_recipe("a310_autoland_covered").path.read_text()
+    text = base.replace('"mass.xcg_percent_mac" = [15.0, 41.0]',
+                        '"mass.xcg_percent_mac" = [15.0, 41.0]\n"atmosphere.density_kg_m3" = [0.84, 1.68]', 1)
+    capsys.readouterr()
+    assert main(["landing", str(_write(tmp_path, text)), "--runs", "2", "--out", str(tmp_path / "o")]) == 2
+    err = [line for line in capsys.readouterr().err.strip().splitlines() if "error" in line]
+    assert len(err) == 1 and "lmi.coverage" in err[0] and "0.84" in err[0] and "narrow the range" in err[0]
+    assert not (tmp_path / "o").exists()

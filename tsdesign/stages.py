@@ -237,13 +237,18 @@ def coverage_models(recipe: Recipe, step: PolytopeStep, *, progress: bool | None
     for label, corner in coverage_corners(recipe):
         t0 = time.perf_counter()
         plant_spec = dataclasses.replace(recipe.plant, overrides={**(recipe.plant.overrides or {}), **corner})
-        plant = plant_spec.build()
-        fam = trim_family_of(plant, spec, where)
-        tp_plant = trimmable(plant, where)
-        sampler = JacobianSampler(plant, spec.params, nearest_trim(fam, airspeed=tp_plant.speed_state,
-                                                                   altitude=tp_plant.altitude_state),
-                                  side=spec.jacobian_side)
-        ts, residual = tp_project(step.tp, sampler, progress=progress)
+        try:
+            plant = plant_spec.build()
+            fam = trim_family_of(plant, spec, where)
+            tp_plant = trimmable(plant, where)
+            sampler = JacobianSampler(plant, spec.params, nearest_trim(fam, airspeed=tp_plant.speed_state,
+                                                                       altitude=tp_plant.altitude_state),
+                                      side=spec.jacobian_side)
+            ts, residual = tp_project(step.tp, sampler, progress=progress)
+        except TsdesignError as exc:
+            raise ModelDefinitionError(f"{recipe.path.name}: table 'lmi.coverage': the aircraft at the corner "
+                                       f"{corner} cannot be sampled over the polytope's domain ({exc}); narrow the "
+                                       "range, or the domain") from None
         if ls.actuator_lags:
             ts = with_actuator_lags(ts, actuator_lags(plant))
         out.append(CoveredCorner(label, corner, ts, residual, time.perf_counter() - t0))
