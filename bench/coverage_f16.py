@@ -26,7 +26,6 @@ from tsdesign.parallel import default_workers
 from tsdesign.recipe import load_recipe
 from tsdesign.sim.laws import PDCLaw
 from tsdesign.stages import (
-    augmented_model,
     build_polytope,
     fly_recipe,
     initial_trim,
@@ -53,7 +52,7 @@ def main() -> None:
         t0 = time.perf_counter()
         _, _, d_cov = synthesize_recipe(covered, step, progress=False, covered=corners)
         t_cov = time.perf_counter() - t0
-    corner_augs = {c.label: augmented_model(covered, step, ref, ts_model=c.ts_model) for c in corners}
+    corner_augs = {c.label: c.augmented for c in corners}
     out["corners"] = [c.as_dict() for c in corners]
     out["nominal_tp_grid_error"] = step.tp.grid_error
     for name, d, wall in (("nominal", d_nom, t_nom), ("covered", d_cov, t_cov)):

@@ -232,9 +232,9 @@ def _fly_case(bundle: AutolandDesign, params: dict[str, Any], changes: dict[str,
 def _engineering(bundle: AutolandDesign, recipe, step, aug):
     """The law's frozen-loop margins and noise to command (tsdesign.stages.engineering_verdict) at
     the TS model's vertices and box centre, on the augmented model it was designed on."""
-    from .stages import augmented_model, engineering_verdict
+    from .stages import engineering_verdict
 
-    corners = [(c.label, augmented_model(recipe, step, bundle.reference, ts_model=c.ts_model)) for c in step.covered]
+    corners = [(c.label, c.augmented) for c in step.covered]
     return engineering_verdict(bundle.design, aug, bundle.ts_model, step.plant, recipe, corners=corners)
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from ._json import dumps
 from .recipe import Recipe
-from .stages import PolytopeStep, augmented_model, engineering_verdict
+from .stages import PolytopeStep, engineering_verdict
 
 __all__ = ["LAW_INDEX_FORMAT", "SAVED_KINDS", "saved_kind", "setup_tables", "write_design", "write_laws",
            "write_polytope_outputs", "write_saved_flight"]
@@ -181,8 +181,7 @@ def write_design(out: Path, run, *, compare: bool, timings: dict[str, float], t0
     res = run.results()
     res["frozen_hinf"] = synth.frozen
     t2 = time.perf_counter()
-    corners = [(c.label, augmented_model(recipe, step, synth.reference_model, ts_model=c.ts_model))
-               for c in step.covered]
+    corners = [(c.label, c.augmented) for c in step.covered]
     res["engineering"], res["noise_to_command"] = engineering_verdict(design, synth.augmented, step.ts_model,
                                                                       step.plant, recipe, run.estimator, corners)
     if compare:

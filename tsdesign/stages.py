@@ -145,11 +145,13 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
     aug = augmented_model(recipe, step, ref)
     bounds = input_bounds_for(ls.input_bounds, step.ts_model, ref.n_states, rs.outputs, step.plant, recipe.path.name)
     covers = coverage_models(recipe, step, progress=progress) if ls.coverage else []
+    for c in covers:
+        c.augmented = augmented_model(recipe, step, ref, ts_model=c.ts_model)
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
                         relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
                         input_bounds=bounds, gain_bound=ls.gain_bound, h2_bound=ls.h2_bound,
                         sample_time_s=ls.sample_time_s,
-                        coverage=[augmented_model(recipe, step, ref, ts_model=c.ts_model) for c in covers] or None,
+                        coverage=[c.augmented for c in covers] or None,
                         coverage_labels=[c.label for c in covers] or None,
                         command_weights=command_weights_of(ls.command_weights, step.ts_model, recipe.path.name))
     if covers and design.constraints.get("coverage") is not None:
@@ -177,13 +179,15 @@ def command_weights_of(spec: dict[str, tuple[float, float]] | None, ts: TSModel,
 @dataclass
 class CoveredCorner:
     """The aircraft at one corner of ``[lmi.coverage]``: its overrides, its TS model on the nominal
-    weighting functions (:func:`tsdesign.polytope.tp.tp_project`) and the projection's residual."""
+    weighting functions (:func:`tsdesign.polytope.tp.tp_project`), the projection's residual and the
+    augmented model the LMIs, the frozen check and the verdict read."""
 
     label: str
     overrides: dict[str, float]
     ts_model: TSModel
     projection_residual: dict[str, float]
     sampling_s: float
+    augmented: Any = None  # its augmented model (the recipe's reference and weights), set by synthesize_recipe
 
     def as_dict(self) -> dict[str, Any]:
         return {"label": self.label, "overrides": dict(self.overrides),
@@ -639,7 +643,7 @@ def synthesis_step(recipe: Recipe, step: PolytopeStep, *, progress: bool | None 
     if covers and (design.constraints or {}).get("coverage") is not None:  # the same check on every corner's loops
         frozen["coverage"] = {}
         for c in covers:
-            fc = frozen_hinf(design, augmented_model(recipe, step, ref, ts_model=c.ts_model), 3)
+            fc = frozen_hinf(design, c.augmented, 3)
             frozen["coverage"][c.label] = {"max": fc["max"], "unstable": fc["unstable"],
                                            "median": float(np.median(fc["norms"]))}
     return SynthesisStep(ref, aug, design, frozen, {"lmi": t1 - t0, "frozen_hinf": time.perf_counter() - t1},

@@ -104,11 +104,6 @@ class CoveredCondition(ConditionWrapper):
         return (f"{self.base.certifies}, for every plant in the convex hull of the nominal vertex set and "
                 f"{len(self.covers)} covered one(s) with the same weighting functions")
 
-    def check(self, aug: AugmentedTS) -> None:
-        self.base.check(aug)
-        for c in self.covers:
-            self.base.check(c)
-
     def lmis(self, aug: AugmentedTS, V: dict[str, Any], mu: Any, backend: str) -> list[Any]:
         """The base condition's LMIs on ``aug``, then on every covered system (named ``…@label``);
         the LMIs that read no plant data (the input and gain bounds) are stated once."""

@@ -134,10 +134,3 @@ class StructuredWeights(ConditionWrapper):
         V["Xs"] = [X] * aug.r
         V["Fs"] = [cp.hstack([cp.Variable((m, n1), name=f"F{j}"), np.zeros((m, q))]) for j in range(aug.r)]
         return V
-
-    def lmis(self, aug: AugmentedTS, V: dict[str, Any], mu: Any, backend: str) -> list[Any]:
-        return self.base.lmis(aug, V, mu, backend)
-
-    def gains(self, aug: AugmentedTS, values: dict[str, Any]):
-        """The base condition's gains; the weight states' columns are exactly zero (eq. W-3)."""
-        return self.base.gains(aug, values)
