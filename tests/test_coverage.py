@@ -164,6 +164,7 @@ def test_a_covered_recipe_design_records_checks_and_reports_every_corner(tmp_pat
 
     text = load_recipe("f16_mrc_hinf").path.read_text().replace('condition = "T1-Q"', 'condition = "quadratic"', 1)
     text = text.replace("[controller]", '[lmi.coverage]\n"mass.mass_slug" = [600.0, 680.0]\n\n[controller]', 1)
+    text = text.replace("grid = 11 ", "grid = 5 ", 1)  # a coarser polytope: the corners are what is tested
     path = tmp_path / "f16_covered.toml"
     path.write_text(text)
     run = run_design(path, tmp_path / "out", t_final_scale=0.1)
