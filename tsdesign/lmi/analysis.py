@@ -132,3 +132,22 @@ def ramp_lag(design: Design, aug: AugmentedTS, beta: np.ndarray) -> np.ndarray:
     T0 = -Cy @ AiB
     T1 = -Cy @ np.linalg.solve(A, AiB)
     return -np.linalg.solve(T0, T1)
+
+
+def first_order_noise_covariance(A_loop: np.ndarray, b_noise: np.ndarray, sigma: float, tau: float) -> np.ndarray:
+    """The stationary covariance S of (q, n) for q' = A_loop q + b_noise n driven by first-order
+    noise n' = −n/τ + √(2/τ) σ w (variance σ², correlation time τ): the solution of
+    A S + S Aᵀ + B Bᵀ = 0 with A = [[A_loop, b_noise], [0, −1/τ]], B = [0; √(2/τ) σ] (A_loop
+    Hurwitz).  The noise-to-command table (:func:`tsdesign.lmi.engineering.noise_rms`) and the
+    noise in an observer's estimate (:func:`tsdesign.lmi.observer.estimate_noise`) read it."""
+    import math
+
+    from scipy.linalg import solve_continuous_lyapunov
+
+    n = A_loop.shape[0]
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n], A[:n, n] = A_loop, b_noise
+    A[n, n] = -1.0 / tau
+    Bw = np.zeros((n + 1, 1))
+    Bw[n, 0] = math.sqrt(2.0 / tau) * sigma
+    return solve_continuous_lyapunov(A, -Bw @ Bw.T)

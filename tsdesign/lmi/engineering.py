@@ -336,7 +336,7 @@ def noise_rms(loops: list[FrozenLoop], errors: dict[str, tuple[float, str]],
     with the loop closed at the sensor break, q' = A_cl q + B_s n and u_c = (C_u + D_u C_s) q + D_u n,
     the stationary covariance of (q, n_j) (a Lyapunov equation) gives each command's variance.  The
     largest over the frozen loops, per sensor and input (SI).  Continuous loops only."""
-    from scipy.linalg import solve_continuous_lyapunov
+    from .analysis import first_order_noise_covariance
 
     rows: dict[tuple[str, str], dict[str, Any]] = {}
     for fl in loops:
@@ -349,18 +349,12 @@ def noise_rms(loops: list[FrozenLoop], errors: dict[str, tuple[float, str]],
             continue  # an unstable frozen loop has no stationary noise (its margins say so)
         Cu, Du = fl.sensor_command
         Cq = Cu + Du @ Cs
-        nq = A_cl.shape[0]
         for j, s in enumerate(fl.sensor_names):
             if s not in errors or s not in time_constants:
                 continue
             sigma, basis = errors[s][:2]
             tau = float(time_constants[s])
-            A = np.zeros((nq + 1, nq + 1))
-            A[:nq, :nq], A[:nq, nq] = A_cl, Bs[:, j]
-            A[nq, nq] = -1.0 / tau
-            Bw = np.zeros((nq + 1, 1))
-            Bw[nq, 0] = math.sqrt(2.0 / tau) * sigma
-            S = solve_continuous_lyapunov(A, -Bw @ Bw.T)
+            S = first_order_noise_covariance(A_cl, Bs[:, j], sigma, tau)
             C = np.hstack([Cq, Du[:, j:j + 1]])
             rms = np.sqrt(np.maximum(np.diag(C @ S @ C.T), 0.0))
             for k, u in enumerate(fl.input_names):

@@ -182,7 +182,7 @@ def estimate_noise(observer: ObserverDesign, ts: TSModel, points: dict[str, np.n
     One row per (sensor, state), the largest over ``points`` (name -> β), SI units; the measured
     states' own rows included (the observer filters what it is given).  Sensors ``errors`` does
     not list are left out."""
-    from scipy.linalg import solve_continuous_lyapunov
+    from .analysis import first_order_noise_covariance
 
     taus = time_constants or {}
     names = list(observer.state_names)
@@ -193,7 +193,6 @@ def estimate_noise(observer: ObserverDesign, ts: TSModel, points: dict[str, np.n
         Ao = np.tensordot(beta, ts.A, 1) - L @ observer.C
         if np.max(np.linalg.eigvals(Ao).real) >= 0:
             continue  # (eq. O-2 certifies the decay: not reached for a verified observer)
-        n = Ao.shape[0]
         for j, s in enumerate(observer.measured):
             if s not in errors:
                 continue
@@ -201,13 +200,8 @@ def estimate_noise(observer: ObserverDesign, ts: TSModel, points: dict[str, np.n
             steady = np.abs(np.linalg.solve(Ao, L[:, j])) * sigma
             rms = None
             if s in taus:
-                tau = float(taus[s])
-                A = np.zeros((n + 1, n + 1))
-                A[:n, :n], A[:n, n], A[n, n] = Ao, -L[:, j], -1.0 / tau
-                Bw = np.zeros((n + 1, 1))
-                Bw[n, 0] = math.sqrt(2.0 / tau) * sigma
-                S = solve_continuous_lyapunov(A, -Bw @ Bw.T)
-                rms = np.sqrt(np.maximum(np.diag(S)[:n], 0.0))
+                S = first_order_noise_covariance(Ao, -L[:, j], sigma, float(taus[s]))
+                rms = np.sqrt(np.maximum(np.diag(S)[:-1], 0.0))
             for k, state in enumerate(names):
                 key = (s, state)
                 row = rows.setdefault(key, {"sensor": s, "state": state, "sigma_SI": float(sigma), "basis": basis,
