@@ -287,7 +287,7 @@ def tp_transform(
     check_grid_memory("grid", grid, Ns, *((len(sampler.model.state_names), len(sampler.model.input_names))
                                           if sampler is not None else (None, None)))
     axes = [np.linspace(lo, hi, N) for (lo, hi), N in zip(bounds, Ns, strict=True)]
-    mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, P_dim)
+    mesh = _mesh(axes)
 
     # -- sampling ------------------------------------------------------------
     t0 = time.perf_counter()
@@ -319,9 +319,7 @@ def tp_transform(
             raise InvalidInput(f"scale must be (x_scale ({n} positive), u_scale ({m} positive))")
     else:
         xs, us = np.ones(n), np.ones(m)
-    As = A * xs[None, None, :] / xs[None, :, None]
-    Bs = B * us[None, None, :] / xs[None, :, None]
-    S = np.concatenate([As, Bs], axis=-1).reshape(*Ns, n, n + m)
+    S = _scaled_tensor(A, B, xs, us, Ns)
 
     # -- HOSVD, truncation, hull, core ----------------------------------------------
     t0 = time.perf_counter()
@@ -332,14 +330,9 @@ def tp_transform(
     W = [hull_weights(s.U[:, :r], hull, seed=seed) for s, r in zip(svds, ranks, strict=True)]
     timings["hull"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    core = S
-    for k, Wk in enumerate(W):
-        core = mode_product(core, np.linalg.pinv(Wk), k)
+    core, Av, Bv = _vertices(S, W, xs, us)
     q = [Wk.shape[1] for Wk in W]
     R = int(np.prod(q))
-    V = core.reshape(R, n, n + m)
-    Av = V[:, :, :n] * xs[None, :, None] / xs[None, None, :]
-    Bv = V[:, :, n:] * xs[None, :, None] / us[None, None, :]
     timings["core"] = time.perf_counter() - t0
 
     modes = [GridWeights(nm, ax, Wk) for nm, ax, Wk in zip(names, axes, W, strict=True)]
@@ -368,13 +361,10 @@ def tp_transform(
     for k, Wk in enumerate(W):
         recon = mode_product(recon, Wk, k)
     diff_s = (S - recon).reshape(-1, n, n + m)
-    AB = np.concatenate([A, B], axis=-1)
-    AB_hat = np.concatenate([*ts.evaluate(mesh, outside="clamp")], axis=-1)
-    e_grid = np.linalg.norm(AB - AB_hat, ord=2, axis=(1, 2))
+    fit = _fit_error(A, B, ts, mesh)
     rms_scaled = float(np.linalg.norm(diff_s) / np.sqrt(mesh.shape[0]))
-    grid_error = {"max_2norm": float(e_grid.max()), "mean_2norm": float(e_grid.mean()),
-                  "rms_frobenius_scaled": rms_scaled,
-                  "relative_frobenius": float(np.linalg.norm(AB - AB_hat) / max(np.linalg.norm(AB), 1e-300))}
+    grid_error = {"max_2norm": fit["max_2norm"], "mean_2norm": fit["mean_2norm"],
+                  "rms_frobenius_scaled": rms_scaled, "relative_frobenius": fit["relative_frobenius"]}
     bound = float(np.sqrt(sum(np.sum(s.singular_values[r:] ** 2) for s, r in zip(svds, ranks, strict=True))))
     rng = np.random.default_rng(seed)
     lo = np.array([b[0] for b in bounds])
@@ -439,7 +429,7 @@ def tp_project(result: TPResult, source: Callable | JacobianSampler, *, progress
                                f"{source.model.n_inputs} inputs, the TP model {n} and {m}")
     axes = result.grid
     Ns = [a.size for a in axes]
-    mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+    mesh = _mesh(axes)
     if isinstance(source, JacobianSampler):
         smp = source(mesh, progress=progress)
         A, B = smp["A"], smp["B"]
@@ -452,19 +442,43 @@ def tp_project(result: TPResult, source: Callable | JacobianSampler, *, progress
         raise InvalidInput("tp_project: the other plant's sampled matrices contain non-finite values")
     xs = np.asarray(result.scale["x"], dtype=float) if result.scale else np.ones(n)
     us = np.asarray(result.scale["u"], dtype=float) if result.scale else np.ones(m)
-    S = np.concatenate([A * xs[None, None, :] / xs[None, :, None], B * us[None, None, :] / xs[None, :, None]],
-                       axis=-1).reshape(*Ns, n, n + m)
-    core = S
-    for k, mode in enumerate(ts.modes):
-        core = mode_product(core, np.linalg.pinv(mode.values), k)
-    V = core.reshape(-1, n, n + m)
-    Av = V[:, :, :n] * xs[None, :, None] / xs[None, None, :]
-    Bv = V[:, :, n:] * xs[None, :, None] / us[None, None, :]
+    _, Av, Bv = _vertices(_scaled_tensor(A, B, xs, us, Ns), [mode.values for mode in ts.modes], xs, us)
     out = TSModel(Av, Bv, ts.modes, ts.state_names, ts.input_names, premise_states=ts.premise_states)
-    AB = np.concatenate([A, B], axis=-1)
-    AB_hat = np.concatenate([*out.evaluate(mesh, outside="clamp")], axis=-1)
-    e = np.linalg.norm(AB - AB_hat, ord=2, axis=(1, 2))
-    residual = {"max_2norm": float(e.max()), "mean_2norm": float(e.mean()),
-                "relative_frobenius": float(np.linalg.norm(AB - AB_hat) / max(np.linalg.norm(AB), 1e-300))}
+    residual = _fit_error(A, B, out, mesh)
     out.info.update({"builder": "tp_project", "projection_residual": residual})
     return out, residual
+
+
+def _mesh(axes: Sequence[np.ndarray]) -> np.ndarray:
+    """Every grid point of ``axes`` (the last axis fastest), (N, P)."""
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+
+
+def _scaled_tensor(A: np.ndarray, B: np.ndarray, xs: np.ndarray, us: np.ndarray, Ns: Sequence[int]) -> np.ndarray:
+    """The sampled [A B] in the scaled coordinates x = T_x x_s, u = T_u u_s, as the tensor (N_1, …, n, n + m)."""
+    n, m = A.shape[1], B.shape[2]
+    As = A * xs[None, None, :] / xs[None, :, None]
+    Bs = B * us[None, None, :] / xs[None, :, None]
+    return np.concatenate([As, Bs], axis=-1).reshape(*Ns, n, n + m)
+
+
+def _vertices(S: np.ndarray, W: Sequence[np.ndarray], xs: np.ndarray, us: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The core S ×_k W_k⁺ and the vertex matrices (A_i, B_i) it holds, back in the unscaled coordinates."""
+    n = S.shape[-2]
+    core = S
+    for k, Wk in enumerate(W):
+        core = mode_product(core, np.linalg.pinv(Wk), k)
+    V = core.reshape(-1, n, S.shape[-1])
+    return (core, V[:, :, :n] * xs[None, :, None] / xs[None, None, :],
+            V[:, :, n:] * xs[None, :, None] / us[None, None, :])
+
+
+def _fit_error(A: np.ndarray, B: np.ndarray, ts: TSModel, mesh: np.ndarray) -> dict[str, float]:
+    """Max and mean ‖[A B] − [Â B̂]‖₂ over the grid points ``mesh`` and the relative Frobenius error,
+    [Â B̂] the TS model ``ts`` there."""
+    AB = np.concatenate([A, B], axis=-1)
+    AB_hat = np.concatenate([*ts.evaluate(mesh, outside="clamp")], axis=-1)
+    e = np.linalg.norm(AB - AB_hat, ord=2, axis=(1, 2))
+    return {"max_2norm": float(e.max()), "mean_2norm": float(e.mean()),
+            "relative_frobenius": float(np.linalg.norm(AB - AB_hat) / max(np.linalg.norm(AB), 1e-300))}
