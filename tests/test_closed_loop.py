@@ -206,6 +206,96 @@ def test_substeps_follow_the_spectral_radius_and_a_non_finite_one_stops_the_run(
             == s.max_substeps + 1)
 
 
+class _LinearRows:
+    """ż = A_i z per row (a loop the Jacobian helpers can read: take, tiled)."""
+
+    def __init__(self, A):
+        self.A = A
+
+    def take(self, rows):
+        return _LinearRows(self.A[rows])
+
+    def tiled(self, copies):
+        A = np.tile(self.A, (copies, 1, 1))
+        return lambda t, Z, free, wind_offset, held: np.einsum("rij,rj->ri", A, Z)
+
+
+def test_the_spectral_radius_bound_is_above_rho_and_rho_is_exact_where_it_decides():
+    """radius_bound (‖J⁸‖∞^(1/8)) is an upper bound on ρ for normal, non-normal (a Jordan-like
+    shear), rotation-dominated and scaled matrices; spectral_radius(enough=τ) gives each row's
+    exact ρ where the bound does not certify ρ ≤ τ, a value in [ρ, τ] where it does, and so the
+    same substeps as the eigenvalues everywhere; a non-finite Jacobian stays inf."""
+    from tsdesign.sim import IntegrationSettings
+    from tsdesign.sim.jacobian import radius_bound, spectral_radius
+    from tsdesign.sim.steppers import RK4_REAL_STABILITY, substeps_for
+
+    rng = np.random.default_rng(4)
+    n, mats = 6, []
+    for k in range(60):
+        Q = np.linalg.qr(rng.normal(size=(n, n)))[0]
+        lam = -rng.uniform(1.0, 60.0, n)
+        if k % 3 == 0:  # non-normal: eigenvalues on the diagonal of a sheared triangle
+            T = np.diag(lam) + np.triu(rng.normal(scale=30.0, size=(n, n)), 1)
+            mats.append(Q @ T @ Q.T)
+        elif k % 3 == 1:  # a lightly damped rotation beside the real modes
+            D = np.diag(lam)
+            D[:2, :2] = [[-0.5, 40.0], [-40.0, -0.5]]
+            mats.append(Q @ D @ Q.T * 10.0 ** rng.uniform(-3, 3))
+        else:
+            mats.append(Q @ np.diag(lam) @ Q.T)
+    A = np.array(mats)
+    rho = np.abs(np.linalg.eigvals(A)).max(axis=1)
+    b = radius_bound(A)
+    assert np.all(b >= rho * (1 - 1e-12)) and np.all(np.isfinite(b))
+    assert np.median(b / rho) < 1.5  # and useful: within half of ρ for most
+    loop, z, t = _LinearRows(A), rng.normal(size=(A.shape[0], n)), np.zeros(A.shape[0])
+    exact = spectral_radius(loop, t, z)
+    s, dt = IntegrationSettings(), 0.05
+    for tau in (20.0, 27.85, 45.0, np.inf):
+        got = spectral_radius(loop, t, z, enough=tau)
+        bounded = got != exact
+        assert np.all(got[bounded] <= tau) and np.all(got[bounded] >= exact[bounded] * (1 - 1e-9))
+        assert np.all(exact[bounded] < tau)  # the exact ρ is never replaced where it exceeds τ
+        # the caller's τ = safety·stability/h_cap (an implicit method's stability is unbounded: τ = inf)
+        stab = RK4_REAL_STABILITY if np.isfinite(tau) else np.inf
+        h_cap = s.safety * stab / tau if np.isfinite(tau) else dt
+        assert [substeps_for(r, dt, h_cap, s, stab) for r in got] == [substeps_for(r, dt, h_cap, s, stab)
+                                                                      for r in exact]
+        if tau in (27.85, 45.0):
+            assert 0 < bounded.sum() < A.shape[0]  # both kinds of row present
+    bad = A[:3].copy()
+    bad[1, 0, 0] = np.nan
+    assert np.isnan(radius_bound(bad)[1]) and np.isinf(spectral_radius(_LinearRows(bad), t[:3], z[:3],
+                                                                          enough=1e9)[1])
+    rows = np.array([5, 2])
+    assert np.array_equal(spectral_radius(loop, t, z, rows=rows), exact[rows])
+
+
+def test_a_level_pairs_steps_are_chosen_by_level_0_and_by_level_1_only_where_level_0_is_not_flying():
+    """Stepper.level_pair's rows r (run r at level 0) and R + r (level 1) share run r's schedule:
+    when both need an interval's steps the level-0 row's choice is kept (as the level-0 pass had
+    made it before level 1 flew); a run whose level-0 row has ended takes its level-1 row's."""
+    from tsdesign.sim import IntegrationSettings
+    from tsdesign.sim.steppers.rk4 import RK4
+
+    R = 3
+    schedule = np.zeros((R, 4), dtype=int)
+    st = RK4.level_pair(IntegrationSettings(), schedule)
+    st.steps_at = lambda loop, k, t, z, need, g, held: 10 * (np.flatnonzero(need) + 1)  # the row that chose
+    runs, refine = st.runs_of(np.arange(2 * R))
+    assert runs.tolist() == [0, 1, 2, 0, 1, 2] and refine.tolist() == [1, 1, 1, 2, 2, 2]
+    active = np.ones(2 * R, dtype=bool)
+    st.choose_steps(None, 0, None, None, active, runs, None)
+    assert schedule[:, 0].tolist() == [10, 20, 30]  # rows 0-2: level 0
+    active[1] = False  # run 1's level-0 row has ended
+    st.choose_steps(None, 1, None, None, active, runs, None)
+    assert schedule[:, 1].tolist() == [10, 50, 30]  # run 1: its level-1 row (row 4)
+    st.dt = 0.05  # (set by start() in a pass) each row's steps: dt / (its refinement x the run's substeps)
+    h_min, h_max = st.step_range(np.full(2 * R, 2))
+    assert np.allclose(h_min, 0.05 / np.array([10, 50, 30, 20, 100, 60]))
+    assert np.allclose(h_max, 0.05 / np.array([10, 20, 30, 20, 40, 60]))
+
+
 def test_ramp_sequence():
     r = RampSequence([100.0, 3000.0], [(5.0, 0, 110.0, 2.0), (6.0, 0, 90.0, 1.0), (1.0, 1, 3100.0, float("inf"))])
     assert r(0.0).tolist() == [100.0, 3000.0]

@@ -319,3 +319,31 @@ def test_the_baselines_fused_rk4_substeps_are_the_numpy_steps_bit_for_bit(protoc
         assert np.isnan(got[3]).any() == (airless is not None)
         assert left == sorted(f.left)
         assert comp.fused_substeps("ros2", k * dt, h, z, sub, active, ev.zdot) is None
+
+
+def test_the_convergence_checks_two_levels_in_one_pass_are_the_two_passes_bit_for_bit(protocol_baseline,
+                                                                                      monkeypatch):
+    """Levels 0 and 1 of the step-halving check flown as one pass over the runs twice
+    (Stepper.level_pair, on the compiled baseline's fused RK4) against the two passes flown one
+    after the other: every record of four protocol landings the same (the wall time apart), and
+    the pairing did run (a test that passed without it would show nothing)."""
+    from tsdesign.landing.flight import fly_landings
+    from tsdesign.sim.steppers.base import ExplicitStepper
+    from tsdesign.sim.steppers.rk4 import RK4
+
+    params = draw_runs(4, 3, dispersions="calc")
+    made = []
+    pair = ExplicitStepper.level_pair.__func__
+    with monkeypatch.context() as m:
+        m.setattr(ExplicitStepper, "level_pair", classmethod(lambda cls, *a: made.append(cls) or pair(cls, *a)))
+        paired = fly_landings(protocol_baseline, params)
+    assert made == [RK4]
+    with monkeypatch.context() as m:
+        m.setattr(RK4, "pairs_levels", classmethod(lambda cls, loop, hold: False))
+        apart = fly_landings(protocol_baseline, params)
+
+    def strip(runs):
+        return json.dumps([{k: v for k, v in r.items() if k != "wall_s"} for r in runs], default=str)
+
+    assert strip(paired) == strip(apart)
+    assert all(r["status"] == "touched down" for r in paired)

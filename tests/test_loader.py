@@ -265,3 +265,27 @@ def test_the_sensors_table_is_read_in_si_and_checked(tmp_path):
     bad = _write_variant(tmp_path, lambda t: t.replace(', basis = "IRS heading, 0.05 deg"', ""))
     with pytest.raises(ModelDefinitionError, match=r"sensors.psi.basis"):
         tsdesign.load_aircraft(bad)
+
+
+def test_a_loaded_documents_copy_is_deepcopys_and_its_own():
+    """load_toml's copy (tree_copy) equals copy.deepcopy of the parse, shares no table or array with
+    it, and an override applied to one run's document does not reach the next run's."""
+    import copy
+
+    from tsdesign.aircraft.reader import apply_overrides, load_toml, tree_copy
+
+    path = A310_TOML
+    a, b = load_toml(path), load_toml(path)
+    assert a == b == copy.deepcopy(a) == tree_copy(a)
+
+    def tables(d):
+        yield d
+        for v in (d.values() if isinstance(d, dict) else d if isinstance(d, list) else ()):
+            if isinstance(v, (dict, list)):
+                yield from tables(v)
+
+    assert not {id(t) for t in tables(a)} & {id(t) for t in tables(b)}
+    mass = a["mass"]["mass_kg"]
+    c = apply_overrides(a, {"mass.mass_kg": mass + 1.0})
+    assert c["mass"]["mass_kg"] == mass + 1.0 and a["mass"]["mass_kg"] == mass
+    assert load_toml(path)["mass"]["mass_kg"] == mass

@@ -8,7 +8,6 @@ the dotted key, the expectation and the value.  After parsing,
 
 from __future__ import annotations
 
-import copy
 import functools
 import math
 import tomllib
@@ -18,7 +17,7 @@ from typing import Any
 
 from ..errors import ModelDefinitionError
 
-__all__ = ["TableReader", "load_toml", "apply_overrides"]
+__all__ = ["TableReader", "apply_overrides", "load_toml", "tree_copy"]
 
 
 def load_toml(path: Path) -> dict[str, Any]:
@@ -26,7 +25,18 @@ def load_toml(path: Path) -> dict[str, Any]:
     kept per file version (path, modification time, size): a landing campaign loads the
     aircraft file once per run with that run's overrides, and parsing it took 3 ms."""
     st = Path(path).stat()
-    return copy.deepcopy(_parsed(str(path), st.st_mtime_ns, st.st_size))
+    return tree_copy(_parsed(str(path), st.st_mtime_ns, st.st_size))
+
+
+def tree_copy(doc: Any) -> Any:
+    """A copy of a parsed TOML document: its tables (dicts) and arrays (lists) new, its values
+    shared (TOML's values are immutable: strings, numbers, booleans, dates and times).  What
+    copy.deepcopy gives for such a document, at a fraction of its cost (no memo)."""
+    if isinstance(doc, dict):
+        return {k: tree_copy(v) for k, v in doc.items()}
+    if isinstance(doc, list):
+        return [tree_copy(v) for v in doc]
+    return doc
 
 
 @functools.lru_cache(maxsize=32)
@@ -53,7 +63,7 @@ def apply_overrides(doc: dict[str, Any], overrides: Mapping[str, Any] | None) ->
     ``atmosphere.density_kg_m3``); whether it is allowed is decided by the
     parser, which rejects unknown keys.
     """
-    out = copy.deepcopy(doc)
+    out = tree_copy(doc)
     for dotted, value in (overrides or {}).items():
         if not isinstance(dotted, str) or not dotted:
             raise ModelDefinitionError(f"override keys must be dotted strings, got {dotted!r}")

@@ -132,7 +132,7 @@ def _a310_runway_rates(x, u, wn, we, wd, P, A, trig, out):
     """A310RunwayApproach.derivatives of one run: x (12,) = (u, v, w, p, q, r, φ, θ, ψ, h, y, x_pos),
     u (4,) = (EPR, δa, δe, δr), wind NED; ``out`` (12,) gets ẋ (NaN without airspeed, where the
     one-aircraft model raises).  A310Model._evaluate (Euler, stability axes), term by term;
-    ``trig`` holds (cos φ, sin φ, cos θ, sin θ, cos ψ, sin ψ) of x."""
+    ``trig`` holds (cos φ, sin φ, cos θ, sin θ, cos ψ, sin ψ) of x.  Returns the airspeed (m/s)."""
     ub, vb, wb, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
     theta = x[7]
     z_pos, x_pos = -x[9], x[11]
@@ -151,7 +151,7 @@ def _a310_runway_rates(x, u, wn, we, wd, P, A, trig, out):
     if not va > 0.0:
         for k in range(12):
             out[k] = np.nan
-        return
+        return va
     alpha = math.atan2(vaz, vax)
     beta = math.asin(_clip(vay / va, -1.0, 1.0))
     h_lg = -(z_pos + r31 * gx + r33 * gz) - slope * (x_pos + r11 * gx + r13 * gz)
@@ -198,15 +198,15 @@ def _a310_runway_rates(x, u, wn, we, wd, P, A, trig, out):
     out[9] = -(r31 * ub + r32 * vb + r33 * wb)
     out[10] = r21 * ub + r22 * vb + r23 * wb
     out[11] = r11 * ub + r12 * vb + r13 * wb
+    return va
 
 
 @numba.njit(cache=True)
-def _glide_references(t, h, xpos, vg, G):
-    """GlidePath.references of one run (G: its GUIDANCE_FIELDS) before the speed reference's wind
-    terms: (r_u, r_h, the c.g. height above the touchdown height)."""
-    u_app, gs, aim, tdh, lead, flare_h, sink, fs, rs, speed_lead = (G[0], G[1], G[2], G[3], G[4], G[5], G[6],
-                                                                     G[7], G[8], G[9])
-    slope = math.tan(-gs)
+def _glide_references(t, h, xpos, vg, G, slope):
+    """GlidePath.references of one run (G: its GUIDANCE_FIELDS; ``slope`` = tan(-glide slope), a
+    constant of the run) before the speed reference's wind terms: (r_u, r_h, the c.g. height above
+    the touchdown height)."""
+    u_app, aim, tdh, lead, flare_h, sink, fs, rs, speed_lead = G[0], G[2], G[3], G[4], G[5], G[6], G[7], G[8], G[9]
     above = h - tdh - rs * xpos
     fade = 1.0 - math.exp(-t / fs) if fs > 0 else 1.0
     tau = flare_h / max(vg * (slope + rs) - sink, 0.1)
@@ -231,7 +231,7 @@ def _references(t, x, G, trig, r):
     # guidance.north_speed: the first row of R_{b->v} applied to (u, v, w) (trig: _a310_runway_rates')
     r11, r12, r13 = _dcm(trig[0], trig[1], trig[2], trig[3], trig[4], trig[5])[:3]
     vg = r11 * x[0] + r12 * x[1] + r13 * x[2]
-    r_u, r_h, above = _glide_references(t, h, xpos, vg, G)
+    r_u, r_h, above = _glide_references(t, h, xpos, vg, G, math.tan(-G[1]))
     frac = _clip(2.0 * above / dh - 1.0, 0.0, 1.0) if dh > 0 else 1.0
     if sheared:
         r_u = r_u + ssp * (_log_factor(h - rs * xpos) - ssf)
@@ -767,6 +767,11 @@ class CompiledBaselineLoop(_KernelLoop):
             "nrows": (np.ascontiguousarray(np.broadcast_to(ils.series(), (R,))).astype(np.int64) if ils is not None
                       else np.zeros(R, dtype=np.int64)),
             "law": rows(lr["rows"], (6,)), "xt": rows(lr["x_trim"], (self.n,)), "ut": rows(lr["u_trim"], (self.m,))}
+        # each run's two constant tangents, by math.tan as the kernel had computed them at every evaluation:
+        # tan(-glide slope) of the guidance and tan(|glide slope|) of the ILS receiver
+        G, ils_gs = self.k_rows["G"], self.k_rows["I"][:, 1]
+        self.k_rows["tans"] = np.array([[math.tan(-float(G[i, 1])), math.tan(abs(float(ils_gs[i])))]
+                                        for i in range(R)]).reshape(R, 2)
         self.k_fixed = {
             **common_fixed, "bu_on": bu is not None,
             "ils_on": ils is not None,
@@ -782,8 +787,8 @@ class CompiledBaselineLoop(_KernelLoop):
         return (self.n, self.m, self.nm, self.ny, self.yi, self.lo, self.hi, self.Am, self.Bm, self.Cm, self.Dm,
                 f["inv_tau"], f["direct"], f["rate_lim"], r["P"], f["A"], f["wmode"], r["wconst"], r["wmean"],
                 f["samples"], r["wrows"], f["wdt"], f["bu_on"], r["bu_mean"], r["bu_slope"], r["bu_htd"],
-                r["bu_start"], r["G"], f["ils_on"], r["I"], f["noise"], r["nrows"], f["ndt"], r["law"], r["xt"],
-                r["ut"], f["klon"], f["hlon"], f["klat"], f["hlat"], f["cg"], f["hold_mode"])
+                r["bu_start"], r["G"], r["tans"], f["ils_on"], r["I"], f["noise"], r["nrows"], f["ndt"], r["law"],
+                r["xt"], r["ut"], f["klon"], f["hlon"], f["klat"], f["hlat"], f["cg"], f["hold_mode"])
 
     def evaluate(self, t, z, *, free: bool = False, wind_offset: np.ndarray | None = None, held=None,
                  frozen: bool = False) -> Evaluation:
@@ -798,7 +803,7 @@ class CompiledBaselineLoop(_KernelLoop):
         if args is None:
             args = self._kargs = self._kernel_args()
         _baseline_rows(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(z, dtype=float), self.z0,
-                       bool(free), woff, *args, zd, ucmd, rr, airless)
+                       bool(free), woff, *args, zd, ucmd, rr, airless, np.ones(R, dtype=np.bool_))
         left = None
         if airless.any():  # the numpy model's own words for the rows it cannot evaluate
             rows = np.flatnonzero(airless)
@@ -810,6 +815,10 @@ class CompiledBaselineLoop(_KernelLoop):
         return Evaluation(zd, ucmd, rr, None, np.zeros(R, dtype=bool), None, None, fro, left, u)
 
 
+    def fuses(self, method: str) -> bool:
+        """Whether :meth:`fused_substeps` runs ``method`` (the steppers' ``fused`` name)."""
+        return method == "rk4"
+
     def fused_substeps(self, method: str, t0: float, h: np.ndarray, z: np.ndarray, sub: np.ndarray,
                        active: np.ndarray, k1: np.ndarray) -> tuple[np.ndarray, list[int]] | None:
         """One output interval's substeps of ``method`` for every row in one compiled call
@@ -817,7 +826,7 @@ class CompiledBaselineLoop(_KernelLoop):
         :meth:`~tsdesign.sim.steppers.base.ExplicitStepper.advance`, operation for operation), or
         None for a method it does not fuse.  Returns the states and the rows whose plant could not
         be evaluated at a stage they advanced through (the stepper stops them)."""
-        if method != "rk4":
+        if not self.fuses(method):
             return None
         args = self.__dict__.get("_kargs")
         if args is None:
@@ -834,8 +843,8 @@ class CompiledBaselineLoop(_KernelLoop):
 def _baseline_rk4(t0, h, z, sub, active, k1_0, z0, woff, args, left):
     """The substeps of ExplicitStepper.advance with rk4_step, in place on ``z`` (R, nz): for
     q < max(sub[active]), the rows with active & q < sub advance by classical RK4 from the stage
-    times t0 + q·h (every row evaluated at every stage, as the numpy step does; the others keep
-    their state); ``left`` marks the advancing rows with no airspeed at a stage."""
+    times t0 + q·h (only they are evaluated; the others keep their state, as the numpy step's
+    masked update leaves them); ``left`` marks the advancing rows with no airspeed at a stage."""
     R, nz = z.shape
     m, ny = args[1], args[3]
     k1, k2, k3, k4 = np.empty((R, nz)), np.empty((R, nz)), np.empty((R, nz)), np.empty((R, nz))
@@ -856,7 +865,7 @@ def _baseline_rk4(t0, h, z, sub, active, k1_0, z0, woff, args, left):
                 for j in range(nz):
                     k1[i, j] = k1_0[i, j]
         else:
-            _baseline_rows(tq, z, z0, False, woff, *args, k1, ucmd, rr, airless)
+            _baseline_rows(tq, z, z0, False, woff, *args, k1, ucmd, rr, airless, go)
             for i in range(R):
                 left[i] = left[i] or (go[i] and airless[i])
         for i in range(R):  # x + 0.5 * hx * k1 at t + 0.5 * h
@@ -864,19 +873,19 @@ def _baseline_rk4(t0, h, z, sub, active, k1_0, z0, woff, args, left):
             a = 0.5 * h[i]
             for j in range(nz):
                 xs[i, j] = z[i, j] + a * k1[i, j]
-        _baseline_rows(ts, xs, z0, False, woff, *args, k2, ucmd, rr, airless)
+        _baseline_rows(ts, xs, z0, False, woff, *args, k2, ucmd, rr, airless, go)
         for i in range(R):
             left[i] = left[i] or (go[i] and airless[i])
             a = 0.5 * h[i]
             for j in range(nz):
                 xs[i, j] = z[i, j] + a * k2[i, j]
-        _baseline_rows(ts, xs, z0, False, woff, *args, k3, ucmd, rr, airless)
+        _baseline_rows(ts, xs, z0, False, woff, *args, k3, ucmd, rr, airless, go)
         for i in range(R):  # x + hx * k3 at t + h
             left[i] = left[i] or (go[i] and airless[i])
             ts[i] = tq[i] + h[i]
             for j in range(nz):
                 xs[i, j] = z[i, j] + h[i] * k3[i, j]
-        _baseline_rows(ts, xs, z0, False, woff, *args, k4, ucmd, rr, airless)
+        _baseline_rows(ts, xs, z0, False, woff, *args, k4, ucmd, rr, airless, go)
         for i in range(R):  # x + hx * (k1 + 2 k2 + 2 k3 + k4) / 6 where the row advances
             left[i] = left[i] or (go[i] and airless[i])
             if go[i]:
@@ -942,15 +951,16 @@ FLARE_HOLD_CODES = {"commands": 0, "outputs": 1}
 
 
 @numba.njit(cache=True)
-def _path_references(t, xs, G, trig, r):
+def _path_references(t, xs, G, slope, trig, r):
     """RunwayPath.__call__ of one run at the sensed state xs without the log shear, with the benchmark's
-    build-up (G: GUIDANCE_FIELDS then BUILD_UP_FIELDS): r (4,) = (u, h, y, ψ) references."""
+    build-up (G: GUIDANCE_FIELDS then BUILD_UP_FIELDS; ``slope`` = tan(-glide slope)): r (4,) = (u, h, y, ψ)
+    references."""
     crab, dh = G[13], G[14]
     bu, h0, bn, be, bct, bva = G[15] != 0.0, G[16], G[17], G[18], G[19], G[20]
     h, xpos = xs[9], xs[11]
     r11, r12, r13 = _dcm(trig[0], trig[1], trig[2], trig[3], trig[4], trig[5])[:3]
     vg = r11 * xs[0] + r12 * xs[1] + r13 * xs[2]
-    r_u, r_h, above = _glide_references(t, h, xpos, vg, G)
+    r_u, r_h, above = _glide_references(t, h, xpos, vg, G, slope)
     if bu:  # guidance._build_up_crab
         s = min(1.0, ((above - h0) / (h0 - 15.0)) ** 2)
         wn = bn * (1.6 - 0.6 * s)
@@ -980,8 +990,10 @@ def _inner_loop(c0, c1, H, v, K):
 @numba.njit(cache=True)
 def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, Bm, Cm, Dm, inv_tau, direct, rate_lim,
                    P, A, wmode, wconst, wmean, samples, wrows, wdt, bu_on, bu_mean, bu_slope, bu_htd, bu_start, G,
-                   ils_on, I, noise, nrows, ndt, law, xt, ut, klon, hlon, klat, hlat, cg, hold_mode,
-                   zd, ucmd, rr, airless):
+                   tans, ils_on, I, noise, nrows, ndt, law, xt, ut, klon, hlon, klat, hlat, cg, hold_mode,
+                   zd, ucmd, rr, airless, mask):
+    """The loop's ż (``zd``), the law's commands, the references and the rows without airspeed of
+    the rows i with ``mask[i]`` (the others' outputs are left as they are)."""
     R, nz = z.shape
     zi = np.empty(nz)
     xs = np.empty(n)
@@ -997,6 +1009,8 @@ def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, B
     cmd = np.empty(4)
     nn = noise.shape[1]
     for i in range(R):
+        if not mask[i]:
+            continue
         bad = _row_start(i, z, z0, free, lo_all, hi_all, zi, lo, hi, trig)
         cf, sf, ct, st, cp, sp = trig[0], trig[1], trig[2], trig[3], trig[4], trig[5]
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = _dcm(cf, sf, ct, st, cp, sp)
@@ -1011,7 +1025,7 @@ def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, B
         # the plant at the actuators' positions (lagged actuators: the plant receives them)
         for c in range(m):
             u[c] = zi[n + c]
-        _a310_runway_rates(zi[:n], u, w[0], w[1], w[2], P[i], A, trig, dx)
+        va = _a310_runway_rates(zi[:n], u, w[0], w[1], w[2], P[i], A, trig, dx)
         airless[i] = not bad and not math.isfinite(dx[0])
         # the ILS receiver (ILSReceiver.currents_ua, __call__, deviations_m) or the true deviations
         for k in range(n):
@@ -1030,17 +1044,18 @@ def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, B
             i_g = SG * (math.atan2(h - refh, aim - xp) - gsa) + n1
             i_l = SL * math.atan2(yy, locx - xp) + n0
             d_g = aim - xp
-            h_gs = refh + d_g * math.tan(gsa + i_g / SG)
+            tan_g = math.tan(gsa + i_g / SG)  # the sensed glide angle's tangent (read twice)
+            h_gs = refh + d_g * tan_g
             above = h - tdh - rs * xp
             wgt = _clip((above - fh) / fh, 0.0, 1.0) * (1.0 if d_g > 1.0 else 0.0)
             xs[9] = h + wgt * (h_gs - h)
             dy = (locx - xp) * math.tan(i_l / SL)
             xs[10] = dy
-            dz = (aim - xp) * (math.tan(gsa + i_g / SG) - math.tan(gsa))
+            dz = (aim - xp) * (tan_g - tans[i, 1])
         else:
             dy = yy
-            dz = h - (G[i, 3] + G[i, 8] * G[i, 2] + (G[i, 2] - xp) * math.tan(-G[i, 1]))
-        _path_references(t[i], xs, G[i], trig, r)
+            dz = h - (G[i, 3] + G[i, 8] * G[i, 2] + (G[i, 2] - xp) * tans[i, 0])
+        _path_references(t[i], xs, G[i], tans[i, 0], trig, r)
         # the law ([CALC] section 5, CalcBaselineLaw.evaluate)
         p, q, rq, phi, psi = zi[3], zi[4], zi[5], zi[6], zi[8]
         ub, vb, wb = zi[0], zi[1], zi[2]
@@ -1050,10 +1065,7 @@ def _baseline_rows(t, z, z0, free, woff, n, m, nm, ny, yi, lo_all, hi_all, Am, B
         vz = dx[9]
         vgl = math.hypot(dx[11], dx[10])
         chi = math.atan2(dx[10], dx[11])
-        vax = ub - (r11 * w[0] + r21 * w[1] + r31 * w[2])
-        vay = vb - (r12 * w[0] + r22 * w[1] + r32 * w[2])
-        vaz = wb - (r13 * w[0] + r23 * w[1] + r33 * w[2])
-        d_vc = vcr * (math.sqrt(vax * vax + vay * vay + vaz * vaz) - va0)
+        d_vc = vcr * (va - va0)  # the plant's airspeed, the same wind
         d_vz = vz - vz0
         gx, gz, slope = P[i, 9], P[i, 10], P[i, 15]
         hlg = -(-zi[9] + r31 * gx + r33 * gz) - slope * (zi[11] + r11 * gx + r13 * gz)

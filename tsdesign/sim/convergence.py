@@ -64,15 +64,25 @@ def converge(loop, stepper_cls, settings, dt: float, steps: np.ndarray, *, hold_
     if schedule is None:
         schedule = np.zeros((R, max(int(steps.max()), 1)), dtype=int)
     kw = dict(hold_steps=hold_steps, record_schedule=record_schedule, on_interval=on_interval)
-    prev = fly_pass(loop, stepper_cls(settings, 0, schedule), dt, steps, **kw)
+    paired = None
+    if R > 1 and on_interval is None and stepper_cls.pairs_levels(loop, hold_steps):
+        # levels 0 and 1 in one pass over the runs twice (Stepper.level_pair): the same two records
+        both = fly_pass(loop.take(np.concatenate([np.arange(R), np.arange(R)])),
+                        stepper_cls.level_pair(settings, schedule), dt, np.concatenate([steps, steps]), **kw)
+        prev, paired = both.take(slice(0, R)), both.take(slice(R, 2 * R))
+    else:
+        prev = fly_pass(loop, stepper_cls(settings, 0, schedule), dt, steps, **kw)
     decided: list[Decided | None] = [None] * R
     checks: list[list[dict[str, Any]]] = [[] for _ in range(R)]
     todo, sub_loop = np.arange(R), loop
     for level in range(1, settings.max_refinements + 1):
         sched = schedule[todo]
         stepper = stepper_cls(settings, level, sched)
-        fine = fly_pass(sub_loop, stepper, dt, steps[todo], **kw)
-        schedule[todo] = sched  # intervals first reached at this level keep their steps
+        if level == 1 and paired is not None:
+            fine = paired  # (its intervals first reached at level 1 chose their steps in the shared schedule)
+        else:
+            fine = fly_pass(sub_loop, stepper, dt, steps[todo], **kw)
+            schedule[todo] = sched  # intervals first reached at this level keep their steps
         keep = []
         for j, i in enumerate(todo):
             ok, worst, why = agreement(sub_loop, j, prev.run(j), fine.run(j), settings.rtol, dt)

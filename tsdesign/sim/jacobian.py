@@ -7,7 +7,8 @@ import math
 
 import numpy as np
 
-__all__ = ["WIND_STEP", "eigenvalues", "jacobian", "spectral_radius", "take_held"]
+__all__ = ["BOUND_MARGIN", "WIND_STEP", "eigenvalues", "jacobian", "radius_bound", "radius_of", "spectral_radius",
+           "take_held"]
 
 WIND_STEP = 1e-6  # m/s: the forward-difference step of the Jacobian's wind columns
 
@@ -51,11 +52,48 @@ def take_held(held, idx: np.ndarray):
     return None if held is None else (held[0][idx], held[1].take(idx))
 
 
-def spectral_radius(loop, t: np.ndarray, z: np.ndarray, held=None) -> np.ndarray:
+def spectral_radius(loop, t: np.ndarray, z: np.ndarray, held=None, *, enough: float | None = None,
+                    rows: np.ndarray | None = None) -> np.ndarray:
     """ρ of each run's forward-difference Jacobian of ż(z), position limits removed (the
-    stiffest the loop can be when no actuator saturates); inf where the Jacobian is not finite."""
-    lam = eigenvalues(jacobian(loop, t, z, free=True, held=held))
+    stiffest the loop can be when no actuator saturates); inf where the Jacobian is not finite.
+
+    ``enough``: the caller reads ρ only where it exceeds ``enough`` (a stepper's step is the same
+    for every ρ at most that); a run whose :func:`radius_bound` is at most :data:`BOUND_MARGIN`
+    times ``enough`` gets that bound instead (ρ ≤ bound ≤ enough), and its eigenvalues are not
+    computed.  ``rows``: those runs only (:func:`jacobian`'s; the leading axis is theirs)."""
+    J = jacobian(loop, t, z, free=True, held=held, rows=rows)
+    if enough is None:
+        return radius_of(eigenvalues(J))
+    bound = radius_bound(J)
+    rho = bound.copy()
+    exact = ~(bound <= BOUND_MARGIN * enough)  # NaN and inf bounds (a non-finite J) among them
+    if exact.any():
+        rho[exact] = radius_of(eigenvalues(J[exact]))
+    return rho
+
+
+BOUND_MARGIN = 0.99  # a bound within 1 % of ``enough`` is not trusted against the eigenvalues' round-off
+BOUND_POWER = 8  # k of the bound ‖J^k‖∞^(1/k): three squarings (within 1.3 ρ on the landing loops)
+
+
+def radius_of(lam: np.ndarray) -> np.ndarray:
+    """Each row's spectral radius from its eigenvalues (R, n); inf where they are not finite."""
     return np.where(np.all(np.isfinite(lam), axis=1), np.max(np.abs(lam), axis=1), math.inf)
+
+
+def radius_bound(J: np.ndarray) -> np.ndarray:
+    """An upper bound on each row's spectral radius, ‖J^k‖∞^(1/k) with k = :data:`BOUND_POWER`
+    (Gelfand: ρ(J)^k = ρ(J^k) ≤ ‖J^k‖ for every induced norm, and the bound tends to ρ as k grows),
+    computed on J/‖J‖∞ so that the powers cannot overflow; NaN where J is not finite."""
+    s = np.linalg.norm(J, np.inf, axis=(1, 2))
+    ok = np.isfinite(s) & (s > 0)
+    M = J / np.where(ok, s, 1.0)[:, None, None]
+    k = 1
+    while k < BOUND_POWER:
+        M = M @ M
+        k *= 2
+    b = s * np.linalg.norm(M, np.inf, axis=(1, 2)) ** (1.0 / k)
+    return np.where(ok, b, np.where(s == 0, 0.0, np.nan))
 
 
 def eigenvalues(J: np.ndarray) -> np.ndarray:

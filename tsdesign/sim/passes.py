@@ -52,8 +52,8 @@ class PassResult:
     B: np.ndarray | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
-    def take(self, sel: np.ndarray) -> PassResult:
-        """The records of runs ``sel``."""
+    def take(self, sel: np.ndarray | slice) -> PassResult:
+        """The records of runs ``sel`` (a slice: views of these records)."""
         def pick(a):
             return None if a is None else a[sel]
 

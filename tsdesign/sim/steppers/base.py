@@ -109,9 +109,40 @@ class Stepper(ABC):
 
     def step_range(self, k_done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each run's smallest and largest step (s) over its intervals up to ``k_done``."""
-        used = [self.schedule[i, :max(int(k_done[i]), 1)] for i in range(k_done.size)]
-        return (np.array([self.dt / (self.refine * u.max()) for u in used]),
-                np.array([self.dt / (self.refine * u.min()) for u in used]))
+        runs, refine = self.runs_of(np.arange(k_done.size))
+        refine = np.broadcast_to(refine, k_done.shape)
+        used = [self.schedule[runs[i], :max(int(k_done[i]), 1)] for i in range(k_done.size)]
+        return (np.array([self.dt / (refine[i] * u.max()) for i, u in enumerate(used)]),
+                np.array([self.dt / (refine[i] * u.min()) for i, u in enumerate(used)]))
+
+    # -- two levels in one pass ------------------------------------------------------------------
+
+    run_of: np.ndarray | None = None     # a level pair's: each record row's run (its row of ``schedule``)
+    refine_of: np.ndarray | None = None  # a level pair's: each record row's refinement (1, then 2)
+
+    @classmethod
+    def pairs_levels(cls, loop, hold_steps: int) -> bool:
+        """Whether levels 0 and 1 of the convergence check fly as one pass (:meth:`level_pair`)."""
+        return False
+
+    @classmethod
+    def level_pair(cls, settings, schedule: np.ndarray) -> Stepper:
+        """Levels 0 and 1 as one pass over every run twice: record row r is run r at level 0, row
+        R + r run r at level 1 (R = ``schedule``'s runs), the two sharing the run's schedule as the
+        two passes do (level 0 chooses an interval's steps; level 1 where level 0 never got there).
+        Each row's arithmetic is its own, so the two halves are the two passes' records; the batch's
+        per-interval work is paid once instead of twice."""
+        st = cls(settings, 0, schedule)
+        R = schedule.shape[0]
+        st.run_of = np.concatenate([np.arange(R), np.arange(R)])
+        st.refine_of = np.concatenate([np.ones(R, dtype=int), np.full(R, 2)])
+        return st
+
+    def runs_of(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray | int]:
+        """(each record row's run, its refinement) of record rows ``g``."""
+        if self.run_of is None:
+            return g, self.refine
+        return self.run_of[g], self.refine_of[g]
 
     def extra(self) -> dict[str, Any]:
         """Anything more the pass records (per method)."""
@@ -121,9 +152,15 @@ class Stepper(ABC):
 
     def choose_steps(self, loop, k: int, t: np.ndarray, z: np.ndarray, active: np.ndarray, g: np.ndarray,
                      held) -> None:
-        """Fill ``schedule[g, k]`` for the active rows that have none yet (:meth:`steps_at`)."""
+        """Fill ``schedule[g, k]`` for the active rows that have none yet (:meth:`steps_at`); ``g``
+        each row's run.  Where two rows share a run (a level pair) the first, level 0, chooses."""
         need = active & (self.schedule[g, k] == 0)
         if need.any():
+            if self.run_of is not None:
+                rows = np.flatnonzero(need)
+                first = np.unique(g[rows], return_index=True)[1]
+                need = np.zeros_like(need)
+                need[rows[first]] = True
             self.schedule[g[need], k] = self.steps_at(loop, k, t, z, need, g, held)
 
     def steps_at(self, loop, k: int, t: np.ndarray, z: np.ndarray, need: np.ndarray, g: np.ndarray,
@@ -131,9 +168,14 @@ class Stepper(ABC):
         """The steps per output interval of the rows ``need`` at interval k (default: the stiffness
         rule of :func:`substeps_for`, re-evaluated every ``jacobian_interval_s``)."""
         if k % self.every == 0 or k == 0:
-            rho = spectral_radius(loop, t, z, held)
-            return np.array([substeps_for(float(rho[i]), self.dt, self.h_cap, self.settings, self.stability)
-                             for i in np.flatnonzero(need)], dtype=int)
+            rows = np.flatnonzero(need)
+            # a ρ at most safety·stability/h_cap gives h_cap's steps: above it the eigenvalues decide
+            enough = self.settings.safety * self.stability / self.h_cap
+            few = rows.size <= SUBSET_FRACTION * need.size  # the Jacobians of those rows only
+            rho = spectral_radius(loop, t, z, held, enough=enough, rows=rows if few else None)
+            rho = rho if few else rho[rows]
+            return np.array([substeps_for(float(r), self.dt, self.h_cap, self.settings, self.stability)
+                             for r in rho], dtype=int)
         return self.schedule[g[need], k - 1]
 
     def too_stiff(self, k: int, sub: np.ndarray, active: np.ndarray) -> list[Stop]:
@@ -146,6 +188,9 @@ class Stepper(ABC):
                 for i in np.flatnonzero(active & (sub > s.max_substeps))]
 
     stability: ClassVar[float] = math.inf
+
+
+SUBSET_FRACTION = 0.75  # at most this share of the rows needing ρ: their Jacobians alone (a level pair's half)
 
 
 def substeps_for(rho: float, dt: float, h_cap: float, settings, stability: float) -> int:
@@ -169,11 +214,20 @@ class ExplicitStepper(Stepper):
     step: ClassVar[Callable[..., np.ndarray]]  # the one-step map (f, t, x, h, k1=None, hx=None)
     fused: ClassVar[str | None] = None  # the name a loop's compiled substeps know this method by (loop.fused_substeps)
 
+    @classmethod
+    def pairs_levels(cls, loop, hold_steps: int) -> bool:
+        """A continuous law on a loop whose compiled substeps fuse this method: the rows of the
+        two levels then take their own substeps in one call (numpy's substeps would evaluate the
+        level-0 rows at the level-1 rows' extra stages)."""
+        fuses = getattr(loop, "fuses", None)
+        return cls.fused is not None and hold_steps == 0 and fuses is not None and bool(fuses(cls.fused))
+
     def advance(self, loop, k, t, z, ev, active, g, held):
+        runs, refine = self.runs_of(g)
         if g.size == 1:
             return self._advance_one(loop, k, t, z, ev, g, held)
-        self.choose_steps(loop, k, t, z, active, g, held)
-        sub = self.refine * self.schedule[g, k]
+        self.choose_steps(loop, k, t, z, active, runs, held)
+        sub = refine * self.schedule[runs, k]
         stops = self.too_stiff(k, sub, active)
         active = active.copy()
         for i, _, _ in stops:
@@ -199,15 +253,24 @@ class ExplicitStepper(Stepper):
     def _advance_one(self, loop, k, t, z, ev, g, held):
         """:meth:`advance` of one run (an active one) in plain numbers: the same steps, the same
         arithmetic (h = dt/k_i as numpy computes it, the stage times k·dt + q·h), less overhead."""
-        run = int(g[0])
+        runs, refine = self.runs_of(g)
+        run = int(runs[0])
         if self.schedule[run, k] == 0:
-            self.schedule[run, k] = self.steps_at(loop, k, t, z, np.ones(1, dtype=bool), g, held)[0]
-        sub = self.refine * int(self.schedule[run, k])
+            self.schedule[run, k] = self.steps_at(loop, k, t, z, np.ones(1, dtype=bool), runs, held)[0]
+        sub = int(np.broadcast_to(refine, (1,))[0]) * int(self.schedule[run, k])
         if sub > self.settings.max_substeps:
             return z, self.too_stiff(k, np.array([sub]), np.ones(1, dtype=bool))
         h = self.dt / sub
         f = Stages(loop, held)
+        one = np.ones(1, dtype=bool)
+        fuse = getattr(loop, "fused_substeps", None) if held is None and self.fused is not None else None
+        done = fuse(self.fused, k * self.dt, np.array([h]), z, np.array([sub]), one, ev.zdot) if fuse else None
+        if done is not None:  # the loop's compiled substeps (the same arithmetic)
+            z, left = done
+            for i in left:
+                f.left.setdefault(i, AIRLESS)
+            return z, f.stops(self, k, one, self.steps, g)
         step = type(self).step
         for q in range(sub):
             z = step(f, np.array([k * self.dt + q * h]), z, h, k1=ev.zdot if q == 0 else None)
-        return z, f.stops(self, k, np.ones(1, dtype=bool), self.steps, g)
+        return z, f.stops(self, k, one, self.steps, g)
