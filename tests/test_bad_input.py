@@ -97,6 +97,8 @@ RECIPE_CASES = [
      "initial_box = { V_m_s = 5 } }", "field 'lmi.input_bounds.rates.elevator_deg' must be a rate"),
     ("effort_weight = 10.0", "effort_weight = 10.0\ninput_bounds = { rates = { rudder_deg_s = 10 }, "
      "initial_box = { V_m_s = 5 } }", "'rudder' is not an input of the design model"),
+    ("effort_weight = 10.0", "effort_weight = 10.0\ninput_bounds = { limits = { elevator_deg = 10 }, "
+     "initial_box = { V_m_s = 5 }, level = 0 }", "field 'lmi.input_bounds.level'"),
     ("grid = 11 ", "grid = 400 ", "field 'polytope.grid' = 400: the TP transformation's 2.56e+10 grid points"),
     ("t_final_s = 100.0", "t_final_s = 1e9", "field 'manoeuvres[0].t_final_s' = 1000000000.0"),
     ("initial = { V_m_s = 130.0", "initial = { V_kt = 250.0", "field 'V_kt' must end in a unit"),

@@ -121,6 +121,10 @@ def test_double_integrator_input_bound_binds_and_holds_along_the_trajectories(co
     # the searched level beats the unit level set
     fixed = synthesize(aug, condition=condition, mu=mu, input_bounds=InputBounds({"u": ubar}, BOX, level=1.0))
     assert fixed.ok and fixed.gamma >= d.gamma * (1 - 1e-6)
+    # the searched level given (a recipe's `level` key): the searched design again, gains bit for bit
+    again = synthesize(aug, condition=condition, mu=mu, input_bounds=InputBounds({"u": ubar}, BOX, level=level))
+    assert not again.constraints["input_bounds"]["level_searched"] and again.gamma == d.gamma
+    assert all(np.array_equal(a, b) for a, b in zip(again.K, d.K, strict=True))
 
 
 def test_a_larger_limit_costs_less_gamma():

@@ -544,9 +544,10 @@ def input_bounds_spec(t: TableReader) -> InputBoundsSpec:
             units[label] = unit
             fields[label] = f"{sub.prefix}{key}"
         sub.finish()
+    level = t.number("level", low=0.0, low_open=True) if t.has("level") else None  # None: searched
     t.finish()
     try:
-        bounds = InputBounds(vals["limits"], vals["initial_box"], rates=vals["rates"])
+        bounds = InputBounds(vals["limits"], vals["initial_box"], rates=vals["rates"], level=level)
     except ValueError as exc:
         raise ModelDefinitionError(f"{t.source}: field '{t.prefix.rstrip('.')}': {exc}") from None
     return InputBoundsSpec(bounds, units, fields)
