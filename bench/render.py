@@ -150,6 +150,21 @@ def page_lmi_scaling(recs: dict[str, dict[str, Any]]) -> str | None:
         if "targets" in f:
             out.append("\nTargets (2 cores): " + ", ".join(f"{k} {num(v)}" for k, v in f["targets"].items()) + ".\n")
         out.append("\n" + provenance(rec))
+    for n in (n for n in recs if n.startswith("recipe_designs")):
+        rec = recs[n]
+        f = rec["figures"]
+        out.append(f"\n## Every recipe's design: `{rec.get('command', n)}`\n\n"
+                   f"Target: {f['target']}; {f['within_target']} of {f['of']} within it. The polytope "
+                   "(trims, samples, transformation, actuator lags) and the synthesis as `tsdesign design` runs "
+                   "it (every solve of the μ and level searches, the verification).\n\n")
+        out.append(table(["recipe", "condition", "status", "γ", "rules", "LMIs", "solves", "input-bound level",
+                          "polytope s", "synthesis s", "design s"],
+                         [[r["recipe"], r["condition"], r["status"], num(r["gamma"], 5), r["rules"], r["lmis"],
+                           r["solves"], "–" if r["level"] is None else
+                           f"{num(r['level'], 4)} ({'searched' if r['level_searched'] else 'given'})",
+                           num(r["polytope_s"], 3), num(r["synthesis_s"], 3), num(r["design_s"], 3)]
+                          for r in f["recipes"]]))
+        out.append("\n" + provenance(rec))
     return "".join(out)
 
 
@@ -428,8 +443,8 @@ def _flat(prefix: str, x: Any, out: list[list[str]]) -> None:
         out.append([prefix, json.dumps(x) if isinstance(x, list | str) else num(x)])
 
 
-SPECIFIC = ("lmi_scaling", "f16_conditions", "compare", "landing_campaign_", "landing_mc_", "landing_risk_",
-            "crosswind_", "analyze_")
+SPECIFIC = ("lmi_scaling", "recipe_designs", "f16_conditions", "compare", "landing_campaign_", "landing_mc_",
+            "landing_risk_", "crosswind_", "analyze_")
 
 
 def page_studies(recs: dict[str, dict[str, Any]]) -> str | None:
@@ -503,6 +518,12 @@ def readme_table(recs: dict[str, dict[str, Any]]) -> str:
             f = recs[key]["figures"][label]
             row(key, f"T1-Q on the {f['r']}-rule F-16 TP model ({f['n_lmis']} LMIs)",
                 f"{num(f['wall_s'], 3)} s wall, {num(f['peak_rss_GB'], 2)} GB, {f['status']}", "lmi_scaling.md")
+    if "recipe_designs" in recs:
+        f = recs["recipe_designs"]["figures"]
+        slow = max(f["recipes"], key=lambda r: r["design_s"])
+        row("recipe_designs", "every recipe's design (polytope and LMIs)",
+            f"{f['within_target']} of {f['of']} within 20 s; slowest {slow['recipe']} {num(slow['design_s'], 3)} s",
+            "lmi_scaling.md")
     if "compare" in recs:
         f = recs["compare"]["figures"]
         flown = sum(all(r["status"] == "flown" and r["converged"] for r in t["runs"].values()) for t in f["table"])
