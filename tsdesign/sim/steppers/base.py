@@ -23,7 +23,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..jacobian import spectral_radius
+from ..jacobian import spectral_radius, take_held
 
 __all__ = ["AIRLESS", "ExplicitStepper", "Stages", "Stepper", "Stop", "substeps_for"]
 
@@ -117,6 +117,7 @@ class Stepper(ABC):
 
     # -- two levels in one pass ------------------------------------------------------------------
 
+    _subset: tuple | None = None  # (loop, rows, the loop of those rows) of the last Jacobians of a subset
     run_of: np.ndarray | None = None     # a level pair's: each record row's run (its row of ``schedule``)
     refine_of: np.ndarray | None = None  # a level pair's: each record row's refinement (1, then 2)
 
@@ -171,9 +172,13 @@ class Stepper(ABC):
             rows = np.flatnonzero(need)
             # a ρ at most safety·stability/h_cap gives h_cap's steps: above it the eigenvalues decide
             enough = self.settings.safety * self.stability / self.h_cap
-            few = rows.size <= SUBSET_FRACTION * need.size  # the Jacobians of those rows only
-            rho = spectral_radius(loop, t, z, held, enough=enough, rows=rows if few else None)
-            rho = rho if few else rho[rows]
+            if rows.size <= SUBSET_FRACTION * need.size:  # the Jacobians of those rows only, by their own loop
+                key = rows.tobytes()
+                if self._subset is None or self._subset[0] is not loop or self._subset[1] != key:
+                    self._subset = (loop, key, loop.take(rows))  # kept while the rows are the same (a pair's)
+                rho = spectral_radius(self._subset[2], t[rows], z[rows], take_held(held, rows), enough=enough)
+            else:
+                rho = spectral_radius(loop, t, z, held, enough=enough)[rows]
             return np.array([substeps_for(float(r), self.dt, self.h_cap, self.settings, self.stability)
                              for r in rho], dtype=int)
         return self.schedule[g[need], k - 1]
