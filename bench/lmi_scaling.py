@@ -36,7 +36,8 @@ Modes:
   --conditions  the capabilities beside plain T1-Q/quadratic on the r = 4 and r = 16 F-16 models:
               a disturbance input with an H2 bound, a sampled design (50 Hz), the damping
               sector under T1-Q, a rate bound on the elevator (its lag in the design model),
-              and the observer of q from V, α, θ, h
+              a bound on every vertex gain, a high-pass weight on the elevator's command,
+              the coverage of a second vertex set, and the observer of q from V, α, θ, h
   --schur     one Schur-complement evaluation (random X, S ≻ 0) with the structured
               form (tsdesign.lmi.kron_schur) and with the general formula, on the
               r = 16 F-16 and the A310-size T1-Q problems at μ = 0.1 (best of 3)
@@ -47,6 +48,7 @@ Targets (2 cores): r = 16 one μ ≤ 5 s wall including the build; the
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import resource
@@ -131,11 +133,13 @@ def labelled(label: str, aug, condition: str, solver: str = "TSDESIGN_IPM", **kw
 def conditions_rows(model) -> list[dict]:
     """The --conditions rows (module docstring)."""
     from tsdesign.lmi import InputBounds, PoleRegion, frozen_h2
+    from tsdesign.lmi.frequency_weights import CommandWeight
     from tsdesign.lmi.observer import design_observer
     from tsdesign.polytope import with_actuator_lags
 
     rows = []
     for r in (4, 16):
+        first = len(rows)
         ts = plant(model, r)
         aug = model_reference(ts, REF, outputs=["V", "h"])
         rows.append(labelled(f"r = {r}: quadratic", aug, "quadratic"))
@@ -157,12 +161,22 @@ def conditions_rows(model) -> list[dict]:
         rows.append(labelled(f"r = {r}: T1-Q, elevator lag in the model", lags, "T1-Q"))
         rows.append(labelled(f"r = {r}: T1-Q, elevator rate 60 deg/s from V ±5 m/s, h ±20 m", lags, "T1-Q",
                              input_bounds=InputBounds({}, {"V": 5.0, "h": 20.0}, rates={"elevator": np.radians(60)})))
+        plain = synthesize(aug, condition="quadratic", solver="TSDESIGN_IPM", throw=False, progress=False)
+        if plain.ok:
+            kappa = 0.5 * max(float(np.linalg.norm(K, 2)) for K in plain.K)
+            rows.append(labelled(f"r = {r}: quadratic, every vertex gain ‖K_i‖ ≤ {kappa:.3g} (half the free "
+                                 "design's largest)", aug, "quadratic", gain_bound=kappa))
+        rows.append(labelled(f"r = {r}: quadratic, elevator command weight 100·s/(s + 12.6)", aug, "quadratic",
+                             command_weights=[CommandWeight("elevator", gain=100.0, corner_rad_s=12.6)]))
+        other = model_reference(dataclasses.replace(ts, A=1.05 * ts.A), REF, outputs=["V", "h"])
+        rows.append(labelled(f"r = {r}: T1-Q covering a second vertex set (the vertices' A x 1.05)", aug, "T1-Q",
+                             coverage=[other], coverage_labels=["A x 1.05"]))
         t0 = time.perf_counter()
         obs = design_observer(ts, ["V", "alpha", "theta", "h"], decay_rad_s=2.0)
         rows.append({"label": f"r = {r}: observer of q (decay 2 rad/s)", "condition": "observer (O-2)",
                      "solver": "CLARABEL", "status": "verified", "gamma": None, "n_lmis": 2 * r + 1,
                      "wall_s": round(time.perf_counter() - t0, 2), "gain_bound": round(obs.gain_bound, 4)})
-        for row in rows[-10:]:
+        for row in rows[first:]:
             print(json.dumps(row), file=sys.stderr)
     return rows
 
