@@ -21,9 +21,8 @@ from pathlib import Path
 
 from records import emit, load_now
 
-from tsdesign.polytope import with_actuator_lags
 from tsdesign.recipe import load_recipe
-from tsdesign.stages import actuator_lags, build_polytope, synthesize_recipe
+from tsdesign.stages import design_polytope, synthesize_recipe
 
 TARGET_S = 20.0
 SYNTHESIS = Path(__file__).resolve().parent.parent / "synthesis"
@@ -33,10 +32,7 @@ def design_row(path: Path) -> dict[str, object]:
     """One recipe designed, timed."""
     recipe = load_recipe(path)
     t0 = time.perf_counter()
-    step = build_polytope(recipe, progress=False)
-    ls = recipe.require("lmi")
-    if ls.actuator_lags:
-        step.ts_model = with_actuator_lags(step.ts_model, actuator_lags(step.plant))
+    step = design_polytope(recipe, progress=False)
     t1 = time.perf_counter()
     _, aug, design = synthesize_recipe(recipe, step, progress=False)
     t2 = time.perf_counter()

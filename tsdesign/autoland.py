@@ -32,10 +32,9 @@ from .landing.protocol import describe as describe_protocol
 from .landing.risk import violation_table
 from .lmi.gain_scheduling import vertex_blend
 from .parallel import map_tasks
-from .polytope import with_actuator_lags
 from .recipe import load_recipe
 from .report.landing import landing_report, worst_runs
-from .stages import actuator_lags, build_polytope, ordered_weights, synthesize_recipe, unit_lookup
+from .stages import actuator_lags, design_polytope, ordered_weights, synthesize_recipe, unit_lookup
 
 __all__ = ["analyze_baseline", "design_autoland", "design_baseline", "run_landing", "nominal_cases"]
 
@@ -212,9 +211,7 @@ def _design(recipe_path: str | Path, progress: bool | None, *, protocol: str | N
         raise ModelDefinitionError(f"{recipe.path.name}: field 'reference.outputs' must be {list(OUTPUTS[channel])} "
                                    f"for the guidance of channel {channel!r}, got {list(rs.outputs)}")
     ls, cs = recipe.require("lmi"), recipe.controller
-    step = build_polytope(recipe, progress=progress)
-    if ls.actuator_lags:
-        step.ts_model = with_actuator_lags(step.ts_model, actuator_lags(step.plant))
+    step = design_polytope(recipe, progress=progress)
     ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
     weights = {"effort_weight": ls.effort_weight, "input_weights": ls.input_weights or {},
                "output_weights": ls.output_weights or {}, "actuator_lags": ls.actuator_lags}

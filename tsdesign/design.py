@@ -20,19 +20,18 @@ import numpy as np
 from ._outputs import check_destination, output_folder
 from .aircraft.base import Trim
 from .errors import InvalidInput, ModelDefinitionError
-from .polytope import TSModel, with_actuator_lags
+from .polytope import TSModel
 from .polytope.actuators import POSITION_SUFFIX
 from .recipe import Recipe, load_recipe
 from .stages import (
     ComparisonStep,
     PolytopeStep,
     SynthesisStep,
-    actuator_lags,
-    build_polytope,
     check_before_work,
     check_flight_cost,
     check_time_scale,
     compare_laws,
+    design_polytope,
     fly_recipe,
     initial_trim,
     law_offsets,
@@ -105,10 +104,8 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     rs = recipe.require("reference")
     plant0, ss, _ = check_before_work(recipe, rs)
     check_flight_cost(recipe, plant0, t_final_scale)
-    ls = recipe.require("lmi")
-    step = build_polytope(recipe, progress=progress)
-    if ls.actuator_lags:  # the design model carries the actuators' first-order lags (polytope/actuators.py)
-        step.ts_model = with_actuator_lags(step.ts_model, actuator_lags(step.plant))
+    recipe.require("lmi")  # (a recipe without [lmi]: one line before the polytope)
+    step = design_polytope(recipe, progress=progress)
     timings["polytope"] = time.perf_counter() - t0
     estimator = recipe_estimator(recipe, step.ts_model, step.plant)  # [controller] observer, before any LMI
     for v in recipe.baselines.variants:  # the variants' bounds and weights checked before any LMI

@@ -29,13 +29,14 @@ from .polytope import (
     nearest_trim,
     sector_nonlinearity,
     tp_transform,
+    with_actuator_lags,
 )
 from .polytope.actuators import POSITION_SUFFIX
 from .recipe import Recipe, load_recipe
 
 __all__ = ["ComparisonStep", "CoveredCorner", "PolytopeStep", "SynthesisStep", "actuator_lags", "augmented_model",
            "build_polytope", "check_before_work", "check_flight_cost", "check_time_scale", "compare_laws",
-           "constraint_costs",
+           "constraint_costs", "design_polytope",
            "design_one", "fly_one", "fly_recipe", "initial_trim", "input_bounds_for", "law_file_stem", "law_files",
            "law_offsets", "ordered_weights", "plant_offsets", "recipe_weights", "synthesis_step", "synthesize_recipe",
            "trim_family_of", "trimmable", "command_weights_of", "coverage_corners", "coverage_models",
@@ -356,6 +357,16 @@ def actuator_lags(plant: NonlinearModel) -> dict[str, float]:
     if plant.actuators is None:
         raise ModelDefinitionError("lmi.actuator_lags needs a plant with actuator models")
     return {spec.name: spec.time_constant_s for spec in plant.actuators.specs}
+
+
+def design_polytope(recipe: Recipe, *, progress: bool | None = None) -> PolytopeStep:
+    """The recipe's design model: :func:`build_polytope`, with the actuators' first-order lags
+    as states where ``[lmi] actuator_lags`` asks for them (polytope/actuators.py)."""
+    lags = recipe.require("lmi").actuator_lags
+    step = build_polytope(recipe, progress=progress)
+    if lags:
+        step.ts_model = with_actuator_lags(step.ts_model, actuator_lags(step.plant))
+    return step
 
 
 def law_offsets(mode: str, step: PolytopeStep, plant, trim):
