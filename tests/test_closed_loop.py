@@ -267,8 +267,8 @@ def test_the_spectral_radius_bound_is_above_rho_and_rho_is_exact_where_it_decide
     bad[1, 0, 0] = np.nan
     assert np.isnan(radius_bound(bad)[1]) and np.isinf(spectral_radius(_LinearRows(bad), t[:3], z[:3],
                                                                           enough=1e9)[1])
-    rows = np.array([5, 2])
-    assert np.array_equal(spectral_radius(loop, t, z, rows=rows), exact[rows])
+    rows = np.array([5, 2])  # a loop of some runs (the stepper's subset) gives those runs' ρ exactly
+    assert np.array_equal(spectral_radius(loop.take(rows), t[rows], z[rows]), exact[rows])
 
 
 def test_a_level_pairs_steps_are_chosen_by_level_0_and_by_level_1_only_where_level_0_is_not_flying():

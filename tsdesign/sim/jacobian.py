@@ -52,16 +52,15 @@ def take_held(held, idx: np.ndarray):
     return None if held is None else (held[0][idx], held[1].take(idx))
 
 
-def spectral_radius(loop, t: np.ndarray, z: np.ndarray, held=None, *, enough: float | None = None,
-                    rows: np.ndarray | None = None) -> np.ndarray:
+def spectral_radius(loop, t: np.ndarray, z: np.ndarray, held=None, *, enough: float | None = None) -> np.ndarray:
     """ρ of each run's forward-difference Jacobian of ż(z), position limits removed (the
     stiffest the loop can be when no actuator saturates); inf where the Jacobian is not finite.
 
     ``enough``: the caller reads ρ only where it exceeds ``enough`` (a stepper's step is the same
     for every ρ at most that); a run whose :func:`radius_bound` is at most :data:`BOUND_MARGIN`
     times ``enough`` gets that bound instead (ρ ≤ bound ≤ enough), and its eigenvalues are not
-    computed.  ``rows``: those runs only (:func:`jacobian`'s; the leading axis is theirs)."""
-    J = jacobian(loop, t, z, free=True, held=held, rows=rows)
+    computed."""
+    J = jacobian(loop, t, z, free=True, held=held)
     if enough is None:
         return radius_of(eigenvalues(J))
     bound = radius_bound(J)
