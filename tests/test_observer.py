@@ -254,3 +254,120 @@ def test_the_sensors_noise_in_the_estimate_matches_a_simulation():
     held = estimate_noise(obs, ts, {"inside": beta}, {"x1": (sigma, "a test sensor")})
     assert all(r["rms_SI"] is None and r["steady_SI"] > 0 for r in held)
     assert estimate_noise(obs, ts, {"inside": beta}, {}) == []
+
+
+# -- the law reading its measured states as measured (law_reads = "measured") ---------------------------
+
+def _reading_measured(obs):
+    import dataclasses
+
+    return dataclasses.replace(obs, law_reads="measured")
+
+
+def test_a_law_reading_measured_states_takes_them_from_the_sensors_and_the_rest_from_the_estimate():
+    """law_reads = "measured": the command is K₁(S x + (I − S) x̂) + ...: moving the estimate of a
+    measured state leaves it alone, moving the estimate of the unmeasured one moves it by K₁'s column;
+    with law_reads = "estimate" both move it.  The estimation error's own dynamics are unchanged
+    (it is autonomous whatever the law reads)."""
+    from tsdesign.sim import PDCLaw
+    from tsdesign.sim.blocks import TimeFunction
+    from tsdesign.sim.estimator import Estimator
+    from tsdesign.sim.loop import ClosedLoop
+
+    plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
+    law = PDCLaw(d, ts, offset=(np.zeros(3), np.zeros(2)))
+
+    def loop_of(o):
+        return ClosedLoop(plant, law, REF, ["x1", "x2"], trim.x[None], trim.u[None],
+                          TimeFunction(lambda t: np.array([0.3, 0.2])), anti_windup="none", estimator=Estimator(ts, o))
+
+    K1 = d.K[0][:, :3]
+    for o, moves in ((obs, (True, True, True)), (_reading_measured(obs), (False, False, True))):
+        loop = loop_of(o)
+        off = loop.n + loop.m + loop.nm + loop.ny
+        z = loop.z0.copy()
+        z[0, :3] += [0.1, -0.2, 0.05]  # the aircraft off its trim, the estimate still there
+        base = loop.evaluate(np.zeros(1), z).u_cmd[0]
+        for k, moved in enumerate(moves):
+            zk = z.copy()
+            zk[0, off + k] += 0.5
+            du = loop.evaluate(np.zeros(1), zk).u_cmd[0] - base
+            np.testing.assert_allclose(du, 0.5 * K1[:, k] if moved else 0.0, atol=1e-12)
+        # the error's rate: (A − LC) e whatever the law reads (x̂ starts 0.5 off in x3)
+        zk = z.copy()
+        zk[0, off + 2] += 0.5
+        zd = loop.evaluate(np.zeros(1), zk).zdot[0]
+        e = zk[0, :3] - zk[0, off:]
+        np.testing.assert_allclose(zd[:3] - zd[off:], (ts.A[0] - obs.L[0] @ obs.C) @ e, atol=1e-10)
+
+
+def test_the_verdicts_loops_of_a_law_reading_measured_states_are_the_interconnection_solved_by_hand():
+    """observer_frozen_loop with law_reads = "measured": its closed-loop poles are still the
+    state-feedback loop's and the observer's (the cascade), and its loop transfers at three frequencies
+    equal the interconnection solved directly, the law reading the measured states where it is cut."""
+    from tsdesign.lmi.engineering import observer_frozen_loop
+    from tsdesign.lmi.margins import frequency_response
+
+    plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
+    obs = _reading_measured(obs)
+    beta = np.ones(1)
+    fl = observer_frozen_loop(d, aug, beta, obs)
+    A_cl = frozen_closed_loop(d, aug, beta)[0]
+    want = np.concatenate([np.linalg.eigvals(A_cl), np.linalg.eigvals(ts.A[0] - obs.L[0] @ obs.C)])
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(fl.closed_A)), np.sort_complex(want),
+                               rtol=1e-7, atol=1e-9)
+    A, B = ts.A[0], ts.B[0]
+    K = d.K[0]
+    n, m = 3, 2
+    K1, K3 = K[:, :n], K[:, n + aug.n_m:]
+    Cy = aug.C
+    L, Co = obs.L[0], obs.C
+    S = Co.T @ Co
+    Ah = np.eye(n) - S  # what the law reads of x̂
+    for w in (0.1, 1.0, 7.0):
+        s = 1j * w
+        Lu = np.zeros((m, m), dtype=complex)
+        for k in range(m):
+            x = np.linalg.solve(s * np.eye(n) - A, B @ np.eye(m)[k])
+            ei = Cy @ x / s
+            # (s − A + LC − B K1 (I − S)) x̂ = L C x + B K1 S x + B K3 e_i
+            xh = np.linalg.solve(s * np.eye(n) - A + L @ Co - B @ K1 @ Ah, L @ Co @ x + B @ K1 @ S @ x + B @ K3 @ ei)
+            Lu[:, k] = -(K1 @ (S @ x + Ah @ xh) + K3 @ ei)
+        np.testing.assert_allclose(frequency_response(*fl.actuators, np.array([w]))[0], Lu, rtol=1e-8, atol=1e-10)
+        p = Co.shape[0]
+        Ly = np.zeros((p, p), dtype=complex)
+        for k in range(p):
+            y_in = np.eye(p)[k]
+            ei = (Cy @ Co.T @ y_in) / s
+            xh = np.linalg.solve(s * np.eye(n) - A + L @ Co - B @ K1 @ Ah,
+                                 L @ y_in + B @ K1 @ Co.T @ y_in + B @ K3 @ ei)
+            u = K1 @ (Co.T @ y_in + Ah @ xh) + K3 @ ei
+            x = np.linalg.solve(s * np.eye(n) - A, B @ u)
+            Ly[:, k] = -(Co @ x)
+        np.testing.assert_allclose(frequency_response(*fl.sensors, np.array([w]))[0], Ly, rtol=1e-8, atol=1e-10)
+    # the command from the sensors at the sensor break: u_c = C_u q + D_u y with D_u = K₁ S Cᵀ
+    Cu, Du = fl.sensor_command
+    np.testing.assert_allclose(Du, K1 @ Co.T, atol=1e-14)
+    assert not np.any(Cu[:, :n])
+
+
+def test_a_model_only_state_gets_no_innovation_and_decays_at_its_own_rate():
+    """model_only: a lag state (x3' = -2 x3 + u, driving an unstable pair) estimated by the model
+    alone: its rows of every L_i are zero, the certified decay holds at the vertices (eigenvalues of
+    A_i − L_iC left of −α), and beyond the lag's own rate (2 rad/s) no observer of that structure
+    exists; a measured state named model_only is refused."""
+    A1 = np.array([[0.3, 1.0, 0.5], [0.0, 0.2, 1.0], [0.0, 0.0, -2.0]])
+    A2 = A1.copy()
+    A2[0, 0] = -0.1
+    B = np.array([[0.0], [0.0], [1.0]])
+    ts = TSModel(np.stack([A1, A2]), np.stack([B, B]), [GridWeights("x1", np.array([-1.0, 1.0]), np.eye(2))],
+                 ("x1", "x2", "x3"), ("u",), premise_states=("x1",))
+    obs = design_observer(ts, ["x1", "x2"], decay_rad_s=1.5, model_only=["x3"])
+    assert obs.model_only == ("x3",) and not np.any(obs.L[:, 2, :])
+    for Ai, Li in zip(ts.A, obs.L, strict=True):
+        assert np.linalg.eigvals(Ai - Li @ obs.C).real.max() < -1.5
+    with pytest.raises(InfeasibleDesign):
+        design_observer(ts, ["x1", "x2"], decay_rad_s=2.5, model_only=["x3"])
+    assert design_observer(ts, ["x1", "x2"], decay_rad_s=2.5).decay_rad_s == 2.5  # with the innovation: it does
+    with pytest.raises(InvalidInput, match="model_only must name unmeasured states"):
+        design_observer(ts, ["x1", "x2"], model_only=["x2"])

@@ -288,16 +288,28 @@ def test_an_observer_table_is_read_and_its_measured_set_checked_before_the_desig
         load_recipe(_write(tmp_path, sampled))
 
 
-@pytest.mark.parametrize("edit, field", [
-    (("[controller]", "[controller]\nsample_time_s = 0.04"), "controller.sample_time_s"),
-    (("[controller]", '[controller]\nobserver = { measured = ["u", "w", "h"] }'), "controller.observer"),
-])
-def test_a_landing_recipe_refuses_what_its_runtime_does_not_fly(tmp_path, edit, field):
-    """The landing runtime flies continuous laws: a sampled law or an observer in a [landing] recipe
-    would be certified one way and flown another, so it is refused at load, naming the field."""
-    text = load_recipe("a310_autoland").path.read_text().replace(*edit, 1)
-    with pytest.raises(ModelDefinitionError, match=f"field '{field}': the landing runtime flies continuous"):
-        load_recipe(_write(tmp_path, text))
+def test_a_landing_recipe_refuses_what_its_runtime_does_not_fly(tmp_path):
+    """The landing runtime flies continuous laws: a sampled law in a [landing] recipe would be
+    certified one way and flown another, so it is refused at load, naming the field; an observer
+    is flown (it feeds a TS/LMI law: refused beside the benchmark's baseline), and its law_reads is
+    one of two words."""
+    text = load_recipe("a310_autoland").path.read_text()
+    with pytest.raises(ModelDefinitionError, match="field 'controller.sample_time_s': the landing runtime flies "
+                                                   "continuous"):
+        load_recipe(_write(tmp_path, text.replace("[controller]", "[controller]\nsample_time_s = 0.04", 1)))
+    observed = text.replace("[controller]", '[controller]\nobserver = { measured = ["u", "w", "h"], '
+                                            'law_reads = "measured" }', 1)
+    assert load_recipe(_write(tmp_path, observed)).controller.observer.law_reads == "measured"
+    with pytest.raises(ModelDefinitionError, match="'controller.observer.law_reads' must be one of "
+                                                   r"\['estimate', 'measured'\], got 'true'"):
+        load_recipe(_write(tmp_path, observed.replace('law_reads = "measured"', 'law_reads = "true"')))
+    with pytest.raises(ModelDefinitionError, match="'controller.observer.model_only' names unmeasured states "
+                                                   r"the observer estimates by its model alone; \['h'\] are in"):
+        load_recipe(_write(tmp_path, observed.replace('law_reads = "measured"', 'model_only = ["h"]')))
+    base = load_recipe("a310_calc_baseline").path.read_text()  # (it has no [controller] of its own)
+    with_obs = base + '\n[controller]\nobserver = { measured = ["u", "w", "h"] }\n'
+    with pytest.raises(ModelDefinitionError, match="field 'controller.observer': the benchmark's baseline"):
+        load_recipe(_write(tmp_path, with_obs))
 
 
 def test_rate_weights_are_read_and_need_the_actuators_in_the_model(tmp_path):

@@ -34,7 +34,7 @@ from .lmi.gain_scheduling import vertex_blend
 from .parallel import map_tasks
 from .recipe import load_recipe
 from .report.landing import landing_report, worst_runs
-from .stages import actuator_lags, design_polytope, ordered_weights, synthesize_recipe, unit_lookup
+from .stages import actuator_lags, design_polytope, ordered_weights, recipe_estimator, synthesize_recipe, unit_lookup
 
 __all__ = ["analyze_baseline", "design_autoland", "design_baseline", "run_landing", "nominal_cases"]
 
@@ -151,13 +151,16 @@ def convergence_reference():
 
 def law_states(recipe) -> list[str]:
     """The states the recipe's law will read (its TS model's: the design plant's states, with the
-    actuators' positions where the design carries their lags), known before the design."""
+    actuators' positions where the design carries their lags; with ``[controller] observer`` its
+    measured states, the others estimated from them), known before the design."""
     from .polytope.actuators import POSITION_SUFFIX
 
     plant = recipe.plant.build()
     names = list(plant.state_names)
     if recipe.require("landing").law == "calc-baseline":
         return []  # it reads its measured signals (calc_baseline.SIGNALS), no state
+    if recipe.controller.observer is not None:  # it reads the measured states; the observer estimates the others
+        return list(recipe.controller.observer.measured)
     if recipe.require("lmi").actuator_lags:
         names += [u + POSITION_SUFFIX for u in plant.input_names if actuator_lags(plant).get(u, 0.0) > 0]
     return names
@@ -212,11 +215,15 @@ def _design(recipe_path: str | Path, progress: bool | None, *, protocol: str | N
                                    f"for the guidance of channel {channel!r}, got {list(rs.outputs)}")
     ls, cs = recipe.require("lmi"), recipe.controller
     step = design_polytope(recipe, progress=progress)
+    estimator = recipe_estimator(recipe, step.ts_model, step.plant)  # [controller] observer, before the law's LMIs
     ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
     weights = {"effort_weight": ls.effort_weight, "input_weights": ls.input_weights or {},
                "output_weights": ls.output_weights or {}, "actuator_lags": ls.actuator_lags}
+    info: dict[str, Any] = {"weights": weights}
+    if estimator is not None:
+        info["observer"] = estimator.observer.as_dict()
     bundle = AutolandDesign(design, step.ts_model, ref, recipe.plant.aircraft, settings, cs.anti_windup,
-                            cs.tracking_time_s, info={"weights": weights}, channel=channel)
+                            cs.tracking_time_s, info=info, channel=channel, estimator=estimator)
     return bundle, recipe, step, aug
 
 
@@ -232,7 +239,8 @@ def _engineering(bundle: AutolandDesign, recipe, step, aug):
     from .stages import engineering_verdict
 
     corners = [(c.label, c.augmented) for c in step.covered]
-    return engineering_verdict(bundle.design, aug, bundle.ts_model, step.plant, recipe, corners=corners)
+    return engineering_verdict(bundle.design, aug, bundle.ts_model, step.plant, recipe, bundle.estimator,
+                               corners=corners)
 
 
 def _loop_verdict(bundle: AutolandDesign):

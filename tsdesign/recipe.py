@@ -263,14 +263,17 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
     landing = _landing(section("landing")) if section("landing") is not None else None
     lmi = _lmi(section("lmi")) if section("lmi") is not None else None
     controller = _controller(section("controller"))
-    if landing is not None:  # the landing runtime flies a continuous law on the states it is handed
+    if landing is not None:  # the landing runtime flies a continuous law (on its states or an observer's estimate)
         flown = [k for k, v in (("controller.sample_time_s", controller.sample_time_s),
-                                ("controller.observer", controller.observer),
                                 ("lmi.sample_time_s", lmi.sample_time_s if lmi is not None else None)) if v is not None]
         if flown:
             raise ModelDefinitionError(f"{path.name}: field '{flown[0]}': the landing runtime flies continuous laws "
-                                       "on true or ILS-sensed states; a sampled law or an observer is flown by "
+                                       "on true, ILS-sensed or estimated states; a sampled law is flown by "
                                        "tsdesign design/simulate only")
+        if controller.observer is not None and landing.law == "calc-baseline":
+            raise ModelDefinitionError(f"{path.name}: field 'controller.observer': the benchmark's baseline "
+                                       "(landing.law = 'calc-baseline') reads its measured signals; an observer "
+                                       "feeds a TS/LMI law")
     if lmi is not None and lmi.coverage and controller.observer is not None:
         raise ModelDefinitionError(f"{path.name}: field 'controller.observer' with 'lmi.coverage': the observer is "
                                    "designed on the nominal TS model only, so its certificate would not cover the "
@@ -432,13 +435,23 @@ class LMISpec:
 COVERAGE_MAX_KEYS = 3  # 2^3 = 8 corners, each sampled like the nominal aircraft (its cost is said first)
 
 
+# [controller] observer's law_reads: "estimate", the law feeds back the observer's estimate of every TS state
+# (the full-order observer-based law); "measured", the measured states as measured and the estimate of the
+# others (docs/observer.md, section 3)
+LAW_READS = ("estimate", "measured")
+
+
 @dataclass(frozen=True)
 class ObserverSpec:
-    """``[controller] observer = { measured = [...], decay_rad_s = 1.0 }``: the PDC laws read the
-    measured TS states and an observer's estimate of the others (tsdesign.lmi.observer)."""
+    """``[controller] observer = { measured = [...], decay_rad_s = 1.0, law_reads = "estimate",
+    model_only = [] }``: the PDC laws read an observer's estimate (tsdesign.lmi.observer) of every TS
+    state, or with ``law_reads = "measured"`` the measured states as measured and the estimate of the
+    others; ``model_only``: unmeasured states the observer estimates by its model alone."""
 
     measured: tuple[str, ...]
     decay_rad_s: float
+    law_reads: str = "estimate"  # LAW_READS: what the law feeds back of the measured states
+    model_only: tuple[str, ...] = ()  # unmeasured states estimated by the observer's model alone (no innovation)
 
 
 @dataclass(frozen=True)
@@ -757,7 +770,16 @@ def _controller(t: TableReader | None) -> ControllerSpec:
         if not measured:
             raise ModelDefinitionError(f"{t.source}: field 'controller.observer.measured' must name the measured "
                                        "TS states")
-        obs = ObserverSpec(measured, sub.number("decay_rad_s", low=0.0, default=1.0))
+        reads = sub.string("law_reads") if sub.has("law_reads") else "estimate"
+        if reads not in LAW_READS:
+            raise ModelDefinitionError(f"{t.source}: field 'controller.observer.law_reads' must be one of "
+                                       f"{list(LAW_READS)}, got {reads!r}")
+        model_only = tuple(sub.strings("model_only")) if sub.has("model_only") else ()
+        odd = [s for s in model_only if s in measured]
+        if odd:
+            raise ModelDefinitionError(f"{t.source}: field 'controller.observer.model_only' names unmeasured states "
+                                       f"the observer estimates by its model alone; {odd} are in 'measured'")
+        obs = ObserverSpec(measured, sub.number("decay_rad_s", low=0.0, default=1.0), reads, model_only)
         sub.finish()
     t.finish()
     return ControllerSpec(off, ts, aw, tt, obs)

@@ -543,9 +543,10 @@ def recipe_estimator(recipe: Recipe, ts_model: TSModel, plant):
         raise ModelDefinitionError(f"{recipe.path.name}: field 'controller.observer.measured': {bad} have no sensor "
                                    f"in the aircraft model's [sensors] ({list(declared)})")
     try:
-        obs = design_observer(ts_model, spec.measured, decay_rad_s=spec.decay_rad_s)
+        obs = design_observer(ts_model, spec.measured, decay_rad_s=spec.decay_rad_s, model_only=spec.model_only)
     except (ValueError, InfeasibleDesign) as exc:
         raise ModelDefinitionError(f"{recipe.path.name}: field 'controller.observer': {exc}") from None
+    obs.law_reads = spec.law_reads
     return Estimator(ts_model, obs)
 
 

@@ -211,6 +211,9 @@ class AutolandDesign:
     tracking_time_s: float = 1.0
     info: dict[str, Any] = field(default_factory=dict)
     channel: str = "longitudinal"  # the recipe's plant.channel: "longitudinal" or "runway" (module docstring)
+    # the recipe's observer ([controller] observer; tsdesign.sim.estimator.Estimator): the law feeds back its
+    # estimate of the states it does not measure (docs/observer.md, section 5); None: the law reads its states
+    estimator: Any = None
 
     @property
     def outputs(self) -> list[str]:
@@ -508,7 +511,7 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
                           t_final=ap.t_final_s, dt=s.dt_s, anti_windup=bundle.anti_windup,
                           tracking_time_s=bundle.tracking_time_s, wind=ap.wind_block(), end=on_ground,
                           progress=False, integration=_integration(s), sensor=ap.sensor,
-                          evaluation=_single_run_evaluation(bundle))
+                          evaluation=_single_run_evaluation(bundle), estimator=bundle.estimator)
     except TsdesignError as exc:  # the run could not start (e.g. no trim for these parameters)
         return _not_flown(out, exc, t0, bundle.channel == "runway")
     _judged(out, res, ap, s, res.metrics()["saturated_fraction"], res.integration.get("method", "").split(",")[0],
@@ -597,7 +600,8 @@ def batch_loop(bundle: AutolandDesign, aps: list[_Approach]) -> ClosedLoop:
     law = _law(bundle, aps, plant, guide, sensor)
     return ClosedLoop(PlantRows(plant), law, bundle.reference, bundle.outputs, np.array([a.trim.x for a in aps]),
                       np.array([a.trim.u for a in aps]), guide, wind=Wind(_batch_wind(aps), shear), sensor=sensor,
-                      anti_windup=bundle.anti_windup, tracking_time_s=bundle.tracking_time_s, end=OnGround(plant))
+                      anti_windup=bundle.anti_windup, tracking_time_s=bundle.tracking_time_s, end=OnGround(plant),
+                      estimator=bundle.estimator)
 
 
 def refly_landing(bundle: AutolandDesign, params: dict[str, float]) -> dict[str, Any]:

@@ -97,11 +97,13 @@ def _lags(lags_s: np.ndarray | None, m: int) -> tuple[np.ndarray, np.ndarray, np
 def observer_frozen_loop(design, aug, beta: np.ndarray, observer, lags_s: np.ndarray | None = None,
                          point: str = "") -> FrozenLoop:
     """The frozen loop of the observer-based law (docs/observer.md, §6): states (ξ, δ, x̂) with the
-    actuators' lags δ (``lags_s`` as in :func:`frozen_loop`), the law u_c = K₁x̂ + K₂x_m + K₃e_i,
-    the observer x̂̇ = A x̂ + B u_c + L C_y (x − x̂) fed the law's own command (its model has no lags).
-    At the actuators the commands are cut on their way to the actuators (the observer still sees
-    what the law sent: the usual break of an observer-based loop); at the sensors the measured
-    states are cut where the integrators and the observer read them."""
+    actuators' lags δ (``lags_s`` as in :func:`frozen_loop`), the law u_c = K₁x̂ + K₂x_m + K₃e_i
+    (with ``observer.law_reads = "measured"``: u_c = K₁(S x + (I − S) x̂) + K₂x_m + K₃e_i, S = C_yᵀC_y,
+    the measured states read as measured), the observer x̂̇ = A x̂ + B u_c + L C_y (x − x̂) fed the
+    law's own command (its model has no lags). At the actuators the commands are cut on their way
+    to the actuators (the observer still sees what the law sent: the usual break of an
+    observer-based loop); at the sensors the measured states are cut where the integrators, the
+    observer and (reading them as measured) the law read them."""
     A, Bu, K = _frozen_point(design, aug, beta)
     n, na, m = aug.n, aug.n_a, aug.m
     P, Q, Ti = _lags(lags_s, m)
@@ -115,7 +117,10 @@ def observer_frozen_loop(design, aug, beta: np.ndarray, observer, lags_s: np.nda
                            "measured)")
     o = na + mL  # the observer's rows
     nq = o + n
-    Kq = np.hstack([np.zeros((m, n)), K[:, n:], np.zeros((m, mL)), K[:, :n]])  # u_c on q = (ξ, δ, x̂)
+    S = Cy.T @ Cy if observer.law_reads == "measured" else np.zeros((n, n))  # the states read as measured
+    Kx = K[:, :n] * S.diagonal()  # the law's gains on the measured x (S selects columns) and on x̂
+    Kh = K[:, :n] - Kx
+    Kq = np.hstack([Kx, K[:, n:], np.zeros((m, mL)), Kh])  # u_c on q = (ξ, δ, x̂)
     Aq = np.zeros((nq, nq))
     Aq[:na, :na] = A  # the plant without its command, the law's reference model and integrators
     Aq[:na, na:o] = Bu @ P
@@ -126,16 +131,24 @@ def observer_frozen_loop(design, aug, beta: np.ndarray, observer, lags_s: np.nda
     Bq = np.vstack([Bu @ Q, Ti @ P.T, np.zeros((n, m))])
     act = (Aq, Bq, -Kq, np.zeros((m, m)))
     closed = Aq + Bq @ Kq
-    As = closed.copy()
+    # at the sensors the loop reads the injected measurement where it read C_y x: the command's part
+    # K₁SCᵀ y (through the lags and the plant, and to the observer), the integrators, the observer's L
+    Ky = Kx @ Cy.T  # (m, p): the law's command from the measured states as measured
+    Bcmd = Bq.copy()
+    Bcmd[o:] = Bp  # where the law's command goes: the actuators (and the plant) and the observer
+    Kq_s = Kq.copy()
+    Kq_s[:, :n] = 0.0  # the law's command from its other inputs
+    As = closed - Bcmd @ np.hstack([Kx, np.zeros((m, nq - n))])
     As[n:na, :n] = 0.0  # the integrators no longer see the true x ...
-    As[o:, :n] = 0.0  # ... nor does the observer
+    As[o:, :n] -= L @ Cy  # ... nor does the observer
     Bs = np.zeros((nq, p))
     Bs[n:na] = A[n:, :n] @ Cy.T
     Bs[o:] = L
+    Bs += Bcmd @ Ky
     Cs = np.hstack([Cy, np.zeros((p, nq - n))])
     sens = (As, Bs, -Cs, np.zeros((p, p)))
     return FrozenLoop(point, act, sens, closed, tuple(aug.ts_model.input_names), tuple(observer.measured), K,
-                      None, (Kq, np.zeros((m, p))))
+                      None, (Kq_s, Ky))
 
 
 def frozen_loop(design, aug, beta: np.ndarray, lags_s: np.ndarray | None = None, point: str = "",

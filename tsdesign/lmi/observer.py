@@ -56,6 +56,20 @@ class ObserverDesign:
     certifies: str = ("the estimation error decays at least as exp(-decay t) in the norm of P for arbitrarily "
                       "time-varying weights, the premises being measured (one Lyapunov matrix, eq. O-2)")
     info: dict[str, Any] = field(default_factory=dict)
+    # what the observer-based law feeds back: "estimate", x̂ of every state; "measured", the measured states
+    # as measured and x̂ of the others (u = K₁(S y + (I − S) x̂) + ..., S = CᵀC; docs/observer.md, section 3)
+    law_reads: str = "estimate"
+    model_only: tuple[str, ...] = ()  # states estimated by the model alone (their rows of L zero)
+
+    def fed(self, x_seen: np.ndarray, x_hat: np.ndarray) -> np.ndarray:
+        """The TS states the law feeds back (R, n): ``x_hat``, or with ``law_reads = "measured"`` its
+        measured columns replaced by ``x_seen``'s (the states as the sensors report them)."""
+        if self.law_reads == "estimate":
+            return x_hat
+        mi = np.flatnonzero(self.C.any(axis=0))
+        out = np.array(x_hat, dtype=float, copy=True)
+        out[:, mi] = x_seen[:, mi]
+        return out
 
     def gains(self, beta: np.ndarray) -> np.ndarray:
         """L(β) = Σβ_i L_i (n, p)."""
@@ -64,7 +78,8 @@ class ObserverDesign:
     def as_dict(self) -> dict[str, Any]:
         return {"measured": list(self.measured), "estimated": [s for s in self.state_names if s not in self.measured],
                 "decay_rad_s": self.decay_rad_s, "gain_bound": self.gain_bound,
-                "min_margin": min(self.margins.values()), "certifies": self.certifies}
+                "min_margin": min(self.margins.values()), "certifies": self.certifies, "law_reads": self.law_reads,
+                "model_only": list(self.model_only)}
 
 
 def _selector(ts: TSModel, measured: Sequence[str]) -> np.ndarray:
@@ -79,8 +94,14 @@ def _selector(ts: TSModel, measured: Sequence[str]) -> np.ndarray:
 
 
 def design_observer(ts: TSModel, measured: Sequence[str], *, decay_rad_s: float = 0.5, solver: str = "CLARABEL",
-                    strictness: float = 1e-6) -> ObserverDesign:
+                    strictness: float = 1e-6, model_only: Sequence[str] = ()) -> ObserverDesign:
     """The observer gains of eq. (O-2) for ``ts`` measured in the states ``measured``.
+
+    ``model_only``: unmeasured states the observer estimates by its model alone, without the
+    innovation (their rows of every L_i are zero): e.g. the actuators' positions, whose model (the
+    command through the lag) is exact where the TS model of the aircraft is not.  The LMIs then
+    take P block-diagonal between these states and the others and M_i zero on their rows, so that
+    L_i = P⁻¹M_i is zero there (eq. O-2 with that structure: sufficient, as before).
 
     Raises InvalidInput when a premise is not measured (the separation of eq. O-1 needs the
     premises measured) or the arguments are bad, InfeasibleDesign when no P gives the decay (the
@@ -99,6 +120,14 @@ def design_observer(ts: TSModel, measured: Sequence[str], *, decay_rad_s: float 
     if ts.modes and unmeasured:
         raise InvalidInput(f"the premises {unmeasured} are not measured: the observer's error dynamics are "
                            "autonomous only when the weights come from measured signals")
+    names = list(ts.state_names)
+    model_only = tuple(model_only)
+    bad = [s for s in model_only if s not in names or s in measured]
+    if bad:
+        raise InvalidInput(f"model_only must name unmeasured states of the TS model, got {bad} (measured: "
+                           f"{list(measured)})")
+    q = np.array([names.index(s) for s in model_only], dtype=int)
+    rest = np.array([k for k in range(len(names)) if k not in set(q.tolist())], dtype=int)
     n, p, r = ts.n_states, C.shape[0], ts.n_vertices
     P = cp.Variable((n, n), symmetric=True)
     M = [cp.Variable((n, p)) for _ in range(r)]
@@ -107,6 +136,8 @@ def design_observer(ts: TSModel, measured: Sequence[str], *, decay_rad_s: float 
     lmis = _observer_lmis(ts.A, C, P, M, t, decay_rad_s, "cvxpy")
     cons = [m << -eps * np.eye(m.shape[0]) if sense == "<" else m >> eps * np.eye(m.shape[0])
             for _, sense, m in lmis]
+    if q.size:  # the model-only rows: P block-diagonal, M_i zero there (L_i's rows zero)
+        cons += [P[np.ix_(q, rest)] == 0] + [Mi[q, :] == 0 for Mi in M]
     prob = cp.Problem(cp.Minimize(t), cons)
     try:
         prob.solve(solver=solver)
@@ -116,6 +147,11 @@ def design_observer(ts: TSModel, measured: Sequence[str], *, decay_rad_s: float 
         raise InfeasibleDesign(f"observer: no P gives the decay {decay_rad_s} rad/s with the measured states "
                                f"{list(measured)} (solver status {prob.status})")
     Pv, Mv, tv = 0.5 * (P.value + P.value.T), [m.value for m in M], float(t.value)
+    if q.size:  # the structure exactly (the solver leaves round-off there); the check below is on these values
+        Pv[np.ix_(q, rest)] = 0.0
+        Pv[np.ix_(rest, q)] = 0.0
+        for Mi in Mv:
+            Mi[q, :] = 0.0
     margins = {}
     bad = []
     for name, sense, mat in _observer_lmis(ts.A, C, Pv, Mv, tv * (1 + 1e-6), decay_rad_s, "numpy"):
@@ -126,8 +162,11 @@ def design_observer(ts: TSModel, measured: Sequence[str], *, decay_rad_s: float 
     if bad:
         raise InfeasibleDesign("observer: the solver's answer fails the numpy check: " + "; ".join(bad[:5]))
     L = np.stack([np.linalg.solve(Pv, m) for m in Mv])
+    if q.size:
+        L[:, q, :] = 0.0  # (P block-diagonal: exactly zero up to the solve's round-off)
     return ObserverDesign(L=L, C=C, measured=measured, decay_rad_s=float(decay_rad_s), P=Pv, margins=margins,
-                          gain_bound=float(max(np.linalg.norm(x, 2) for x in L)), state_names=tuple(ts.state_names))
+                          gain_bound=float(max(np.linalg.norm(x, 2) for x in L)), state_names=tuple(ts.state_names),
+                          model_only=model_only)
 
 
 def _observer_lmis(A: np.ndarray, C: np.ndarray, P: Any, M: list[Any], t: Any, alpha: float,

@@ -277,6 +277,10 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
            "ILS deviations with the benchmark's beam noise and LOC displacement, the other states true"
            if ils_model == "calc" else
            "ILS deviations with beam noise" + (" through a complementary filter" if ils_filter_s > 0 else ""))
+    observer = (law_info or {}).get("observer")
+    if observer:  # [controller] observer: the law feeds back the estimate of what it does not measure
+        fed += (f"; {', '.join(observer['estimated'])} estimated by a TS observer (decay "
+                f"{observer['decay_rad_s']:g} rad/s) from the measured states")
     rep = HtmlReport(f"{title} — the law fed {fed}")
     rep.heading("Summary")
     down = sum(1 for r in runs if r["status"] == "touched down")

@@ -1,0 +1,124 @@
+"""The landing runtime with an observer (synthesis/a310_autoland_observer.toml; docs/observer.md, §5):
+the law reads the measured states as measured and a TS observer's estimate of the actuators'
+positions, in the batched and the single-run loops alike."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from tsdesign.landing.benchmark import nominal
+
+POSITIONS = ["epr_position", "da_position", "de_position", "dr_position"]
+
+
+@pytest.fixture(scope="module")
+def observed():
+    """(the observer recipe's landing bundle, the recipe)."""
+    from tsdesign.autoland import design_autoland
+
+    return design_autoland("a310_autoland_observer", progress=False)
+
+
+def test_the_recipe_designs_an_observer_of_the_positions_and_the_rule_no_longer_lists_them(observed):
+    """The bundle carries the observer of [controller] observer (its certificate checked: every LMI's
+    margin > 0); the law reads the measured states, so the measured-output rule of protocol "calc"
+    lists the positions no longer (what it still lists: the premises' mean wind and x)."""
+    from tsdesign.autoland import law_states
+    from tsdesign.landing.protocol import unmeasured_signals, with_protocol
+
+    bundle, recipe = observed
+    obs = bundle.info["observer"]
+    assert obs["estimated"] == POSITIONS and obs["law_reads"] == "measured" and obs["min_margin"] > 0
+    assert bundle.estimator is not None and list(bundle.estimator.estimated) == POSITIONS
+    calc = with_protocol(bundle.settings, "calc")
+    missing = unmeasured_signals(law_states(recipe), calc)
+    assert not any("position" in m for m in missing)
+    assert any(m.startswith("x (") for m in missing) and any("mean wind" in m for m in missing)
+    full = unmeasured_signals([*recipe.controller.observer.measured, *POSITIONS], calc)
+    assert any("epr_position" in m for m in full)  # (the rule itself still refuses a law reading them)
+
+
+def test_the_landing_loop_feeds_back_the_measured_states_and_the_estimated_positions(observed):
+    """The batched landing loop of two dispersed runs: with the estimate on the true positions its
+    command is the full-state law's (the same bundle without its observer) at a state off the trim;
+    moving the estimate of a measured state changes nothing, moving a position's estimate moves the
+    command as the full-state law's moving the position does; the estimate's rate is eq. (O-1)'s."""
+    from tsdesign.landing.benchmark import draw_runs
+    from tsdesign.landing.flight import batch_loop, set_up_run
+
+    bundle, _ = observed
+    params = draw_runs(2, 3)
+    aps = [set_up_run(bundle, p) for p in params]
+    loop = batch_loop(bundle, aps)
+    full = batch_loop(dataclasses.replace(bundle, estimator=None), aps)
+    assert loop.describe_rhs() == "numpy"
+    n, m = full.n, full.m
+    z = full.z0.copy()
+    rng = np.random.default_rng(0)
+    z[:, :n] += 0.01 * rng.standard_normal((2, n)) * np.maximum(1.0, np.abs(z[:, :n]))
+    z[:, n:n + m] += 0.02 * rng.standard_normal((2, m))
+    ti = full.ti
+    zo = np.concatenate([z, z[:, ti]], axis=1)  # the estimate on the state
+    t = np.full(2, 3.0)
+    ev_o, ev_f = loop.evaluate(t, zo), full.evaluate(t, z)
+    np.testing.assert_allclose(ev_o.u_cmd, ev_f.u_cmd, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ev_o.zdot[:, :z.shape[1]], ev_f.zdot, rtol=1e-12, atol=1e-12)
+    off = z.shape[1]
+    names = list(bundle.ts_model.state_names)
+    for name, delta in (("q", 0.01), ("h", 2.0), ("de_position", 0.01), ("epr_position", 0.05)):
+        k = names.index(name)
+        zk = zo.copy()
+        zk[:, off + k] += delta
+        du = loop.evaluate(t, zk).u_cmd - ev_o.u_cmd
+        if name.endswith("_position"):
+            zf = z.copy()
+            zf[:, ti[k]] += delta
+            np.testing.assert_allclose(du, full.evaluate(t, zf).u_cmd - ev_f.u_cmd, rtol=1e-9, atol=1e-12)
+            assert np.abs(du).max() > 0
+        else:
+            np.testing.assert_allclose(du, 0.0, atol=1e-12)
+    # the estimate's rate from a position estimate off its true value: eq. (O-1) with the run's weights
+    k = names.index("de_position")
+    zk = zo.copy()
+    zk[:, off + k] += 0.01
+    ev = loop.evaluate(t, zk)
+    est = bundle.estimator
+    beta = loop.law.schedule(zk[:, ti], zk[:, n + m:n + m + full.nm], single=False).beta
+    sch = loop.law.schedule(zk[:, ti], zk[:, n + m:n + m + full.nm], single=False)
+    target = np.minimum(np.maximum(ev.u_cmd, loop.lo), loop.hi)
+    want = est.derivative(zk[:, off:], zk[:, ti], target, beta, sch.x0, sch.u0)
+    np.testing.assert_allclose(ev.zdot[:, off:], want, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_an_observed_landing_touches_down_within_the_requirements_and_the_estimate_follows(observed):
+    """The nominal landing from 100 m (still air) by the single-run runtime, the law on the estimated
+    positions: converged, touched down within every requirement; the positions are estimated by the
+    observer's model alone (model_only), so each estimate's error is the actuator's own: zero where
+    the actuator follows its lag, non-increasing once it leaves a rate limit (the engagement's
+    elevator step, where the model has none), gone after 2 s; the batched runtime decides the same
+    run alike (touchdown within 2 %)."""
+    from tsdesign.landing.flight import fly_landing, fly_landings
+
+    bundle, _ = observed
+    short = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=100.0,
+                                                                      extra_time_s=20.0, turbulence="none"))
+    one = fly_landing(short, nominal(), keep_trajectory=True)
+    assert one["status"] == "touched down" and one["converged"], one.get("integration")
+    assert all(v for v in one["verdicts"].values() if v is not None), one["verdicts"]
+    tr = one["trajectory"]
+    xh = np.asarray(tr.info["x_hat"])
+    names = list(tr.info["estimate_names"])
+    assert not np.any(bundle.estimator.observer.L[:, [names.index(p) for p in POSITIONS], :])
+    for k, u in enumerate(("epr", "da", "de", "dr")):
+        err = np.abs(xh[:, names.index(f"{u}_position")] - tr.u[:, k])
+        peak = int(np.argmax(err))
+        assert np.all(np.diff(err[peak:]) <= 1e-12), u
+        assert np.max(err[tr.t >= 2.0]) < 1e-9, u
+    batched = fly_landings(short, [nominal()])[0]
+    assert batched["status"] == "touched down"
+    assert batched["touchdown_x_m"] == pytest.approx(one["touchdown_x_m"], rel=0.02)
+    assert batched["sink_rate_m_s"] == pytest.approx(one["sink_rate_m_s"], rel=0.02)
