@@ -132,6 +132,39 @@ def test_the_compiled_right_hand_side_is_the_numpy_one(runway_bundle, monkeypatc
     assert ev.left[1] == evn.left[1] and "airspeed must be positive" in ev.left[1] and ev.left[0] is None
 
 
+@pytest.mark.parametrize("law_reads", ["estimate", "measured"])
+def test_the_compiled_right_hand_side_carries_the_observer_as_numpy_does(runway_bundle, monkeypatch, law_reads):
+    """With an estimator (docs/observer.md, §5) the kernel covers the loop: ż (the estimate's rows
+    included), u_cmd, r and the flags equal the numpy loop's to round-off at states where the
+    estimate is off the state, with and without position limits, for the law reading the estimate of
+    every state or the measured states as measured.  (The observer's gains are random here: the
+    check is of the equations, not of a certificate.)"""
+    from tsdesign.lmi.observer import ObserverDesign
+    from tsdesign.sim.estimator import Estimator
+
+    ts = runway_bundle.ts_model
+    names = tuple(ts.state_names)
+    measured = tuple(s for s in names if not s.endswith("_position"))
+    C = np.zeros((len(measured), len(names)))
+    C[np.arange(len(measured)), [names.index(s) for s in measured]] = 1.0
+    rng = np.random.default_rng(3)
+    L = 0.1 * rng.normal(size=(ts.n_vertices, len(names), len(measured)))
+    obs = ObserverDesign(L, C, measured, 1.0, np.eye(len(names)), {"check": 1.0}, 1.0, names, law_reads=law_reads)
+    bundle = dataclasses.replace(runway_bundle, estimator=Estimator(ts, obs))
+    ref, comp = _both(bundle, _loop(bundle, 4, 5, monkeypatch))
+    assert ref.ne == len(names)
+    t = rng.uniform(0.0, 60.0, 4)
+    off = ref.n + ref.m + ref.nm + ref.ny
+    for spread in (0.0, 0.01, 0.2):
+        z = ref.z0 + spread * rng.normal(size=ref.z0.shape) * np.maximum(np.abs(ref.z0), 1.0)
+        z[:, off:] += 0.01 * rng.normal(size=(4, len(names)))  # the estimate off the state
+        for free in (False, True):
+            a, b = _out(ref, t, z, free=free), _out(comp, t, z, free=free)
+            for k, what in enumerate(OUTPUTS):
+                _close(a[k], b[k], f"{what} (spread {spread}, free {free}, law reads {law_reads})")
+        assert np.abs(a[0][:, off:]).max() > 0
+
+
 def test_the_baselines_vertex_blend_is_compiled_as_numpy_evaluates_it(designed, monkeypatch):
     """The gain-scheduled baseline (independent LTI designs blended over a grid in h): the kernel
     covers it, and gives numpy's numbers at states around the trims and saturating ones."""

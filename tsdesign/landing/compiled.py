@@ -21,7 +21,10 @@ evaluates the same equations row by row in one compiled loop:
   u = u0 + K(β)ξ + N(β)(r − y0) ([C] eq. (14));
 * the actuators' lags with position and rate limits
   (:class:`~tsdesign.aircraft.actuators.ActuatorSet`), the reference model, the
-  output-error integrals and their anti-windup (back-calculation, clamping or none).
+  output-error integrals and their anti-windup (back-calculation, clamping or none);
+* an observer where the law has one (:class:`~tsdesign.sim.estimator.Estimator`, eq. O-1 of
+  :mod:`tsdesign.lmi.observer`): the law feeding back its estimate (or the measured states as
+  sensed, ``law_reads = "measured"``) and the estimate's rates.
 
 It is a second implementation of those blocks' formulas, written in the same
 order of operations, fed by each block's public packing (``as_rows``,
@@ -413,7 +416,8 @@ def _base_wind(i, t, woff, wmode, wconst, wmean, samples, wrows, wdt, w):
 def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x0, u0, xm0, y0, Am, Bm, Cm, Dm,
               aw, tt, inv_tau, direct, rate_lim, P, A, wmode, wconst, wmean, samples, wrows, wdt, shear_on,
               shear_mean, shear_slope, shear_h, shear_x, G, pidx, body_col, body_k, att, prem_h, prem_wind, prem_shared,
-              tslo, tshi, grid, goff, vals, voff, rk, nrules, flat, zd, ucmd, rr, outside, frozen, airless):
+              tslo, tshi, grid, goff, vals, voff, rk, nrules, flat, ne, eA, eB, eL, emi, efeed,
+              zd, ucmd, rr, outside, frozen, airless):
     R = z.shape[0]
     nz = z.shape[1]
     keep_frozen = frozen.shape[0] > 0  # frozen (R, ny) of zeros to be set; (0, ny): not asked for
@@ -441,6 +445,12 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
     de = np.empty(ny)
     sol = np.empty(ny)
     lu = np.empty((m, ny + 1))
+    eoff = n + m + nm + ny  # the estimate's columns (ne > 0: sim/estimator.py)
+    npm = emi.size
+    Ab = np.empty((ne, ne))
+    Bb = np.empty((ne, m))
+    Lb = np.empty((ne, npm))
+    innov = np.empty(npm)
     for i in range(R):
         bad = _row_start(i, z, z0, free, lo_all, hi_all, zi, lo, hi, trig)
         # the law (ClosedLoop.law_at): r, premises, weights, gains
@@ -466,8 +476,8 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
                 K[c, j] = gains[c * nxi + j]
             for j in range(ny):
                 N[c, j] = gains[nk + c * ny + j]
-        for j in range(nts):
-            xi[j] = xs[j] - x0[i, j]
+        for j in range(nts):  # the TS states the law feeds back: sensed, or the observer's estimate
+            xi[j] = (xs[j] if ne == 0 or efeed[j] else zi[eoff + j]) - x0[i, j]
         for j in range(nm):
             xi[nts + j] = zi[n + m + j] - xm0[i, j]
         for j in range(ny):
@@ -542,6 +552,36 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
                     _acted_on(Aw, ex, frozen[i])
         for j in range(ny):
             zd[i, n + m + nm + j] = de[j]
+        if ne > 0:  # Estimator.derivative: Σβ(A(x̂ − x0) + B(u − u0) + L(y − C x̂)), u the command within its limits
+            for a in range(ne):
+                for b in range(ne):
+                    acc = 0.0
+                    for q in range(nrules):
+                        acc += beta[q] * eA[q, a, b]
+                    Ab[a, b] = acc
+                for c in range(m):
+                    acc = 0.0
+                    for q in range(nrules):
+                        acc += beta[q] * eB[q, a, c]
+                    Bb[a, c] = acc
+                for c in range(npm):
+                    acc = 0.0
+                    for q in range(nrules):
+                        acc += beta[q] * eL[q, a, c]
+                    Lb[a, c] = acc
+            for c in range(npm):
+                innov[c] = xs[emi[c]] - zi[eoff + emi[c]]
+            for a in range(ne):
+                acc = 0.0
+                for b in range(ne):
+                    acc += Ab[a, b] * (zi[eoff + b] - x0[i, b])
+                acc2 = 0.0
+                for c in range(m):
+                    acc2 += Bb[a, c] * (_clip(ucmd[i, c], lo[c], hi[c]) - u0[i, c])
+                acc3 = 0.0
+                for c in range(npm):
+                    acc3 += Lb[a, c] * innov[c]
+                zd[i, eoff + a] = (acc + acc2) + acc3
         for k in range(ny):
             rr[i, k] = r[k]
         outside[i] = out
@@ -651,6 +691,18 @@ class CompiledLandingLoop(_KernelLoop):
             "voff": np.cumsum([0] + [md.values.size for md in modes]).astype(np.int64),
             "rk": np.array([md.values.shape[1] for md in modes], dtype=np.int64),
             "flat": np.ascontiguousarray(flat), "nrules": flat.shape[0]}
+        est = self.estimator  # the observer block (sim/estimator.py): its model, gains and what the law reads
+        if est is None:
+            self.k_fixed.update(ne=0, eA=np.zeros((1, 0, 0)), eB=np.zeros((1, 0, self.m)), eL=np.zeros((1, 0, 0)),
+                                emi=np.zeros(0, dtype=np.int64), efeed=np.zeros(0, dtype=np.bool_))
+        else:
+            mi = np.array([ts.state_names.index(s) for s in est.measured], dtype=np.int64)
+            feed = np.zeros(est.n, dtype=np.bool_)
+            if est.observer.law_reads == "measured":
+                feed[mi] = True
+            self.k_fixed.update(ne=int(est.n), eA=np.ascontiguousarray(est.A, float),
+                                eB=np.ascontiguousarray(est.B, float), eL=np.ascontiguousarray(est.L, float),
+                                emi=mi, efeed=feed)
         self._kargs = None
 
     def _kernel_args(self) -> tuple:
@@ -662,7 +714,7 @@ class CompiledLandingLoop(_KernelLoop):
                 r["wmean"], f["samples"], r["wrows"], f["wdt"], f["shear_on"], r["shear_mean"], r["shear_slope"],
                 f["shear_h"], f["shear_x"], r["G"], f["pidx"], f["body_col"], f["body_k"], f["att"], f["prem_h"],
                 r["prem_wind"], f["prem_shared"], f["tslo"], f["tshi"], f["grid"], f["goff"], f["vals"], f["voff"],
-                f["rk"], f["nrules"], f["flat"])
+                f["rk"], f["nrules"], f["flat"], f["ne"], f["eA"], f["eB"], f["eL"], f["emi"], f["efeed"])
 
     def evaluate(self, t, z, *, free: bool = False, wind_offset: np.ndarray | None = None, held=None,
                  frozen: bool = False) -> Evaluation:
@@ -720,8 +772,6 @@ def _not_covered(loop: ClosedLoop) -> str | None:
         return why
     if loop.sensor is not None:
         return "the law reads a sensor (ILS) block"
-    if getattr(loop, "estimator", None) is not None:
-        return "the law reads an estimator (observer) block"
     wind = loop.wind
     if wind is not None and wind.increment is not None and not (
             isinstance(wind.increment, WindShear) and np.shape(wind.increment.mean)[-1] == 3):
