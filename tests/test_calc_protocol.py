@@ -54,6 +54,34 @@ def test_the_measured_output_rule_names_every_unmeasured_signal():
     assert any(line.startswith("alpha_dot") for line in unmeasured_signals(["alpha_dot"], s, guidance_reads=()))
 
 
+def test_with_the_glide_height_from_the_deviation_the_guidance_reads_no_distance(tmp_path):
+    """landing.glide_reference = "deviation": the guidance's glide height is the altimeter's less the
+    deviation (ils.GlideFromDeviation), so the rule no longer lists x; the measured recipe (observer,
+    ground-relative premises) is admitted under protocol "calc" with nothing unmeasured; the mode
+    needs the ILS block (refused before any design, naming the field) and is refused beside the
+    benchmark's baseline."""
+    from tsdesign.autoland import landing_settings, law_states
+    from tsdesign.recipe import load_recipe
+
+    s = with_protocol(LandingSettings(glide_reference="deviation"), "calc")
+    states = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h", "y"]
+    assert unmeasured_signals(states, s) == []
+    assert any(line.startswith("x ") for line in unmeasured_signals(states, with_protocol(LandingSettings(), "calc")))
+    rec = load_recipe("a310_autoland_measured")
+    got = landing_settings(rec)
+    assert (got.protocol, got.glide_reference, got.premises) == ("calc", "deviation", "ground-relative")
+    assert unmeasured_signals(law_states(rec), got) == []
+    text = rec.path.read_text().replace('protocol = "calc"', 'protocol = "tsdesign"', 1)
+    bare = tmp_path / "bare.toml"
+    bare.write_text(text)
+    with pytest.raises(ModelDefinitionError, match="'landing.glide_reference' = 'deviation' reads the ILS glide"):
+        landing_settings(load_recipe(bare))
+    with pytest.raises(InvalidInput, match="the benchmark's baseline .* has its own glide coupler"):
+        LandingSettings(glide_reference="deviation", law="calc-baseline")
+    with pytest.raises(InvalidInput, match="landing.glide_reference must be one of"):
+        LandingSettings(glide_reference="beam")
+
+
 def test_the_benchmarks_turbulence_has_its_variances_and_time_constants():
     """Stationary first-order samples: the standard deviations 0.15 |W33| and 0.77 m/s, and the lag
     correlations e^{-k dt / tau} of the stated time constants."""

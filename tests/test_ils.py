@@ -172,3 +172,49 @@ def test_the_complementary_filter_is_a_first_order_lag_of_the_interpolated_noise
     T_n = np.array([130.0, 85.0]) / 66.0
     np.testing.assert_allclose(filtered.noise_ua[0].std(axis=0), np.array([2.5, 10.0]) * np.sqrt(T_n / (T_n + 5.0)),
                                rtol=0.15)
+
+
+def test_the_glide_height_from_the_deviation_is_the_altimeters_less_the_sensed_deviation(rng):
+    """landing.glide_reference = "deviation" (ils.GlideFromDeviation): the receiver passes h unchanged
+    (the law reads the altimeter) and still senses y; on the glide path the guidance's r_h is
+    h − ΔZ_sensed plus the path's own lead, with the same noise the sensed h carried in the other
+    mode (h_seen − h there = h_path − r_h here, wherever the blend is full); in the flare r_h is the
+    path's; a batch is each run's row for row and keeps the mode."""
+    import dataclasses
+
+    from tsdesign.landing.guidance import GlidePath
+    from tsdesign.landing.ils import GlideFromDeviation
+
+    sensed = _receiver(sigma=(2.5, 10.0), seed=4)
+    alt = dataclasses.replace(sensed, senses_h=False)
+    names = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h", "y", "x")
+    path = GlidePath(u_approach_m_s=66.0, glide_slope_rad=math.radians(-3.0), aim_point_m=300.0,
+                     touchdown_cg_height_m=4.5, lead_s=5.0, flare_height_m=12.0, state_names=names)
+    X = np.zeros((60, 12))
+    X[:, 0], X[:, 7] = 66.0, 0.02
+    X[:, 11] = rng.uniform(-6000.0, 200.0, 60)
+    X[:, 9] = 4.5 + (300.0 - X[:, 11]) * math.tan(math.radians(3.0)) + rng.uniform(-20.0, 20.0, 60)
+    X[:, 9] = np.maximum(X[:, 9], 5.0)
+    X[:, 10] = rng.uniform(-30.0, 30.0, 60)
+    t = rng.uniform(0.0, 100.0, 60)
+    seen = alt(t, X)
+    np.testing.assert_array_equal(seen[:, 9], X[:, 9])
+    np.testing.assert_array_equal(seen[:, 10], sensed(t, X)[:, 10])
+    ref = GlideFromDeviation(path, alt)
+    r, r0 = ref(t, seen), path(t, seen)
+    dz = alt.deviations_m(t, seen)[1]
+    on = X[:, 9] - 4.5 > 12.0
+    assert on.sum() > 20 and (~on).sum() > 0
+    np.testing.assert_allclose(r[on, 1], X[on, 9] - dz[on] + (r0[on, 1] - path.path_height(X[on, 11])),
+                               rtol=1e-12, atol=1e-9)
+    np.testing.assert_array_equal(r[~on, 1], r0[~on, 1])
+    np.testing.assert_array_equal(r[:, 0], r0[:, 0])
+    full = X[:, 9] - 4.5 >= 24.0  # the sensed h's blend is 1 above twice the flare height
+    np.testing.assert_allclose((path(t, X)[:, 1] - r[:, 1])[full], (sensed(t, X)[:, 9] - X[:, 9])[full],
+                               rtol=1e-9, atol=1e-9)
+    both = ILSReceiver.of([alt, alt])
+    assert both.senses_h is False
+    with pytest.raises(Exception, match="share senses_h"):
+        ILSReceiver.of([alt, sensed])
+    two = GlideFromDeviation(GlidePath.of([path, path]), both).take(np.array([1]))
+    np.testing.assert_array_equal(two(t[:1], seen[:1]), ref(t[:1], seen[:1]))

@@ -180,6 +180,10 @@ def landing_settings(recipe, *, protocol: str | None = None, dispersions: str | 
             raise ModelDefinitionError(f"--dispersions {dispersions}: protocol {settings.protocol!r} disperses "
                                        f"the runs by {settings.dispersions!r}")
         settings = dataclasses.replace(settings, dispersions=dispersions)
+    if settings.glide_reference == "deviation" and settings.ils_model != "calc" and settings.ils_noise_ua is None:
+        raise ModelDefinitionError(f"{recipe.path.name}: field 'landing.glide_reference' = 'deviation' reads the ILS "
+                                   "glide deviation: it needs the ILS block (landing.ils_model = 'calc', the ILS noise "
+                                   "fields, or a benchmark protocol)")
     if settings.protocol == "calc":
         missing = ([] if settings.law == "calc-baseline" else
                    unmeasured_signals(law_states(recipe), settings))

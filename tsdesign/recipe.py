@@ -315,7 +315,7 @@ def _landing(t: TableReader):
     """``[landing]``: the approach of ``tsdesign landing`` (:class:`tsdesign.landing.LandingSettings`)."""
     from .landing.air_data import PREMISE_FRAMES
     from .landing.benchmark import DISPERSION_SETS
-    from .landing.flight import ILS_MODELS, LAWS, LEADS, MAX_REFINEMENTS, LandingSettings
+    from .landing.flight import GLIDE_REFERENCES, ILS_MODELS, LAWS, LEADS, MAX_REFINEMENTS, LandingSettings
     from .landing.protocol import PROTOCOLS, with_protocol
     from .landing.turbulence import TURBULENCE_MODELS
     from .landing.wind_profile import WIND_PROFILES
@@ -339,7 +339,8 @@ def _landing(t: TableReader):
                                   default=d.ils_filter_s)
     for key, allowed in (("turbulence", TURBULENCE_MODELS), ("wind_profile", WIND_PROFILES),
                          ("lead", LEADS), ("premises", PREMISE_FRAMES), ("dispersions", DISPERSION_SETS),
-                         ("ils_model", ILS_MODELS), ("protocol", PROTOCOLS), ("law", LAWS)):
+                         ("ils_model", ILS_MODELS), ("protocol", PROTOCOLS), ("law", LAWS),
+                         ("glide_reference", GLIDE_REFERENCES)):
         if t.has(key):
             kw[key] = t.string(key)
             if kw[key] not in allowed:

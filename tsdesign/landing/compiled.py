@@ -954,7 +954,8 @@ def _baseline_not_covered(loop: ClosedLoop) -> str | None:
     if isinstance(loop.reference, RunwayPath) and np.any(np.asarray(loop.reference.wind_shear)):
         return "the guidance follows the logarithmic profile"
     if loop.sensor is not None and not (isinstance(loop.sensor, ILSReceiver) and loop.sensor.y_index == 10
-                                        and loop.sensor.h_index == 9 and loop.sensor.x_index == 11):
+                                        and loop.sensor.h_index == 9 and loop.sensor.x_index == 11
+                                        and loop.sensor.senses_h):
         return "the sensor block is not the ILS receiver of the runway-frame states"
     if law.ils is not loop.sensor or law.path is not loop.reference:
         return "the law reads another ILS receiver or glide path than the loop's"

@@ -49,7 +49,7 @@ from ..status import RunStatus
 from .air_data import PREMISE_FRAMES, AirRelativePremises
 from .benchmark import REQUIREMENTS, touchdown
 from .guidance import GlidePath, RunwayPath, north_speed
-from .ils import ILSReceiver
+from .ils import GlideFromDeviation, ILSReceiver
 from .protocol import PROTOCOLS
 from .turbulence import TURBULENCE_MODELS, Turbulence
 from .wind_profile import CALC_START_FACTOR, WIND_PROFILES, CalcBuildUp, WindShear, log_profile_factor
@@ -87,6 +87,10 @@ BASELINE_BATCH_METHOD = ("rk4", 1)
 LEADS = ("reference-model", "closed-loop")
 ILS_MODELS = ("agard", "calc")  # LandingSettings.ils_model
 LAWS = ("ts-lmi", "calc-baseline")  # LandingSettings.law
+# LandingSettings.glide_reference: "path", the guidance's glide height from the run's distance, the law reading h
+# from the ILS block; "deviation", the glide height as the altimeter's less the ILS deviation (ils.GlideFromDeviation),
+# the law reading h from the altimeter
+GLIDE_REFERENCES = ("path", "deviation")
 
 
 MAX_REFINEMENTS = 8  # a landing's step-halving check: at most 2^8 times the first run's steps
@@ -134,6 +138,9 @@ class LandingSettings:
     # the ILS noise model with ils_noise_ua: "agard", Gauss-Markov in distance with Annex 10's glide sensitivity;
     # "calc", the benchmark's (ils.ILSReceiver.calc: first order in time, the LOC displacement, 625 uA/deg)
     ils_model: str = "agard"
+    # where the glide deviation (and its noise) reaches a TS/LMI law (GLIDE_REFERENCES; docs/decisions/autoland_ils.md):
+    # "path", through its state (h from the ILS block); "deviation", through its reference (needs the ILS block)
+    glide_reference: str = "path"
     # the evaluation protocol (protocol.PROTOCOLS): "tsdesign", the settings as given; "calc" and "calc-true-states",
     # the benchmark's (protocol.with_protocol sets the fields it implies), the first with its measured-output rule
     protocol: str = "tsdesign"
@@ -187,6 +194,12 @@ class LandingSettings:
                                    f"within +-50 m/s, got {step!r}")
         if self.ils_model not in ILS_MODELS:
             raise InvalidInput(f"landing.ils_model must be one of {ILS_MODELS}, got {self.ils_model!r}")
+        if self.glide_reference not in GLIDE_REFERENCES:
+            raise InvalidInput(f"landing.glide_reference must be one of {GLIDE_REFERENCES}, "
+                               f"got {self.glide_reference!r}")
+        if self.glide_reference == "deviation" and self.law == "calc-baseline":
+            raise InvalidInput("landing.glide_reference = 'deviation' is for a TS/LMI law; the benchmark's baseline "
+                               "(landing.law = 'calc-baseline') has its own glide coupler")
         if self.law not in LAWS:
             raise InvalidInput(f"landing.law must be one of {LAWS}, got {self.law!r}")
         if self.protocol not in PROTOCOLS:
@@ -367,6 +380,11 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
                     flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
                     x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
     seed = int(params.get("disturbance_seed", 0))
+    if s.glide_reference == "deviation":
+        if s.ils_model != "calc" and s.ils_noise_ua is None:
+            raise InvalidInput("landing.glide_reference = 'deviation' reads the ILS glide deviation: it needs the ILS "
+                               "block (landing.ils_model = 'calc' or the ILS noise fields)")
+        geometry["senses_h"] = False  # the law reads h from the altimeter; the deviation goes to the guidance
     if s.ils_model == "calc":
         sensor = ILSReceiver.calc(seed=seed, duration_s=t_final + s.dt_s, dt_s=s.dt_s,
                                   loc_bias_ua=float(params.get("loc_displacement_uA", 0.0)),
@@ -507,7 +525,8 @@ def fly_landing(bundle: AutolandDesign, params: dict[str, float], *, keep_trajec
         def on_ground(t: float, x: np.ndarray) -> str | None:
             return ends.reason(0) if bool(ends(np.array([t]), np.asarray(x, float)[None])[0]) else None
 
-        res = closed_loop(plant, law, bundle.reference, outputs=bundle.outputs, trim=ap.trim, reference=ap.guide,
+        res = closed_loop(plant, law, bundle.reference, outputs=bundle.outputs, trim=ap.trim,
+                          reference=loop_reference(ap.guide, ap.sensor, s),
                           t_final=ap.t_final_s, dt=s.dt_s, anti_windup=bundle.anti_windup,
                           tracking_time_s=bundle.tracking_time_s, wind=ap.wind_block(), end=on_ground,
                           progress=False, integration=_integration(s), sensor=ap.sensor,
@@ -599,9 +618,18 @@ def batch_loop(bundle: AutolandDesign, aps: list[_Approach]) -> ClosedLoop:
     sensor = None if aps[0].sensor is None else ILSReceiver.of([a.sensor for a in aps])
     law = _law(bundle, aps, plant, guide, sensor)
     return ClosedLoop(PlantRows(plant), law, bundle.reference, bundle.outputs, np.array([a.trim.x for a in aps]),
-                      np.array([a.trim.u for a in aps]), guide, wind=Wind(_batch_wind(aps), shear), sensor=sensor,
+                      np.array([a.trim.u for a in aps]), loop_reference(guide, sensor, bundle.settings),
+                      wind=Wind(_batch_wind(aps), shear), sensor=sensor,
                       anti_windup=bundle.anti_windup, tracking_time_s=bundle.tracking_time_s, end=OnGround(plant),
                       estimator=bundle.estimator)
+
+
+def loop_reference(guide, sensor, settings: LandingSettings):
+    """The loop's references block: the guidance ``guide``, or with ``glide_reference = "deviation"``
+    its glide height from the ILS receiver's deviation (:class:`~.ils.GlideFromDeviation`)."""
+    if settings.glide_reference == "deviation":
+        return GlideFromDeviation(guide, sensor)
+    return guide
 
 
 def refly_landing(bundle: AutolandDesign, params: dict[str, float]) -> dict[str, Any]:

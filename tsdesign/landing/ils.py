@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -55,7 +56,8 @@ from ..errors import InvalidInput
 from .turbulence import gauss_markov, interpolate_cell, stack_held
 
 __all__ = ["CALC_GLIDE_UA_PER_DEG", "CALC_ILS_SIGMA_UA", "CALC_ILS_TIME_CONSTANT_S", "LOCALIZER_FULL_SCALE_UA",
-           "GLIDE_SLOPE_SENSITIVITY_UA", "NOISE_LENGTHS_M", "ILSReceiver", "complementary_filtered"]
+           "GLIDE_SLOPE_SENSITIVITY_UA", "NOISE_LENGTHS_M", "GlideFromDeviation", "ILSReceiver",
+           "complementary_filtered"]
 
 LOCALIZER_FULL_SCALE_UA = 150.0   # DDM 0.155
 GLIDE_SLOPE_SENSITIVITY_UA = 75.0  # DDM 0.0875, reached at 0.12 |gamma_gs| off the path
@@ -106,6 +108,9 @@ class ILSReceiver:
     half_width_at_threshold_m: float = 105.0
     rows: np.ndarray | None = None  # (R,) int: run i's noise series
     glide_sensitivity_ua_per_deg: float = 0.0  # S_G in uA/deg; 0: Annex 10's (75 uA at 0.12 |gamma_gs|)
+    # False: the law reads h from an altimeter (h passes unchanged) and the glide deviation reaches the
+    # guidance instead (:class:`GlideFromDeviation`, landing.glide_reference = "deviation")
+    senses_h: bool = True
 
     time_varying = True
 
@@ -153,12 +158,13 @@ class ILSReceiver:
     def of(cls, receivers: list[ILSReceiver]) -> ILSReceiver:
         """R runs' receivers (one run each) as one (arrays (R,); noise held after each run's last sample)."""
         r0 = receivers[0]
-        for name in ("dt_s", "h_index", "x_index", "y_index"):
+        shared = ("dt_s", "h_index", "x_index", "y_index", "senses_h")
+        for name in shared:
             if any(getattr(r, name) != getattr(r0, name) for r in receivers):
                 raise InvalidInput(f"ILSReceiver.of: every run must share {name}")
         noise = stack_held([r.noise_ua[i] for r in receivers for i in r.series()])
         arrays = {f.name: np.array([getattr(r, f.name) for r in receivers], dtype=float) for f in fields(cls)
-                  if f.name not in ("noise_ua", "dt_s", "h_index", "x_index", "y_index", "rows")}
+                  if f.name not in ("noise_ua", "rows", *shared)}
         return replace(r0, noise_ua=noise, rows=None, **arrays)
 
     def series(self) -> np.ndarray:
@@ -240,7 +246,8 @@ class ILSReceiver:
         return (0.0 * dz if self.y_index is None else self._lateral_m(i_l, xp)), dz
 
     def __call__(self, t, x) -> np.ndarray:
-        """The sensed states (R, n) at t (R,) and states x (R, n); one state x (n,) gives (n,)."""
+        """The sensed states (R, n) at t (R,) and states x (R, n); one state x (n,) gives (n,)
+        (with ``senses_h`` False, h passes unchanged: the law reads an altimeter)."""
         t, x, single = self._rows(t, x)
         if single:
             return self(t, x)[0]
@@ -252,7 +259,40 @@ class ILSReceiver:
                                                      + i_g / self.glide_slope_sensitivity_ua_per_rad)
         above = h - self.touchdown_cg_height_m - self.runway_slope * xp
         w = np.clip((above - self.flare_height_m) / self.flare_height_m, 0.0, 1.0) * (d_g > 1.0)
-        out[..., self.h_index] = h + w * (h_gs - h)
+        if self.senses_h:
+            out[..., self.h_index] = h + w * (h_gs - h)
         if self.y_index is not None:
             out[..., self.y_index] = self._lateral_m(i_l, xp)
         return out
+
+
+@dataclass(frozen=True)
+class GlideFromDeviation:
+    """A glide path's references (``path``: a :class:`~.guidance.GlidePath` or
+    :class:`~.guidance.RunwayPath`, the loop's references block) with the beam's height taken from
+    the measured glide deviation: on the glide path (above the flare height) r_h's base h_gs(x)
+    becomes h − ΔZ, the altimeter's height less the ILS receiver's deviation (:meth:`ILSReceiver.
+    deviations_m`, with its noise), the path's lead kept; in the flare r_h is the path's (it reads the
+    height above the runway).  So the glide deviation's noise reaches the law through its reference
+    (the reference model, the feed-forward) instead of through its state gain on h, the way a
+    classical glide coupler takes it; h itself is read from the altimeter (``ils.senses_h`` False).
+    The altimeter's own error is not modelled (a bias would cancel in h − r_h on the path)."""
+
+    path: Any
+    ils: ILSReceiver
+
+    time_varying = True
+
+    def __call__(self, t, x) -> np.ndarray:
+        r = np.array(self.path(t, x), dtype=float, copy=True)
+        x = np.asarray(x, dtype=float)
+        h, xp = x[..., self.ils.h_index], x[..., self.ils.x_index]
+        _, dz = self.ils.deviations_m(t, x)
+        p = self.path
+        on_path = h - p.touchdown_cg_height_m - p.runway_slope * xp > p.flare_height_m  # the path's own switch
+        base = p.path_height(xp)
+        r[..., 1] = np.where(on_path, (h - dz) + (r[..., 1] - base), r[..., 1])
+        return r
+
+    def take(self, idx: np.ndarray) -> GlideFromDeviation:
+        return GlideFromDeviation(self.path.take(idx), self.ils.take(idx))

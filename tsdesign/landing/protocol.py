@@ -38,8 +38,9 @@ DERIVED_STATES = {
     "p": "p", "q": "q", "r": "r", "phi": "phi", "theta": "theta", "psi": "psi",
     # the body velocity over the ground: R_{v->b} of the inertial velocity (Vg, chi, Vz), exact
     "u": "Vg, chi, Vz, phi, theta, psi", "v": "Vg, chi, Vz, phi, theta, psi", "w": "Vg, chi, Vz, phi, theta, psi",
-    # the heights: the glide deviation with the radio altimeter near the ground (the ILS block adds the noise)
-    "h": "dZ, HLG (through the ILS block)", "y": "dY (through the ILS block)",
+    # the heights: the glide deviation with the radio altimeter near the ground (the ILS block adds the noise), or
+    # (landing.glide_reference = "deviation") the altimeter's H, the deviation then reaching the guidance
+    "h": "dZ, HLG (through the ILS block), or H", "y": "dY (through the ILS block)",
 }
 
 _FIELDS = {"dispersions": "calc", "turbulence": "calc", "wind_profile": "calc", "ils_model": "calc",
@@ -58,11 +59,16 @@ def with_protocol(settings, protocol: str):
     return dataclasses.replace(settings, protocol=protocol, **_FIELDS)
 
 
-def unmeasured_signals(law_states: Sequence[str], settings, *, guidance_reads: Sequence[str] = ("x",)) -> list[str]:
+def unmeasured_signals(law_states: Sequence[str], settings, *, guidance_reads: Sequence[str] | None = None
+                       ) -> list[str]:
     """What the loop of a law reading ``law_states`` (its TS states; actuator positions carry
     :data:`~tsdesign.polytope.actuators.POSITION_SUFFIX`) reads beyond :data:`MEASURED_SIGNALS`,
-    one line per signal with why; ``settings``: the landing's (its premises and ILS block);
-    ``guidance_reads``: states the guidance reads true."""
+    one line per signal with why; ``settings``: the landing's (its premises, ILS block and glide
+    reference); ``guidance_reads``: states the guidance reads true (None: x, unless the glide height
+    comes from the deviation — ``glide_reference = "deviation"``: H − dZ on the path, the radio
+    altimeter's height in the flare and the decrab, the ground speed in the leads)."""
+    if guidance_reads is None:
+        guidance_reads = () if getattr(settings, "glide_reference", "path") == "deviation" else ("x",)
     out = []
     positions = [n for n in law_states if n.endswith(POSITION_SUFFIX)]
     if positions:
