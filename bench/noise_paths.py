@@ -11,8 +11,8 @@ of each input from the glide deviation's first-order noise (the aircraft model's
 * ``through_the_reference``: the law reads h from an altimeter and the guidance makes its glide
   reference from the measured deviation, r_h = H − ΔZ (the beam's height, which the noise now
   moves): the noise enters as r_h, through the reference model, the feed-forward N(β) and the
-  loop's response (the frozen closed loop from r_h, :func:`tsdesign.lmi.analysis.frozen_closed_loop`;
-  u_c = K ξ + N r).
+  loop's response (:func:`tsdesign.lmi.engineering.reference_noise`: the frozen closed loop from
+  r_h, u_c = K ξ + N r).
 
 Both are stationary covariances of (loop, noise) from a Lyapunov equation
 (:func:`tsdesign.lmi.analysis.first_order_noise_covariance`); the largest over the points, per input
@@ -29,12 +29,10 @@ import math
 import sys
 import time
 
-import numpy as np
 from records import emit, load_now
 
 from tsdesign.autoland import _design
-from tsdesign.lmi.analysis import first_order_noise_covariance, frozen_closed_loop
-from tsdesign.lmi.engineering import frozen_loops, noise_rms
+from tsdesign.lmi.engineering import frozen_loops, noise_rms, reference_noise
 from tsdesign.stages import actuator_lags_to_add, frozen_points
 
 
@@ -59,19 +57,8 @@ def main() -> None:
     d, ts = bundle.design, bundle.ts_model
     points = frozen_points(ts, step.plant, rec)
     state = noise_rms(frozen_loops(d, aug, points, None, None), {"h": errors["h"]}, {"h": tau})
-    ih = list(rec.require("reference").outputs).index("h")
-    j = int(np.flatnonzero(aug.Er[ih])[0])  # the exogenous input that is r_h
-    ref: dict[str, tuple[float, str]] = {}
-    for name, beta in points.items():
-        A, B, _, _ = frozen_closed_loop(d, aug, beta)
-        K, N = d.gains(np.asarray(beta, float))
-        S = first_order_noise_covariance(A, B[:, j], sigma, tau)
-        Ku = np.hstack([K, (N @ aug.Er)[:, [j]]])  # u_c = K ξ + N r_h on (ξ, n)
-        var = np.einsum("ij,jk,ik->i", Ku, S, Ku)
-        for k, u in enumerate(ts.input_names):
-            v = math.sqrt(max(float(var[k]), 0.0))
-            if v >= ref.get(u, (-1.0, ""))[0]:
-                ref[u] = (v, name)
+    ref_rows, _ = reference_noise(d, aug, points, "h", sigma, tau, basis)
+    ref = {r["input"]: (r["rms_SI"], r["point"]) for r in ref_rows}
     rows = []
     for u in ts.input_names:
         s = next(r for r in state if r["input"] == u)

@@ -15,11 +15,17 @@ POSITIONS = ["epr_position", "da_position", "de_position", "dr_position"]
 
 
 @pytest.fixture(scope="module")
-def observed():
-    """(the observer recipe's landing bundle, the recipe)."""
-    from tsdesign.autoland import design_autoland
+def designed():
+    """The observer recipe designed: (bundle, recipe, design step, augmented model)."""
+    from tsdesign.autoland import _design
 
-    return design_autoland("a310_autoland_observer", progress=False)
+    return _design("a310_autoland_observer", False)
+
+
+@pytest.fixture(scope="module")
+def observed(designed):
+    """(the observer recipe's landing bundle, the recipe)."""
+    return designed[:2]
 
 
 def test_the_recipe_designs_an_observer_of_the_positions_and_the_rule_no_longer_lists_them(observed):
@@ -122,3 +128,28 @@ def test_an_observed_landing_touches_down_within_the_requirements_and_the_estima
     assert batched["status"] == "touched down"
     assert batched["touchdown_x_m"] == pytest.approx(one["touchdown_x_m"], rel=0.02)
     assert batched["sink_rate_m_s"] == pytest.approx(one["sink_rate_m_s"], rel=0.02)
+
+
+def test_with_the_glide_deviation_through_the_reference_the_verdict_says_so(designed):
+    """The landing's verdict with landing.glide_reference = "deviation": the glide deviation's rows
+    (the model file's h sensor) are the reference path's (lmi.engineering.reference_noise), in the RMS
+    table and the held-error table, and the RMS elevator they give is a fraction of the state path's
+    (the recipe's design: measured 0.6 deg against 9.5 deg); the other sensors' rows are unchanged."""
+    import math
+
+    from tsdesign.autoland import _engineering
+
+    bundle, recipe, step, aug = designed
+    path_eng, path_noise = _engineering(bundle, recipe, step, aug)
+    dev = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, glide_reference="deviation",
+                                                                    ils_noise_ua=(2.5, 10.0)))
+    eng, noise = _engineering(dev, recipe, step, aug)
+    assert "deviation" in eng["glide_reference"] and "glide_reference" not in path_eng
+    h_rms = {r["input"]: r for r in eng["noise_rms"] if r["sensor"] == "h"}
+    assert h_rms and all(r["path"] == "reference" for r in h_rms.values())
+    state_de = next(r["rms_SI"] for r in path_eng["noise_rms"] if r["sensor"] == "h" and r["input"] == "de")
+    assert math.degrees(h_rms["de"]["rms_SI"]) < 1.0 < math.degrees(state_de)
+    assert all(r.get("path") == "reference" for r in noise if r["sensor"] == "h")
+    others = [r for r in eng["noise_rms"] if r["sensor"] != "h"]
+    assert others == [r for r in path_eng["noise_rms"] if r["sensor"] != "h"]
+    assert [r for r in noise if r["sensor"] != "h"] == [r for r in path_noise if r["sensor"] != "h"]

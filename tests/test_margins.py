@@ -295,3 +295,38 @@ def test_the_noise_rms_of_the_verdict_is_a_monte_carlo_of_the_closed_loop():
     for r in rows:
         k = ["u1", "u2"].index(r["input"])
         assert r["rms_SI"] == pytest.approx(mc[k], rel=0.05)
+
+
+def test_an_error_on_the_reference_commands_what_a_monte_carlo_of_the_loop_says():
+    """reference_noise (the glide deviation through the reference): first-order noise (σ, τ) on the
+    reference of one tracked output, the RMS command against 4000 exactly sampled runs of the frozen
+    closed loop from r (u = K ξ + N r), and the steady command of the error held at σ against the
+    loop's response integrated to rest (matrix exponential)."""
+    from scipy.linalg import expm
+    from test_closed_loop import _plant_and_design
+
+    from tsdesign.errors import InvalidInput
+    from tsdesign.lmi.analysis import frozen_closed_loop
+    from tsdesign.lmi.engineering import reference_noise
+
+    plant, ts, aug, d = _plant_and_design()
+    sigma, tau = 0.3, 0.5
+    rms, held = reference_noise(d, aug, {"trim": np.ones(1)}, "x2", sigma, tau, "test")
+    assert {r["input"] for r in rms} == {"u1", "u2"} and all(r["path"] == "reference" for r in rms + held)
+    A, B, _, _ = frozen_closed_loop(d, aug, np.ones(1))
+    K, N = d.gains(np.ones(1))
+    j = 1  # r = (r_x1, r_x2): the second reference
+    x = noise_walk(A, B[:, j], sigma, tau, 0.05, np.zeros((4000, A.shape[0] + 1)), int(60.0 / 0.05),
+                   np.random.default_rng(5))
+    u = x @ np.hstack([K, N[:, j:j + 1]]).T
+    mc = u.std(axis=0)
+    xi = expm(np.block([[A, B[:, j:j + 1]], [np.zeros((1, A.shape[0] + 1))]]) * 200.0)[:-1, -1] * sigma
+    steady = K @ xi + N[:, j] * sigma
+    for r in rms:
+        k = ["u1", "u2"].index(r["input"])
+        assert r["rms_SI"] == pytest.approx(mc[k], rel=0.05)
+    for r in held:
+        k = ["u1", "u2"].index(r["input"])
+        assert r["command_SI"] == pytest.approx(abs(steady[k]), rel=1e-6)
+    with pytest.raises(InvalidInput, match="is not a tracked output"):
+        reference_noise(d, aug, {"trim": np.ones(1)}, "x3", sigma, tau, "test")

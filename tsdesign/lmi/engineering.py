@@ -34,7 +34,7 @@ from .margins import (
 
 __all__ = ["FrozenLoop", "SENSOR_ERRORS", "analyze_design", "analyze_loops", "frozen_loop", "frozen_loops",
            "loop_figures",
-           "noise_rms", "noise_to_command", "observer_frozen_loop"]
+           "noise_rms", "noise_to_command", "observer_frozen_loop", "reference_noise"]
 
 # Typical sensor errors (1 sigma, SI) by state name, with where the figure comes from, for a plant
 # whose model file declares no [sensors] (tsdesign/aircraft/sensors.py): the generic inertial and
@@ -385,3 +385,45 @@ def loop_figures(loops: list[dict[str, Any]]) -> dict[str, float]:
         vals = [abs(r[key]) if key == "phase_margin_deg" else r[key] for r in loops]
         out[key] = float(min(vals)) if vals else math.inf
     return out
+
+
+def reference_noise(design, aug, points: dict[str, np.ndarray], output: str, sigma: float, tau_s: float,
+                    basis: str) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """A sensor error that reaches the law through its reference instead of its state (a glide
+    deviation making the glide height, landing.glide_reference = "deviation";
+    docs/decisions/autoland_ils.md): the error on the reference r of the tracked ``output``, through
+    the frozen closed loop from r (:func:`tsdesign.lmi.analysis.frozen_closed_loop`, the design
+    model's loop) and the command u_c = K ξ + N r.  Returns (``noise_rms``-like rows, the RMS command
+    of first-order noise of σ and τ: a Lyapunov equation as in :func:`noise_rms`;
+    ``noise_to_command``-like rows, the steady command of the error held at σ: (N − K A⁻¹B)σ), the
+    largest over ``points`` per input (SI), each row's ``sensor`` the output and ``path``
+    "reference"."""
+    from .analysis import first_order_noise_covariance, frozen_closed_loop
+
+    outputs = list(aug.output_names)
+    if output not in outputs:
+        raise InvalidInput(f"reference_noise: {output!r} is not a tracked output {outputs}")
+    j = int(np.flatnonzero(aug.Er[outputs.index(output)])[0])  # the exogenous input that is this reference
+    rms: dict[str, dict[str, Any]] = {}
+    held: dict[str, dict[str, Any]] = {}
+    names = aug.ts_model.input_names
+    for name, beta in points.items():
+        A, B, _, _ = frozen_closed_loop(design, aug, beta)
+        if np.max(np.linalg.eigvals(A).real) >= 0:
+            continue
+        K, N = design.gains(np.asarray(beta, float))
+        Nr = (N @ aug.Er)[:, j]
+        S = first_order_noise_covariance(A, B[:, j], sigma, tau_s)
+        Ku = np.hstack([K, Nr[:, None]])  # u_c = K ξ + N r on (ξ, n)
+        var = np.einsum("ij,jk,ik->i", Ku, S, Ku)
+        steady = (Nr - K @ np.linalg.solve(A, B[:, j])) * sigma  # ξ at rest: −A⁻¹B σ
+        for k, u in enumerate(names):
+            v = float(np.sqrt(max(var[k], 0.0)))
+            if u not in rms or v > rms[u]["rms_SI"]:
+                rms[u] = {"sensor": output, "input": u, "sigma_SI": sigma, "tau_s": tau_s, "basis": basis,
+                          "rms_SI": v, "point": name, "path": "reference"}
+            c = float(abs(steady[k]))
+            if u not in held or c > held[u]["command_SI"]:
+                held[u] = {"sensor": output, "error_SI": sigma, "basis": basis, "input": u, "command_SI": c,
+                           "point": name, "path": "reference"}
+    return list(rms.values()), list(held.values())

@@ -102,11 +102,14 @@ def engineering_section(rep: HtmlReport, eng: dict[str, Any], noise: list[dict[s
     if nr:
         rows = []
         for r in nr:
-            rows.append([r["sensor"], _shown(r["sigma_SI"], r["sensor"], unit_of), _f(r["tau_s"]), r["input"],
+            where = " (through the reference)" if r.get("path") == "reference" else ""
+            rows.append([r["sensor"] + where, _shown(r["sigma_SI"], r["sensor"], unit_of), _f(r["tau_s"]), r["input"],
                          _shown(r["rms_SI"], r["input"], unit_of), r["point"]])
         rep.paragraph("RMS command the sensors' noise makes through the closed loop (first-order noise of the "
                       "given σ and correlation time, the frozen loop's stationary covariance; the largest over the "
                       "frozen points):", cls="note")
+        if eng.get("glide_reference"):
+            rep.paragraph(f"Glide reference: {eng['glide_reference']}.", cls="note")
         rep.table(["sensor", "noise σ", "τ s", "command", "RMS", "at"], rows)
     est = eng.get("estimate_noise")
     if est:
