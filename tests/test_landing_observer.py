@@ -15,17 +15,11 @@ POSITIONS = ["epr_position", "da_position", "de_position", "dr_position"]
 
 
 @pytest.fixture(scope="module")
-def designed():
-    """The observer recipe designed: (bundle, recipe, design step, augmented model)."""
-    from tsdesign.autoland import _design
-
-    return _design("a310_autoland_observer", False)
-
-
-@pytest.fixture(scope="module")
-def observed(designed):
+def observed():
     """(the observer recipe's landing bundle, the recipe)."""
-    return designed[:2]
+    from tsdesign.autoland import design_autoland
+
+    return design_autoland("a310_autoland_observer", progress=False)
 
 
 def test_the_recipe_designs_an_observer_of_the_positions_and_the_rule_no_longer_lists_them(observed):
@@ -101,17 +95,17 @@ def test_the_landing_loop_feeds_back_the_measured_states_and_the_estimated_posit
 
 @pytest.mark.slow
 def test_an_observed_landing_touches_down_within_the_requirements_and_the_estimate_follows(observed):
-    """The nominal landing from 100 m (still air) by the single-run runtime, the law on the estimated
+    """The nominal landing from 60 m (still air) by the single-run runtime, the law on the estimated
     positions: converged, touched down within every requirement; the positions are estimated by the
     observer's model alone (model_only), so each estimate's error is the actuator's own: zero where
     the actuator follows its lag, non-increasing once it leaves a rate limit (the engagement's
-    elevator step, where the model has none), gone after 2 s; the batched runtime decides the same
-    run alike (touchdown within 2 %)."""
-    from tsdesign.landing.flight import fly_landing, fly_landings
+    elevator step, where the model has none), gone after 2 s.  (The batched loop's equations are the
+    single-run loop's: the test above and tests/test_compiled.py.)"""
+    from tsdesign.landing.flight import fly_landing
 
     bundle, _ = observed
-    short = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=100.0,
-                                                                      extra_time_s=20.0, turbulence="none"))
+    short = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, start_gear_height_m=60.0,
+                                                                      extra_time_s=15.0, turbulence="none"))
     one = fly_landing(short, nominal(), keep_trajectory=True)
     assert one["status"] == "touched down" and one["converged"], one.get("integration")
     assert all(v for v in one["verdicts"].values() if v is not None), one["verdicts"]
@@ -124,22 +118,19 @@ def test_an_observed_landing_touches_down_within_the_requirements_and_the_estima
         peak = int(np.argmax(err))
         assert np.all(np.diff(err[peak:]) <= 1e-12), u
         assert np.max(err[tr.t >= 2.0]) < 1e-9, u
-    batched = fly_landings(short, [nominal()])[0]
-    assert batched["status"] == "touched down"
-    assert batched["touchdown_x_m"] == pytest.approx(one["touchdown_x_m"], rel=0.02)
-    assert batched["sink_rate_m_s"] == pytest.approx(one["sink_rate_m_s"], rel=0.02)
 
 
-def test_with_the_glide_deviation_through_the_reference_the_verdict_says_so(designed):
-    """The landing's verdict with landing.glide_reference = "deviation": the glide deviation's rows
-    (the model file's h sensor) are the reference path's (lmi.engineering.reference_noise), in the RMS
-    table and the held-error table, and the RMS elevator they give is a fraction of the state path's
-    (the recipe's design: measured 0.6 deg against 9.5 deg); the other sensors' rows are unchanged."""
+def test_with_the_glide_deviation_through_the_reference_the_verdict_says_so():
+    """The landing's verdict with landing.glide_reference = "deviation" (on the plane-of-symmetry
+    autoland, the cheapest design that reads h): the glide deviation's rows (the model file's h
+    sensor) are the reference path's (lmi.engineering.reference_noise), in the RMS table and the
+    held-error table, and the RMS elevator they give is below 1 deg where the state path's is above
+    it; the other sensors' rows are unchanged."""
     import math
 
-    from tsdesign.autoland import _engineering
+    from tsdesign.autoland import _design, _engineering
 
-    bundle, recipe, step, aug = designed
+    bundle, recipe, step, aug = _design("a310_autoland_longitudinal", False)
     path_eng, path_noise = _engineering(bundle, recipe, step, aug)
     dev = dataclasses.replace(bundle, settings=dataclasses.replace(bundle.settings, glide_reference="deviation",
                                                                     ils_noise_ua=(2.5, 10.0)))

@@ -172,20 +172,28 @@ def test_the_estimator_needs_a_pdc_law_and_its_own_states():
 
 # -- the engineering verdict of the observer-based law ----------------------------------------------
 
-def test_the_observer_based_verdicts_loops_are_the_interconnection_solved_by_hand():
-    """The frozen observer-based loop: its closed-loop poles are the state-feedback loop's and the
-    observer's (with no lags), and its actuator and sensor loop transfers at a few frequencies equal
-    the interconnection's equations solved directly (plant, integrators, observer, law)."""
+def _cascade_loop(d, aug, ts, obs):
+    """The observer-based frozen loop at the one vertex, its poles checked to be the state-feedback
+    loop's and the observer's (the cascade)."""
     from tsdesign.lmi.engineering import observer_frozen_loop
-    from tsdesign.lmi.margins import frequency_response
 
-    plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
     beta = np.ones(1)
     fl = observer_frozen_loop(d, aug, beta, obs)
     A_cl = frozen_closed_loop(d, aug, beta)[0]
     want = np.concatenate([np.linalg.eigvals(A_cl), np.linalg.eigvals(ts.A[0] - obs.L[0] @ obs.C)])
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(fl.closed_A)), np.sort_complex(want),
                                rtol=1e-7, atol=1e-9)
+    return fl
+
+
+def test_the_observer_based_verdicts_loops_are_the_interconnection_solved_by_hand():
+    """The frozen observer-based loop: its closed-loop poles are the state-feedback loop's and the
+    observer's (with no lags), and its actuator and sensor loop transfers at a few frequencies equal
+    the interconnection's equations solved directly (plant, integrators, observer, law)."""
+    from tsdesign.lmi.margins import frequency_response
+
+    plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
+    fl = _cascade_loop(d, aug, ts, obs)
     A, B = ts.A[0], ts.B[0]
     K = d.K[0]
     n, m = 3, 2
@@ -305,17 +313,11 @@ def test_the_verdicts_loops_of_a_law_reading_measured_states_are_the_interconnec
     """observer_frozen_loop with law_reads = "measured": its closed-loop poles are still the
     state-feedback loop's and the observer's (the cascade), and its loop transfers at three frequencies
     equal the interconnection solved directly, the law reading the measured states where it is cut."""
-    from tsdesign.lmi.engineering import observer_frozen_loop
     from tsdesign.lmi.margins import frequency_response
 
     plant, ts, aug, d, obs, REF, trim = _linear_loop_parts()
     obs = _reading_measured(obs)
-    beta = np.ones(1)
-    fl = observer_frozen_loop(d, aug, beta, obs)
-    A_cl = frozen_closed_loop(d, aug, beta)[0]
-    want = np.concatenate([np.linalg.eigvals(A_cl), np.linalg.eigvals(ts.A[0] - obs.L[0] @ obs.C)])
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(fl.closed_A)), np.sort_complex(want),
-                               rtol=1e-7, atol=1e-9)
+    fl = _cascade_loop(d, aug, ts, obs)
     A, B = ts.A[0], ts.B[0]
     K = d.K[0]
     n, m = 3, 2

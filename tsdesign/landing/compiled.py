@@ -554,21 +554,9 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
             zd[i, n + m + nm + j] = de[j]
         if ne > 0:  # Estimator.derivative: Σβ(A(x̂ − x0) + B(u − u0) + L(y − C x̂)), u the command within its limits
             for a in range(ne):
-                for b in range(ne):
-                    acc = 0.0
-                    for q in range(nrules):
-                        acc += beta[q] * eA[q, a, b]
-                    Ab[a, b] = acc
-                for c in range(m):
-                    acc = 0.0
-                    for q in range(nrules):
-                        acc += beta[q] * eB[q, a, c]
-                    Bb[a, c] = acc
-                for c in range(npm):
-                    acc = 0.0
-                    for q in range(nrules):
-                        acc += beta[q] * eL[q, a, c]
-                    Lb[a, c] = acc
+                _blend_row(beta, eA, a, Ab[a])
+                _blend_row(beta, eB, a, Bb[a])
+                _blend_row(beta, eL, a, Lb[a])
             for c in range(npm):
                 innov[c] = xs[emi[c]] - zi[eoff + emi[c]]
             for a in range(ne):
@@ -590,6 +578,16 @@ def _rhs_rows(t, z, z0, free, woff, n, m, nm, ny, nts, ti, yi, lo_all, hi_all, x
                 zd[i, k] = np.nan
             for c in range(m):
                 ucmd[i, c] = np.nan
+
+
+@numba.njit(cache=True)
+def _blend_row(beta, M, a, out):
+    """out[c] = Σ_q β_q M[q, a, c], summed rule by rule (np.einsum("ri,ijk->rjk") of one row)."""
+    for c in range(M.shape[2]):
+        acc = 0.0
+        for q in range(beta.size):
+            acc += beta[q] * M[q, a, c]
+        out[c] = acc
 
 
 def _rows_of(R: int):
