@@ -277,6 +277,8 @@ def landing_report(path: str | Path, *, title: str, campaign: dict[str, Any], no
            "ILS deviations with the benchmark's beam noise and LOC displacement, the other states true"
            if ils_model == "calc" else
            "ILS deviations with beam noise" + (" through a complementary filter" if ils_filter_s > 0 else ""))
+    if getattr(settings, "glide_reference", "path") == "deviation":  # the glide deviation reaches the reference
+        fed += "; the glide deviation through the glide reference (r_h = H - dZ), h from the altimeter"
     observer = (law_info or {}).get("observer")
     if observer:  # [controller] observer: the law feeds back the estimate of what it does not measure
         fed += (f"; {', '.join(observer['estimated'])} estimated by a TS observer (decay "
