@@ -27,7 +27,7 @@ from .landing.benchmark import CALC_WIND_STEPS, FT_M, KT_M_S, PARAMETER_KEYS, RE
 from .landing.calc_baseline import CalcBaseline
 from .landing.calc_risk import calc_risks
 from .landing.campaign import DEFAULT_BATCH_SIZE, check_campaign, run_campaign
-from .landing.flight import OUTPUTS, AutolandDesign, fly_landing
+from .landing.flight import OUTPUTS, AutolandDesign, fly_landing, glide_reference_problem
 from .landing.protocol import describe as describe_protocol
 from .landing.risk import violation_table
 from .lmi.gain_scheduling import vertex_blend
@@ -180,10 +180,9 @@ def landing_settings(recipe, *, protocol: str | None = None, dispersions: str | 
             raise ModelDefinitionError(f"--dispersions {dispersions}: protocol {settings.protocol!r} disperses "
                                        f"the runs by {settings.dispersions!r}")
         settings = dataclasses.replace(settings, dispersions=dispersions)
-    if settings.glide_reference == "deviation" and settings.ils_model != "calc" and settings.ils_noise_ua is None:
-        raise ModelDefinitionError(f"{recipe.path.name}: field 'landing.glide_reference' = 'deviation' reads the ILS "
-                                   "glide deviation: it needs the ILS block (landing.ils_model = 'calc', the ILS noise "
-                                   "fields, or a benchmark protocol)")
+    why = glide_reference_problem(settings)
+    if why is not None:
+        raise ModelDefinitionError(f"{recipe.path.name}: {why}")
     if settings.protocol == "calc":
         missing = ([] if settings.law == "calc-baseline" else
                    unmeasured_signals(law_states(recipe), settings))

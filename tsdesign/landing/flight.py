@@ -381,9 +381,9 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
                     x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
     seed = int(params.get("disturbance_seed", 0))
     if s.glide_reference == "deviation":
-        if s.ils_model != "calc" and s.ils_noise_ua is None:
-            raise InvalidInput("landing.glide_reference = 'deviation' reads the ILS glide deviation: it needs the ILS "
-                               "block (landing.ils_model = 'calc' or the ILS noise fields)")
+        why = glide_reference_problem(s)
+        if why is not None:
+            raise InvalidInput(why)
         geometry["senses_h"] = False  # the law reads h from the altimeter; the deviation goes to the guidance
     if s.ils_model == "calc":
         sensor = ILSReceiver.calc(seed=seed, duration_s=t_final + s.dt_s, dt_s=s.dt_s,
@@ -622,6 +622,15 @@ def batch_loop(bundle: AutolandDesign, aps: list[_Approach]) -> ClosedLoop:
                       wind=Wind(_batch_wind(aps), shear), sensor=sensor,
                       anti_windup=bundle.anti_windup, tracking_time_s=bundle.tracking_time_s, end=OnGround(plant),
                       estimator=bundle.estimator)
+
+
+def glide_reference_problem(settings: LandingSettings) -> str | None:
+    """Why ``settings``' glide reference cannot be flown (one line naming the field), or None:
+    "deviation" reads the ILS glide deviation, so it needs the ILS block."""
+    if settings.glide_reference == "deviation" and settings.ils_model != "calc" and settings.ils_noise_ua is None:
+        return ("field 'landing.glide_reference' = 'deviation' reads the ILS glide deviation: it needs the ILS "
+                "block (landing.ils_model = 'calc', the ILS noise fields, or a benchmark protocol)")
+    return None
 
 
 def loop_reference(guide, sensor, settings: LandingSettings):

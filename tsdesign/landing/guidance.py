@@ -195,6 +195,11 @@ class GlidePath(StateReference):
         return (self.touchdown_cg_height_m + self.runway_slope * self.aim_point_m
                 + (self.aim_point_m - x_m) * np.tan(-np.asarray(self.glide_slope_rad)))
 
+    def height_above_runway(self, h, xpos):
+        """The c.g. height above its touchdown height over the (sloped) runway below it, h − h_td − s·x
+        (a radio altimeter's reading): the flare and the decrab switch on it (floats or arrays)."""
+        return h - self.touchdown_cg_height_m - self.runway_slope * xpos
+
     def flare_time_constant(self, ground_speed_m_s):
         """τ_f: the flare's sink rate relative to the runway meets the glide path's at the
         flare height (the path closes on a runway of slope s at V_g (tan|γ| + s))."""
@@ -215,7 +220,7 @@ class GlidePath(StateReference):
         (:func:`tsdesign.lmi.analysis.ramp_lag`).  ``xp``: numpy for arrays, or the plain-float
         functions for one state (:meth:`single`): one formula for both."""
         slope, rs = xp.tan(-self.glide_slope_rad), self.runway_slope
-        above = h - self.touchdown_cg_height_m - rs * xpos
+        above = self.height_above_runway(h, xpos)
         fs = self.fade_s
         fade = xp.where(fs > 0, 1.0 - xp.exp(-t / xp.where(fs > 0, fs, 1.0)), 1.0)
         tau = self.flare_height_m / xp.maximum(vg * (slope + rs) - self.touchdown_sink_m_s, 0.1)
@@ -306,7 +311,7 @@ class RunwayPath(GlidePath):
 
     def _heading(self, h, xpos, xp=np):
         """ψ_ref: the crab (following the crosswind's profile with ``wind_shear``), decrabbed."""
-        above = h - self.touchdown_cg_height_m - self.runway_slope * xpos
+        above = self.height_above_runway(h, xpos)
         crab = self.crab_rad
         if xp.any(self.wind_shear):
             crab = xp.where(self.wind_shear, xp.arcsin(xp.sin(crab) * log_profile_factor(h - self.runway_slope * xpos)

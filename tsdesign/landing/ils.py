@@ -289,7 +289,7 @@ class GlideFromDeviation:
         h, xp = x[..., self.ils.h_index], x[..., self.ils.x_index]
         _, dz = self.ils.deviations_m(t, x)
         p = self.path
-        on_path = h - p.touchdown_cg_height_m - p.runway_slope * xp > p.flare_height_m  # the path's own switch
+        on_path = p.height_above_runway(h, xp) > p.flare_height_m  # the path's own switch
         base = p.path_height(xp)
         r[..., 1] = np.where(on_path, (h - dz) + (r[..., 1] - base), r[..., 1])
         return r

@@ -61,16 +61,6 @@ class ObserverDesign:
     law_reads: str = "estimate"
     model_only: tuple[str, ...] = ()  # states estimated by the model alone (their rows of L zero)
 
-    def fed(self, x_seen: np.ndarray, x_hat: np.ndarray) -> np.ndarray:
-        """The TS states the law feeds back (R, n): ``x_hat``, or with ``law_reads = "measured"`` its
-        measured columns replaced by ``x_seen``'s (the states as the sensors report them)."""
-        if self.law_reads == "estimate":
-            return x_hat
-        mi = np.flatnonzero(self.C.any(axis=0))
-        out = np.array(x_hat, dtype=float, copy=True)
-        out[:, mi] = x_seen[:, mi]
-        return out
-
     def gains(self, beta: np.ndarray) -> np.ndarray:
         """L(β) = Σβ_i L_i (n, p)."""
         return np.tensordot(np.asarray(beta, dtype=float), self.L, axes=1)

@@ -52,5 +52,14 @@ class Estimator:
         innovation = x_seen[:, self._mi] - x_hat[:, self._mi]
         return matvec(A, x_hat - x0) + matvec(B, u - u0) + matvec(L, innovation)
 
+    def fed(self, x_seen: np.ndarray, x_hat: np.ndarray) -> np.ndarray:
+        """The TS states the law feeds back (R, n): ``x_hat``, or with the observer's ``law_reads =
+        "measured"`` its measured columns replaced by ``x_seen``'s (the states as the sensors report them)."""
+        if self.observer.law_reads == "estimate":
+            return x_hat
+        out = np.array(x_hat, dtype=float, copy=True)
+        out[:, self._mi] = x_seen[:, self._mi]
+        return out
+
     def take(self, idx: np.ndarray) -> Estimator:
         return self

@@ -290,7 +290,7 @@ class ClosedLoop:
         r = self.references(t, zs, one)
         sch = self.law.schedule(xs, xm, single=one)  # the weights from the premises as measured
         # with an estimator the law feeds back x̂ (or the measured states as sensed and x̂ of the others)
-        fed = xs if not self.ne else self.estimator.observer.fed(xs, zs[:, n + m + nm + ny:])
+        fed = xs if not self.ne else self.estimator.fed(xs, zs[:, n + m + nm + ny:])
         xi = np.concatenate([fed - sch.x0, xm - self.xm0, ei], axis=1)
         if one:  # (u0 (1, m) + K ξ (m,)) + N (r − y0) (m,): the single-state products, broadcast to the row
             return sch.u0 + sch.K[0] @ xi[0] + sch.N[0] @ (r[0] - self.y0[0]), sch, r
