@@ -38,6 +38,9 @@ def test_the_protocol_sets_what_the_benchmark_does_and_says_what_is_left_out():
     assert not any("measured-output" in g for g in protocol_gaps(s))
     assert protocol_gaps(s) == []  # the wind-step cases are flown (autoland.nominal_cases), the rest is set
     assert len(protocol_gaps(soft)) == 1
+    assert "ILS-derived h, y" in protocol_gaps(soft)[0]
+    deviation = dataclasses.replace(soft, glide_reference="deviation")  # h from the altimeter, dZ through r_h
+    assert "h from the altimeter" in protocol_gaps(deviation)[0] and "ILS-derived h" not in protocol_gaps(deviation)[0]
     assert len(protocol_gaps(LandingSettings())) == 6  # every part missing, and the wind steps
     with pytest.raises(InvalidInput, match="protocol must be one of"):
         with_protocol(LandingSettings(), "benchmark")

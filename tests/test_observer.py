@@ -373,3 +373,62 @@ def test_a_model_only_state_gets_no_innovation_and_decays_at_its_own_rate():
     assert design_observer(ts, ["x1", "x2"], decay_rad_s=2.5).decay_rad_s == 2.5  # with the innovation: it does
     with pytest.raises(InvalidInput, match="model_only must name unmeasured states"):
         design_observer(ts, ["x1", "x2"], model_only=["x2"])
+
+
+def test_a_model_only_estimate_serves_every_covered_model_and_the_check_says_when_it_does_not():
+    """observer_covers: an observer designed on the nominal model, estimating the lag state x3 by its
+    model alone, serves a corner model whose aircraft rows differ but whose lag row is the nominal's —
+    simulated with the corner as the plant and the nominal estimator, the error of x3 is exactly
+    e3(0)·exp(−2t) whatever the input and the weights — and the check names each way it can fail:
+    the lag row moved, a lag row reading another state, the law reading every estimate, an unmeasured
+    state with innovation."""
+    from scipy.integrate import solve_ivp
+
+    from tsdesign.lmi.observer import observer_covers
+
+    A1 = np.array([[0.3, 1.0, 0.5], [0.0, 0.2, 1.0], [0.0, 0.0, -2.0]])
+    A2 = A1.copy()
+    A2[0, 0] = -0.1
+    B = np.array([[0.0], [0.0], [1.0]])
+    g = [GridWeights("x1", np.array([-1.0, 1.0]), np.eye(2))]
+
+    def model(As, Bs=(B, B)):
+        return TSModel(np.stack(As), np.stack(Bs), g, ("x1", "x2", "x3"), ("u",), premise_states=("x1",))
+
+    nominal = model([A1, A2])
+    obs = design_observer(nominal, ["x1", "x2"], decay_rad_s=1.5, model_only=["x3"])
+    obs.law_reads = "measured"
+    C1, C2 = A1.copy(), A2.copy()
+    C1[:2] *= 1.4  # the corner's aircraft rows: another density, say
+    C2[:2, :2] += 0.3
+    corner = model([C1, C2])
+    assert observer_covers(obs, nominal, [("corner", corner)]) == []
+
+    def error(plant, t_end=3.0):
+        def f(t, s):
+            x, xh = s[:3], s[3:]
+            beta = np.array([0.5 + 0.4 * np.sin(1.3 * t), 0.5 - 0.4 * np.sin(1.3 * t)])
+            u = np.array([np.sin(2.0 * t)])
+            Ap, A0 = np.tensordot(beta, plant.A, 1), np.tensordot(beta, nominal.A, 1)
+            Bp, B0 = np.tensordot(beta, plant.B, 1), np.tensordot(beta, nominal.B, 1)
+            L = obs.gains(beta)
+            return np.concatenate([Ap @ x + Bp @ u, A0 @ xh + B0 @ u + L @ (obs.C @ x - obs.C @ xh)])
+        s0 = np.array([0.1, -0.2, 0.3, 0.0, 0.0, 0.0])
+        sol = solve_ivp(f, (0.0, t_end), s0, rtol=1e-10, atol=1e-12)
+        return sol.y[2, -1] - sol.y[5, -1], 0.3 * np.exp(-2.0 * t_end)
+
+    e3, exact = error(corner)
+    assert e3 == pytest.approx(exact, rel=1e-6)
+    moved = model([C1, C2], (B, 1.2 * B))  # the lag's input gain differs at one vertex
+    assert "differ from the nominal's" in observer_covers(obs, nominal, [("moved", moved)])[0]
+    e3, exact = error(moved)
+    assert abs(e3 - exact) > 1e-3 * exact  # ... and its estimate is then wrong: the check is needed
+    C3 = C1.copy()
+    C3[2, 0] = 0.2
+    assert "read the other states" in observer_covers(obs, nominal, [("coupled", model([C3, C2]))])[0]
+    obs.law_reads = "estimate"
+    assert "law_reads" in observer_covers(obs, nominal, [("corner", corner)])[0]
+    obs.law_reads = "measured"
+    free = design_observer(nominal, ["x1", "x2"], decay_rad_s=1.5)
+    free.law_reads = "measured"
+    assert "list them in model_only" in observer_covers(free, nominal, [("corner", corner)])[0]

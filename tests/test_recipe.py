@@ -343,6 +343,10 @@ def test_coverage_is_read_and_every_corner_is_checked_before_any_work(tmp_path, 
                                                            '{ measured = ["V", "alpha", "theta", "h"] }', 1)
     with pytest.raises(ModelDefinitionError, match="controller.observer' with 'lmi.coverage'"):
         load_recipe(_write(tmp_path, observed))
+    # the law reading its measured states, the others estimated by their model alone: admitted (the
+    # design then checks the corners' rows of those states, tsdesign.lmi.observer.observer_covers)
+    modelled = observed.replace('"h"] }', '"h"], law_reads = "measured", model_only = ["q"] }', 1)
+    assert load_recipe(_write(tmp_path, modelled)).controller.observer.model_only == ("q",)
     unknown = _write(tmp_path, base.replace("[controller]", cov.replace("mass.xcg_mac", "mass.xcg_typo"), 1))
     with pytest.raises(ModelDefinitionError, match="lmi.coverage': the corner"):
         coverage_corners(load_recipe(unknown))
@@ -383,4 +387,23 @@ def test_a_coverage_corner_that_does_not_trim_is_one_line_naming_the_corner(tmp_
     assert main(["landing", str(_write(tmp_path, text)), "--runs", "2", "--out", str(tmp_path / "o")]) == 2
     err = [line for line in capsys.readouterr().err.strip().splitlines() if "error" in line]
     assert len(err) == 1 and "lmi.coverage" in err[0] and "0.84" in err[0] and "narrow the range" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.filterwarnings("ignore:Solution may be inaccurate")  # the slow observer's solve (cvxpy's words)
+def test_an_observer_whose_model_only_state_differs_on_a_corner_stops_the_design_before_the_lmis(tmp_path, capsys):
+    """[controller] observer with [lmi.coverage]: the F-16's pitch rate q estimated by the model alone
+    reads the other states (q' = M_alpha alpha + ...), so the nominal observer's estimate of it would
+    not serve the law on the covered corners (tsdesign.lmi.observer.observer_covers): the design stops
+    with one line naming the field, exit 2, before any LMI and with no output folder."""
+    base = load_recipe("f16_mrc_hinf").path.read_text()
+    cov = '[lmi.coverage]\n"mass.mass_slug" = [600.0, 680.0]\n\n[controller]'
+    text = base.replace("[controller]", cov, 1).replace(
+        'offsets = "fixed"', 'offsets = "fixed"\nobserver = { measured = ["V", "alpha", "theta", "h"], '
+        'decay_rad_s = 0.05, law_reads = "measured", model_only = ["q"] }', 1)
+    capsys.readouterr()
+    assert main(["design", str(_write(tmp_path, text)), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "controller.observer' with 'lmi.coverage'" in err[0]
+    assert "the model-only states' rows read the other states" in err[0]  # q' reads alpha, V, ...
     assert not (tmp_path / "o").exists()

@@ -219,7 +219,7 @@ def _design(recipe_path: str | Path, progress: bool | None, *, protocol: str | N
     ls, cs = recipe.require("lmi"), recipe.controller
     step = design_polytope(recipe, progress=progress)
     estimator = recipe_estimator(recipe, step.ts_model, step.plant)  # [controller] observer, before the law's LMIs
-    ref, aug, design = synthesize_recipe(recipe, step, progress=progress)
+    ref, aug, design = synthesize_recipe(recipe, step, progress=progress, estimator=estimator)
     weights = {"effort_weight": ls.effort_weight, "input_weights": ls.input_weights or {},
                "output_weights": ls.output_weights or {}, "actuator_lags": ls.actuator_lags}
     info: dict[str, Any] = {"weights": weights}

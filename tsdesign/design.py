@@ -111,7 +111,7 @@ def run_design(recipe_path: str | Path, out: str | Path, *, compare: bool = Fals
     for v in recipe.baselines.variants:  # the variants' bounds and weights checked before any LMI
         input_bounds_for(v.input_bounds, step.ts_model, len(rs.A_m), rs.outputs, step.plant, recipe.path.name)
         recipe_weights(recipe, step, v, "baselines.variants")
-    synth = synthesis_step(recipe, step, progress=progress)
+    synth = synthesis_step(recipe, step, progress=progress, estimator=estimator)
     timings.update(synth.timings)
     trim = initial_trim(step.plant, ss)
     laws = compare_laws(recipe, step, synth, trim, compare=compare, workers=workers, progress=progress)

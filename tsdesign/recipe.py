@@ -274,10 +274,13 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
             raise ModelDefinitionError(f"{path.name}: field 'controller.observer': the benchmark's baseline "
                                        "(landing.law = 'calc-baseline') reads its measured signals; an observer "
                                        "feeds a TS/LMI law")
-    if lmi is not None and lmi.coverage and controller.observer is not None:
+    obs = controller.observer
+    if lmi is not None and lmi.coverage and obs is not None and not (obs.law_reads == "measured" and obs.model_only):
         raise ModelDefinitionError(f"{path.name}: field 'controller.observer' with 'lmi.coverage': the observer is "
-                                   "designed on the nominal TS model only, so its certificate would not cover the "
-                                   "corners the law's does; give one of them")
+                                   "designed on the nominal TS model, so its estimate serves the covered corners "
+                                   "only when the law reads its measured states as measured (law_reads = "
+                                   "'measured') and estimates the others by their model alone (model_only, e.g. "
+                                   "the actuators' positions); give that, or one of the two tables")
     if lmi is not None and lmi.sample_time_s is not None and controller.observer is not None:
         raise ModelDefinitionError(f"{path.name}: field 'controller.observer' with 'lmi.sample_time_s': the "
                                    "observer-based sampled law's verdict is not written; give one of them")

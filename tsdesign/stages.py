@@ -131,9 +131,11 @@ def load_and_build_polytope(path: str | Path, *, progress: bool | None = None) -
 
 
 def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | None = None,
-                      covered: list | None = None):
+                      covered: list | None = None, estimator=None):
     """(ReferenceModel, AugmentedTS, Design) of the recipe's [reference] and [lmi]; ``covered`` (a
-    list) receives the [lmi.coverage] corners (:class:`CoveredCorner`) the design covers."""
+    list) receives the [lmi.coverage] corners (:class:`CoveredCorner`) the design covers;
+    ``estimator`` (:func:`recipe_estimator`): checked to serve the law on every corner
+    (:func:`tsdesign.lmi.observer.observer_covers`) before the LMIs."""
     from .lmi import ReferenceModel, synthesize
 
     rs = recipe.require("reference")
@@ -148,6 +150,13 @@ def synthesize_recipe(recipe: Recipe, step: PolytopeStep, *, progress: bool | No
     covers = coverage_models(recipe, step, progress=progress) if ls.coverage else []
     for c in covers:
         c.augmented = augmented_model(recipe, step, ref, ts_model=c.ts_model)
+    if covers and estimator is not None:
+        from .lmi.observer import observer_covers
+
+        why = observer_covers(estimator.observer, step.ts_model, [(c.label, c.ts_model) for c in covers])
+        if why:
+            raise ModelDefinitionError(f"{recipe.path.name}: field 'controller.observer' with 'lmi.coverage': "
+                                       f"{why[0]}")
     design = synthesize(aug, condition=ls.condition, mu=ls.mu, phi=ls.phi, solver=ls.solver, margin=ls.margin,
                         relaxation=ls.relaxation, progress=progress, pole_region=ls.pole_region,
                         input_bounds=bounds, gain_bound=ls.gain_bound, h2_bound=ls.h2_bound,
@@ -640,14 +649,16 @@ class ComparisonStep:
         return next(iter(self.laws))
 
 
-def synthesis_step(recipe: Recipe, step: PolytopeStep, *, progress: bool | None = None) -> SynthesisStep:
-    """:func:`synthesize_recipe` and the frozen closed loops' H∞ norms at 3 points per premise."""
+def synthesis_step(recipe: Recipe, step: PolytopeStep, *, progress: bool | None = None,
+                   estimator=None) -> SynthesisStep:
+    """:func:`synthesize_recipe` (``estimator``: its check on the corners) and the frozen closed
+    loops' H∞ norms at 3 points per premise."""
     from .lmi import frozen_hinf
     from .lmi.analysis import pole_summary
 
     t0 = time.perf_counter()
     covers: list[CoveredCorner] = []
-    ref, aug, design = synthesize_recipe(recipe, step, progress=progress, covered=covers)
+    ref, aug, design = synthesize_recipe(recipe, step, progress=progress, covered=covers, estimator=estimator)
     t1 = time.perf_counter()
     fz = frozen_hinf(design, aug, 3)
     frozen = {"points": fz["points"], "max": fz["max"], "median": float(np.median(fz["norms"])),
@@ -782,7 +793,10 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
     lags = actuator_lags_to_add(ts, plant)
     eng = analyze_design(design, aug, points, lags, observer=observer)
     if corners:  # the covered corners' loops at the same weights (the law reads the nominal weights)
-        eng["coverage"] = {label: {b: v for b, v in analyze_design(design, a, points, lags)["worst"].items()
+        # (with an observer: the observer-based law's loops, the estimator on the corner's model, which is the
+        # nominal one on the states it estimates: observer_covers)
+        eng["coverage"] = {label: {b: v for b, v in analyze_design(design, a, points, lags,
+                                                                   observer=observer)["worst"].items()
                                    if b in ("all actuators", "all sensors")} for label, a in corners}
     taus = plant.sensor_noise_time_constants
     if taus:  # first-order sensor noise through the closed loop: the RMS command (docs/margins.md)

@@ -103,8 +103,10 @@ def protocol_gaps(settings, *, law_states: Sequence[str] | None = None) -> list[
                     "ILS noise not the benchmark's (its time constant, calibration and LOC displacement)")
     if settings.protocol != "calc":
         reads = ", ".join(law_states or ()) or "its states"
-        gaps.append(f"the measured-output rule is not applied: the law reads {reads} (ILS-derived h, y where the "
-                    "ILS block is on) true")
+        sensed = ("ILS-derived y where the ILS block is on, h from the altimeter with the glide deviation through "
+                  "the reference" if getattr(settings, "glide_reference", "path") == "deviation" else
+                  "ILS-derived h, y where the ILS block is on")
+        gaps.append(f"the measured-output rule is not applied: the law reads {reads} ({sensed}) true")
     if settings.protocol == "tsdesign":  # (nominal_cases flies them under a benchmark protocol)
         gaps.append("the deterministic wind-step cases of the benchmark are not flown")
     return gaps

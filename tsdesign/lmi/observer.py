@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import InfeasibleDesign, InvalidInput
 from ..polytope.ts_model import TSModel
 
-__all__ = ["ObserverDesign", "design_observer", "estimate_noise", "observer_loop"]
+__all__ = ["ObserverDesign", "design_observer", "estimate_noise", "observer_covers", "observer_loop"]
 
 
 @dataclass
@@ -157,6 +157,52 @@ def design_observer(ts: TSModel, measured: Sequence[str], *, decay_rad_s: float 
     return ObserverDesign(L=L, C=C, measured=measured, decay_rad_s=float(decay_rad_s), P=Pv, margins=margins,
                           gain_bound=float(max(np.linalg.norm(x, 2) for x in L)), state_names=tuple(ts.state_names),
                           model_only=model_only)
+
+
+def observer_covers(observer: ObserverDesign, nominal: TSModel, others: Sequence[tuple[str, TSModel]], *,
+                    rtol: float = 1e-9) -> list[str]:
+    """Why ``observer`` (designed on ``nominal``) does not serve the law on the TS models ``others``
+    ((label, model) on the same weighting functions: the [lmi.coverage] corners), one line each;
+    empty when it does (docs/observer.md, section 8).
+
+    The estimate the law reads is then the same function of the commands on every model: the law
+    reads its measured states as measured (``law_reads = "measured"``), every state it does not
+    measure is estimated by the model alone (``model_only``), and those states' rows of every vertex
+    system (A_i, B_i) are the nominal's and do not read the other states (A_i[q, rest] = 0).  The
+    estimation error of those states then obeys ė_q = Σβ_i A_i[q, q] e_q on every model of the hull,
+    whose decay the observer's certificate gives (the q block of eq. O-2 with P block-diagonal is a
+    principal submatrix of a negative definite matrix), and the law on each model is its
+    state-feedback loop plus that decaying error: the certificate the covered LMIs give it."""
+    names = list(observer.state_names)
+    out = []
+    if observer.law_reads != "measured":
+        out.append(f"the law reads the estimate of every state (law_reads = {observer.law_reads!r}): the estimate "
+                   "of a measured state follows the nominal model, not the covered ones; give law_reads = 'measured'")
+    unmeasured = [s for s in names if s not in observer.measured]
+    loose = [s for s in unmeasured if s not in observer.model_only]
+    if loose:
+        out.append(f"the unmeasured states {loose} are estimated through the innovation of the nominal model; "
+                   "list them in model_only (their model, e.g. an actuator's lag, must be the same on every "
+                   "covered aircraft)")
+    q = [names.index(s) for s in observer.model_only]
+    rest = [k for k in range(len(names)) if k not in set(q)]
+    if not q or out:
+        return out
+    A0, B0 = np.asarray(nominal.A)[:, q, :], np.asarray(nominal.B)[:, q, :]
+    scale = max(1.0, float(np.max(np.abs(A0))), float(np.max(np.abs(B0))))
+    for label, ts in [("nominal", nominal), *others]:
+        if tuple(ts.state_names) != tuple(names) or np.shape(ts.A) != np.shape(nominal.A):
+            out.append(f"{label}: its TS model's states or vertices are not the nominal's")
+            continue
+        A, B = np.asarray(ts.A)[:, q, :], np.asarray(ts.B)[:, q, :]
+        coupled = float(np.max(np.abs(A[:, :, rest]))) if rest else 0.0
+        if coupled > rtol * scale:
+            out.append(f"{label}: the model-only states' rows read the other states (|A_i[q, rest]| = "
+                       f"{coupled:.3g}), so their estimate depends on estimates of the measured states")
+        moved = max(float(np.max(np.abs(A - A0))), float(np.max(np.abs(B - B0))))
+        if moved > rtol * scale:
+            out.append(f"{label}: the model-only states' rows differ from the nominal's by {moved:.3g}")
+    return out
 
 
 def _observer_lmis(A: np.ndarray, C: np.ndarray, P: Any, M: list[Any], t: Any, alpha: float,
