@@ -144,3 +144,31 @@ def test_with_the_glide_deviation_through_the_reference_the_verdict_says_so():
     others = [r for r in eng["noise_rms"] if r["sensor"] != "h"]
     assert others == [r for r in path_eng["noise_rms"] if r["sensor"] != "h"]
     assert [r for r in noise if r["sensor"] != "h"] == [r for r in path_noise if r["sensor"] != "h"]
+
+
+def test_the_covered_measured_autoland_s_observer_serves_its_density_corners():
+    """synthesis/a310_autoland_measured_covered.toml: the A310's actuator-position rows are the lags of
+    Table 15 on the aircraft at 0.9 and 1.7 kg/m³ as on the nominal (each corner's TS model sampled on
+    the nominal weights), so the nominal observer serves the law on both (observer_covers empty); the
+    corners' aircraft rows differ (what the coverage is for), and a corner whose elevator lag differs
+    is named."""
+    from tsdesign.lmi.observer import observer_covers
+    from tsdesign.recipe import load_recipe
+    from tsdesign.stages import coverage_models, design_polytope, recipe_estimator
+
+    recipe = load_recipe("a310_autoland_measured_covered")
+    step = design_polytope(recipe, progress=False)
+    est = recipe_estimator(recipe, step.ts_model, step.plant)
+    corners = coverage_models(recipe, step, progress=False)
+    assert [c.label for c in corners] == ["density_kg_m3=0.9", "density_kg_m3=1.7"]
+    pairs = [(c.label, c.ts_model) for c in corners]
+    assert observer_covers(est.observer, step.ts_model, pairs) == []
+    names = list(step.ts_model.state_names)
+    u = names.index("u")
+    for c in corners:  # the aircraft's rows move with the density
+        assert np.max(np.abs(c.ts_model.A[:, u] - step.ts_model.A[:, u])) > 1e-3
+    A = corners[0].ts_model.A.copy()
+    k = names.index("de_position")
+    A[:, k, k] *= 1.1  # another elevator lag at the thin-air corner
+    bad = dataclasses.replace(corners[0].ts_model, A=A)
+    assert "differ from the nominal's" in observer_covers(est.observer, step.ts_model, [("thin", bad)])[0]
