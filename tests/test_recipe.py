@@ -407,3 +407,20 @@ def test_an_observer_whose_model_only_state_differs_on_a_corner_stops_the_design
     assert len(err) == 1 and "controller.observer' with 'lmi.coverage'" in err[0]
     assert "the model-only states' rows read the other states" in err[0]  # q' reads alpha, V, ...
     assert not (tmp_path / "o").exists()
+
+
+def test_every_shipped_recipe_loads():
+    """Each synthesis/*.toml passes the loader's checks (every key known, every value in range, the
+    combinations allowed): a shipped recipe that stopped loading would fail only when designed."""
+    from tsdesign._paths import resolve_data_file
+
+    folder = resolve_data_file("f16_mrc_hinf", "synthesis").parent
+    paths = sorted(folder.glob("*.toml"))
+    assert len(paths) >= 10
+    for p in paths:
+        assert load_recipe(p).path.name == p.name
+    # the rudder recipe is the measured one with the rudder's certified deviation at its +-30 deg travel
+    base, rudder = (load_recipe(n).lmi.input_bounds.bounds for n in ("a310_autoland_measured",
+                                                                    "a310_autoland_measured_rudder"))
+    assert rudder.limits["dr"] == pytest.approx(math.radians(30.0)) == 2 * base.limits["dr"]
+    assert rudder.limits["da"] == base.limits["da"] and rudder.initial_box == base.initial_box
