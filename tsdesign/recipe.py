@@ -311,7 +311,7 @@ def load_recipe(name_or_path: str | Path) -> Recipe:
 # the requirement names (0-915 m past the threshold), a commanded sink below its 12 ft/s limit, ...
 LANDING_LIMITS = {"start_gear_height_m": 1500.0, "aim_point_m": 915.0, "flare_height_m": 100.0,
                   "touchdown_sink_m_s": 3.6576, "dt_s": 1.0, "extra_time_s": 600.0, "check_rtol": 1.0,
-                  "fade_s": 600.0, "ils_filter_s": 60.0}
+                  "fade_s": 600.0, "ils_filter_s": 60.0, "flare_time_s": 60.0}
 
 
 def _landing(t: TableReader):
@@ -340,6 +340,8 @@ def _landing(t: TableReader):
                                      default=d.decrab_height_m)
     kw["ils_filter_s"] = t.number("ils_filter_s", low=0.0, high=LANDING_LIMITS["ils_filter_s"],
                                   default=d.ils_filter_s)
+    kw["flare_time_s"] = t.number("flare_time_s", low=0.0, high=LANDING_LIMITS["flare_time_s"],
+                                  default=d.flare_time_s)
     for key, allowed in (("turbulence", TURBULENCE_MODELS), ("wind_profile", WIND_PROFILES),
                          ("lead", LEADS), ("premises", PREMISE_FRAMES), ("dispersions", DISPERSION_SETS),
                          ("ils_model", ILS_MODELS), ("protocol", PROTOCOLS), ("law", LAWS),

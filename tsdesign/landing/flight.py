@@ -104,6 +104,10 @@ class LandingSettings:
     aim_point_m: float = 300.0
     flare_height_m: float = 12.0
     touchdown_sink_m_s: float = 0.6
+    # > 0: each run's flare starts at the height this time constant gives at its ground speed in the 33-ft wind,
+    # flare_time_s * (V_g tan|gamma| - touchdown_sink_m_s) (run_flare_height_m: every run's exponential flare the
+    # same time constant, its initial pitch-up in proportion to its sink rate); 0: every run at flare_height_m
+    flare_time_s: float = 0.0
     fade_s: float = 0.0  # the glide path's lead faded in over this time (GlidePath.fade_s; 0: none)
     # the guidance's lead on the commanded vertical rate (GlidePath.lead_s, speed_lead_s): "reference-model"
     # leads h by the reference model's time constant (y_m on the path), "closed-loop" by the frozen closed
@@ -171,7 +175,7 @@ class LandingSettings:
         if not (math.isfinite(self.crosswind_max_kt) and 0.0 < self.crosswind_max_kt <= 60.0):
             raise InvalidInput(f"landing.crosswind_max_kt must be a number in (0, 60] kt, "
                                f"got {self.crosswind_max_kt!r}")
-        for k in ("fade_s", "decrab_height_m", "ils_filter_s"):
+        for k in ("fade_s", "decrab_height_m", "ils_filter_s", "flare_time_s"):
             v = getattr(self, k)
             if not (math.isfinite(v) and v >= 0):
                 raise InvalidInput(f"landing.{k} must be a number >= 0, got {v!r}")
@@ -348,8 +352,10 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
     lead, speed_lead = float(-1.0 / bundle.reference.A_m[1, 1]), 0.0
     if s.lead == "closed-loop" and bundle.ts_model is not None:
         lead, speed_lead = closed_loop_lead(bundle, offset[0], premises)
+    # the ground speed at the flare: the trim's, in the 33-ft mean wind instead of the start's
+    flare_h = run_flare_height_m(s, vg + wind_ned[0] - wind_start[0], gamma, slope)
     path = dict(u_approach_m_s=float(trim.x[names.index("u")]), glide_slope_rad=gamma, aim_point_m=s.aim_point_m,
-                touchdown_cg_height_m=h_td, lead_s=lead, speed_lead_s=speed_lead, flare_height_m=s.flare_height_m,
+                touchdown_cg_height_m=h_td, lead_s=lead, speed_lead_s=speed_lead, flare_height_m=flare_h,
                 touchdown_sink_m_s=s.touchdown_sink_m_s, fade_s=s.fade_s, runway_slope=slope)
     if sheared:
         # hold the trim's airspeed: the body-x component of the mean wind (W_ref) at the trim's attitude
@@ -377,7 +383,7 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
             field, field_spec = Turbulence.along_approach(**field_spec), None
     sensor = None
     geometry = dict(aim_point_m=s.aim_point_m, glide_slope_rad=gamma, touchdown_cg_height_m=h_td,
-                    flare_height_m=s.flare_height_m, runway_slope=slope, h_index=names.index("h"),
+                    flare_height_m=flare_h, runway_slope=slope, h_index=names.index("h"),
                     x_index=names.index("x"), y_index=names.index("y") if "y" in names else None)
     seed = int(params.get("disturbance_seed", 0))
     if s.glide_reference == "deviation":
@@ -394,6 +400,22 @@ def _approach(bundle: AutolandDesign, params: dict[str, float], *, build_field: 
                                             dt_s=s.dt_s, ground_speed_m_s=vg, filter_s=s.ils_filter_s, **geometry)
     return _Approach(plant, trim, guide, offset, t_final, wind, field, sensor, premises, shear, field_spec,
                      np.array(wind_start, dtype=float))
+
+
+def run_flare_height_m(settings: LandingSettings, ground_speed_m_s: float, glide_slope_rad: float,
+                       runway_slope: float = 0.0) -> float:
+    """The c.g. height above its touchdown height where a run's flare starts: ``flare_height_m``, or with
+    ``flare_time_s`` = τ > 0 the height h_f = τ (V_g (tan|γ| + s) − V_td) at which the exponential flare of
+    time constant τ (:meth:`~.guidance.GlidePath.flare_time_constant`: τ = h_f / (V_g (tan|γ| + s) − V_td))
+    joins the glide path with a continuous sink rate, at least 1 m (``ground_speed_m_s`` V_g, the runway
+    slope s, the touchdown sink V_td).
+    Its initial vertical acceleration (V_g tan|γ| − V_td)/τ then grows with the sink rate, not with its
+    square as at a fixed height: a heavy aircraft in hot air flies the same flare as a light one in cold
+    air, begun higher (docs/a310_benchmark.md)."""
+    if settings.flare_time_s <= 0.0:
+        return settings.flare_height_m
+    rate = ground_speed_m_s * (math.tan(abs(glide_slope_rad)) + runway_slope) - settings.touchdown_sink_m_s
+    return max(settings.flare_time_s * rate, 1.0)
 
 
 def set_up_run(bundle: AutolandDesign, params: dict[str, float]) -> _Approach:
