@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from types import SimpleNamespace
 
@@ -424,3 +425,7 @@ def test_every_shipped_recipe_loads():
                                                                     "a310_autoland_measured_rudder"))
     assert rudder.limits["dr"] == pytest.approx(math.radians(30.0)) == 2 * base.limits["dr"]
     assert rudder.limits["da"] == base.limits["da"] and rudder.initial_box == base.initial_box
+    # the flare recipe is the rudder one (the same LMIs) with each run's flare scaled by its ground speed
+    r, f = load_recipe("a310_autoland_measured_rudder"), load_recipe("a310_autoland_measured_flare")
+    assert f.lmi == r.lmi and f.polytope == r.polytope and f.landing.flare_time_s == 9.5
+    assert r.landing.flare_time_s == 0.0 and dataclasses.replace(f.landing, flare_time_s=0.0) == r.landing
