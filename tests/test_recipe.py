@@ -429,3 +429,8 @@ def test_every_shipped_recipe_loads():
     r, f = load_recipe("a310_autoland_measured_rudder"), load_recipe("a310_autoland_measured_flare")
     assert f.lmi == r.lmi and f.polytope == r.polytope and f.landing.flare_time_s == 9.5
     assert r.landing.flare_time_s == 0.0 and dataclasses.replace(f.landing, flare_time_s=0.0) == r.landing
+    # the c.g. recipe is the flare one with its certificate over Table 5's c.g. range
+    g = load_recipe("a310_autoland_measured_cg")
+    assert g.lmi.coverage == {"mass.xcg_percent_mac": (15.0, 41.0)}
+    assert dataclasses.replace(g.lmi, coverage=None) == f.lmi and g.polytope == f.polytope and g.landing == f.landing
+    assert g.controller == f.controller
