@@ -233,13 +233,19 @@ def _interval(v: list[float]) -> str:
 
 
 def _risk_summary(f: dict[str, Any]) -> str:
-    """'; Table 6 met' or the risks it misses, read as the benchmark does (Gaussian tails); a campaign
-    with runs that did not touch down has no Gaussian reading and misses every risk by count."""
+    """'; Table 6 met' or the risks it misses, read as the benchmark does (Gaussian tails), then the runs
+    whose benchmark outputs (VZTP, YTP at the gear, ...) pass a Table 6 threshold: the requirement list
+    counts the c.g.'s sink rate and position, so the two counts can differ. A campaign with runs that
+    did not touch down has no Gaussian reading and misses every risk by count."""
     lost = f["runs"] - f["outcomes"].get("touched down", 0)
     if lost:
         return f"; {lost} runs did not touch down: no Gaussian reading, every Table 6 risk missed by count"
     missed = [r["event"] for r in f["calc_risks"] if (r.get("margin_decades") or 0) < 0]
-    return "; Table 6 met (Gaussian tails)" if not missed else "; Table 6 missed (Gaussian tails): " + ", ".join(missed)
+    seen = [f"{r['event']} {r['violations']}" for r in f["calc_risks"] if r.get("violations")]
+    reading = ("; Table 6 met (Gaussian tails)" if not missed
+               else "; Table 6 missed (Gaussian tails): " + ", ".join(missed))
+    counted = "; by the benchmark's outputs, runs beyond a Table 6 threshold: " + ", ".join(seen) if seen else ""
+    return reading + counted
 
 
 def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
