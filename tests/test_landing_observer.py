@@ -120,15 +120,18 @@ def test_an_observed_landing_touches_down_within_the_requirements_and_the_estima
         assert np.max(err[tr.t >= 2.0]) < 1e-9, u
 
 
-def test_with_the_glide_deviation_through_the_reference_the_verdict_says_so():
+def test_with_the_glide_deviation_through_the_reference_the_verdict_says_so(tmp_path):
     """The landing's verdict with landing.glide_reference = "deviation" (on the plane-of-symmetry
     autoland, the cheapest design that reads h): the glide deviation's rows (the model file's h
     sensor) are the reference path's (lmi.engineering.reference_noise), in the RMS table and the
     held-error table, and the RMS elevator they give is below 1 deg where the state path's is above
-    it; the other sensors' rows are unchanged."""
+    it; the other sensors' rows are unchanged.  `tsdesign analyze` of the saved law under a recipe
+    whose [landing] reads the deviation gives the same rows as the landing's verdict."""
     import math
+    from pathlib import Path
 
     from tsdesign.autoland import _design, _engineering
+    from tsdesign.design import analyze_saved
 
     bundle, recipe, step, aug = _design("a310_autoland_longitudinal", False)
     path_eng, path_noise = _engineering(bundle, recipe, step, aug)
@@ -144,6 +147,18 @@ def test_with_the_glide_deviation_through_the_reference_the_verdict_says_so():
     others = [r for r in eng["noise_rms"] if r["sensor"] != "h"]
     assert others == [r for r in path_eng["noise_rms"] if r["sensor"] != "h"]
     assert [r for r in noise if r["sensor"] != "h"] == [r for r in path_noise if r["sensor"] != "h"]
+    # the saved law analysed under the recipe with the deviation in its [landing]: the landing's rows
+    bundle.design.save(tmp_path / "controller")
+    bundle.ts_model.save(tmp_path / "ts_model")
+    text = Path("synthesis/a310_autoland_longitudinal.toml").read_text()
+    assert "\n[landing]\n" in text
+    dev_recipe = tmp_path / "dev.toml"
+    dev_recipe.write_text(text.replace("\n[landing]\n", '\n[landing]\nglide_reference = "deviation"\n'
+                                       "ils_localizer_noise_uA = 2.5\nils_glide_slope_noise_uA = 10.0\n"))
+    an = analyze_saved(dev_recipe, tmp_path)
+    assert an.engineering["noise_rms"] == eng["noise_rms"] and an.noise == noise
+    assert analyze_saved("synthesis/a310_autoland_longitudinal.toml", tmp_path).engineering["noise_rms"] == \
+        path_eng["noise_rms"]
 
 
 def test_the_covered_measured_autoland_s_observer_serves_its_density_corners():

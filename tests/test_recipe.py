@@ -434,3 +434,8 @@ def test_every_shipped_recipe_loads():
     assert g.lmi.coverage == {"mass.xcg_percent_mac": (15.0, 41.0)}
     assert dataclasses.replace(g.lmi, coverage=None) == f.lmi and g.polytope == f.polytope and g.landing == f.landing
     assert g.controller == f.controller
+    # the lateral recipe is the c.g. one with its lateral error weighted 3
+    lat = load_recipe("a310_autoland_measured_lateral")
+    assert lat.lmi.output_weights == {"psi": 10.0, "y": 3.0}
+    assert dataclasses.replace(lat.lmi, output_weights=g.lmi.output_weights) == g.lmi
+    assert lat.polytope == g.polytope and lat.landing == g.landing and lat.controller == g.controller

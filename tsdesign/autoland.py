@@ -242,25 +242,8 @@ def _engineering(bundle: AutolandDesign, recipe, step, aug):
     from .stages import engineering_verdict
 
     corners = [(c.label, c.augmented) for c in step.covered]
-    eng, noise = engineering_verdict(bundle.design, aug, bundle.ts_model, step.plant, recipe, bundle.estimator,
-                                     corners=corners)
-    errors, taus = step.plant.sensor_errors or {}, step.plant.sensor_noise_time_constants or {}
-    if bundle.settings.glide_reference == "deviation" and "h" in errors:
-        # the glide deviation's error reaches the law through r_h, not through its reading of h (the altimeter's,
-        # whose own error the model file does not give): its rows are the reference path's
-        from .lmi.engineering import reference_noise
-        from .stages import frozen_points
-
-        sigma, basis = errors["h"][:2]
-        rms, held = reference_noise(bundle.design, aug, frozen_points(bundle.ts_model, step.plant, recipe), "h",
-                                    sigma, float(taus.get("h", 0.5)), basis)
-        if "noise_rms" in eng:
-            eng["noise_rms"] = [r for r in eng["noise_rms"] if r["sensor"] != "h"] + (rms if "h" in taus else [])
-        noise = [r for r in noise if r["sensor"] != "h"] + held
-        eng["glide_reference"] = ("deviation: the glide deviation's error (the model file's h sensor) enters through "
-                                  "the glide reference r_h = H - dZ; its rows (path 'reference') replace the "
-                                  "state path's; the altimeter's own error is not in them")
-    return eng, noise
+    return engineering_verdict(bundle.design, aug, bundle.ts_model, step.plant, recipe, bundle.estimator,
+                               corners=corners, glide_reference=bundle.settings.glide_reference)
 
 
 def _loop_verdict(bundle: AutolandDesign):

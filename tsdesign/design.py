@@ -294,5 +294,7 @@ def analyze_saved(recipe_path: str | Path, folder: str | Path, *, law: str | Non
     if design.K and np.shape(design.K[0]) != (ts.n_inputs, aug.n_a):
         raise ModelDefinitionError(f"controller folder {folder}: controller gains are {np.shape(design.K[0])}, the "
                                    f"recipe's augmented system needs {(ts.n_inputs, aug.n_a)} (another recipe?)")
-    eng, noise = engineering_verdict(design, aug, ts, plant, recipe, recipe_estimator(recipe, ts, plant))
+    glide = recipe.landing.glide_reference if recipe.landing is not None else "path"
+    eng, noise = engineering_verdict(design, aug, ts, plant, recipe, recipe_estimator(recipe, ts, plant),
+                                     glide_reference=glide)
     return Analysis(recipe, law or f"PDC {design.condition}", eng, noise, design, aug, time.perf_counter() - t0)

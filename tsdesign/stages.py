@@ -778,13 +778,16 @@ def actuator_lags_to_add(ts: TSModel, plant) -> np.ndarray | None:
 
 
 def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
-                        estimator=None, corners=None) -> tuple[dict[str, Any], list]:
+                        estimator=None, corners=None, glide_reference: str = "path") -> tuple[dict[str, Any], list]:
     """results.json's ``engineering`` and ``noise_to_command`` of a PDC design: its frozen loops'
     margins at :func:`frozen_points`, the plant's actuator lags added where the model lacks them
     (:func:`~tsdesign.lmi.engineering.analyze_design`); with the run's ``estimator``
     (:func:`recipe_estimator`) the observer-based law's loops (docs/observer.md, §6).  ``corners``
     ((label, augmented model) of the [lmi.coverage] corners): the all-loop margins at the same
-    frozen points of every corner's model too (``coverage``)."""
+    frozen points of every corner's model too (``coverage``).  ``glide_reference = "deviation"``
+    (a landing's ``landing.glide_reference``): the glide deviation's error (the model file's h
+    sensor) reaches the law through the glide reference r_h, not through its reading of h, so its
+    rows are the reference path's (:func:`~tsdesign.lmi.engineering.reference_noise`)."""
     from .lmi.delay import CERTIFIED_DELAY_MAX_S, certified_delay
     from .lmi.engineering import analyze_design, frozen_loops, noise_rms, noise_to_command
 
@@ -815,7 +818,22 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
 
         eng["estimate_noise"] = estimate_noise(estimator.observer, ts, points, plant.sensor_errors or {},
                                                plant.sensor_noise_time_constants)
-    return eng, noise_to_command(design, aug, points, plant.sensor_errors)
+    noise = noise_to_command(design, aug, points, plant.sensor_errors)
+    errors = plant.sensor_errors or {}
+    if glide_reference == "deviation" and "h" in errors:
+        # the altimeter's own error is not in the model file: the h rows are the glide deviation's, on r_h
+        from .lmi.engineering import reference_noise
+
+        sigma, basis = errors["h"][:2]
+        rms, held = reference_noise(design, aug, points, "h", sigma, float((taus or {}).get("h", 0.5)), basis)
+        if "noise_rms" in eng:
+            kept = [r for r in eng["noise_rms"] if r["sensor"] != "h"]
+            eng["noise_rms"] = kept + (rms if "h" in (taus or {}) else [])
+        noise = [r for r in noise if r["sensor"] != "h"] + held
+        eng["glide_reference"] = ("deviation: the glide deviation's error (the model file's h sensor) enters through "
+                                  "the glide reference r_h = H - dZ; its rows (path 'reference') replace the "
+                                  "state path's; the altimeter's own error is not in them")
+    return eng, noise
 
 
 def sensor_set(ts: TSModel, plant) -> dict[str, Any]:
