@@ -350,7 +350,7 @@ def page_landings(recs: dict[str, dict[str, Any]]) -> str | None:
             cap = f["crosswind_capability_kt"]
             out.append(f"**{f['recipe']}** ({f['law']}), protocol '{f['protocol']['protocol']}', "
                        f"{f['runs_per_campaign']} runs per campaign: capability "
-                       f"**{'none of the levels flown' if cap is None else f'{cap:g} kt'}**.\n\n")
+                       f"**{'none: no level flown met Table 6' if cap is None else f'{cap:g} kt'}**.\n\n")
             out.append(table(["crosswind kt", "step", "Table 6", "touched down"],
                              [[lv["crosswind_kt"], step, "met" if lv[step]["met"] else
                                "missed: " + ", ".join(lv[step]["missed"]),
@@ -549,7 +549,8 @@ def readme_table(recs: dict[str, dict[str, Any]]) -> str:
         f = recs[name]["figures"]
         cap = f["crosswind_capability_kt"]
         row(name, f"crosswind capability of {f['recipe']}, protocol '{f['protocol']['protocol']}'",
-            ("none of the levels flown" if cap is None else f"{cap:g} kt") + f"; {num(f['wall_s'], 3)} s wall",
+            ("no level met of those flown (" + ", ".join(f"{lv['crosswind_kt']:g}" for lv in f["levels"]) + " kt)"
+             if cap is None else f"{cap:g} kt") + f"; {num(f['wall_s'], 3)} s wall",
             "landings.md")
     for name in sorted(n for n in recs if n.startswith("landing_risk_")):
         r = recs[name]["figures"]["risk"]
