@@ -105,8 +105,9 @@ class LandingSettings:
     flare_height_m: float = 12.0
     touchdown_sink_m_s: float = 0.6
     # > 0: each run's flare starts at the height this time constant gives at its ground speed in the 33-ft wind,
-    # flare_time_s * (V_g tan|gamma| - touchdown_sink_m_s) (run_flare_height_m: every run's exponential flare the
-    # same time constant, its initial pitch-up in proportion to its sink rate); 0: every run at flare_height_m
+    # flare_time_s * (V_g (tan|gamma| + slope) - touchdown_sink_m_s) (run_flare_height_m: every run's exponential
+    # flare the same time constant, its initial pitch-up in proportion to its sink rate); 0: every run at
+    # flare_height_m
     flare_time_s: float = 0.0
     fade_s: float = 0.0  # the glide path's lead faded in over this time (GlidePath.fade_s; 0: none)
     # the guidance's lead on the commanded vertical rate (GlidePath.lead_s, speed_lead_s): "reference-model"
