@@ -801,7 +801,7 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
         eng["coverage"] = {label: {b: v for b, v in analyze_design(design, a, points, lags,
                                                                    observer=observer)["worst"].items()
                                    if b in ("all actuators", "all sensors")} for label, a in corners}
-    taus = plant.sensor_noise_time_constants
+    taus = plant.sensor_noise_time_constants or {}
     if taus:  # first-order sensor noise through the closed loop: the RMS command (docs/margins.md)
         eng["noise_rms"] = noise_rms(frozen_loops(design, aug, points, lags, observer), plant.sensor_errors or {},
                                      taus)
@@ -825,10 +825,10 @@ def engineering_verdict(design, aug, ts: TSModel, plant, recipe: Recipe,
         from .lmi.engineering import reference_noise
 
         sigma, basis = errors["h"][:2]
-        rms, held = reference_noise(design, aug, points, "h", sigma, float((taus or {}).get("h", 0.5)), basis)
+        rms, held = reference_noise(design, aug, points, "h", sigma, float(taus.get("h", 0.5)), basis)
         if "noise_rms" in eng:
             kept = [r for r in eng["noise_rms"] if r["sensor"] != "h"]
-            eng["noise_rms"] = kept + (rms if "h" in (taus or {}) else [])
+            eng["noise_rms"] = kept + (rms if "h" in taus else [])
         noise = [r for r in noise if r["sensor"] != "h"] + held
         eng["glide_reference"] = ("deviation: the glide deviation's error (the model file's h sensor) enters through "
                                   "the glide reference r_h = H - dZ; its rows (path 'reference') replace the "
